@@ -1,0 +1,56 @@
+//! The one interface between the loop and a motor: read the encoder, write
+//! the drive. The simulated motor implements it now; the memory-mapped FPGA
+//! block will implement the same trait, and the loop never knows which.
+
+mod sim;
+
+pub use sim::SimBackend;
+
+use thiserror::Error;
+
+/// One encoder reading.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Reading {
+    /// Unwrapped position, encoder counts.
+    pub position_counts: i64,
+}
+
+/// What the drive is told on one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriveCommand {
+    pub enabled: bool,
+    /// Phase difference between the two drive phases, degrees.
+    pub phase_deg: f64,
+}
+
+impl DriveCommand {
+    pub const OFF: DriveCommand = DriveCommand {
+        enabled: false,
+        phase_deg: 0.0,
+    };
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum BackendError {
+    #[error("encoder read failed: {0}")]
+    Read(&'static str),
+    #[error("drive write failed: {0}")]
+    Write(&'static str),
+}
+
+pub trait Backend {
+    /// Short name for logs and the state header ("sim", "mmap").
+    fn name(&self) -> &'static str;
+
+    /// Encoder counts per revolution.
+    fn counts_per_rev(&self) -> u32;
+
+    /// Reads the encoder at the start of a tick. `elapsed_periods` control
+    /// periods have passed since the previous read (1 unless deadlines were
+    /// missed): real hardware moved on its own meanwhile and ignores it; a
+    /// simulated motor integrates over exactly that time.
+    fn read(&mut self, elapsed_periods: u32) -> Result<Reading, BackendError>;
+
+    /// Applies the drive command until the next write.
+    fn write(&mut self, command: DriveCommand) -> Result<(), BackendError>;
+}

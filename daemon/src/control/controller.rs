@@ -1,0 +1,352 @@
+//! The self-tuning controller as one plain struct: each tick takes the
+//! measured position and the setpoint, identifies, computes u0 and returns
+//! the phase command u = φ* + Kp·u0 limited to ±90°.
+//!
+//! The histories hold the u0 that was actually applied (after the phase
+//! limit, divided by Kp). The estimator therefore sees what the motor saw,
+//! and a long saturated move does not teach it a gain 30 times too small.
+
+use thiserror::Error;
+
+use super::law::{Law, LawInputs, control_input};
+use super::orders::{MAX_D, MAX_M, MAX_N, ModelOrders};
+use super::rls::{Rls, RlsConfig, Vector};
+
+const HISTORY: usize = MAX_D + MAX_M + 1;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerConfig {
+    pub orders: ModelOrders,
+    pub law: Law,
+    /// Dead-zone gain Kp of eq. (6).
+    pub kp: f64,
+    /// Control weight λ of J.
+    pub lambda: f64,
+    /// RLS forgetting factor ρ.
+    pub forgetting: f64,
+    /// φ*, degrees.
+    pub phase_bias_deg: f64,
+    /// |u| ≤ this, degrees (the paper: 90).
+    pub phase_limit_deg: f64,
+    /// P0 = p0·I.
+    pub p0: f64,
+    /// Bound on trace(P) against wind-up at standstill.
+    pub p_trace_max: f64,
+    /// θ0 models an integrator with one pole at this value: A0 = (1 − q⁻¹)(1 − p·q⁻¹).
+    pub theta0_pole: f64,
+    /// b0 of θ0, counts per tick per unit of u0.
+    pub theta0_b0: f64,
+    /// b0 is kept at or above this (its sign is known to be positive).
+    pub b0_min: f64,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        ControllerConfig {
+            orders: ModelOrders::default(),
+            law: Law::Eq3,
+            kp: 3.0,
+            lambda: 1.0,
+            forgetting: 0.99,
+            phase_bias_deg: 0.0,
+            phase_limit_deg: 90.0,
+            p0: 1.0e3,
+            p_trace_max: 1.0e5,
+            theta0_pole: 0.5,
+            theta0_b0: 0.1,
+            b0_min: 1.0e-3,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ControllerConfigError {
+    #[error("kp = {0} is not accepted: use a finite number > 0")]
+    Kp(f64),
+    #[error("lambda = {0} is not accepted: use a finite number ≥ 0")]
+    Lambda(f64),
+    #[error("rho = {0} is not accepted: use a forgetting factor in (0, 1]")]
+    Forgetting(f64),
+    #[error("phase_limit_deg = {0} is not accepted: use a value in (0, 90]")]
+    PhaseLimit(f64),
+    #[error("phase_bias_deg = {0} is not accepted: use a value within ±phase_limit_deg")]
+    PhaseBias(f64),
+    #[error("p0 = {0} is not accepted: use a finite number > 0")]
+    P0(f64),
+    #[error("p_trace_max = {0} is not accepted: use a finite number ≥ p0 × (n + m + 1)")]
+    PTraceMax(f64),
+    #[error("theta0_pole = {0} is not accepted: use a value in [0, 1)")]
+    Pole(f64),
+    #[error("theta0_b0 = {0} is not accepted: use a finite number ≥ b0_min")]
+    B0(f64),
+    #[error("b0_min = {0} is not accepted: use a finite number > 0")]
+    B0Min(f64),
+}
+
+impl ControllerConfig {
+    pub fn validate(&self) -> Result<(), ControllerConfigError> {
+        use ControllerConfigError as E;
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if !positive(self.kp) {
+            return Err(E::Kp(self.kp));
+        }
+        if !(self.lambda.is_finite() && self.lambda >= 0.0) {
+            return Err(E::Lambda(self.lambda));
+        }
+        if !(self.forgetting > 0.0 && self.forgetting <= 1.0) {
+            return Err(E::Forgetting(self.forgetting));
+        }
+        if !(self.phase_limit_deg > 0.0 && self.phase_limit_deg <= 90.0) {
+            return Err(E::PhaseLimit(self.phase_limit_deg));
+        }
+        if !(self.phase_bias_deg.is_finite() && self.phase_bias_deg.abs() < self.phase_limit_deg) {
+            return Err(E::PhaseBias(self.phase_bias_deg));
+        }
+        if !positive(self.p0) {
+            return Err(E::P0(self.p0));
+        }
+        let min_trace = self.p0 * self.orders.theta_len() as f64;
+        if !(self.p_trace_max.is_finite() && self.p_trace_max >= min_trace) {
+            return Err(E::PTraceMax(self.p_trace_max));
+        }
+        if !(self.theta0_pole >= 0.0 && self.theta0_pole < 1.0) {
+            return Err(E::Pole(self.theta0_pole));
+        }
+        if !positive(self.b0_min) {
+            return Err(E::B0Min(self.b0_min));
+        }
+        if !(self.theta0_b0.is_finite() && self.theta0_b0 >= self.b0_min) {
+            return Err(E::B0(self.theta0_b0));
+        }
+        Ok(())
+    }
+
+    /// θ0 = [-a1 … -an, b0, 0 …] of an integrator with one pole.
+    fn theta_initial(&self) -> Vector {
+        let n = self.orders.n();
+        let mut theta = Vector::zeros();
+        let pole = self.theta0_pole;
+        // −a_i of (1 − q⁻¹)(1 − p q⁻¹) = 1 − (1+p) q⁻¹ + p q⁻²; n = 1 keeps the integrator.
+        if n == 1 {
+            theta[0] = 1.0;
+        } else {
+            theta[0] = 1.0 + pole;
+            theta[1] = -pole;
+        }
+        theta[n] = self.theta0_b0;
+        theta
+    }
+}
+
+/// What one tick decided.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlOutput {
+    /// u0(k) as applied (after the phase limit).
+    pub u0: f64,
+    /// u(k) = φ* + Kp·u0(k), degrees, within ±phase_limit_deg.
+    pub phase_deg: f64,
+    /// y(k) − φᵀθ(k−1); 0 when the estimator did not run this tick.
+    pub innovation: f64,
+}
+
+#[derive(Debug, Clone)]
+pub struct SelfTuningController {
+    config: ControllerConfig,
+    rls: Rls,
+    /// y(k−1), y(k−2), …
+    y_past: [f64; HISTORY],
+    /// u0(k−1), u0(k−2), … as applied.
+    u0_past: [f64; HISTORY],
+    primed: bool,
+    resets: u64,
+}
+
+impl SelfTuningController {
+    pub fn new(config: ControllerConfig) -> Result<SelfTuningController, ControllerConfigError> {
+        config.validate()?;
+        let rls_config = RlsConfig {
+            forgetting: config.forgetting,
+            p0: config.p0,
+            p_trace_max: config.p_trace_max,
+        };
+        let rls = Rls::new(
+            rls_config,
+            config.theta_initial(),
+            config.orders.theta_len(),
+        );
+        Ok(SelfTuningController {
+            config,
+            rls,
+            y_past: [0.0; HISTORY],
+            u0_past: [0.0; HISTORY],
+            primed: false,
+            resets: 0,
+        })
+    }
+
+    pub fn config(&self) -> &ControllerConfig {
+        &self.config
+    }
+
+    /// One closed-loop tick: identify with y(k), then u0(k) and u(k).
+    pub fn next_control_output(
+        &mut self,
+        position_counts: f64,
+        setpoint_counts: f64,
+    ) -> ControlOutput {
+        self.prime(position_counts);
+        let orders = self.config.orders;
+        let (n, m, d) = (orders.n(), orders.m(), orders.d());
+        let mut phi = Vector::zeros();
+        phi.rows_mut(0, n).copy_from_slice(&self.y_past[..n]);
+        phi.rows_mut(n, m + 1)
+            .copy_from_slice(&self.u0_past[d - 1..d + m]);
+        let update = self.rls.update(&phi, position_counts);
+        if update.reset {
+            self.resets += 1;
+        }
+        if self.rls.theta()[n] < self.config.b0_min {
+            self.rls.set_theta(n, self.config.b0_min);
+        }
+
+        let theta = self.rls.theta();
+        let mut a = [0.0; MAX_N];
+        for (a_i, minus_a_i) in a.iter_mut().zip(theta.iter()).take(n) {
+            *a_i = -minus_a_i;
+        }
+        let mut y_recent = [0.0; MAX_N];
+        y_recent[0] = position_counts;
+        y_recent[1..n].copy_from_slice(&self.y_past[..n - 1]);
+        let b = &theta.as_slice()[n..n + m + 1];
+        let inputs = LawInputs {
+            a: &a[..n],
+            b,
+            delay: d,
+            lambda: self.config.lambda,
+            setpoint: setpoint_counts,
+            y_recent: &y_recent[..n],
+            u0_past: &self.u0_past[..m + d - 1],
+        };
+        let u0_wanted = control_input(self.config.law, &inputs);
+        let (phase_deg, u0) = self.limit(u0_wanted);
+        self.push_history(position_counts, u0);
+        ControlOutput {
+            u0,
+            phase_deg,
+            innovation: update.innovation,
+        }
+    }
+
+    /// A tick with the drive off: the histories follow the motor (u0 = 0),
+    /// the estimator learns nothing, so enabling later starts from the truth.
+    pub fn observe_without_drive(&mut self, position_counts: f64) {
+        self.prime(position_counts);
+        self.push_history(position_counts, 0.0);
+    }
+
+    /// Identified θ = [-a1 … -an, b0 … bm].
+    pub fn theta(&self) -> &[f64] {
+        &self.rls.theta().as_slice()[..self.rls.len()]
+    }
+
+    pub fn p_trace(&self) -> f64 {
+        self.rls.p_trace()
+    }
+
+    /// Times the estimator went non-finite and was re-initialised.
+    pub fn estimator_resets(&self) -> u64 {
+        self.resets
+    }
+
+    /// The first measurement fills the past as if the motor had been at rest.
+    fn prime(&mut self, position_counts: f64) {
+        if !self.primed {
+            self.y_past = [position_counts; HISTORY];
+            self.u0_past = [0.0; HISTORY];
+            self.primed = true;
+        }
+    }
+
+    fn push_history(&mut self, position_counts: f64, u0: f64) {
+        self.y_past.copy_within(0..HISTORY - 1, 1);
+        self.y_past[0] = position_counts;
+        self.u0_past.copy_within(0..HISTORY - 1, 1);
+        self.u0_past[0] = u0;
+    }
+
+    /// u = φ* + Kp·u0 within ±limit; returns (u, the u0 that u stands for).
+    fn limit(&self, u0: f64) -> (f64, f64) {
+        let limit = self.config.phase_limit_deg;
+        let wanted = self.config.phase_bias_deg + self.config.kp * u0;
+        // A non-finite u0 (only from a non-finite setpoint, which callers refuse) drives nothing.
+        let phase = if wanted.is_finite() {
+            wanted.clamp(-limit, limit)
+        } else {
+            0.0
+        };
+        let applied = (phase - self.config.phase_bias_deg) / self.config.kp;
+        (phase, applied)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_configs_are_refused_with_the_accepted_range() {
+        let cases: [(fn(&mut ControllerConfig), &str); 5] = [
+            (|c| c.kp = 0.0, "kp = 0"),
+            (|c| c.lambda = f64::NAN, "lambda = NaN"),
+            (|c| c.forgetting = 1.5, "(0, 1]"),
+            (|c| c.phase_limit_deg = 120.0, "(0, 90]"),
+            (|c| c.theta0_b0 = 0.0, "≥ b0_min"),
+        ];
+        for (change, words) in cases {
+            let mut config = ControllerConfig::default();
+            change(&mut config);
+            let error = SelfTuningController::new(config)
+                .expect_err(words)
+                .to_string();
+            assert!(error.contains(words), "{error}");
+        }
+    }
+
+    #[test]
+    fn phase_is_limited_and_history_holds_the_applied_u0() {
+        let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+        let output = controller.next_control_output(0.0, 1000.0);
+        assert_eq!(output.phase_deg, 90.0);
+        assert!((output.u0 - 30.0).abs() < 1e-12);
+        let output = controller.next_control_output(0.0, -1000.0);
+        assert_eq!(output.phase_deg, -90.0);
+    }
+
+    #[test]
+    fn at_rest_on_target_the_phase_is_zero() {
+        let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+        for _ in 0..10 {
+            let output = controller.next_control_output(500.0, 500.0);
+            assert!(output.phase_deg.abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn theta_has_the_configured_length_and_a_positive_b0() {
+        for (n, m) in [(1, 0), (2, 1), (4, 3)] {
+            let config = ControllerConfig {
+                orders: ModelOrders::new(n, m, 1).unwrap(),
+                ..ControllerConfig::default()
+            };
+            let mut controller = SelfTuningController::new(config).unwrap();
+            // A motor that runs backwards would push b0 negative; projection keeps it positive.
+            let mut y = 0.0;
+            for _ in 0..200 {
+                let output = controller.next_control_output(y, 1000.0);
+                y -= output.u0 * 0.1;
+            }
+            assert_eq!(controller.theta().len(), n + m + 1);
+            assert!(controller.theta()[n] >= config.b0_min);
+        }
+    }
+}

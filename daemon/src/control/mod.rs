@@ -1,0 +1,18 @@
+//! The paper's self-tuning position controller as pure code: RLS
+//! identification of A(q⁻¹)y = q⁻ᵈB(q⁻¹)u0, the Diophantine split, the
+//! eq. (3) law and the dead-zone gain. No I/O, no clock, no allocation after
+//! construction: the real-time loop and the offline simulator drive it alike.
+
+mod controller;
+mod diophantine;
+mod law;
+mod orders;
+mod rls;
+
+pub use controller::{
+    ControlOutput, ControllerConfig, ControllerConfigError, SelfTuningController,
+};
+pub use diophantine::{Diophantine, multiply};
+pub use law::{Law, LawInputs, control_input};
+pub use orders::{MAX_D, MAX_M, MAX_N, ModelOrders, ModelOrdersError};
+pub use rls::{Rls, RlsConfig, RlsUpdate, Vector};

@@ -1,0 +1,230 @@
+//! Recursive least squares with exponential forgetting (the paper's eq. 5),
+//! on fixed 8×8 storage: entries past θ's length stay zero, so the same
+//! stack-allocated code serves every model order without allocating.
+//!
+//! The paper's RLS winds up at standstill (P grows by 1/ρ per tick in every
+//! direction the regressor does not excite). Two guards keep it usable: the
+//! trace of P is held at or below a bound by scaling, and a non-finite θ or
+//! P re-initialises the estimator (counted, never silent).
+
+use nalgebra::{SMatrix, SVector};
+use usm_shm_schema::THETA_CAPACITY;
+
+pub type Vector = SVector<f64, THETA_CAPACITY>;
+type Matrix = SMatrix<f64, THETA_CAPACITY, THETA_CAPACITY>;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RlsConfig {
+    /// Forgetting factor ρ in (0, 1].
+    pub forgetting: f64,
+    /// P0 = p0 · I.
+    pub p0: f64,
+    /// trace(P) is scaled back to this when an update would exceed it.
+    pub p_trace_max: f64,
+}
+
+impl Default for RlsConfig {
+    fn default() -> Self {
+        RlsConfig {
+            forgetting: 0.99,
+            p0: 1.0e3,
+            p_trace_max: 1.0e5,
+        }
+    }
+}
+
+/// What one update did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RlsUpdate {
+    /// y − φᵀθ before the update.
+    pub innovation: f64,
+    /// True when θ or P went non-finite and the estimator was re-initialised.
+    pub reset: bool,
+}
+
+#[derive(Debug, Clone)]
+pub struct Rls {
+    config: RlsConfig,
+    len: usize,
+    theta: Vector,
+    theta_initial: Vector,
+    covariance: Matrix,
+}
+
+impl Rls {
+    /// `theta_initial` holds θ0 in its first `len` entries (len ≤ 8).
+    pub fn new(config: RlsConfig, theta_initial: Vector, len: usize) -> Rls {
+        let len = len.min(THETA_CAPACITY);
+        let mut theta_initial = theta_initial;
+        theta_initial.rows_mut(len, THETA_CAPACITY - len).fill(0.0);
+        let mut rls = Rls {
+            config,
+            len,
+            theta: theta_initial,
+            theta_initial,
+            covariance: Matrix::zeros(),
+        };
+        rls.reset();
+        rls
+    }
+
+    /// Back to θ0 and P0.
+    pub fn reset(&mut self) {
+        self.theta = self.theta_initial;
+        self.covariance = Matrix::zeros();
+        for i in 0..self.len {
+            self.covariance[(i, i)] = self.config.p0;
+        }
+    }
+
+    /// One step of eq. (5) for regressor `phi` (zero past θ's length) and
+    /// measurement `y`.
+    pub fn update(&mut self, phi: &Vector, y: f64) -> RlsUpdate {
+        let innovation = y - phi.dot(&self.theta);
+        let p_phi = self.covariance * phi;
+        let denominator = self.config.forgetting + phi.dot(&p_phi);
+        let gain = p_phi / denominator;
+        self.theta += gain * innovation;
+        // P ← (P − K φᵀP)/ρ, with φᵀP = (Pφ)ᵀ since P is symmetric.
+        self.covariance -= gain * p_phi.transpose();
+        self.covariance /= self.config.forgetting;
+        // Keep P symmetric against rounding drift.
+        self.covariance = (self.covariance + self.covariance.transpose()) * 0.5;
+        let trace = self.covariance.trace();
+        if trace > self.config.p_trace_max {
+            self.covariance *= self.config.p_trace_max / trace;
+        }
+        let finite = self.theta.iter().all(|v| v.is_finite())
+            && self.covariance.iter().all(|v| v.is_finite())
+            && innovation.is_finite();
+        if !finite {
+            self.reset();
+        }
+        RlsUpdate {
+            innovation,
+            reset: !finite,
+        }
+    }
+
+    pub fn theta(&self) -> &Vector {
+        &self.theta
+    }
+
+    /// Overwrites one entry of θ (projection of a known sign).
+    pub fn set_theta(&mut self, index: usize, value: f64) {
+        if index < self.len {
+            self.theta[index] = value;
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    pub fn p_trace(&self) -> f64 {
+        self.covariance.trace()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// y(k) = 1.5 y(k−1) − 0.7 y(k−2) + 0.5 u(k−1) + 0.25 u(k−2) + noise.
+    fn identify(noise_amplitude: f64, ticks: usize) -> Vector {
+        let truth = [1.5, -0.7, 0.5, 0.25];
+        let config = RlsConfig {
+            forgetting: 1.0,
+            p0: 1.0e6,
+            p_trace_max: 1.0e9,
+        };
+        let mut rls = Rls::new(config, Vector::zeros(), 4);
+        let (mut y1, mut y2, mut u1, mut u2) = (0.0, 0.0, 0.0, 0.0);
+        let mut state: u64 = 12345;
+        let mut random = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 33) as f64 / (1u64 << 31) as f64) - 0.5
+        };
+        for _ in 0..ticks {
+            let u = random() * 2.0;
+            let y = truth[0] * y1
+                + truth[1] * y2
+                + truth[2] * u1
+                + truth[3] * u2
+                + noise_amplitude * random();
+            let mut phi = Vector::zeros();
+            phi.rows_mut(0, 4).copy_from_slice(&[y1, y2, u1, u2]);
+            rls.update(&phi, y);
+            (y2, y1, u2, u1) = (y1, y, u1, u);
+        }
+        let mut estimate = *rls.theta();
+        for (i, t) in truth.iter().enumerate() {
+            estimate[i] -= t;
+        }
+        estimate
+    }
+
+    #[test]
+    fn recovers_a_known_arx_system_exactly_without_noise() {
+        let error = identify(0.0, 200);
+        assert!(error.amax() < 1e-6, "θ error {error}");
+    }
+
+    #[test]
+    fn recovers_a_known_arx_system_within_tolerance_with_noise() {
+        // Uniform noise of ±0.05 against a ±1 input: 2 % of each parameter.
+        let error = identify(0.1, 5000);
+        assert!(error.amax() < 0.02, "θ error {error}");
+        assert!(error.amax() > 0.0);
+    }
+
+    #[test]
+    fn trace_stays_bounded_and_finite_at_standstill() {
+        let config = RlsConfig::default();
+        let mut theta = Vector::zeros();
+        theta[0] = 1.5;
+        theta[1] = -0.5;
+        theta[2] = 0.1;
+        let mut rls = Rls::new(config, theta, 4);
+        let mut phi = Vector::zeros();
+        phi[0] = 1000.0;
+        phi[1] = 1000.0;
+        // One simulated hour at 1.024 ms: the regressor never changes.
+        for _ in 0..3_515_625 {
+            let update = rls.update(&phi, 1000.0);
+            assert!(!update.reset);
+        }
+        assert!(rls.p_trace() <= config.p_trace_max * (1.0 + 1e-12));
+        assert!(rls.p_trace() > 0.0);
+        assert!(rls.theta().iter().all(|v| v.is_finite()));
+        // Without the bound P would have grown by 1/ρ per tick: (1/0.99)^3.5e6 overflows.
+    }
+
+    #[test]
+    fn padding_stays_zero() {
+        let mut rls = Rls::new(RlsConfig::default(), Vector::repeat(3.0), 3);
+        assert_eq!(rls.theta()[5], 0.0);
+        let mut phi = Vector::zeros();
+        phi[0] = 1.0;
+        phi[2] = -1.0;
+        rls.update(&phi, 2.0);
+        assert!(rls.theta().rows(3, 5).iter().all(|v| *v == 0.0));
+        assert!((rls.p_trace() - rls.covariance.fixed_view::<3, 3>(0, 0).trace()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn non_finite_measurement_resets() {
+        let mut rls = Rls::new(RlsConfig::default(), Vector::repeat(0.5), 2);
+        let mut phi = Vector::zeros();
+        phi[0] = 1.0;
+        let update = rls.update(&phi, f64::NAN);
+        assert!(update.reset);
+        assert_eq!(rls.theta()[0], 0.5);
+    }
+}

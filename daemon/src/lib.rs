@@ -1,0 +1,10 @@
+//! `usmd`: the real-time daemon that positions an ultrasonic motor with the
+//! paper's self-tuning controller. The library holds everything but the
+//! command line, so that tests, benchmarks and the offline simulator run the
+//! same code as the daemon.
+
+pub mod backend;
+pub mod control;
+pub mod loop_body;
+pub mod motor;
+pub mod runner;

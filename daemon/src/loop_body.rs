@@ -1,0 +1,224 @@
+//! One control tick, the same code for the real-time loop and for the
+//! virtual clock: read the encoder → controller → supervisor → write the
+//! drive → fill the state sample. Nothing here knows about clocks, threads
+//! or IPC; the runner passes the timing in and publishes what comes out.
+
+use usm_shm_schema::position::POSITION_LIMIT_COUNTS;
+use usm_shm_schema::{FaultCode, Mode, StateSample, THETA_CAPACITY};
+
+use crate::backend::{Backend, DriveCommand};
+use crate::control::SelfTuningController;
+
+/// A validated command on its way to the loop. Plain `Copy` data, so it
+/// crosses the lock-free hand-off without allocating.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LoopCommand {
+    SetpointAbsolute { id: u64, counts: i64 },
+    SetpointRelative { id: u64, delta_counts: i64 },
+    Enable { id: u64 },
+    Disable { id: u64 },
+}
+
+impl LoopCommand {
+    pub fn id(&self) -> u64 {
+        match *self {
+            LoopCommand::SetpointAbsolute { id, .. }
+            | LoopCommand::SetpointRelative { id, .. }
+            | LoopCommand::Enable { id }
+            | LoopCommand::Disable { id } => id,
+        }
+    }
+}
+
+/// What the runner knows about this tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct TickTiming {
+    /// Index of the control period (skipped periods count).
+    pub tick: u64,
+    /// Deadline of this tick, CLOCK_MONOTONIC (or virtual) nanoseconds.
+    pub timestamp_ns: u64,
+    /// Periods since the previous tick: 1, more after missed deadlines, 0 at the first tick.
+    pub elapsed_periods: u32,
+    pub wakeup_latency_ns: u32,
+    pub overruns: u64,
+}
+
+pub struct LoopBody<B: Backend> {
+    backend: B,
+    controller: SelfTuningController,
+    period_ns: u32,
+    mode: Mode,
+    fault: FaultCode,
+    setpoint_counts: i64,
+    position_counts: i64,
+    /// The setpoint becomes the measured position at the first tick.
+    setpoint_known: bool,
+    last_command_id: u64,
+    last_u0: f64,
+    last_innovation: f64,
+}
+
+impl<B: Backend> LoopBody<B> {
+    pub fn new(
+        backend: B,
+        controller: SelfTuningController,
+        period_ns: u32,
+        start_enabled: bool,
+    ) -> Self {
+        LoopBody {
+            backend,
+            controller,
+            period_ns,
+            mode: if start_enabled {
+                Mode::Enabled
+            } else {
+                Mode::Disabled
+            },
+            fault: FaultCode::None,
+            setpoint_counts: 0,
+            position_counts: 0,
+            setpoint_known: false,
+            last_command_id: 0,
+            last_u0: 0.0,
+            last_innovation: 0.0,
+        }
+    }
+
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    pub fn backend(&self) -> &B {
+        &self.backend
+    }
+
+    pub fn controller(&self) -> &SelfTuningController {
+        &self.controller
+    }
+
+    /// Applies a command between ticks. Setpoints while the drive is not
+    /// enabled are dropped (the command server refuses them already; this
+    /// covers one that crossed a disable in flight).
+    pub fn apply(&mut self, command: LoopCommand) {
+        match command {
+            LoopCommand::SetpointAbsolute { counts, .. } if self.mode == Mode::Enabled => {
+                self.setpoint_counts = counts.clamp(-POSITION_LIMIT_COUNTS, POSITION_LIMIT_COUNTS);
+            }
+            LoopCommand::SetpointRelative { delta_counts, .. } if self.mode == Mode::Enabled => {
+                self.setpoint_counts = self
+                    .setpoint_counts
+                    .saturating_add(delta_counts)
+                    .clamp(-POSITION_LIMIT_COUNTS, POSITION_LIMIT_COUNTS);
+            }
+            LoopCommand::Enable { .. } if self.mode == Mode::Disabled => {
+                self.mode = Mode::Enabled;
+                // Hold where the rotor is; never jump to a stale target.
+                self.setpoint_counts = self.position_counts;
+            }
+            LoopCommand::Disable { .. } if self.mode == Mode::Enabled => {
+                self.mode = Mode::Disabled;
+            }
+            _ => {}
+        }
+        self.last_command_id = self.last_command_id.max(command.id());
+    }
+
+    /// read → update → write, then describe the tick in `out`. `out.seq`
+    /// and `out.exec_time_ns` are the runner's to fill.
+    pub fn tick(&mut self, timing: &TickTiming, out: &mut StateSample) {
+        let drive = match self.backend.read(timing.elapsed_periods) {
+            Ok(reading) => {
+                self.position_counts = reading.position_counts;
+                if !self.setpoint_known {
+                    self.setpoint_counts = reading.position_counts;
+                    self.setpoint_known = true;
+                }
+                self.update()
+            }
+            Err(_) => self.trip(FaultCode::Backend),
+        };
+        let drive = match self.backend.write(drive) {
+            Ok(()) => drive,
+            Err(_) => {
+                let off = self.trip(FaultCode::Backend);
+                // Best effort: the backend has already failed once.
+                let _ = self.backend.write(off);
+                off
+            }
+        };
+        self.describe(timing, drive, out);
+    }
+
+    /// Drive off, phase 0: the last thing the loop does.
+    pub fn shutdown(&mut self) {
+        self.mode = match self.mode {
+            Mode::Fault => Mode::Fault,
+            _ => Mode::Disabled,
+        };
+        let _ = self.backend.write(DriveCommand::OFF);
+    }
+
+    fn update(&mut self) -> DriveCommand {
+        let position = self.position_counts as f64;
+        match self.mode {
+            Mode::Enabled => {
+                let output = self
+                    .controller
+                    .next_control_output(position, self.setpoint_counts as f64);
+                self.last_u0 = output.u0;
+                self.last_innovation = output.innovation;
+                DriveCommand {
+                    enabled: true,
+                    phase_deg: output.phase_deg,
+                }
+            }
+            Mode::Disabled | Mode::Fault => {
+                self.controller.observe_without_drive(position);
+                self.last_u0 = 0.0;
+                self.last_innovation = 0.0;
+                DriveCommand::OFF
+            }
+        }
+    }
+
+    fn trip(&mut self, fault: FaultCode) -> DriveCommand {
+        self.mode = Mode::Fault;
+        self.fault = fault;
+        DriveCommand::OFF
+    }
+
+    fn describe(&self, timing: &TickTiming, drive: DriveCommand, out: &mut StateSample) {
+        let config = self.controller.config();
+        let theta = self.controller.theta();
+        let mut theta_out = [0.0; THETA_CAPACITY];
+        theta_out[..theta.len()].copy_from_slice(theta);
+        *out = StateSample {
+            seq: out.seq,
+            tick: timing.tick,
+            timestamp_ns: timing.timestamp_ns,
+            setpoint_counts: self.setpoint_counts,
+            position_counts: self.position_counts,
+            error_counts: self.setpoint_counts.saturating_sub(self.position_counts),
+            u0: self.last_u0,
+            phase_deg: drive.phase_deg,
+            theta: theta_out,
+            p_trace: self.controller.p_trace(),
+            innovation: self.last_innovation,
+            overruns: timing.overruns,
+            last_command_id: self.last_command_id,
+            estimator_resets: self.controller.estimator_resets(),
+            wakeup_latency_ns: timing.wakeup_latency_ns,
+            exec_time_ns: 0,
+            period_ns: self.period_ns,
+            counts_per_rev: self.backend.counts_per_rev(),
+            schema_version: usm_shm_schema::SCHEMA_VERSION,
+            mode: self.mode.code(),
+            fault_code: self.fault.code(),
+            theta_len: theta.len() as u32,
+            model_n: config.orders.n() as u32,
+            model_m: config.orders.m() as u32,
+            model_d: config.orders.d() as u32,
+            law: config.law.code(),
+        };
+    }
+}

@@ -1,0 +1,191 @@
+//! The tick sequence around the loop body, generic over where time, commands
+//! and published samples come from. The real-time thread and the offline
+//! simulator both call [`Runner::step`]; only the clock differs (absolute
+//! sleeps on CLOCK_MONOTONIC, or a virtual clock that never sleeps).
+
+use core::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
+
+use usm_shm_schema::StateSample;
+
+use crate::backend::Backend;
+use crate::loop_body::{LoopBody, LoopCommand, TickTiming};
+
+/// Source of tick deadlines.
+pub trait TickClock {
+    /// Waits for the next deadline and says how this tick stands.
+    fn wait_next(&mut self) -> TickTiming;
+    /// The clock's present time, nanoseconds, for execution-time measurement.
+    fn now_ns(&self) -> u64;
+}
+
+/// Commands validated elsewhere, waiting for the loop.
+pub trait CommandSource {
+    fn next_command(&mut self) -> Option<LoopCommand>;
+}
+
+/// Where each tick's sample goes.
+pub trait StateSink {
+    fn publish(&mut self, sample: &StateSample);
+}
+
+/// What other threads may read about the loop without touching it: plain
+/// atomics, written once per tick, no lock.
+#[derive(Debug, Default)]
+pub struct LoopStatus {
+    pub mode: AtomicU32,
+    pub ticks: AtomicU64,
+    pub stop: AtomicBool,
+}
+
+impl LoopStatus {
+    pub fn request_stop(&self) {
+        self.stop.store(true, Ordering::Release);
+    }
+
+    pub fn stop_requested(&self) -> bool {
+        self.stop.load(Ordering::Acquire)
+    }
+}
+
+pub struct Runner<B: Backend, C: TickClock, Q: CommandSource, S: StateSink> {
+    pub body: LoopBody<B>,
+    pub clock: C,
+    pub commands: Q,
+    pub sink: S,
+    seq: u64,
+}
+
+impl<B: Backend, C: TickClock, Q: CommandSource, S: StateSink> Runner<B, C, Q, S> {
+    pub fn new(body: LoopBody<B>, clock: C, commands: Q, sink: S) -> Self {
+        Runner {
+            body,
+            clock,
+            commands,
+            sink,
+            seq: 0,
+        }
+    }
+
+    /// One tick: wait → take commands → read/update/write → publish.
+    pub fn step(&mut self, status: &LoopStatus) {
+        let timing = self.clock.wait_next();
+        let woke_ns = self.clock.now_ns();
+        while let Some(command) = self.commands.next_command() {
+            self.body.apply(command);
+        }
+        let mut sample = StateSample {
+            seq: self.seq,
+            ..StateSample::default()
+        };
+        self.body.tick(&timing, &mut sample);
+        sample.seq = self.seq;
+        self.seq += 1;
+        let exec_ns = self.clock.now_ns().saturating_sub(woke_ns);
+        sample.exec_time_ns = u32::try_from(exec_ns).unwrap_or(u32::MAX);
+        self.sink.publish(&sample);
+        status.mode.store(sample.mode, Ordering::Relaxed);
+        status.ticks.store(timing.tick, Ordering::Relaxed);
+    }
+
+    /// Ticks until another thread asks the loop to stop, then turns the
+    /// drive off and publishes one last sample that says so.
+    pub fn run_until_stopped(&mut self, status: &LoopStatus) {
+        while !status.stop_requested() {
+            self.step(status);
+        }
+        self.shutdown(status);
+    }
+
+    pub fn shutdown(&mut self, status: &LoopStatus) {
+        self.body.shutdown();
+        status
+            .mode
+            .store(self.body.mode().code(), Ordering::Relaxed);
+    }
+}
+
+/// A clock that never sleeps: tick k is at k·period. Deterministic.
+#[derive(Debug, Clone)]
+pub struct VirtualClock {
+    period_ns: u64,
+    tick: u64,
+    started: bool,
+}
+
+impl VirtualClock {
+    pub fn new(period_ns: u64) -> VirtualClock {
+        VirtualClock {
+            period_ns,
+            tick: 0,
+            started: false,
+        }
+    }
+}
+
+impl TickClock for VirtualClock {
+    fn wait_next(&mut self) -> TickTiming {
+        let elapsed_periods = if self.started {
+            self.tick += 1;
+            1
+        } else {
+            self.started = true;
+            0
+        };
+        TickTiming {
+            tick: self.tick,
+            timestamp_ns: self.tick * self.period_ns,
+            elapsed_periods,
+            wakeup_latency_ns: 0,
+            overruns: 0,
+        }
+    }
+
+    fn now_ns(&self) -> u64 {
+        self.tick * self.period_ns
+    }
+}
+
+/// Commands queued up front, each released at its tick (for offline runs and tests).
+#[derive(Debug, Clone, Default)]
+pub struct ScriptedCommands {
+    script: std::collections::VecDeque<(u64, LoopCommand)>,
+    tick: u64,
+}
+
+impl ScriptedCommands {
+    pub fn new(mut script: Vec<(u64, LoopCommand)>) -> ScriptedCommands {
+        script.sort_by_key(|(tick, _)| *tick);
+        ScriptedCommands {
+            script: script.into(),
+            tick: 0,
+        }
+    }
+}
+
+impl CommandSource for ScriptedCommands {
+    fn next_command(&mut self) -> Option<LoopCommand> {
+        match self.script.front() {
+            Some(&(at, command)) if at <= self.tick => {
+                self.script.pop_front();
+                Some(command)
+            }
+            _ => {
+                // No more for this tick: the next call belongs to the next tick.
+                self.tick += 1;
+                None
+            }
+        }
+    }
+}
+
+/// Keeps every sample (offline runs and tests).
+#[derive(Debug, Clone, Default)]
+pub struct RecordingSink {
+    pub samples: Vec<StateSample>,
+}
+
+impl StateSink for RecordingSink {
+    fn publish(&mut self, sample: &StateSample) {
+        self.samples.push(*sample);
+    }
+}

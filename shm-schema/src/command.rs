@@ -1,0 +1,222 @@
+//! Command requests a client sends to `usmd`, and the daemon's replies.
+//!
+//! Requests are validated by the daemon off the control loop; every reply is
+//! either "accepted" (with the id the loop will report once it applies the
+//! command) or "rejected" with a [`RejectReason`] a person can read.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+use crate::position::PositionUnit;
+
+/// What a [`CommandRequest`] asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum CommandKind {
+    /// Move to `value` `unit`.
+    SetpointAbsolute = 1,
+    /// Move by `value` `unit` from the current setpoint.
+    SetpointRelative = 2,
+    /// Drive on, closed-loop control holding the present position.
+    Enable = 3,
+    /// Drive off, phase 0.
+    Disable = 4,
+}
+
+impl CommandKind {
+    pub fn code(self) -> u32 {
+        self as u32
+    }
+
+    pub fn from_code(code: u32) -> Option<CommandKind> {
+        match code {
+            1 => Some(CommandKind::SetpointAbsolute),
+            2 => Some(CommandKind::SetpointRelative),
+            3 => Some(CommandKind::Enable),
+            4 => Some(CommandKind::Disable),
+            _ => None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("usm.v1.CommandRequest")]
+pub struct CommandRequest {
+    pub value: f64,
+    pub schema_version: u32,
+    /// [`CommandKind`] code.
+    pub kind: u32,
+    /// [`PositionUnit`] code; ignored by commands that carry no position.
+    pub unit: u32,
+    pub reserved: u32,
+}
+
+impl CommandRequest {
+    pub fn new(kind: CommandKind, value: f64, unit: PositionUnit) -> CommandRequest {
+        CommandRequest {
+            value,
+            schema_version: crate::SCHEMA_VERSION,
+            kind: kind.code(),
+            unit: unit.code(),
+            reserved: 0,
+        }
+    }
+
+    pub fn enable() -> CommandRequest {
+        CommandRequest::new(CommandKind::Enable, 0.0, PositionUnit::Counts)
+    }
+
+    pub fn disable() -> CommandRequest {
+        CommandRequest::new(CommandKind::Disable, 0.0, PositionUnit::Counts)
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum ReplyStatus {
+    Accepted = 0,
+    Rejected = 1,
+}
+
+/// Why the daemon refused a request.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum RejectReason {
+    None = 0,
+    SchemaMismatch = 1,
+    UnknownCommand = 2,
+    UnknownUnit = 3,
+    NotFinite = 4,
+    OutOfRange = 5,
+    NotWholeCounts = 6,
+    DriveDisabled = 7,
+    InFault = 8,
+    /// The loop has not taken the previous commands yet.
+    Busy = 9,
+}
+
+impl RejectReason {
+    pub fn code(self) -> u32 {
+        self as u32
+    }
+
+    pub fn from_code(code: u32) -> Option<RejectReason> {
+        use RejectReason::*;
+        [
+            None,
+            SchemaMismatch,
+            UnknownCommand,
+            UnknownUnit,
+            NotFinite,
+            OutOfRange,
+            NotWholeCounts,
+            DriveDisabled,
+            InFault,
+            Busy,
+        ]
+        .into_iter()
+        .find(|reason| reason.code() == code)
+    }
+
+    /// The words an operator sees.
+    pub fn describe(self) -> &'static str {
+        use RejectReason::*;
+        match self {
+            None => "no reason given",
+            SchemaMismatch => "the request was built for another usm schema version",
+            UnknownCommand => "the daemon does not know this command",
+            UnknownUnit => "the position unit is not one of counts, deg, rad, rev",
+            NotFinite => "the position is not a finite number",
+            OutOfRange => "the position is outside ±1e9 counts",
+            NotWholeCounts => "a position in counts must be a whole number",
+            DriveDisabled => "the drive is disabled; run `usmctl enable` first",
+            InFault => "the axis is in fault; reset it first",
+            Busy => "the control loop has not taken the previous commands yet; try again",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("usm.v1.CommandReply")]
+pub struct CommandReply {
+    /// Id the loop reports in `StateSample::last_command_id` once applied; 0 if rejected.
+    pub command_id: u64,
+    /// Setpoint the command leads to, counts (absolute and relative moves).
+    pub target_counts: i64,
+    pub schema_version: u32,
+    /// [`ReplyStatus`] code.
+    pub status: u32,
+    /// [`RejectReason`] code; `None` when accepted.
+    pub reason: u32,
+    pub reserved: u32,
+}
+
+impl CommandReply {
+    pub fn accepted(command_id: u64, target_counts: i64) -> CommandReply {
+        CommandReply {
+            command_id,
+            target_counts,
+            schema_version: crate::SCHEMA_VERSION,
+            status: ReplyStatus::Accepted as u32,
+            reason: RejectReason::None.code(),
+            reserved: 0,
+        }
+    }
+
+    pub fn rejected(reason: RejectReason) -> CommandReply {
+        CommandReply {
+            command_id: 0,
+            target_counts: 0,
+            schema_version: crate::SCHEMA_VERSION,
+            status: ReplyStatus::Rejected as u32,
+            reason: reason.code(),
+            reserved: 0,
+        }
+    }
+
+    pub fn is_accepted(&self) -> bool {
+        self.status == ReplyStatus::Accepted as u32
+    }
+
+    /// The reason in words, also for codes this build does not know.
+    pub fn reason_words(&self) -> String {
+        match RejectReason::from_code(self.reason) {
+            Some(reason) => reason.describe().to_string(),
+            None => format!("rejected with unknown reason code {}", self.reason),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reason_codes_round_trip_and_have_words() {
+        for code in 0..10 {
+            let reason = RejectReason::from_code(code).expect("codes 0..10 are defined");
+            assert_eq!(reason.code(), code);
+            assert!(!reason.describe().is_empty());
+        }
+        assert_eq!(RejectReason::from_code(10), None);
+        let reply = CommandReply {
+            reason: 4242,
+            ..CommandReply::rejected(RejectReason::Busy)
+        };
+        assert!(reply.reason_words().contains("4242"));
+    }
+
+    #[test]
+    fn kind_codes_round_trip() {
+        for kind in [
+            CommandKind::SetpointAbsolute,
+            CommandKind::SetpointRelative,
+            CommandKind::Enable,
+            CommandKind::Disable,
+        ] {
+            assert_eq!(CommandKind::from_code(kind.code()), Some(kind));
+        }
+        assert_eq!(CommandKind::from_code(0), None);
+    }
+}

@@ -1,0 +1,26 @@
+//! The contract between `usmd` and every process that talks to it: the
+//! `#[repr(C)]` payloads that cross iceoryx2 shared memory, the per-instance
+//! service names, and the position units an operator may type.
+//!
+//! Payloads hold plain fixed-size fields only (integers, floats, fixed
+//! arrays) so that other languages' iceoryx2 bindings can read them; enums
+//! travel as `u32` codes with `from_code` conversions here.
+
+pub mod command;
+pub mod position;
+pub mod services;
+pub mod state;
+
+pub use command::{CommandKind, CommandReply, CommandRequest, RejectReason, ReplyStatus};
+pub use position::{Position, PositionError, PositionUnit};
+pub use services::{InstanceName, InstanceNameError, ServiceNames};
+pub use state::{FaultCode, Mode, StateSample, THETA_CAPACITY};
+
+/// Version of the payload layouts in this crate. It is stored in every
+/// payload and is part of every iceoryx2 type name, so a client built against
+/// another version is refused by iceoryx2 and can say so in words.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// Encoder counts per motor revolution unless configured otherwise:
+/// 2500 pulses/rev, quadrature-decoded ×4 (0.036° per count).
+pub const DEFAULT_COUNTS_PER_REV: u32 = 10_000;

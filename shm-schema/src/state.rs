@@ -1,0 +1,204 @@
+//! The state sample `usmd` publishes once per control tick.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Room for θ = [-a1 … -an, b0 … bm] with n ≤ 4 and m ≤ 3.
+pub const THETA_CAPACITY: usize = 8;
+
+/// Operating mode of the loop, as published in [`StateSample::mode`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Mode {
+    /// Drive off, phase 0; setpoints are refused.
+    Disabled = 0,
+    /// Closed-loop position control.
+    Enabled = 1,
+    /// Drive off after a fault; see [`StateSample::fault_code`].
+    Fault = 2,
+}
+
+impl Mode {
+    pub fn code(self) -> u32 {
+        self as u32
+    }
+
+    pub fn from_code(code: u32) -> Option<Mode> {
+        match code {
+            0 => Some(Mode::Disabled),
+            1 => Some(Mode::Enabled),
+            2 => Some(Mode::Fault),
+            _ => None,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Disabled => "disabled",
+            Mode::Enabled => "enabled",
+            Mode::Fault => "fault",
+        }
+    }
+}
+
+/// Why the loop left closed-loop control, as published in
+/// [`StateSample::fault_code`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum FaultCode {
+    None = 0,
+    /// The backend failed to read the encoder or write the drive.
+    Backend = 1,
+}
+
+impl FaultCode {
+    pub fn code(self) -> u32 {
+        self as u32
+    }
+
+    pub fn from_code(code: u32) -> Option<FaultCode> {
+        match code {
+            0 => Some(FaultCode::None),
+            1 => Some(FaultCode::Backend),
+            _ => None,
+        }
+    }
+
+    pub fn describe(self) -> &'static str {
+        match self {
+            FaultCode::None => "no fault",
+            FaultCode::Backend => "the motor backend failed to read the encoder or write the drive",
+        }
+    }
+}
+
+/// One control tick, published every 1.024 ms.
+///
+/// Fields are ordered widest first so the layout has no hidden padding.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("usm.v1.StateSample")]
+pub struct StateSample {
+    /// Grows by one per published sample; a gap means a subscriber missed samples.
+    pub seq: u64,
+    /// Index of the control period this tick belongs to (skipped periods count).
+    pub tick: u64,
+    /// CLOCK_MONOTONIC time of this tick's deadline, nanoseconds.
+    pub timestamp_ns: u64,
+    pub setpoint_counts: i64,
+    pub position_counts: i64,
+    /// setpoint − position.
+    pub error_counts: i64,
+    /// Controller output before the dead-zone gain, as applied after the phase limit.
+    pub u0: f64,
+    /// Phase difference written to the drive, degrees (0 when the drive is off).
+    pub phase_deg: f64,
+    /// Identified θ = [-a1 … -an, b0 … bm]; the first `theta_len` entries are valid.
+    pub theta: [f64; THETA_CAPACITY],
+    /// Trace of the RLS covariance P.
+    pub p_trace: f64,
+    /// Prediction error y(k) − φᵀ(k)θ(k−1) of this tick, counts.
+    pub innovation: f64,
+    /// Deadline misses since the loop started.
+    pub overruns: u64,
+    /// Id of the newest command the loop has applied (0 before any).
+    pub last_command_id: u64,
+    /// Times the estimator was re-initialised because it went non-finite.
+    pub estimator_resets: u64,
+    /// How late this tick woke after its deadline, nanoseconds.
+    pub wakeup_latency_ns: u32,
+    /// Time from wake-up to publishing this sample, nanoseconds.
+    pub exec_time_ns: u32,
+    pub period_ns: u32,
+    pub counts_per_rev: u32,
+    pub schema_version: u32,
+    /// [`Mode`] code.
+    pub mode: u32,
+    /// [`FaultCode`] code.
+    pub fault_code: u32,
+    pub theta_len: u32,
+    pub model_n: u32,
+    pub model_m: u32,
+    pub model_d: u32,
+    /// 0 = eq. (3) as printed, 1 = strict minimiser of J.
+    pub law: u32,
+}
+
+impl Default for StateSample {
+    fn default() -> Self {
+        StateSample {
+            seq: 0,
+            tick: 0,
+            timestamp_ns: 0,
+            setpoint_counts: 0,
+            position_counts: 0,
+            error_counts: 0,
+            u0: 0.0,
+            phase_deg: 0.0,
+            theta: [0.0; THETA_CAPACITY],
+            p_trace: 0.0,
+            innovation: 0.0,
+            overruns: 0,
+            last_command_id: 0,
+            estimator_resets: 0,
+            wakeup_latency_ns: 0,
+            exec_time_ns: 0,
+            period_ns: 0,
+            counts_per_rev: crate::DEFAULT_COUNTS_PER_REV,
+            schema_version: crate::SCHEMA_VERSION,
+            mode: Mode::Disabled.code(),
+            fault_code: FaultCode::None.code(),
+            theta_len: 0,
+            model_n: 0,
+            model_m: 0,
+            model_d: 0,
+            law: 0,
+        }
+    }
+}
+
+impl StateSample {
+    /// The valid part of θ.
+    pub fn theta(&self) -> &[f64] {
+        let len = (self.theta_len as usize).min(THETA_CAPACITY);
+        &self.theta[..len]
+    }
+
+    pub fn mode(&self) -> Option<Mode> {
+        Mode::from_code(self.mode)
+    }
+
+    pub fn fault(&self) -> Option<FaultCode> {
+        FaultCode::from_code(self.fault_code)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn layout_has_no_padding() {
+        // 13 eight-byte fields + 8 θ entries + 12 four-byte fields.
+        assert_eq!(core::mem::size_of::<StateSample>(), 13 * 8 + 8 * 8 + 12 * 4);
+        assert_eq!(core::mem::align_of::<StateSample>(), 8);
+    }
+
+    #[test]
+    fn codes_round_trip() {
+        for mode in [Mode::Disabled, Mode::Enabled, Mode::Fault] {
+            assert_eq!(Mode::from_code(mode.code()), Some(mode));
+        }
+        assert_eq!(Mode::from_code(7), None);
+        assert_eq!(FaultCode::from_code(1), Some(FaultCode::Backend));
+        assert_eq!(FaultCode::from_code(99), None);
+    }
+
+    #[test]
+    fn theta_slice_is_clamped() {
+        let sample = StateSample {
+            theta_len: 99,
+            ..StateSample::default()
+        };
+        assert_eq!(sample.theta().len(), THETA_CAPACITY);
+    }
+}
