@@ -4,7 +4,11 @@
 //! same code as the daemon.
 
 pub mod backend;
+pub mod commands;
+pub mod config;
 pub mod control;
+pub mod ipc;
 pub mod loop_body;
 pub mod motor;
+pub mod rt;
 pub mod runner;

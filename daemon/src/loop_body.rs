@@ -56,6 +56,7 @@ pub struct LoopBody<B: Backend> {
     last_command_id: u64,
     last_u0: f64,
     last_innovation: f64,
+    last_timing: TickTiming,
 }
 
 impl<B: Backend> LoopBody<B> {
@@ -81,6 +82,7 @@ impl<B: Backend> LoopBody<B> {
             last_command_id: 0,
             last_u0: 0.0,
             last_innovation: 0.0,
+            last_timing: TickTiming::default(),
         }
     }
 
@@ -126,6 +128,7 @@ impl<B: Backend> LoopBody<B> {
     /// read → update → write, then describe the tick in `out`. `out.seq`
     /// and `out.exec_time_ns` are the runner's to fill.
     pub fn tick(&mut self, timing: &TickTiming, out: &mut StateSample) {
+        self.last_timing = *timing;
         let drive = match self.backend.read(timing.elapsed_periods) {
             Ok(reading) => {
                 self.position_counts = reading.position_counts;
@@ -149,13 +152,17 @@ impl<B: Backend> LoopBody<B> {
         self.describe(timing, drive, out);
     }
 
-    /// Drive off, phase 0: the last thing the loop does.
-    pub fn shutdown(&mut self) {
-        self.mode = match self.mode {
-            Mode::Fault => Mode::Fault,
-            _ => Mode::Disabled,
-        };
+    /// Drive off, phase 0: the last thing the loop does. `out` describes
+    /// the stopped axis (same tick as the last one).
+    pub fn shutdown(&mut self, out: &mut StateSample) {
+        if self.mode == Mode::Enabled {
+            self.mode = Mode::Disabled;
+        }
+        self.last_u0 = 0.0;
+        // Best effort: there is nothing left to do if the backend refuses now.
         let _ = self.backend.write(DriveCommand::OFF);
+        let timing = self.last_timing;
+        self.describe(&timing, DriveCommand::OFF, out);
     }
 
     fn update(&mut self) -> DriveCommand {

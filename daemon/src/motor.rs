@@ -29,8 +29,10 @@ pub struct MotorParams {
     /// Speed at |φ| = 90°, degrees per second. Default 170: the paper's
     /// 35.28° in 0.2253 s averages 157 °/s at 51.5 kHz, a tenth of rated speed.
     pub max_speed_deg_per_s: f64,
-    /// Phase below which the rotor does not turn, degrees. Default 2.5: the
-    /// Kp = 2 stall and Kp = 3 success of the paper pin it at a few degrees.
+    /// Phase below which the rotor does not turn, degrees. Default 2.2: near
+    /// the target the loop commands u ≈ Kp·e/(b0 + b1 + λ) ≈ 0.85·Kp degrees
+    /// per count of error, so with Kp = 2 a 1-count error stays inside the
+    /// dead-zone (the paper's stall) and with Kp = 3 it clears it with margin.
     pub dead_zone_deg: f64,
     /// Speed lag time constant τ, milliseconds. Default 2: a few ms is what
     /// USM step responses show (stator amplitude build-up ≈ 1 ms plus the
@@ -53,7 +55,7 @@ impl Default for MotorParams {
     fn default() -> Self {
         MotorParams {
             max_speed_deg_per_s: 170.0,
-            dead_zone_deg: 2.5,
+            dead_zone_deg: 2.2,
             lag_ms: 2.0,
             hold_speed_deg_per_s: 2.0,
             counts_per_rev: usm_shm_schema::DEFAULT_COUNTS_PER_REV,
@@ -236,7 +238,7 @@ mod tests {
 
     #[test]
     fn does_not_move_inside_the_dead_zone() {
-        for phase in [-2.4, -1.0, 0.0, 0.5, 2.4, 2.5] {
+        for phase in [-2.1, -1.0, 0.0, 0.5, 2.1, 2.2] {
             let mut m = motor();
             m.advance(2.0, drive(phase));
             assert_eq!(m.encoder_counts(), 0, "moved at φ = {phase}°");

@@ -96,11 +96,21 @@ impl<B: Backend, C: TickClock, Q: CommandSource, S: StateSink> Runner<B, C, Q, S
         self.shutdown(status);
     }
 
+    /// Drive off, and one last sample that shows it.
     pub fn shutdown(&mut self, status: &LoopStatus) {
-        self.body.shutdown();
-        status
-            .mode
-            .store(self.body.mode().code(), Ordering::Relaxed);
+        let mut sample = StateSample::default();
+        self.body.shutdown(&mut sample);
+        sample.seq = self.seq;
+        self.seq += 1;
+        self.sink.publish(&sample);
+        status.mode.store(sample.mode, Ordering::Relaxed);
+    }
+}
+
+/// The lock-free queue from the command server: `pop` neither locks nor allocates.
+impl CommandSource for rtrb::Consumer<LoopCommand> {
+    fn next_command(&mut self) -> Option<LoopCommand> {
+        self.pop().ok()
     }
 }
 

@@ -74,3 +74,66 @@ fn kp_2_stalls_short_of_the_target() {
     );
     assert!(last.phase_deg.abs() < MotorParams::default().dead_zone_deg);
 }
+
+/// A day's work of an axis: large and small moves both ways, each must end
+/// exactly on its target. Moves long enough to reach full speed may pass the
+/// target by one count before settling on it (the estimator learns little
+/// while the phase sits at its ±90° limit); shorter ones never pass it.
+#[test]
+fn every_move_of_a_sequence_ends_exactly_on_target() {
+    let targets = [1000, 750, -1750, 0, 500, 501, 499, 489, 10_000, 9_990, 20];
+    let ticks_per_move: u64 = 3000;
+    let script = targets
+        .iter()
+        .enumerate()
+        .map(|(i, &counts)| {
+            let at = 1 + i as u64 * ticks_per_move;
+            (
+                at,
+                LoopCommand::SetpointAbsolute {
+                    id: i as u64 + 1,
+                    counts,
+                },
+            )
+        })
+        .collect();
+    let motor = SimulatedMotor::new(MotorParams::default()).unwrap();
+    let backend = SimBackend::new(motor, f64::from(PERIOD_NS) * 1e-9);
+    let controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+    let body = LoopBody::new(backend, controller, PERIOD_NS, true);
+    let mut runner = Runner::new(
+        body,
+        VirtualClock::new(PERIOD_NS.into()),
+        ScriptedCommands::new(script),
+        RecordingSink::default(),
+    );
+    let status = LoopStatus::default();
+    for _ in 0..ticks_per_move * targets.len() as u64 {
+        runner.step(&status);
+    }
+    let samples = &runner.sink.samples;
+    let mut start = 0i64;
+    for (i, &target) in targets.iter().enumerate() {
+        let window =
+            &samples[1 + i * ticks_per_move as usize..1 + (i + 1) * ticks_per_move as usize - 1];
+        let last = window.last().unwrap();
+        let beyond = window
+            .iter()
+            .map(|s| {
+                if target >= start {
+                    s.position_counts - target
+                } else {
+                    target - s.position_counts
+                }
+            })
+            .max()
+            .unwrap();
+        assert_eq!(last.position_counts, target, "move {start} → {target}");
+        let allowed = if (target - start).abs() > 5000 { 1 } else { 0 };
+        assert!(
+            beyond <= allowed,
+            "move {start} → {target} overshot by {beyond}"
+        );
+        start = target;
+    }
+}

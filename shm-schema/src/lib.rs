@@ -6,7 +6,9 @@
 //! arrays) so that other languages' iceoryx2 bindings can read them; enums
 //! travel as `u32` codes with `from_code` conversions here.
 
+pub mod cli;
 pub mod command;
+pub mod domain;
 pub mod position;
 pub mod services;
 pub mod state;

@@ -1,0 +1,26 @@
+//! One module per subcommand.
+
+pub mod disable;
+pub mod enable;
+pub mod setpoint;
+pub mod status;
+pub mod watch;
+
+use anyhow::{Result, bail};
+use usm_shm_schema::{CommandReply, CommandRequest, InstanceName};
+
+use crate::connection::Connection;
+
+/// Sends one command; a rejection becomes an error with the daemon's reason.
+pub(crate) fn send(instance: &InstanceName, request: CommandRequest) -> Result<CommandReply> {
+    let mut connection = Connection::open(instance)?;
+    connection.open_commands()?;
+    let reply = connection.command(request)?;
+    if !reply.is_accepted() {
+        bail!(
+            "rejected by usmd on instance '{instance}': {}",
+            reply.reason_words()
+        );
+    }
+    Ok(reply)
+}

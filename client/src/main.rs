@@ -1,0 +1,84 @@
+//! `usmctl`: the operator's command line for `usmd`.
+
+mod cmd;
+mod connection;
+mod format;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use usm_shm_schema::InstanceName;
+use usm_shm_schema::services::{DEFAULT_INSTANCE, INSTANCE_ENV};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "usmctl",
+    version,
+    about = "Operate a usmd position loop: move, inspect, watch"
+)]
+struct Cli {
+    /// Instance (axis) to talk to.
+    #[arg(long, global = true, env = INSTANCE_ENV, default_value = DEFAULT_INSTANCE, value_name = "NAME")]
+    instance: String,
+
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Move to a position (36deg, 0.1rev, 1000counts, …).
+    Setpoint(cmd::setpoint::Args),
+    /// Print the newest state once.
+    Status(cmd::status::Args),
+    /// Live view of the axis; Ctrl-C to leave.
+    Watch(cmd::watch::Args),
+    /// Drive on: closed-loop control holding the present position.
+    Enable,
+    /// Drive off, phase 0.
+    Disable,
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(error) if error.use_stderr() => {
+            eprintln!(
+                "usmctl: {}",
+                usm_shm_schema::cli::one_line_error(&error.render().to_string())
+            );
+            return ExitCode::from(2);
+        }
+        Err(error) => {
+            let _ = error.print();
+            return ExitCode::SUCCESS;
+        }
+    };
+    // iceoryx2 would otherwise print its own warnings for expected cases
+    // such as "no such service"; usmctl says those in its own words.
+    iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Fatal);
+    let instance = match InstanceName::new(&cli.instance) {
+        Ok(instance) => instance,
+        Err(error) => {
+            eprintln!("usmctl: {error}");
+            return ExitCode::from(2);
+        }
+    };
+    let domain = usm_shm_schema::domain::DomainGuard::new(&instance);
+    let result = match cli.command {
+        Command::Setpoint(args) => cmd::setpoint::run(&instance, args),
+        Command::Status(args) => cmd::status::run(&instance, args),
+        Command::Watch(args) => cmd::watch::run(&instance, args),
+        Command::Enable => cmd::enable::run(&instance),
+        Command::Disable => cmd::disable::run(&instance),
+    };
+    // The last process of an instance tidies its shared-memory domain.
+    drop(domain);
+    match result {
+        Ok(code) => code,
+        Err(error) => {
+            eprintln!("usmctl: {error:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,70 @@
+//! The command line of `usmd`. Flags override the config file, which
+//! overrides the built-in defaults.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Parser;
+use usm_shm_schema::services::{DEFAULT_INSTANCE, INSTANCE_ENV};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "usmd",
+    version,
+    about = "Real-time position control of an ultrasonic motor with the self-tuning controller",
+    long_about = "Runs the self-tuning position loop every 1.024 ms against the chosen backend \
+                  (the simulated motor by default) and publishes its state over iceoryx2 under \
+                  usm/<instance>/. Stop it with SIGINT or SIGTERM: the drive is switched off first."
+)]
+pub struct Cli {
+    /// Instance (axis) name; services live under usm/<instance>/.
+    #[arg(long, env = INSTANCE_ENV, default_value = DEFAULT_INSTANCE, value_name = "NAME")]
+    pub instance: String,
+
+    /// Motor backend.
+    #[arg(long, value_enum, value_name = "KIND")]
+    pub backend: Option<BackendArg>,
+
+    /// SCHED_FIFO priority of the loop thread, 1–99 [default: 80].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=99))]
+    pub priority: Option<u8>,
+
+    /// Pin the loop thread to this CPU.
+    #[arg(long, value_name = "N")]
+    pub cpu: Option<usize>,
+
+    /// Refuse to run without SCHED_FIFO and locked memory.
+    #[arg(long)]
+    pub require_rt: bool,
+
+    /// TOML configuration file; every key has a default.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+
+    /// Start with the drive disabled (usmctl enable turns it on).
+    #[arg(long)]
+    pub start_disabled: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum BackendArg {
+    /// The simulated ultrasonic motor.
+    Sim,
+}
+
+/// Parses the command line; a bad one gets one line on stderr and exit 2.
+pub fn parse() -> Result<Cli, ExitCode> {
+    Cli::try_parse().map_err(|error| {
+        if error.use_stderr() {
+            eprintln!(
+                "usmd: {}",
+                usm_shm_schema::cli::one_line_error(&error.render().to_string())
+            );
+            ExitCode::from(2)
+        } else {
+            // --help and --version.
+            let _ = error.print();
+            ExitCode::SUCCESS
+        }
+    })
+}

@@ -1,0 +1,278 @@
+//! The daemon's TOML configuration. Every key has a default, unknown keys are
+//! refused, and each value is checked, so a typo is a one-line error at start
+//! rather than a motor that behaves differently from what was written.
+
+use std::path::Path;
+
+use serde::Deserialize;
+use thiserror::Error;
+
+use crate::control::{ControllerConfig, ControllerConfigError, Law, ModelOrders, ModelOrdersError};
+use crate::motor::{MotorParams, MotorParamsError};
+use crate::rt::{RtOptions, RtSetupError};
+
+/// 1.024 ms, the paper's sample period.
+pub const DEFAULT_PERIOD_NS: u64 = 1_024_000;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum BackendKind {
+    /// The simulated motor of `motor.rs`.
+    #[default]
+    Sim,
+}
+
+impl BackendKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            BackendKind::Sim => "sim",
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    pub backend: BackendKind,
+    /// Closed-loop control from the first tick. Default true on the simulated motor.
+    pub start_enabled: bool,
+    #[serde(rename = "loop")]
+    pub loop_: LoopSection,
+    pub controller: ControllerSection,
+    pub motor: MotorParams,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            backend: BackendKind::Sim,
+            start_enabled: true,
+            loop_: LoopSection::default(),
+            controller: ControllerSection::default(),
+            motor: MotorParams::default(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LoopSection {
+    /// Control period, nanoseconds (1 024 000 = 1.024 ms).
+    pub period_ns: u64,
+    /// SCHED_FIFO priority of the loop thread, 1–99.
+    pub priority: u8,
+    /// CPU to pin the loop thread to; none by default.
+    pub cpu: Option<usize>,
+    /// Refuse to start without SCHED_FIFO and locked memory.
+    pub require_rt: bool,
+    /// Wake-up latency asked of the CPUs' idle states through
+    /// /dev/cpu_dma_latency while the daemon runs, µs (0 = stay out of deep
+    /// C-states, as cyclictest does). Remove the key to leave idle states alone.
+    pub cpu_dma_latency_us: Option<u32>,
+}
+
+impl Default for LoopSection {
+    fn default() -> Self {
+        let rt = RtOptions::default();
+        LoopSection {
+            period_ns: DEFAULT_PERIOD_NS,
+            priority: rt.priority,
+            cpu: rt.cpu,
+            require_rt: rt.require_rt,
+            cpu_dma_latency_us: Some(0),
+        }
+    }
+}
+
+/// The controller's keys as written in the file; see `ControllerConfig`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerSection {
+    pub n: usize,
+    pub m: usize,
+    pub d: usize,
+    pub law: Law,
+    pub kp: f64,
+    pub lambda: f64,
+    pub rho: f64,
+    pub phase_bias_deg: f64,
+    pub phase_limit_deg: f64,
+    pub p0: f64,
+    pub p_trace_max: f64,
+    pub theta0_pole: f64,
+    pub theta0_b0: f64,
+    pub b0_min: f64,
+}
+
+impl Default for ControllerSection {
+    fn default() -> Self {
+        let c = ControllerConfig::default();
+        ControllerSection {
+            n: c.orders.n(),
+            m: c.orders.m(),
+            d: c.orders.d(),
+            law: c.law,
+            kp: c.kp,
+            lambda: c.lambda,
+            rho: c.forgetting,
+            phase_bias_deg: c.phase_bias_deg,
+            phase_limit_deg: c.phase_limit_deg,
+            p0: c.p0,
+            p_trace_max: c.p_trace_max,
+            theta0_pole: c.theta0_pole,
+            theta0_b0: c.theta0_b0,
+            b0_min: c.b0_min,
+        }
+    }
+}
+
+impl ControllerSection {
+    pub fn to_controller_config(&self) -> Result<ControllerConfig, ConfigError> {
+        let config = ControllerConfig {
+            orders: ModelOrders::new(self.n, self.m, self.d)?,
+            law: self.law,
+            kp: self.kp,
+            lambda: self.lambda,
+            forgetting: self.rho,
+            phase_bias_deg: self.phase_bias_deg,
+            phase_limit_deg: self.phase_limit_deg,
+            p0: self.p0,
+            p_trace_max: self.p_trace_max,
+            theta0_pole: self.theta0_pole,
+            theta0_b0: self.theta0_b0,
+            b0_min: self.b0_min,
+        };
+        config.validate()?;
+        Ok(config)
+    }
+}
+
+#[derive(Debug, Error)]
+pub enum ConfigError {
+    #[error("cannot read config file {path}: {cause}")]
+    Read { path: String, cause: std::io::Error },
+    #[error("config file {path}, line {line}: {message}")]
+    Parse {
+        path: String,
+        line: usize,
+        message: String,
+    },
+    #[error("loop.period_ns = {0} is not accepted: use 100000 to 100000000 (0.1 ms to 100 ms)")]
+    Period(u64),
+    #[error("{0}")]
+    Orders(#[from] ModelOrdersError),
+    #[error("{0}")]
+    Controller(#[from] ControllerConfigError),
+    #[error("{0}")]
+    Motor(#[from] MotorParamsError),
+    #[error("{0}")]
+    RealTime(#[from] RtSetupError),
+}
+
+impl Config {
+    /// Reads and checks a config file.
+    pub fn load(path: &Path) -> Result<Config, ConfigError> {
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|cause| ConfigError::Read {
+            path: shown.clone(),
+            cause,
+        })?;
+        Config::parse(&text, &shown)
+    }
+
+    /// Parses and checks config text; `origin` names it in errors.
+    pub fn parse(text: &str, origin: &str) -> Result<Config, ConfigError> {
+        let config: Config = toml::from_str(text).map_err(|error| {
+            let line = error.span().map_or(1, |span| {
+                text[..span.start.min(text.len())].lines().count().max(1)
+            });
+            ConfigError::Parse {
+                path: origin.to_string(),
+                line,
+                // toml's messages can span lines; an operator gets one.
+                message: error.message().replace('\n', " ").trim().to_string(),
+            }
+        })?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if !(100_000..=100_000_000).contains(&self.loop_.period_ns) {
+            return Err(ConfigError::Period(self.loop_.period_ns));
+        }
+        self.controller.to_controller_config()?;
+        self.motor.validate()?;
+        self.rt_options().validate()?;
+        Ok(())
+    }
+
+    pub fn rt_options(&self) -> RtOptions {
+        RtOptions {
+            priority: self.loop_.priority,
+            cpu: self.loop_.cpu,
+            require_rt: self.loop_.require_rt,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_file_gives_the_defaults() {
+        let config = Config::parse("", "test").unwrap();
+        assert_eq!(config, Config::default());
+        assert_eq!(config.controller.kp, 3.0);
+        assert_eq!(config.loop_.priority, 80);
+    }
+
+    #[test]
+    fn keys_override_defaults() {
+        let config = Config::parse(
+            "start_enabled = false\n[loop]\npriority = 50\ncpu = 1\n[controller]\nn = 3\nlaw = \"strict\"\n[motor]\ndead_zone_deg = 4.0\n",
+            "test",
+        )
+        .unwrap();
+        assert!(!config.start_enabled);
+        assert_eq!(config.loop_.cpu, Some(1));
+        assert_eq!(config.controller.n, 3);
+        assert_eq!(config.controller.law, Law::Strict);
+        assert_eq!(config.motor.dead_zone_deg, 4.0);
+    }
+
+    #[test]
+    fn bad_files_give_one_line_errors_with_what_is_accepted() {
+        for (text, expected) in [
+            (
+                "[controller]\nkp = -1.0\n",
+                "kp = -1 is not accepted: use a finite number > 0",
+            ),
+            ("[controller]\nn = 9\n", "n = 9 is not accepted: use 1 to 4"),
+            ("[controller]\nlaw = \"fuzzy\"\n", "line 2"),
+            ("[controler]\nkp = 1\n", "unknown field `controler`"),
+            (
+                "[loop]\npriority = 0\n",
+                "priority 0 is not accepted: use 1 to 99",
+            ),
+            ("[loop]\npriority = 300\n", "line 2"),
+            ("[loop]\nperiod_ns = 5\n", "period_ns = 5"),
+            ("[motor]\nlag_ms = 0.0\n", "motor.lag_ms = 0"),
+            (
+                "backend = \"fpga\"\n",
+                "unknown variant `fpga`, expected `sim`",
+            ),
+            ("kp = = 3", "line 1"),
+        ] {
+            let error = Config::parse(text, "usmd.toml")
+                .expect_err(text)
+                .to_string();
+            assert!(error.contains(expected), "{text:?}: {error}");
+            assert!(
+                !error.contains('\n'),
+                "{text:?}: more than one line: {error}"
+            );
+        }
+    }
+}

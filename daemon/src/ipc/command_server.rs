@@ -1,0 +1,155 @@
+//! Answers command requests on an ordinary thread: validates each one, hands
+//! the accepted ones to the loop through the lock-free queue, and replies
+//! accepted (with the command id) or rejected (with a reason code).
+
+use core::sync::atomic::Ordering;
+use std::sync::Arc;
+
+use iceoryx2::node::Node;
+use iceoryx2::port::server::Server;
+use iceoryx2::prelude::ipc;
+use iceoryx2::service::builder::request_response::RequestResponseCreateError;
+use iceoryx2::service::port_factory::request_response::PortFactory;
+use thiserror::Error;
+use usm_shm_schema::services::COMMAND_MAX_CLIENTS;
+use usm_shm_schema::{
+    CommandReply, CommandRequest, InstanceName, Mode, RejectReason, ServiceNames,
+};
+
+use crate::commands::validate;
+use crate::loop_body::LoopCommand;
+use crate::runner::LoopStatus;
+
+#[derive(Debug, Error)]
+pub enum CommandServerError {
+    #[error("cannot create the iceoryx2 node for instance '{instance}': {cause:?}")]
+    Node {
+        instance: String,
+        cause: iceoryx2::node::NodeCreationFailure,
+    },
+    #[error("instance '{0}' is already served by another running usmd")]
+    AlreadyRunning(String),
+    #[error("cannot create the command service '{service}': {cause}")]
+    Service { service: String, cause: String },
+    #[error("cannot create the command server: {0}")]
+    Server(String),
+    #[error("the command server failed to receive: {0}")]
+    Receive(String),
+}
+
+/// Counters of what the server did, for the shutdown log.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct CommandCounters {
+    pub accepted: u64,
+    pub rejected: u64,
+    pub reply_failures: u64,
+}
+
+pub struct CommandServer {
+    server: Server<ipc::Service, CommandRequest, (), CommandReply, ()>,
+    _service: PortFactory<ipc::Service, CommandRequest, (), CommandReply, ()>,
+    _node: Node<ipc::Service>,
+    to_loop: rtrb::Producer<LoopCommand>,
+    status: Arc<LoopStatus>,
+    counts_per_rev: u32,
+    next_id: u64,
+    pub counters: CommandCounters,
+}
+
+impl CommandServer {
+    pub fn create(
+        instance: &InstanceName,
+        to_loop: rtrb::Producer<LoopCommand>,
+        status: Arc<LoopStatus>,
+        counts_per_rev: u32,
+    ) -> Result<CommandServer, CommandServerError> {
+        let node =
+            super::create_node(instance, "commands").map_err(|cause| CommandServerError::Node {
+                instance: instance.to_string(),
+                cause,
+            })?;
+        let service_name = instance.services().command;
+        let name = ServiceNames::service_name(&service_name).ok_or_else(|| {
+            CommandServerError::Service {
+                service: service_name.clone(),
+                cause: "not a valid iceoryx2 service name".to_string(),
+            }
+        })?;
+        let service = node
+            .service_builder(&name)
+            .request_response::<CommandRequest, CommandReply>()
+            .max_servers(1)
+            .max_clients(COMMAND_MAX_CLIENTS)
+            .max_active_requests_per_client(4)
+            .max_response_buffer_size(2)
+            .enable_safe_overflow_for_requests(true)
+            .enable_safe_overflow_for_responses(true)
+            .create()
+            .map_err(|cause| match cause {
+                RequestResponseCreateError::AlreadyExists => {
+                    CommandServerError::AlreadyRunning(instance.to_string())
+                }
+                other => CommandServerError::Service {
+                    service: service_name.clone(),
+                    cause: format!("{other:?}"),
+                },
+            })?;
+        let server = service
+            .server_builder()
+            .create()
+            .map_err(|cause| CommandServerError::Server(format!("{cause:?}")))?;
+        Ok(CommandServer {
+            server,
+            _service: service,
+            _node: node,
+            to_loop,
+            status,
+            counts_per_rev,
+            next_id: 1,
+            counters: CommandCounters::default(),
+        })
+    }
+
+    /// Answers every request waiting now; returns how many there were.
+    pub fn serve_pending(&mut self) -> Result<usize, CommandServerError> {
+        let mut served = 0;
+        while let Some(request) = self
+            .server
+            .receive()
+            .map_err(|cause| CommandServerError::Receive(format!("{cause:?}")))?
+        {
+            served += 1;
+            let reply = self.decide(request.payload());
+            if reply.is_accepted() {
+                self.counters.accepted += 1;
+            } else {
+                self.counters.rejected += 1;
+            }
+            // A client that died mid-request cannot be answered; that is its loss, not ours.
+            if request.send_copy(reply).is_err() {
+                self.counters.reply_failures += 1;
+            }
+        }
+        Ok(served)
+    }
+
+    fn decide(&mut self, request: &CommandRequest) -> CommandReply {
+        let mode = Mode::from_code(self.status.mode.load(Ordering::Relaxed)).unwrap_or(Mode::Fault);
+        let id = self.next_id;
+        match validate(request, mode, self.counts_per_rev, id) {
+            Ok(command) => {
+                if self.to_loop.push(command).is_err() {
+                    return CommandReply::rejected(RejectReason::Busy);
+                }
+                self.next_id += 1;
+                let target = match command {
+                    LoopCommand::SetpointAbsolute { counts, .. } => counts,
+                    LoopCommand::SetpointRelative { delta_counts, .. } => delta_counts,
+                    _ => 0,
+                };
+                CommandReply::accepted(id, target)
+            }
+            Err(reason) => CommandReply::rejected(reason),
+        }
+    }
+}

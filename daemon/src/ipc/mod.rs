@@ -1,0 +1,28 @@
+//! The daemon's side of iceoryx2: the state publisher the loop thread owns,
+//! and the command server that validates requests on an ordinary thread.
+//! Each operation has its own error enum; the binary turns them into words.
+
+mod command_server;
+mod state_publisher;
+
+pub use command_server::{CommandServer, CommandServerError};
+pub use state_publisher::{StatePublisher, StatePublisherError};
+
+use iceoryx2::node::{Node, NodeBuilder, NodeCreationFailure};
+use iceoryx2::prelude::{NodeName, SignalHandlingMode, ipc};
+use usm_shm_schema::InstanceName;
+
+/// A node of this instance. The daemon handles SIGINT/SIGTERM itself, so
+/// iceoryx2 installs no handlers.
+pub(crate) fn create_node(
+    instance: &InstanceName,
+    role: &str,
+) -> Result<Node<ipc::Service>, NodeCreationFailure> {
+    let mut builder = NodeBuilder::new()
+        .config(&instance.iceoryx2_config())
+        .signal_handling_mode(SignalHandlingMode::Disabled);
+    if let Ok(name) = NodeName::new(&format!("usmd-{role}")) {
+        builder = builder.name(&name);
+    }
+    builder.create::<ipc::Service>()
+}

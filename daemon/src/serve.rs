@@ -1,0 +1,189 @@
+//! Start-up, the command-serving main thread, and shutdown of the daemon.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use usm_shm_schema::InstanceName;
+use usm_shm_schema::domain::DomainGuard;
+use usmd::backend::SimBackend;
+use usmd::config::{BackendKind, Config};
+use usmd::control::SelfTuningController;
+use usmd::ipc::CommandServer;
+use usmd::loop_body::{LoopBody, LoopCommand};
+use usmd::motor::SimulatedMotor;
+use usmd::rt::{CpuLatencyGuard, RtReport, spawn_loop_thread};
+use usmd::runner::LoopStatus;
+
+use crate::cli::{BackendArg, Cli};
+
+/// Commands waiting for the loop; more than a few means the loop is not ticking.
+const COMMAND_QUEUE: usize = 64;
+
+/// How often the main thread looks for requests (a reply within about this).
+const SERVE_INTERVAL: Duration = Duration::from_micros(500);
+
+pub fn init_logging() {
+    use std::io::IsTerminal;
+    tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
+        .with_target(false)
+        .init();
+}
+
+pub fn run(cli: Cli) -> Result<()> {
+    let instance = InstanceName::new(&cli.instance)?;
+    // Dropped last, after every node: the instance leaves no files behind.
+    let _domain = DomainGuard::new(&instance);
+    let config = effective_config(&cli)?;
+    let rt = config.rt_options();
+    rt.validate()?;
+
+    let stop = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, Arc::clone(&stop))
+            .context("cannot install signal handlers")?;
+    }
+
+    let controller_config = config.controller.to_controller_config()?;
+    let controller = SelfTuningController::new(controller_config)?;
+    let period_ns = config.loop_.period_ns;
+    let counts_per_rev;
+    let body = match config.backend {
+        BackendKind::Sim => {
+            let motor = SimulatedMotor::new(config.motor)?;
+            counts_per_rev = config.motor.counts_per_rev;
+            let backend = SimBackend::new(motor, period_ns as f64 * 1e-9);
+            LoopBody::new(backend, controller, period_ns as u32, config.start_enabled)
+        }
+    };
+
+    let status = Arc::new(LoopStatus::default());
+    let (to_loop, from_server) = rtrb::RingBuffer::<LoopCommand>::new(COMMAND_QUEUE);
+    let loop_thread = spawn_loop_thread(
+        instance.clone(),
+        body,
+        from_server,
+        Arc::clone(&status),
+        rt.clone(),
+        period_ns,
+    )?;
+    log_rt_report(&loop_thread.report, rt.priority);
+    let _idle_guard = match config.loop_.cpu_dma_latency_us {
+        Some(target_us) => match CpuLatencyGuard::request(target_us) {
+            Ok(guard) => {
+                tracing::info!(
+                    "CPU idle-state wake-up latency held at {} µs",
+                    guard.target_us
+                );
+                Some(guard)
+            }
+            Err(problem) => {
+                tracing::warn!("{problem}");
+                None
+            }
+        },
+        None => None,
+    };
+
+    let mut server =
+        match CommandServer::create(&instance, to_loop, Arc::clone(&status), counts_per_rev) {
+            Ok(server) => server,
+            Err(error) => {
+                status.request_stop();
+                let _ = loop_thread.join();
+                return Err(error.into());
+            }
+        };
+    tracing::info!(
+        "usmd ready: instance '{instance}', backend {}, period {:.3} ms, n={} m={} d={} kp={} lambda={} rho={} law={}",
+        config.backend.name(),
+        period_ns as f64 * 1e-6,
+        controller_config.orders.n(),
+        controller_config.orders.m(),
+        controller_config.orders.d(),
+        controller_config.kp,
+        controller_config.lambda,
+        controller_config.forgetting,
+        controller_config.law.name(),
+    );
+
+    let mut failure = None;
+    while !stop.load(Ordering::Relaxed) {
+        if let Err(error) = server.serve_pending() {
+            failure = Some(anyhow::Error::from(error));
+            break;
+        }
+        if loop_thread.is_finished() {
+            failure = Some(anyhow::anyhow!("the control loop stopped on its own"));
+            break;
+        }
+        std::thread::sleep(SERVE_INTERVAL);
+    }
+
+    status.request_stop();
+    let summary = loop_thread.join()?;
+    let counters = server.counters;
+    drop(server);
+    tracing::info!(
+        "usmd stopped: drive off, {} ticks, {} overruns, {} publish failures, commands accepted {} rejected {}",
+        summary.ticks,
+        summary.overruns,
+        summary.publish_failures,
+        counters.accepted,
+        counters.rejected,
+    );
+    match failure {
+        Some(error) => Err(error),
+        None => Ok(()),
+    }
+}
+
+fn effective_config(cli: &Cli) -> Result<Config> {
+    let mut config = match &cli.config {
+        Some(path) => Config::load(path)?,
+        None => Config::default(),
+    };
+    if let Some(backend) = cli.backend {
+        config.backend = match backend {
+            BackendArg::Sim => BackendKind::Sim,
+        };
+    }
+    if let Some(priority) = cli.priority {
+        config.loop_.priority = priority;
+    }
+    if let Some(cpu) = cli.cpu {
+        config.loop_.cpu = Some(cpu);
+    }
+    if cli.require_rt {
+        config.loop_.require_rt = true;
+    }
+    if cli.start_disabled {
+        config.start_enabled = false;
+    }
+    config.validate()?;
+    if config.loop_.period_ns > u64::from(u32::MAX) {
+        bail!("loop.period_ns is too large");
+    }
+    Ok(config)
+}
+
+fn log_rt_report(report: &RtReport, priority: u8) {
+    if report.is_real_time() && report.problems.is_empty() {
+        tracing::info!(
+            "real-time: SCHED_FIFO priority {}, memory locked{}",
+            report.fifo_priority.unwrap_or(priority),
+            report
+                .pinned_cpu
+                .map(|cpu| format!(", pinned to CPU {cpu}"))
+                .unwrap_or_default()
+        );
+    } else {
+        tracing::warn!(
+            "NOT REAL-TIME — the loop runs, but its timing is not guaranteed: {} (use --require-rt to make this fatal)",
+            report.problems.join("; ")
+        );
+    }
+}

@@ -1,0 +1,245 @@
+//! Harness for the end-to-end tests: start `usmd` on an instance of its own,
+//! run `usmctl` against it, and make sure nothing is left behind (processes
+//! or shared-memory files) whatever the test does.
+//!
+//! The binaries are the ones `cargo test --workspace` builds next to the
+//! test executables (target/<profile>/usmd and usmctl).
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Output, Stdio};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::{Duration, Instant};
+
+use nix::sys::signal::{Signal, kill};
+use nix::unistd::Pid;
+
+/// Longest any single command may take before the test calls it a hang.
+/// Generous: it guards against hangs, it does not measure speed.
+pub const HANG_LIMIT: Duration = Duration::from_secs(30);
+
+/// Where the iceoryx2 files of every instance live.
+const SHARED_MEMORY_DIRS: [&str; 2] = ["/dev/shm", "/tmp/iceoryx2"];
+
+static NEXT_INSTANCE: AtomicU32 = AtomicU32::new(0);
+
+/// A fresh instance name for this test process: `<tag>-<pid>-<n>`.
+pub fn unique_instance(tag: &str) -> String {
+    let n = NEXT_INSTANCE.fetch_add(1, Ordering::Relaxed);
+    let name = format!("{tag}-{}-{n}", std::process::id());
+    assert!(
+        name.len() <= 32,
+        "instance name {name} too long; shorten the tag"
+    );
+    name
+}
+
+fn binary(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    // target/<profile>/deps/<test> → target/<profile>/<name>
+    let dir = exe
+        .parent()
+        .and_then(Path::parent)
+        .expect("target directory");
+    let path = dir.join(name);
+    assert!(
+        path.exists(),
+        "{} not found: run the tests with `cargo test --workspace`, which builds it",
+        path.display()
+    );
+    path
+}
+
+pub fn usmd_path() -> PathBuf {
+    binary("usmd")
+}
+
+pub fn usmctl_path() -> PathBuf {
+    binary("usmctl")
+}
+
+/// Runs a command to completion, killing it (and failing) if it hangs.
+pub fn run_bounded(mut command: Command) -> Output {
+    let mut child = command
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let start = Instant::now();
+    loop {
+        if let Some(_status) = child.try_wait().expect("try_wait") {
+            return child.wait_with_output().expect("output");
+        }
+        if start.elapsed() > HANG_LIMIT {
+            let _ = child.kill();
+            let output = child.wait_with_output().expect("output");
+            panic!(
+                "{command:?} hung for {HANG_LIMIT:?}; stderr: {}",
+                String::from_utf8_lossy(&output.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// `usmctl --instance <instance> <args…>`.
+pub fn usmctl(instance: &str, args: &[&str]) -> Output {
+    let mut command = Command::new(usmctl_path());
+    command.arg("--instance").arg(instance).args(args);
+    command.env_remove("USM_INSTANCE");
+    run_bounded(command)
+}
+
+pub fn stdout(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+pub fn stderr(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+/// `usmctl status --json`, parsed.
+pub fn status_json(instance: &str) -> serde_json::Value {
+    let output = usmctl(instance, &["status", "--json"]);
+    assert!(
+        output.status.success(),
+        "status failed: {}",
+        stderr(&output)
+    );
+    serde_json::from_slice(&output.stdout).expect("status --json prints one JSON object")
+}
+
+/// Names of the shared-memory files of an instance that exist now.
+pub fn leftover_files(instance: &str) -> Vec<String> {
+    let prefix = format!("usm_{instance}_");
+    let mut found = Vec::new();
+    for dir in SHARED_MEMORY_DIRS {
+        collect_with_prefix(Path::new(dir), &prefix, &mut found);
+    }
+    found
+}
+
+fn collect_with_prefix(dir: &Path, prefix: &str, found: &mut Vec<String>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        if entry.file_name().to_string_lossy().starts_with(prefix) {
+            found.push(path.display().to_string());
+        }
+        if path.is_dir() {
+            collect_with_prefix(&path, prefix, found);
+        }
+    }
+}
+
+/// A running `usmd` on its own instance; stopped (and checked) on drop.
+pub struct Daemon {
+    pub instance: String,
+    child: Option<Child>,
+    log_path: PathBuf,
+}
+
+impl Daemon {
+    /// Starts `usmd --instance <unique> <extra…>` and waits until it serves.
+    pub fn start(tag: &str, extra: &[&str]) -> Daemon {
+        let instance = unique_instance(tag);
+        let daemon = Daemon::spawn(&instance, extra);
+        daemon.wait_until_serving();
+        daemon
+    }
+
+    /// Starts usmd without waiting (for tests of start-up failures).
+    pub fn spawn(instance: &str, extra: &[&str]) -> Daemon {
+        Daemon::spawn_command(instance, Command::new(usmd_path()), extra)
+    }
+
+    /// Starts usmd through a wrapper command (e.g. `setpriv … usmd`).
+    pub fn spawn_command(instance: &str, mut command: Command, extra: &[&str]) -> Daemon {
+        let log_path = std::env::temp_dir().join(format!("usmd-{instance}.log"));
+        let log = std::fs::File::create(&log_path).expect("log file");
+        command
+            .arg("--instance")
+            .arg(instance)
+            .args(extra)
+            .env_remove("USM_INSTANCE")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(log);
+        let child = command.spawn().expect("spawn usmd");
+        Daemon {
+            instance: instance.to_string(),
+            child: Some(child),
+            log_path,
+        }
+    }
+
+    pub fn pid(&self) -> Option<u32> {
+        self.child.as_ref().map(Child::id)
+    }
+
+    /// What the daemon has logged so far.
+    pub fn log(&self) -> String {
+        std::fs::read_to_string(&self.log_path).unwrap_or_default()
+    }
+
+    fn wait_until_serving(&self) {
+        let start = Instant::now();
+        loop {
+            let output = usmctl(&self.instance, &["status", "--json"]);
+            if output.status.success() {
+                return;
+            }
+            assert!(
+                start.elapsed() < HANG_LIMIT,
+                "usmd on {} did not start serving; log:\n{}",
+                self.instance,
+                self.log()
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// Waits for the daemon to exit by itself (e.g. a refused start-up).
+    pub fn wait_exit(&mut self) -> ExitStatus {
+        let child = self.child.as_mut().expect("daemon was already stopped");
+        let start = Instant::now();
+        loop {
+            if let Some(status) = child.try_wait().expect("try_wait") {
+                self.child = None;
+                return status;
+            }
+            if start.elapsed() > HANG_LIMIT {
+                let _ = child.kill();
+                panic!("usmd did not exit; log:\n{}", self.log());
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
+    /// Sends a signal and waits for the exit status.
+    pub fn stop_with(&mut self, signal: Signal) -> ExitStatus {
+        let pid = self.pid().expect("daemon running");
+        kill(Pid::from_raw(pid as i32), signal).expect("signal usmd");
+        self.wait_exit()
+    }
+}
+
+impl Drop for Daemon {
+    fn drop(&mut self) {
+        if let Some(mut child) = self.child.take() {
+            let _ = kill(Pid::from_raw(child.id() as i32), Signal::SIGTERM);
+            let start = Instant::now();
+            while child.try_wait().ok().flatten().is_none() {
+                if start.elapsed() > HANG_LIMIT {
+                    let _ = child.kill();
+                    let _ = child.wait();
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        }
+        let _ = std::fs::remove_file(&self.log_path);
+    }
+}

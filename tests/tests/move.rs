@@ -1,0 +1,150 @@
+//! Moving the simulated motor with usmctl, as an operator does.
+
+use usm_tests::{Daemon, leftover_files, status_json, stderr, stdout, usmctl};
+
+#[test]
+fn setpoint_36deg_wait_reaches_1000_counts() {
+    let daemon = Daemon::start("move", &[]);
+    let output = usmctl(&daemon.instance, &["setpoint", "36deg", "--wait"]);
+    assert!(
+        output.status.success(),
+        "setpoint failed: {}",
+        stderr(&output)
+    );
+    let text = stdout(&output);
+    assert!(
+        text.starts_with("reached 1000 counts (36.000°) in "),
+        "{text}"
+    );
+    assert!(text.contains("final error 0 counts"), "{text}");
+
+    let status = status_json(&daemon.instance);
+    assert_eq!(status["position_counts"], 1000, "{status}");
+    assert_eq!(status["setpoint_counts"], 1000);
+    assert_eq!(status["position_deg"], 36.0);
+    assert_eq!(status["mode"], "enabled");
+    assert_eq!(status["theta"].as_array().map(Vec::len), Some(4));
+    assert_eq!(status["last_command_id"], 1);
+}
+
+#[test]
+fn relative_moves_and_units_add_up() {
+    let daemon = Daemon::start("rel", &[]);
+    for (args, expected) in [
+        (vec!["setpoint", "0.1rev", "--wait"], 1000),
+        (vec!["setpoint", "--relative", "-250counts", "--wait"], 750),
+        (
+            vec!["setpoint", "--relative", "-1.5707963267948966rad", "--wait"],
+            -1750,
+        ),
+        (vec!["setpoint", "0cnt", "--wait"], 0),
+    ] {
+        let output = usmctl(&daemon.instance, &args);
+        assert!(output.status.success(), "{args:?}: {}", stderr(&output));
+        assert!(
+            stdout(&output).starts_with(&format!("reached {expected} counts")),
+            "{args:?}: {}",
+            stdout(&output)
+        );
+        assert_eq!(
+            status_json(&daemon.instance)["position_counts"],
+            expected,
+            "{args:?}"
+        );
+    }
+}
+
+#[test]
+fn disabled_drive_refuses_setpoints_in_words_and_enable_holds_position() {
+    let daemon = Daemon::start("drive", &[]);
+    let output = usmctl(&daemon.instance, &["disable"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let status = status_json(&daemon.instance);
+    assert_eq!(status["mode"], "disabled");
+    assert_eq!(status["phase_deg"], 0.0);
+
+    let output = usmctl(&daemon.instance, &["setpoint", "10deg"]);
+    assert_eq!(output.status.code(), Some(1));
+    let error = stderr(&output);
+    assert!(
+        error.contains("the drive is disabled; run `usmctl enable` first"),
+        "{error}"
+    );
+    assert_eq!(error.lines().count(), 1, "{error}");
+
+    let output = usmctl(&daemon.instance, &["enable"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let output = usmctl(&daemon.instance, &["setpoint", "-3.6deg", "--wait"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert_eq!(status_json(&daemon.instance)["position_counts"], -100);
+}
+
+#[test]
+fn instances_do_not_meet() {
+    let moved = Daemon::start("iso-a", &[]);
+    let still = Daemon::start("iso-b", &[]);
+    let output = usmctl(&moved.instance, &["setpoint", "18deg", "--wait"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert_eq!(status_json(&moved.instance)["position_counts"], 500);
+    assert_eq!(status_json(&still.instance)["position_counts"], 0);
+    assert_eq!(status_json(&still.instance)["last_command_id"], 0);
+}
+
+#[test]
+fn watch_shows_live_samples_without_gaps() {
+    let daemon = Daemon::start("watch", &[]);
+    let output = usmctl(
+        &daemon.instance,
+        &["watch", "--count", "3", "--interval", "100ms"],
+    );
+    assert!(output.status.success(), "{}", stderr(&output));
+    let text = stdout(&output);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 3, "{text}");
+    for line in &lines {
+        assert!(
+            line.contains("mode enabled") && line.contains("position 0"),
+            "{line}"
+        );
+        assert!(line.ends_with("missed 0"), "{line}");
+    }
+    let seq = |line: &str| -> u64 {
+        line.split_whitespace()
+            .nth(1)
+            .and_then(|v| v.parse().ok())
+            .expect("seq")
+    };
+    assert!(
+        seq(lines[0]) < seq(lines[1]) && seq(lines[1]) < seq(lines[2]),
+        "{text}"
+    );
+}
+
+#[test]
+fn sigterm_turns_the_drive_off_exits_0_and_leaves_nothing() {
+    let mut daemon = Daemon::start("term", &[]);
+    let instance = daemon.instance.clone();
+    // Stop it in the middle of a move.
+    let output = usmctl(&instance, &["setpoint", "360deg"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let status = daemon.stop_with(nix::sys::signal::Signal::SIGTERM);
+    assert_eq!(status.code(), Some(0), "log:\n{}", daemon.log());
+    let log = daemon.log();
+    assert!(log.contains("usmd stopped: drive off"), "{log}");
+    assert_eq!(leftover_files(&instance), Vec::<String>::new());
+    let output = usmctl(&instance, &["status"]);
+    assert!(
+        stderr(&output).contains("no usmd is running"),
+        "{}",
+        stderr(&output)
+    );
+    assert_eq!(leftover_files(&instance), Vec::<String>::new());
+}
+
+#[test]
+fn sigint_exits_0_too() {
+    let mut daemon = Daemon::start("int", &[]);
+    let status = daemon.stop_with(nix::sys::signal::Signal::SIGINT);
+    assert_eq!(status.code(), Some(0), "log:\n{}", daemon.log());
+    assert_eq!(leftover_files(&daemon.instance), Vec::<String>::new());
+}
