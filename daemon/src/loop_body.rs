@@ -214,6 +214,7 @@ impl<B: Backend> LoopBody<B> {
             overruns: timing.overruns,
             last_command_id: self.last_command_id,
             estimator_resets: self.controller.estimator_resets(),
+            samples_dropped: out.samples_dropped,
             wakeup_latency_ns: timing.wakeup_latency_ns,
             exec_time_ns: 0,
             period_ns: self.period_ns,

@@ -2,6 +2,11 @@
 //! and published samples come from. The real-time thread and the offline
 //! simulator both call [`Runner::step`]; only the clock differs (absolute
 //! sleeps on CLOCK_MONOTONIC, or a virtual clock that never sleeps).
+//!
+//! The real-time loop never touches iceoryx2 itself: iceoryx2 0.10 allocates
+//! on every sample loan and makes system calls when subscribers come and go,
+//! so the loop hands each sample to the publishing thread through
+//! [`StateQueue`].
 
 use core::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 
@@ -26,6 +31,11 @@ pub trait CommandSource {
 /// Where each tick's sample goes.
 pub trait StateSink {
     fn publish(&mut self, sample: &StateSample);
+
+    /// Samples this sink could not take so far.
+    fn dropped(&self) -> u64 {
+        0
+    }
 }
 
 /// What other threads may read about the loop without touching it: plain
@@ -75,6 +85,7 @@ impl<B: Backend, C: TickClock, Q: CommandSource, S: StateSink> Runner<B, C, Q, S
         }
         let mut sample = StateSample {
             seq: self.seq,
+            samples_dropped: self.sink.dropped(),
             ..StateSample::default()
         };
         self.body.tick(&timing, &mut sample);
@@ -98,7 +109,10 @@ impl<B: Backend, C: TickClock, Q: CommandSource, S: StateSink> Runner<B, C, Q, S
 
     /// Drive off, and one last sample that shows it.
     pub fn shutdown(&mut self, status: &LoopStatus) {
-        let mut sample = StateSample::default();
+        let mut sample = StateSample {
+            samples_dropped: self.sink.dropped(),
+            ..StateSample::default()
+        };
         self.body.shutdown(&mut sample);
         sample.seq = self.seq;
         self.seq += 1;
@@ -111,6 +125,41 @@ impl<B: Backend, C: TickClock, Q: CommandSource, S: StateSink> Runner<B, C, Q, S
 impl CommandSource for rtrb::Consumer<LoopCommand> {
     fn next_command(&mut self) -> Option<LoopCommand> {
         self.pop().ok()
+    }
+}
+
+/// The loop's end of the hand-off to the publishing thread: a bounded
+/// lock-free ring, filled without allocating. When the publisher falls
+/// behind and the ring is full, the newest sample is dropped and counted
+/// rather than the loop waiting.
+pub struct StateQueue {
+    producer: rtrb::Producer<StateSample>,
+    dropped: u64,
+}
+
+impl StateQueue {
+    /// A ring of `capacity` samples and the consumer end for the publisher.
+    pub fn new(capacity: usize) -> (StateQueue, rtrb::Consumer<StateSample>) {
+        let (producer, consumer) = rtrb::RingBuffer::new(capacity);
+        (
+            StateQueue {
+                producer,
+                dropped: 0,
+            },
+            consumer,
+        )
+    }
+}
+
+impl StateSink for StateQueue {
+    fn publish(&mut self, sample: &StateSample) {
+        if self.producer.push(*sample).is_err() {
+            self.dropped += 1;
+        }
+    }
+
+    fn dropped(&self) -> u64 {
+        self.dropped
     }
 }
 

@@ -10,18 +10,22 @@ use usm_shm_schema::domain::DomainGuard;
 use usmd::backend::SimBackend;
 use usmd::config::{BackendKind, Config};
 use usmd::control::SelfTuningController;
-use usmd::ipc::CommandServer;
+use usmd::ipc::{CommandServer, StatePublisher};
 use usmd::loop_body::{LoopBody, LoopCommand};
 use usmd::motor::SimulatedMotor;
 use usmd::rt::{CpuLatencyGuard, RtReport, spawn_loop_thread};
-use usmd::runner::LoopStatus;
+use usmd::runner::{LoopStatus, StateQueue};
 
 use crate::cli::{BackendArg, Cli};
 
 /// Commands waiting for the loop; more than a few means the loop is not ticking.
 const COMMAND_QUEUE: usize = 64;
 
-/// How often the main thread looks for requests (a reply within about this).
+/// Samples waiting to be published: 4 s of ticks, so a main thread starved
+/// for seconds on a loaded machine still loses nothing.
+const STATE_QUEUE: usize = 4096;
+
+/// How often the main thread publishes queued samples and looks for requests.
 const SERVE_INTERVAL: Duration = Duration::from_micros(500);
 
 pub fn init_logging() {
@@ -60,12 +64,18 @@ pub fn run(cli: Cli) -> Result<()> {
         }
     };
 
+    // IPC first: a second daemon on this instance is refused before it drives anything.
+    let mut publisher = StatePublisher::create(&instance)?;
     let status = Arc::new(LoopStatus::default());
+    status.mode.store(body.mode().code(), Ordering::Relaxed);
     let (to_loop, from_server) = rtrb::RingBuffer::<LoopCommand>::new(COMMAND_QUEUE);
+    let mut server =
+        CommandServer::create(&instance, to_loop, Arc::clone(&status), counts_per_rev)?;
+    let (states, mut from_loop) = StateQueue::new(STATE_QUEUE);
     let loop_thread = spawn_loop_thread(
-        instance.clone(),
         body,
         from_server,
+        states,
         Arc::clone(&status),
         rt.clone(),
         period_ns,
@@ -87,16 +97,6 @@ pub fn run(cli: Cli) -> Result<()> {
         },
         None => None,
     };
-
-    let mut server =
-        match CommandServer::create(&instance, to_loop, Arc::clone(&status), counts_per_rev) {
-            Ok(server) => server,
-            Err(error) => {
-                status.request_stop();
-                let _ = loop_thread.join();
-                return Err(error.into());
-            }
-        };
     tracing::info!(
         "usmd ready: instance '{instance}', backend {}, period {:.3} ms, n={} m={} d={} kp={} lambda={} rho={} law={}",
         config.backend.name(),
@@ -112,6 +112,7 @@ pub fn run(cli: Cli) -> Result<()> {
 
     let mut failure = None;
     while !stop.load(Ordering::Relaxed) {
+        publisher.publish_pending(&mut from_loop);
         if let Err(error) = server.serve_pending() {
             failure = Some(anyhow::Error::from(error));
             break;
@@ -125,13 +126,16 @@ pub fn run(cli: Cli) -> Result<()> {
 
     status.request_stop();
     let summary = loop_thread.join()?;
+    // The loop's last sample says the drive is off; subscribers get it too.
+    publisher.publish_pending(&mut from_loop);
     let counters = server.counters;
     drop(server);
     tracing::info!(
-        "usmd stopped: drive off, {} ticks, {} overruns, {} publish failures, commands accepted {} rejected {}",
+        "usmd stopped: drive off, {} ticks, {} overruns, {} samples dropped, {} publish failures, commands accepted {} rejected {}",
         summary.ticks,
         summary.overruns,
-        summary.publish_failures,
+        summary.samples_dropped,
+        publisher.send_failures,
         counters.accepted,
         counters.rejected,
     );

@@ -104,6 +104,9 @@ pub struct StateSample {
     pub last_command_id: u64,
     /// Times the estimator was re-initialised because it went non-finite.
     pub estimator_resets: u64,
+    /// Samples the loop could not hand to the publisher (its queue was full);
+    /// they also show as gaps in `seq`.
+    pub samples_dropped: u64,
     /// How late this tick woke after its deadline, nanoseconds.
     pub wakeup_latency_ns: u32,
     /// Time from wake-up to publishing this sample, nanoseconds.
@@ -140,6 +143,7 @@ impl Default for StateSample {
             overruns: 0,
             last_command_id: 0,
             estimator_resets: 0,
+            samples_dropped: 0,
             wakeup_latency_ns: 0,
             exec_time_ns: 0,
             period_ns: 0,
@@ -178,8 +182,8 @@ mod tests {
 
     #[test]
     fn layout_has_no_padding() {
-        // 13 eight-byte fields + 8 θ entries + 12 four-byte fields.
-        assert_eq!(core::mem::size_of::<StateSample>(), 13 * 8 + 8 * 8 + 12 * 4);
+        // 14 eight-byte fields + 8 θ entries + 12 four-byte fields.
+        assert_eq!(core::mem::size_of::<StateSample>(), 14 * 8 + 8 * 8 + 12 * 4);
         assert_eq!(core::mem::align_of::<StateSample>(), 8);
     }
 

@@ -1,16 +1,16 @@
-//! Publishes one [`StateSample`] per tick. Created and used on the loop
-//! thread only (iceoryx2 ports are not `Send`). The publisher never blocks:
-//! subscribers' buffers overwrite their oldest sample when full.
+//! Publishes the loop's state samples on `usm/<instance>/state`, from the
+//! daemon's main thread: it drains the loop's lock-free queue and sends each
+//! sample in order. The publisher never blocks: subscribers' buffers
+//! overwrite their oldest sample when full.
 
 use iceoryx2::node::Node;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::prelude::ipc;
+use iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use thiserror::Error;
 use usm_shm_schema::services::{STATE_HISTORY, STATE_MAX_SUBSCRIBERS, STATE_SUBSCRIBER_BUFFER};
 use usm_shm_schema::{InstanceName, ServiceNames, StateSample};
-
-use crate::runner::StateSink;
 
 #[derive(Debug, Error)]
 pub enum StatePublisherError {
@@ -32,14 +32,16 @@ pub struct StatePublisher {
     publisher: Publisher<ipc::Service, StateSample, ()>,
     _service: PortFactory<ipc::Service, StateSample, ()>,
     _node: Node<ipc::Service>,
-    /// Samples that could not be loaned or sent (counted, never logged on the loop).
+    /// Samples that could not be loaned or sent.
     pub send_failures: u64,
+    pub sent: u64,
 }
 
 impl StatePublisher {
+    /// Creates the state service; fails if another daemon already has it.
     pub fn create(instance: &InstanceName) -> Result<StatePublisher, StatePublisherError> {
         let node =
-            super::create_node(instance, "loop").map_err(|cause| StatePublisherError::Node {
+            super::create_node(instance, "state").map_err(|cause| StatePublisherError::Node {
                 instance: instance.to_string(),
                 cause,
             })?;
@@ -61,7 +63,7 @@ impl StatePublisher {
             .max_publishers(1)
             .create()
             .map_err(|cause| match cause {
-                iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError::AlreadyExists => {
+                PublishSubscribeCreateError::AlreadyExists => {
                     StatePublisherError::AlreadyRunning(instance.to_string())
                 }
                 other => StatePublisherError::Service {
@@ -79,18 +81,29 @@ impl StatePublisher {
             _service: service,
             _node: node,
             send_failures: 0,
+            sent: 0,
         })
     }
-}
 
-impl StateSink for StatePublisher {
-    fn publish(&mut self, sample: &StateSample) {
+    /// Publishes every sample the loop has queued; returns how many.
+    pub fn publish_pending(&mut self, queue: &mut rtrb::Consumer<StateSample>) -> usize {
+        let mut count = 0;
+        while let Ok(sample) = queue.pop() {
+            self.publish(&sample);
+            count += 1;
+        }
+        count
+    }
+
+    pub fn publish(&mut self, sample: &StateSample) {
         let sent = self
             .publisher
             .loan_uninit()
             .map(|slot| slot.write_payload(*sample))
             .map(|ready| ready.send());
-        if !matches!(sent, Ok(Ok(_))) {
+        if matches!(sent, Ok(Ok(_))) {
+            self.sent += 1;
+        } else {
             self.send_failures += 1;
         }
     }

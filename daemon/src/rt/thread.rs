@@ -1,20 +1,18 @@
-//! The loop thread: it creates its own iceoryx2 node and state publisher
-//! (ports are not `Send`), makes itself real-time, reports how that went,
-//! and then does nothing but tick until asked to stop.
+//! The loop thread: it makes itself real-time, reports how that went, and
+//! then does nothing but tick until asked to stop. It owns no IPC ports;
+//! commands come in and samples go out through lock-free queues.
 
 use std::sync::Arc;
 use std::sync::mpsc;
 use std::thread::JoinHandle;
 
 use thiserror::Error;
-use usm_shm_schema::InstanceName;
 
 use super::clock::MonotonicClock;
 use super::setup::{RtOptions, RtReport, RtSetupError, prepare_current_thread};
 use crate::backend::Backend;
-use crate::ipc::{StatePublisher, StatePublisherError};
 use crate::loop_body::{LoopBody, LoopCommand};
-use crate::runner::{LoopStatus, Runner};
+use crate::runner::{LoopStatus, Runner, StateQueue, StateSink};
 
 /// Stack of the loop thread; part of it is prefaulted by the setup.
 const LOOP_STACK_BYTES: usize = 1024 * 1024;
@@ -23,8 +21,6 @@ const LOOP_STACK_BYTES: usize = 1024 * 1024;
 pub enum LoopThreadError {
     #[error("cannot start the loop thread: {0}")]
     Spawn(std::io::Error),
-    #[error(transparent)]
-    Publisher(#[from] StatePublisherError),
     #[error(transparent)]
     RealTime(#[from] RtSetupError),
     #[error("the loop thread ended before it started ticking")]
@@ -38,7 +34,7 @@ pub enum LoopThreadError {
 pub struct LoopSummary {
     pub ticks: u64,
     pub overruns: u64,
-    pub publish_failures: u64,
+    pub samples_dropped: u64,
 }
 
 pub struct LoopThread {
@@ -59,9 +55,9 @@ impl LoopThread {
 
 /// Starts the loop; returns once it is set up and about to tick, or failed.
 pub fn spawn_loop_thread<B: Backend + Send + 'static>(
-    instance: InstanceName,
     body: LoopBody<B>,
     commands: rtrb::Consumer<LoopCommand>,
+    states: StateQueue,
     status: Arc<LoopStatus>,
     rt: RtOptions,
     period_ns: u64,
@@ -71,7 +67,6 @@ pub fn spawn_loop_thread<B: Backend + Send + 'static>(
         .name("usmd-loop".to_string())
         .stack_size(LOOP_STACK_BYTES)
         .spawn(move || {
-            // Real-time first: with --require-rt a refusal creates no IPC at all.
             let report = match prepare_current_thread(&rt) {
                 Ok(report) => report,
                 Err(error) => {
@@ -79,14 +74,7 @@ pub fn spawn_loop_thread<B: Backend + Send + 'static>(
                     return LoopSummary::default();
                 }
             };
-            let publisher = match StatePublisher::create(&instance) {
-                Ok(publisher) => publisher,
-                Err(error) => {
-                    let _ = ready_tx.send(Err(error.into()));
-                    return LoopSummary::default();
-                }
-            };
-            let mut runner = Runner::new(body, MonotonicClock::new(period_ns), commands, publisher);
+            let mut runner = Runner::new(body, MonotonicClock::new(period_ns), commands, states);
             // The receiver waits for this; if it has gone, the daemon is exiting anyway.
             if ready_tx.send(Ok(report)).is_err() {
                 return LoopSummary::default();
@@ -95,7 +83,7 @@ pub fn spawn_loop_thread<B: Backend + Send + 'static>(
             LoopSummary {
                 ticks: status.ticks.load(core::sync::atomic::Ordering::Relaxed),
                 overruns: runner.clock.overruns(),
-                publish_failures: runner.sink.send_failures,
+                samples_dropped: runner.sink.dropped(),
             }
         })
         .map_err(LoopThreadError::Spawn)?;

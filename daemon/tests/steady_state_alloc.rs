@@ -1,0 +1,133 @@
+//! Proof that a steady-state tick allocates nothing: the real loop pieces
+//! (simulated backend, controller, lock-free command and state queues,
+//! CLOCK_MONOTONIC sleeps) under a global allocator that counts every
+//! allocation and free made on the loop's thread while a tick runs. Between
+//! ticks the same thread publishes the samples over iceoryx2 to a live
+//! subscriber, uncounted, as the daemon's main thread does.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use iceoryx2::prelude::{NodeBuilder, ServiceName, ipc};
+use usm_shm_schema::{InstanceName, StateSample};
+use usmd::backend::SimBackend;
+use usmd::control::{ControllerConfig, SelfTuningController};
+use usmd::ipc::StatePublisher;
+use usmd::loop_body::{LoopBody, LoopCommand};
+use usmd::motor::{MotorParams, SimulatedMotor};
+use usmd::rt::MonotonicClock;
+use usmd::runner::{LoopStatus, Runner, StateQueue, StateSink};
+
+struct CountingAllocator;
+
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+fn counting() -> bool {
+    COUNTING.try_with(Cell::get).unwrap_or(false)
+}
+
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if counting() {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        if counting() {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if counting() {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+const PERIOD_NS: u32 = 1_024_000;
+
+#[test]
+fn a_steady_state_tick_allocates_nothing() {
+    let instance = InstanceName::new(&format!("alloc-{}", std::process::id())).unwrap();
+    // Dropped last, also when an assertion fails: no files are left behind.
+    let _domain = usm_shm_schema::domain::DomainGuard::new(&instance);
+    {
+        let mut publisher = StatePublisher::create(&instance).expect("state publisher");
+        let node = NodeBuilder::new()
+            .config(&instance.iceoryx2_config())
+            .create::<ipc::Service>()
+            .unwrap();
+        let service = node
+            .service_builder(&ServiceName::new(&instance.services().state).unwrap())
+            .publish_subscribe::<StateSample>()
+            .open()
+            .unwrap();
+        let subscriber = service
+            .subscriber_builder()
+            .buffer_size(1024)
+            .create()
+            .unwrap();
+
+        let motor = SimulatedMotor::new(MotorParams::default()).unwrap();
+        let backend = SimBackend::new(motor, f64::from(PERIOD_NS) * 1e-9);
+        let controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+        let body = LoopBody::new(backend, controller, PERIOD_NS, true);
+        let (mut to_loop, from_server) = rtrb::RingBuffer::<LoopCommand>::new(64);
+        let (states, mut from_loop) = StateQueue::new(4096);
+        let mut runner = Runner::new(
+            body,
+            MonotonicClock::new(PERIOD_NS.into()),
+            from_server,
+            states,
+        );
+        let status = LoopStatus::default();
+
+        let mut received = 0u64;
+        let mut counted_ticks = 0u64;
+        for tick in 0..1500u64 {
+            // Commands arrive while the motor moves: moves back and forth.
+            if tick % 300 == 0 {
+                let counts = if tick % 600 == 0 { 1000 } else { -200 };
+                to_loop
+                    .push(LoopCommand::SetpointAbsolute {
+                        id: tick + 1,
+                        counts,
+                    })
+                    .unwrap();
+            }
+            let measure = tick >= 100;
+            COUNTING.with(|c| c.set(measure));
+            runner.step(&status);
+            COUNTING.with(|c| c.set(false));
+            counted_ticks += u64::from(measure);
+            publisher.publish_pending(&mut from_loop);
+            while let Ok(Some(_sample)) = subscriber.receive() {
+                received += 1;
+            }
+        }
+        assert!(
+            received >= 1400,
+            "the subscriber saw only {received} samples"
+        );
+        assert_eq!(
+            ALLOCATIONS.load(Ordering::Relaxed),
+            0,
+            "{counted_ticks} steady-state ticks allocated"
+        );
+        assert_eq!(publisher.send_failures, 0);
+        assert_eq!(runner.sink.dropped(), 0);
+    }
+}
