@@ -1,1 +1,111 @@
-fn main() {}
+//! Cost of one controller tick and of one full loop tick (encoder read,
+//! estimation, control law, drive write, hand-off of the sample), plus the
+//! main thread's iceoryx2 publish of one sample to a live subscriber.
+//! Run with `cargo bench -p usmd --bench tick`.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use iceoryx2::prelude::{NodeBuilder, ServiceName, ipc};
+use usm_shm_schema::{InstanceName, StateSample};
+use usmd::backend::SimBackend;
+use usmd::control::{ControllerConfig, SelfTuningController};
+use usmd::ipc::StatePublisher;
+use usmd::loop_body::{LoopBody, LoopCommand};
+use usmd::motor::{MotorParams, SimulatedMotor};
+use usmd::runner::{LoopStatus, Runner, StateQueue, VirtualClock};
+
+const PERIOD_NS: u32 = 1_024_000;
+
+fn controller_tick(c: &mut Criterion) {
+    let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+    let mut position = 0.0;
+    c.bench_function(
+        "controller_tick (RLS + Diophantine + eq. 3, n=2 m=1 d=1)",
+        |b| {
+            b.iter(|| {
+                let output = controller.next_control_output(black_box(position), black_box(1000.0));
+                // A crude plant keeps the regressor changing, as in a move.
+                position = (position + output.u0 * 0.1).clamp(-2000.0, 2000.0);
+                output
+            })
+        },
+    );
+}
+
+fn loop_tick(c: &mut Criterion) {
+    let motor = SimulatedMotor::new(MotorParams::default()).unwrap();
+    let backend = SimBackend::new(motor, f64::from(PERIOD_NS) * 1e-9);
+    let controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+    let body = LoopBody::new(backend, controller, PERIOD_NS, true);
+    let (mut to_loop, from_server) = rtrb::RingBuffer::<LoopCommand>::new(64);
+    let (states, mut from_loop) = StateQueue::new(4096);
+    let mut runner = Runner::new(
+        body,
+        VirtualClock::new(PERIOD_NS.into()),
+        from_server,
+        states,
+    );
+    let status = LoopStatus::default();
+    let mut tick = 0u64;
+    c.bench_function(
+        "loop_tick (read, estimate, control, write, queue sample; sim motor)",
+        |b| {
+            b.iter(|| {
+                // Keep the motor moving: a new target every 500 ticks.
+                if tick.is_multiple_of(500) {
+                    let counts = if tick.is_multiple_of(1000) { 1000 } else { 0 };
+                    let _ = to_loop.push(LoopCommand::SetpointAbsolute {
+                        id: tick + 1,
+                        counts,
+                    });
+                }
+                tick += 1;
+                runner.step(&status);
+                // What the main thread does; negligible next to the tick.
+                while from_loop.pop().is_ok() {}
+            })
+        },
+    );
+}
+
+fn iceoryx2_publish(c: &mut Criterion) {
+    let instance = InstanceName::new(&format!("bench-{}", std::process::id())).unwrap();
+    let _domain = usm_shm_schema::domain::DomainGuard::new(&instance);
+    let mut publisher = StatePublisher::create(&instance).unwrap();
+    let node = NodeBuilder::new()
+        .config(&instance.iceoryx2_config())
+        .create::<ipc::Service>()
+        .unwrap();
+    let service = node
+        .service_builder(&ServiceName::new(&instance.services().state).unwrap())
+        .publish_subscribe::<StateSample>()
+        .open()
+        .unwrap();
+    let subscriber = service
+        .subscriber_builder()
+        .buffer_size(1024)
+        .create()
+        .unwrap();
+    let sample = StateSample::default();
+    let mut sent = 0u64;
+    c.bench_function(
+        "iceoryx2_publish (main thread, one sample, one subscriber)",
+        |b| {
+            b.iter(|| {
+                publisher.publish(black_box(&sample));
+                sent += 1;
+                if sent.is_multiple_of(512) {
+                    while let Ok(Some(_)) = subscriber.receive() {}
+                }
+            })
+        },
+    );
+    drop(subscriber);
+    drop(service);
+    drop(node);
+    drop(publisher);
+}
+
+criterion_group!(benches, controller_tick, loop_tick, iceoryx2_publish);
+criterion_main!(benches);

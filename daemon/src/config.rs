@@ -228,6 +228,16 @@ mod tests {
         assert_eq!(config.loop_.priority, 80);
     }
 
+    /// The shipped example lists every key with its default; keep them in step.
+    #[test]
+    fn example_config_is_the_defaults() {
+        let text = include_str!("../../systemd/usmd.example.toml");
+        assert_eq!(
+            Config::parse(text, "usmd.example.toml").unwrap(),
+            Config::default()
+        );
+    }
+
     #[test]
     fn keys_override_defaults() {
         let config = Config::parse(

@@ -149,7 +149,7 @@ impl SimulatedMotor {
 
     /// Integrates `dt_s` seconds under a constant drive command.
     pub fn advance(&mut self, dt_s: f64, drive: DriveCommand) {
-        if !(dt_s > 0.0) {
+        if dt_s.is_nan() || dt_s <= 0.0 {
             return;
         }
         let counts_per_deg = f64::from(self.params.counts_per_rev) / 360.0;

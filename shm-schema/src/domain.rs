@@ -16,8 +16,7 @@ use crate::services::InstanceName;
 pub fn remove_if_unused(instance: &InstanceName) -> bool {
     let config = instance.iceoryx2_config();
     let mut nodes = 0usize;
-    let listed = Node::<ipc::Service>::list(&config, |state: NodeState<ipc::Service>| {
-        drop(state);
+    let listed = Node::<ipc::Service>::list(&config, |_: NodeState<ipc::Service>| {
         nodes += 1;
         CallbackProgression::Continue
     });

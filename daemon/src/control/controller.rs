@@ -295,7 +295,8 @@ mod tests {
 
     #[test]
     fn bad_configs_are_refused_with_the_accepted_range() {
-        let cases: [(fn(&mut ControllerConfig), &str); 5] = [
+        type Change = fn(&mut ControllerConfig);
+        let cases: [(Change, &str); 5] = [
             (|c| c.kp = 0.0, "kp = 0"),
             (|c| c.lambda = f64::NAN, "lambda = NaN"),
             (|c| c.forgetting = 1.5, "(0, 1]"),

@@ -1,0 +1,83 @@
+//! Measurement, as a test: the loop thread of a running usmd makes no system
+//! call but its sleep, while clients connect, read, command and leave. It
+//! traces only the loop thread (`strace -p <tid>`) and needs strace, which
+//! `.ci/run` installs; without strace it says so and skips.
+
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use nix::sys::signal::{Signal, kill};
+use nix::unistd::Pid;
+use usm_tests::{Daemon, stderr, usmctl};
+
+fn loop_thread_id(pid: u32) -> u32 {
+    let tasks = std::fs::read_dir(format!("/proc/{pid}/task")).expect("/proc task list");
+    for task in tasks.flatten() {
+        let comm = std::fs::read_to_string(task.path().join("comm")).unwrap_or_default();
+        if comm.trim() == "usmd-loop" {
+            return task.file_name().to_string_lossy().parse().expect("tid");
+        }
+    }
+    panic!("usmd {pid} has no thread named usmd-loop");
+}
+
+#[test]
+fn the_loop_thread_only_sleeps() {
+    if Command::new("strace").arg("-V").output().is_err() {
+        eprintln!("skipped: strace is not installed (apt-get install strace)");
+        return;
+    }
+    let daemon = Daemon::start("strace", &[]);
+    let tid = loop_thread_id(daemon.pid().expect("running"));
+    let summary = std::env::temp_dir().join(format!("usm-strace-{tid}.txt"));
+    let mut strace = Command::new("strace")
+        .args(["-qq", "-c", "-o"])
+        .arg(&summary)
+        .arg("-p")
+        .arg(tid.to_string())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start strace");
+    // Give strace time to attach before the clients come.
+    std::thread::sleep(Duration::from_millis(300));
+    for args in [
+        vec!["status"],
+        vec!["status", "--json"],
+        vec!["setpoint", "36deg", "--wait"],
+        vec!["watch", "--count", "2", "--interval", "50ms"],
+        vec!["setpoint", "--relative", "-10deg", "--wait"],
+    ] {
+        let output = usmctl(&daemon.instance, &args);
+        assert!(output.status.success(), "{args:?}: {}", stderr(&output));
+    }
+    kill(Pid::from_raw(strace.id() as i32), Signal::SIGINT).expect("stop strace");
+    strace.wait().expect("strace exits");
+    let table = std::fs::read_to_string(&summary).expect("strace summary");
+    let _ = std::fs::remove_file(&summary);
+
+    // Rows of `strace -c`: "% time seconds usecs/call calls [errors] syscall".
+    let calls: Vec<(String, u64)> = table
+        .lines()
+        .filter(|line| {
+            line.trim_start()
+                .chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_digit())
+        })
+        .filter_map(|line| {
+            let fields: Vec<&str> = line.split_whitespace().collect();
+            let name = fields.last()?.to_string();
+            let count = fields.get(3)?.parse().ok()?;
+            (name != "total").then_some((name, count))
+        })
+        .collect();
+    assert!(!calls.is_empty(), "no rows in:\n{table}");
+    for (name, count) in &calls {
+        assert_eq!(
+            name, "clock_nanosleep",
+            "the loop thread called {name} {count} times:\n{table}"
+        );
+    }
+    assert!(calls[0].1 > 100, "too few sleeps traced:\n{table}");
+}
