@@ -4,10 +4,10 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use usm_shm_schema::InstanceName;
 use usm_shm_schema::domain::DomainGuard;
-use usmd::backend::SimBackend;
+use usmd::backend::{Backend, SimBackend};
 use usmd::config::{BackendKind, Config};
 use usmd::control::SelfTuningController;
 use usmd::ipc::{CommandServer, StatePublisher};
@@ -53,16 +53,16 @@ pub fn run(cli: Cli) -> Result<()> {
 
     let controller_config = config.controller.to_controller_config()?;
     let controller = SelfTuningController::new(controller_config)?;
+    // validate() bounds the period to 100 ms, far inside u32 nanoseconds.
     let period_ns = config.loop_.period_ns;
-    let counts_per_rev;
     let body = match config.backend {
         BackendKind::Sim => {
             let motor = SimulatedMotor::new(config.motor)?;
-            counts_per_rev = config.motor.counts_per_rev;
             let backend = SimBackend::new(motor, period_ns as f64 * 1e-9);
             LoopBody::new(backend, controller, period_ns as u32, config.start_enabled)
         }
     };
+    let counts_per_rev = body.backend().counts_per_rev();
 
     // IPC first: a second daemon on this instance is refused before it drives anything.
     let mut publisher = StatePublisher::create(&instance)?;
@@ -168,9 +168,6 @@ fn effective_config(cli: &Cli) -> Result<Config> {
         config.start_enabled = false;
     }
     config.validate()?;
-    if config.loop_.period_ns > u64::from(u32::MAX) {
-        bail!("loop.period_ns is too large");
-    }
     Ok(config)
 }
 

@@ -46,7 +46,7 @@ impl PositionUnit {
     }
 
     fn from_symbol(symbol: &str) -> Option<PositionUnit> {
-        match symbol {
+        match symbol.to_lowercase().as_str() {
             "counts" | "count" | "cnt" => Some(PositionUnit::Counts),
             "deg" | "°" => Some(PositionUnit::Degrees),
             "rad" => Some(PositionUnit::Radians),
@@ -211,6 +211,7 @@ mod tests {
         assert_eq!(counts("3.141592653589793rad"), 5000);
         assert_eq!(counts("1000counts"), 1000);
         assert_eq!(counts("1000cnt"), 1000);
+        assert_eq!(counts("36DEG"), 1000);
         assert_eq!(counts("1e3cnt"), 1000);
         assert_eq!(counts("2.5e1deg"), 694);
     }

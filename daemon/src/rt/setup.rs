@@ -87,7 +87,17 @@ pub fn prepare_current_thread(options: &RtOptions) -> Result<RtReport, RtSetupEr
     options.validate()?;
     let mut report = RtReport::default();
 
-    match mlockall(MlockAllFlags::MCL_CURRENT | MlockAllFlags::MCL_FUTURE) {
+    // Everything the loop touches exists by now (its stack, the body, the
+    // queues), so locking the current mappings covers the loop. Future
+    // mappings are locked too only where no limit applies: under a finite
+    // RLIMIT_MEMLOCK, MCL_FUTURE would make the main thread's later mmaps
+    // (a subscriber connecting, heap growth) fail once the limit is reached.
+    let flags = if memlock_unlimited() {
+        MlockAllFlags::MCL_CURRENT | MlockAllFlags::MCL_FUTURE
+    } else {
+        MlockAllFlags::MCL_CURRENT
+    };
+    match mlockall(flags) {
         Ok(()) => report.memory_locked = true,
         Err(errno) => report.problems.push(format!(
             "memory not locked (mlockall: {errno}): page faults may stall the loop; \
@@ -119,11 +129,17 @@ pub fn prepare_current_thread(options: &RtOptions) -> Result<RtReport, RtSetupEr
                 .problems
                 .push("SCHED_FIFO was set but the thread does not report it".to_string()),
         },
-        Err(error) => report.problems.push(format!(
-            "no SCHED_FIFO priority {} ({error:?}): the loop runs with normal \
-             scheduling; run as root, grant CAP_SYS_NICE, or raise LimitRTPRIO",
-            options.priority
-        )),
+        Err(error) => {
+            let cause = match error {
+                thread_priority::Error::OS(code) => nix::errno::Errno::from_raw(code).to_string(),
+                other => format!("{other:?}"),
+            };
+            report.problems.push(format!(
+                "no SCHED_FIFO priority {} ({cause}): the loop runs with normal \
+                 scheduling; run as root, grant CAP_SYS_NICE, or raise LimitRTPRIO",
+                options.priority
+            ))
+        }
     }
 
     // Termination signals go to the main thread, never into a tick's sleep.
@@ -169,6 +185,24 @@ fn prefault_stack() {
         *byte = 1;
     }
     std::hint::black_box(&mut block);
+}
+
+/// True when locking memory is not capped: CAP_IPC_LOCK in the effective
+/// set, or RLIMIT_MEMLOCK unlimited.
+fn memlock_unlimited() -> bool {
+    const CAP_IPC_LOCK: u32 = 14;
+    let capable = std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|status| {
+            let hex = status
+                .lines()
+                .find_map(|line| line.strip_prefix("CapEff:"))?;
+            u64::from_str_radix(hex.trim(), 16).ok()
+        })
+        .is_some_and(|caps| caps & (1 << CAP_IPC_LOCK) != 0);
+    let unlimited = nix::sys::resource::getrlimit(nix::sys::resource::Resource::RLIMIT_MEMLOCK)
+        .is_ok_and(|(soft, _)| soft == nix::sys::resource::RLIM_INFINITY);
+    capable || unlimited
 }
 
 fn online_cpus() -> Option<usize> {
