@@ -8,11 +8,10 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use iceoryx2::prelude::{NodeBuilder, ServiceName, ipc};
 use usm_shm_schema::{InstanceName, StateSample};
-use usmd::backend::SimBackend;
 use usmd::control::{ControllerConfig, SelfTuningController};
 use usmd::ipc::StatePublisher;
 use usmd::loop_body::{LoopBody, LoopCommand};
-use usmd::motor::{MotorParams, SimulatedMotor};
+use usmd::motor::MotorParams;
 use usmd::runner::{LoopStatus, Runner, StateQueue, VirtualClock};
 
 const PERIOD_NS: u32 = 1_024_000;
@@ -34,10 +33,13 @@ fn controller_tick(c: &mut Criterion) {
 }
 
 fn loop_tick(c: &mut Criterion) {
-    let motor = SimulatedMotor::new(MotorParams::default()).unwrap();
-    let backend = SimBackend::new(motor, f64::from(PERIOD_NS) * 1e-9);
-    let controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
-    let body = LoopBody::new(backend, controller, PERIOD_NS, true);
+    let body = LoopBody::simulated(
+        MotorParams::default(),
+        ControllerConfig::default(),
+        PERIOD_NS,
+        true,
+    )
+    .unwrap();
     let (mut to_loop, from_server) = rtrb::RingBuffer::<LoopCommand>::new(64);
     let (states, mut from_loop) = StateQueue::new(4096);
     let mut runner = Runner::new(

@@ -7,12 +7,10 @@ use std::time::Duration;
 use anyhow::{Context, Result};
 use usm_shm_schema::InstanceName;
 use usm_shm_schema::domain::DomainGuard;
-use usmd::backend::{Backend, SimBackend};
+use usmd::backend::Backend;
 use usmd::config::{BackendKind, Config};
-use usmd::control::SelfTuningController;
 use usmd::ipc::{CommandServer, StatePublisher};
 use usmd::loop_body::{LoopBody, LoopCommand};
-use usmd::motor::SimulatedMotor;
 use usmd::rt::{CpuLatencyGuard, RtReport, spawn_loop_thread};
 use usmd::runner::{LoopStatus, StateQueue};
 
@@ -52,15 +50,15 @@ pub fn run(cli: Cli) -> Result<()> {
     }
 
     let controller_config = config.controller.to_controller_config()?;
-    let controller = SelfTuningController::new(controller_config)?;
     // validate() bounds the period to 100 ms, far inside u32 nanoseconds.
     let period_ns = config.loop_.period_ns;
     let body = match config.backend {
-        BackendKind::Sim => {
-            let motor = SimulatedMotor::new(config.motor)?;
-            let backend = SimBackend::new(motor, period_ns as f64 * 1e-9);
-            LoopBody::new(backend, controller, period_ns as u32, config.start_enabled)
-        }
+        BackendKind::Sim => LoopBody::simulated(
+            config.motor,
+            controller_config,
+            period_ns as u32,
+            config.start_enabled,
+        )?,
     };
     let counts_per_rev = body.backend().counts_per_rev();
 

@@ -2,23 +2,19 @@
 //! clock: the paper's step must end exactly on target without overshoot.
 
 use usm_shm_schema::StateSample;
-use usmd::backend::SimBackend;
-use usmd::control::{ControllerConfig, SelfTuningController};
+use usmd::control::ControllerConfig;
 use usmd::loop_body::{LoopBody, LoopCommand};
-use usmd::motor::{MotorParams, SimulatedMotor};
+use usmd::motor::MotorParams;
 use usmd::runner::{LoopStatus, RecordingSink, Runner, ScriptedCommands, VirtualClock};
 
 const PERIOD_NS: u32 = 1_024_000;
 
 fn run_step(config: ControllerConfig, from: i64, to: i64, ticks: usize) -> Vec<StateSample> {
-    let motor = SimulatedMotor::new(MotorParams {
+    let motor = MotorParams {
         initial_position_counts: from,
         ..MotorParams::default()
-    })
-    .unwrap();
-    let backend = SimBackend::new(motor, f64::from(PERIOD_NS) * 1e-9);
-    let controller = SelfTuningController::new(config).unwrap();
-    let body = LoopBody::new(backend, controller, PERIOD_NS, true);
+    };
+    let body = LoopBody::simulated(motor, config, PERIOD_NS, true).unwrap();
     let script = ScriptedCommands::new(vec![(
         1,
         LoopCommand::SetpointAbsolute { id: 1, counts: to },
@@ -97,10 +93,13 @@ fn every_move_of_a_sequence_ends_exactly_on_target() {
             )
         })
         .collect();
-    let motor = SimulatedMotor::new(MotorParams::default()).unwrap();
-    let backend = SimBackend::new(motor, f64::from(PERIOD_NS) * 1e-9);
-    let controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
-    let body = LoopBody::new(backend, controller, PERIOD_NS, true);
+    let body = LoopBody::simulated(
+        MotorParams::default(),
+        ControllerConfig::default(),
+        PERIOD_NS,
+        true,
+    )
+    .unwrap();
     let mut runner = Runner::new(
         body,
         VirtualClock::new(PERIOD_NS.into()),

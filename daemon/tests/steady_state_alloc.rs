@@ -11,11 +11,10 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use iceoryx2::prelude::{NodeBuilder, ServiceName, ipc};
 use usm_shm_schema::{InstanceName, StateSample};
-use usmd::backend::SimBackend;
-use usmd::control::{ControllerConfig, SelfTuningController};
+use usmd::control::ControllerConfig;
 use usmd::ipc::StatePublisher;
 use usmd::loop_body::{LoopBody, LoopCommand};
-use usmd::motor::{MotorParams, SimulatedMotor};
+use usmd::motor::MotorParams;
 use usmd::rt::MonotonicClock;
 use usmd::runner::{LoopStatus, Runner, StateQueue, StateSink};
 
@@ -81,10 +80,13 @@ fn a_steady_state_tick_allocates_nothing() {
             .create()
             .unwrap();
 
-        let motor = SimulatedMotor::new(MotorParams::default()).unwrap();
-        let backend = SimBackend::new(motor, f64::from(PERIOD_NS) * 1e-9);
-        let controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
-        let body = LoopBody::new(backend, controller, PERIOD_NS, true);
+        let body = LoopBody::simulated(
+            MotorParams::default(),
+            ControllerConfig::default(),
+            PERIOD_NS,
+            true,
+        )
+        .unwrap();
         let (mut to_loop, from_server) = rtrb::RingBuffer::<LoopCommand>::new(64);
         let (states, mut from_loop) = StateQueue::new(4096);
         let mut runner = Runner::new(

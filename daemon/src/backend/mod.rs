@@ -4,7 +4,7 @@
 
 mod sim;
 
-pub use sim::SimBackend;
+pub use sim::{SimBackend, SimulatedLoopError};
 
 use thiserror::Error;
 

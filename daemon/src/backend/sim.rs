@@ -1,7 +1,34 @@
-//! The simulated motor as a backend.
+//! The simulated motor as a backend, and the loop body built around it.
+
+use thiserror::Error;
 
 use super::{Backend, BackendError, DriveCommand, Reading};
-use crate::motor::SimulatedMotor;
+use crate::control::{ControllerConfig, ControllerConfigError, SelfTuningController};
+use crate::loop_body::LoopBody;
+use crate::motor::{MotorParams, MotorParamsError, SimulatedMotor};
+
+#[derive(Debug, Error)]
+pub enum SimulatedLoopError {
+    #[error(transparent)]
+    Motor(#[from] MotorParamsError),
+    #[error(transparent)]
+    Controller(#[from] ControllerConfigError),
+}
+
+impl LoopBody<SimBackend> {
+    /// The loop body on a simulated motor: what the daemon runs with
+    /// `--backend sim`, and what tests, benchmarks and offline runs use.
+    pub fn simulated(
+        motor: MotorParams,
+        controller: ControllerConfig,
+        period_ns: u32,
+        start_enabled: bool,
+    ) -> Result<LoopBody<SimBackend>, SimulatedLoopError> {
+        let backend = SimBackend::new(SimulatedMotor::new(motor)?, f64::from(period_ns) * 1e-9);
+        let controller = SelfTuningController::new(controller)?;
+        Ok(LoopBody::new(backend, controller, period_ns, start_enabled))
+    }
+}
 
 pub struct SimBackend {
     motor: SimulatedMotor,
