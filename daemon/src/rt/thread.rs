@@ -79,7 +79,14 @@ pub fn spawn_loop_thread<B: Backend + Send + 'static>(
             if ready_tx.send(Ok(report)).is_err() {
                 return LoopSummary::default();
             }
-            runner.run_until_stopped(&status);
+            let ticked = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                runner.run_until_stopped(&status);
+            }));
+            if let Err(panic) = ticked {
+                // Whatever went wrong, the drive goes off before the thread dies.
+                runner.shutdown(&status);
+                std::panic::resume_unwind(panic);
+            }
             LoopSummary {
                 ticks: status.ticks.load(core::sync::atomic::Ordering::Relaxed),
                 overruns: runner.clock.overruns(),
