@@ -240,6 +240,12 @@ impl Drop for Daemon {
                 std::thread::sleep(Duration::from_millis(5));
             }
         }
+        let log = self.log();
         let _ = std::fs::remove_file(&self.log_path);
+        // Every test that starts a daemon also checks it left nothing behind.
+        if !std::thread::panicking() {
+            let left = leftover_files(&self.instance);
+            assert!(left.is_empty(), "usmd on {} left {left:?}; log:\n{log}", self.instance);
+        }
     }
 }
