@@ -137,6 +137,9 @@ fn collect_with_prefix(dir: &Path, prefix: &str, found: &mut Vec<String>) {
 /// A running `usmd` on its own instance; stopped (and checked) on drop.
 pub struct Daemon {
     pub instance: String,
+    /// Check on drop that the instance left no files; off for a daemon that
+    /// shares its instance with another one still running.
+    pub check_leftovers: bool,
     child: Option<Child>,
     log_path: PathBuf,
 }
@@ -170,6 +173,7 @@ impl Daemon {
         let child = command.spawn().expect("spawn usmd");
         Daemon {
             instance: instance.to_string(),
+            check_leftovers: true,
             child: Some(child),
             log_path,
         }
@@ -243,9 +247,13 @@ impl Drop for Daemon {
         let log = self.log();
         let _ = std::fs::remove_file(&self.log_path);
         // Every test that starts a daemon also checks it left nothing behind.
-        if !std::thread::panicking() {
+        if self.check_leftovers && !std::thread::panicking() {
             let left = leftover_files(&self.instance);
-            assert!(left.is_empty(), "usmd on {} left {left:?}; log:\n{log}", self.instance);
+            assert!(
+                left.is_empty(),
+                "usmd on {} left {left:?}; log:\n{log}",
+                self.instance
+            );
         }
     }
 }

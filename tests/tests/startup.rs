@@ -8,6 +8,7 @@ use usm_tests::{Daemon, leftover_files, stderr, unique_instance, usmd_path};
 fn a_second_daemon_on_the_same_instance_is_refused() {
     let first = Daemon::start("twice", &[]);
     let mut second = Daemon::spawn(&first.instance, &[]);
+    second.check_leftovers = false;
     let status = second.wait_exit();
     assert_eq!(status.code(), Some(1));
     let log = second.log();
