@@ -62,6 +62,7 @@ fn kp_2_stalls_short_of_the_target() {
     };
     let samples = run_step(config, 20, 1000, 3000);
     let last = samples.last().unwrap();
+    eprintln!("kp=2 stopped at {}", last.position_counts);
     // The paper's Fig. 9: the phase falls into the dead-zone one count short.
     assert!(
         last.position_counts < 1000,
