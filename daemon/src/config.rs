@@ -7,7 +7,9 @@ use std::path::Path;
 use serde::Deserialize;
 use thiserror::Error;
 
-use crate::control::{ControllerConfig, ControllerConfigError, Law, ModelOrders, ModelOrdersError};
+use crate::control::{
+    ControllerConfig, ControllerConfigError, Law, ModelOrders, ModelOrdersError, U0History,
+};
 use crate::motor::{MotorParams, MotorParamsError};
 use crate::rt::{RtOptions, RtSetupError};
 
@@ -92,6 +94,7 @@ pub struct ControllerSection {
     pub m: usize,
     pub d: usize,
     pub law: Law,
+    pub u0_history: U0History,
     pub kp: f64,
     pub lambda: f64,
     pub rho: f64,
@@ -112,6 +115,7 @@ impl Default for ControllerSection {
             m: c.orders.m(),
             d: c.orders.d(),
             law: c.law,
+            u0_history: c.u0_history,
             kp: c.kp,
             lambda: c.lambda,
             rho: c.forgetting,
@@ -131,6 +135,7 @@ impl ControllerSection {
         let config = ControllerConfig {
             orders: ModelOrders::new(self.n, self.m, self.d)?,
             law: self.law,
+            u0_history: self.u0_history,
             kp: self.kp,
             lambda: self.lambda,
             forgetting: self.rho,

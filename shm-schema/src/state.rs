@@ -88,7 +88,7 @@ pub struct StateSample {
     pub position_counts: i64,
     /// setpoint − position.
     pub error_counts: i64,
-    /// Controller output before the dead-zone gain, as applied after the phase limit.
+    /// Controller output u0 before the dead-zone gain and the phase limit.
     pub u0: f64,
     /// Phase difference written to the drive, degrees (0 when the drive is off).
     pub phase_deg: f64,

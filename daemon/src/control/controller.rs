@@ -2,9 +2,10 @@
 //! measured position and the setpoint, identifies, computes u0 and returns
 //! the phase command u = φ* + Kp·u0 limited to ±90°.
 //!
-//! The histories hold the u0 that was actually applied (after the phase
-//! limit, divided by Kp). The estimator therefore sees what the motor saw,
-//! and a long saturated move does not teach it a gain 30 times too small.
+//! Which u0 the estimator's regressor and the law's input history hold is a
+//! named choice ([`U0History`]): the u0 the applied (limited) phase stands
+//! for, the default; or u0 as the law computed it before the ±90° limit,
+//! which is the paper taken literally and what reproduces its Table 2.
 
 use thiserror::Error;
 
@@ -14,10 +15,36 @@ use super::rls::{Rls, RlsConfig, Vector};
 
 const HISTORY: usize = MAX_D + MAX_M + 1;
 
+/// What the estimator and the law remember of past inputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum U0History {
+    /// u0 = (u − φ*)/Kp of the phase actually applied: the estimator learns
+    /// what the motor was driven with, so a move that spends seconds at the
+    /// ±90° limit stays well identified. The default.
+    #[default]
+    Applied,
+    /// u0 as computed, before the limit: the paper as printed. Reproduces
+    /// Table 2 (n = 1 slower); on moves much longer than the paper's 35° it
+    /// is slow to settle and overshoots.
+    Commanded,
+}
+
+impl U0History {
+    pub fn name(self) -> &'static str {
+        match self {
+            U0History::Applied => "applied",
+            U0History::Commanded => "commanded",
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControllerConfig {
     pub orders: ModelOrders,
     pub law: Law,
+    /// Which u0 the estimator and the law's history see.
+    pub u0_history: U0History,
     /// Dead-zone gain Kp of eq. (6).
     pub kp: f64,
     /// Control weight λ of J.
@@ -45,6 +72,7 @@ impl Default for ControllerConfig {
         ControllerConfig {
             orders: ModelOrders::default(),
             law: Law::Eq3,
+            u0_history: U0History::Applied,
             kp: 3.0,
             lambda: 1.0,
             forgetting: 0.99,
@@ -141,7 +169,7 @@ impl ControllerConfig {
 /// What one tick decided.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControlOutput {
-    /// u0(k) as applied (after the phase limit).
+    /// u0(k) as the law computed it (before the phase limit).
     pub u0: f64,
     /// u(k) = φ* + Kp·u0(k), degrees, within ±phase_limit_deg.
     pub phase_deg: f64,
@@ -155,7 +183,7 @@ pub struct SelfTuningController {
     rls: Rls,
     /// y(k−1), y(k−2), …
     y_past: [f64; HISTORY],
-    /// u0(k−1), u0(k−2), … as applied.
+    /// u0(k−1), u0(k−2), … as [`U0History`] says.
     u0_past: [f64; HISTORY],
     primed: bool,
     resets: u64,
@@ -227,9 +255,16 @@ impl SelfTuningController {
             y_recent: &y_recent[..n],
             u0_past: &self.u0_past[..m + d - 1],
         };
-        let u0_wanted = control_input(self.config.law, &inputs);
-        let (phase_deg, u0) = self.limit(u0_wanted);
-        self.push_history(position_counts, u0);
+        let u0 = control_input(self.config.law, &inputs);
+        // A non-finite u0 (only from a non-finite setpoint, which callers
+        // refuse) must not poison the history.
+        let u0 = if u0.is_finite() { u0 } else { 0.0 };
+        let phase_deg = self.phase(u0);
+        let remembered = match self.config.u0_history {
+            U0History::Applied => (phase_deg - self.config.phase_bias_deg) / self.config.kp,
+            U0History::Commanded => u0,
+        };
+        self.push_history(position_counts, remembered);
         ControlOutput {
             u0,
             phase_deg,
@@ -274,18 +309,10 @@ impl SelfTuningController {
         self.u0_past[0] = u0;
     }
 
-    /// u = φ* + Kp·u0 within ±limit; returns (u, the u0 that u stands for).
-    fn limit(&self, u0: f64) -> (f64, f64) {
+    /// u = φ* + Kp·u0 within ±limit (eq. 6).
+    fn phase(&self, u0: f64) -> f64 {
         let limit = self.config.phase_limit_deg;
-        let wanted = self.config.phase_bias_deg + self.config.kp * u0;
-        // A non-finite u0 (only from a non-finite setpoint, which callers refuse) drives nothing.
-        let phase = if wanted.is_finite() {
-            wanted.clamp(-limit, limit)
-        } else {
-            0.0
-        };
-        let applied = (phase - self.config.phase_bias_deg) / self.config.kp;
-        (phase, applied)
+        (self.config.phase_bias_deg + self.config.kp * u0).clamp(-limit, limit)
     }
 }
 
@@ -314,13 +341,32 @@ mod tests {
     }
 
     #[test]
-    fn phase_is_limited_and_history_holds_the_applied_u0() {
+    fn phase_is_limited_but_u0_is_not() {
         let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
         let output = controller.next_control_output(0.0, 1000.0);
         assert_eq!(output.phase_deg, 90.0);
-        assert!((output.u0 - 30.0).abs() < 1e-12);
+        // θ0 has b0 = 0.1: (0.1 + 1)·u0 = 1000 at rest on 0.
+        assert!((output.u0 - 1000.0 / 1.1).abs() < 1e-9, "{}", output.u0);
         let output = controller.next_control_output(0.0, -1000.0);
         assert_eq!(output.phase_deg, -90.0);
+    }
+
+    /// The second tick's prediction error shows which u0 was remembered:
+    /// at rest on 0 the model predicts y = b0·u0(k−1) with θ0's b0 = 0.1.
+    #[test]
+    fn history_holds_the_applied_or_the_commanded_u0() {
+        let second_innovation = |u0_history| {
+            let config = ControllerConfig {
+                u0_history,
+                ..ControllerConfig::default()
+            };
+            let mut controller = SelfTuningController::new(config).unwrap();
+            controller.next_control_output(0.0, 1000.0);
+            controller.next_control_output(0.0, 1000.0).innovation
+        };
+        // First tick: u0 = 1000/1.1, the phase is limited to 90° = Kp·30.
+        assert!((second_innovation(U0History::Applied) + 0.1 * 30.0).abs() < 1e-9);
+        assert!((second_innovation(U0History::Commanded) + 0.1 * 1000.0 / 1.1).abs() < 1e-9);
     }
 
     #[test]

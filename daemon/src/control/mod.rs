@@ -10,7 +10,7 @@ mod orders;
 mod rls;
 
 pub use controller::{
-    ControlOutput, ControllerConfig, ControllerConfigError, SelfTuningController,
+    ControlOutput, ControllerConfig, ControllerConfigError, SelfTuningController, U0History,
 };
 pub use diophantine::{Diophantine, multiply};
 pub use law::{Law, LawInputs, control_input};
