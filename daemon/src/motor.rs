@@ -9,7 +9,7 @@
 //!   measurements show; below φ_dz the stator wave cannot overcome the
 //!   rotor's preload friction);
 //! * first-order speed lag τ·ω̇ = v(φ) − ω (stator amplitude build-up plus
-//!   rotor inertia), integrated exactly over sub-steps;
+//!   rotor inertia), integrated exactly;
 //! * holding: an undriven rotor (v = 0) slower than `hold_speed` is clamped
 //!   by the stator and stays put until the drive clears the dead-zone;
 //! * a quadrature encoder that floors the angle to whole counts, with
@@ -19,9 +19,6 @@ use serde::Deserialize;
 use thiserror::Error;
 
 use crate::backend::DriveCommand;
-
-/// Longest integration sub-step, seconds (1/8 of the 1.024 ms period).
-const MAX_SUBSTEP_S: f64 = 0.128e-3;
 
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
@@ -129,6 +126,8 @@ pub struct SimulatedMotor {
     /// Rotor speed, counts per second.
     speed_counts_per_s: f64,
     noise: NormalNoise,
+    /// (t, e^(−t/τ)) of the last integration step.
+    decay_cache: (f64, f64),
 }
 
 impl SimulatedMotor {
@@ -140,6 +139,7 @@ impl SimulatedMotor {
             angle_counts: params.initial_position_counts as f64 + 0.5,
             speed_counts_per_s: 0.0,
             noise: NormalNoise::new(params.seed),
+            decay_cache: (0.0, 1.0),
         })
     }
 
@@ -147,7 +147,9 @@ impl SimulatedMotor {
         &self.params
     }
 
-    /// Integrates `dt_s` seconds under a constant drive command.
+    /// Integrates `dt_s` seconds under a constant drive command, exactly:
+    /// ω(t) = v + (ω0 − v)·e^(−t/τ), and for an undriven rotor the moment its
+    /// speed falls to the holding speed, after which it stays put.
     pub fn advance(&mut self, dt_s: f64, drive: DriveCommand) {
         if dt_s.is_nan() || dt_s <= 0.0 {
             return;
@@ -158,20 +160,43 @@ impl SimulatedMotor {
         } else {
             0.0
         };
-        let hold = self.params.hold_speed_deg_per_s * counts_per_deg;
         let tau = self.params.lag_ms * 1e-3;
-        let steps = (dt_s / MAX_SUBSTEP_S).ceil().max(1.0);
-        let h = dt_s / steps;
-        let decay = (-h / tau).exp();
-        for _ in 0..steps as u32 {
-            if target == 0.0 && self.speed_counts_per_s.abs() <= hold {
+        let speed = self.speed_counts_per_s;
+        let mut duration = dt_s;
+        let mut held_at_end = false;
+        if target == 0.0 {
+            let hold = self.params.hold_speed_deg_per_s * counts_per_deg;
+            if speed.abs() <= hold {
                 self.speed_counts_per_s = 0.0;
-                continue;
+                return;
             }
-            let excess = self.speed_counts_per_s - target;
-            self.angle_counts += target * h + excess * tau * (1.0 - decay);
-            self.speed_counts_per_s = target + excess * decay;
+            // Decays as speed·e^(−t/τ): it reaches the holding speed after τ·ln(|speed|/hold).
+            let until_held = if hold > 0.0 {
+                tau * (speed.abs() / hold).ln()
+            } else {
+                f64::INFINITY
+            };
+            if until_held < duration {
+                duration = until_held;
+                held_at_end = true;
+            }
         }
+        let decay = self.decay(duration, tau);
+        let excess = speed - target;
+        self.angle_counts += target * duration + excess * tau * (1.0 - decay);
+        self.speed_counts_per_s = if held_at_end {
+            0.0
+        } else {
+            target + excess * decay
+        };
+    }
+
+    /// e^(−t/τ), remembered for the last t (nearly always one period).
+    fn decay(&mut self, duration: f64, tau: f64) -> f64 {
+        if duration != self.decay_cache.0 {
+            self.decay_cache = (duration, (-duration / tau).exp());
+        }
+        self.decay_cache.1
     }
 
     /// What the encoder reads now.

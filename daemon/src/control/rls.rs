@@ -78,25 +78,51 @@ impl Rls {
     }
 
     /// One step of eq. (5) for regressor `phi` (zero past θ's length) and
-    /// measurement `y`.
+    /// measurement `y`. Works on the leading len×len block only and keeps P
+    /// exactly symmetric by computing one triangle and mirroring it.
     pub fn update(&mut self, phi: &Vector, y: f64) -> RlsUpdate {
-        let innovation = y - phi.dot(&self.theta);
-        let p_phi = self.covariance * phi;
-        let denominator = self.config.forgetting + phi.dot(&p_phi);
-        let gain = p_phi / denominator;
-        self.theta += gain * innovation;
-        // P ← (P − K φᵀP)/ρ, with φᵀP = (Pφ)ᵀ since P is symmetric.
-        self.covariance -= gain * p_phi.transpose();
-        self.covariance /= self.config.forgetting;
-        // Keep P symmetric against rounding drift.
-        self.covariance = (self.covariance + self.covariance.transpose()) * 0.5;
-        let trace = self.covariance.trace();
-        if trace > self.config.p_trace_max {
-            self.covariance *= self.config.p_trace_max / trace;
+        let n = self.len;
+        let phi = &phi.as_slice()[..n];
+        let theta = &mut self.theta.as_mut_slice()[..n];
+        let p = self.covariance.as_mut_slice();
+        let at = |row: usize, col: usize| col * THETA_CAPACITY + row;
+
+        let innovation = y - phi
+            .iter()
+            .zip(theta.iter())
+            .map(|(f, t)| f * t)
+            .sum::<f64>();
+        let mut p_phi = [0.0; THETA_CAPACITY];
+        for (row, slot) in p_phi.iter_mut().enumerate().take(n) {
+            *slot = (0..n).map(|col| p[at(row, col)] * phi[col]).sum();
         }
-        let finite = self.theta.iter().all(|v| v.is_finite())
-            && self.covariance.iter().all(|v| v.is_finite())
-            && innovation.is_finite();
+        let denominator =
+            self.config.forgetting + phi.iter().zip(&p_phi).map(|(f, q)| f * q).sum::<f64>();
+        let inverse_rho = 1.0 / self.config.forgetting;
+        let mut trace = 0.0;
+        for row in 0..n {
+            let gain = p_phi[row] / denominator;
+            theta[row] += gain * innovation;
+            // P ← (P − K φᵀP)/ρ, with φᵀP = (Pφ)ᵀ since P is symmetric.
+            for col in row..n {
+                let value = (p[at(row, col)] - gain * p_phi[col]) * inverse_rho;
+                p[at(row, col)] = value;
+                p[at(col, row)] = value;
+            }
+            trace += p[at(row, row)];
+        }
+        if trace > self.config.p_trace_max {
+            let scale = self.config.p_trace_max / trace;
+            for col in 0..n {
+                for row in 0..n {
+                    p[at(row, col)] *= scale;
+                }
+            }
+        }
+        let finite = innovation.is_finite()
+            && theta.iter().all(|v| v.is_finite())
+            && trace.is_finite()
+            && (0..n).all(|col| (0..n).all(|row| p[at(row, col)].is_finite()));
         if !finite {
             self.reset();
         }
