@@ -1,7 +1,7 @@
 //! A plausible travelling-wave ultrasonic motor (Shinsei USR30 class) for the
 //! simulated backend and the offline simulator. Pure physics, deterministic
 //! for a given seed. The model and where each parameter comes from is in
-//! DESIGN.md §2; the defaults below are the first calibration.
+//! DESIGN.md §2 and docs/motor-model.md.
 //!
 //! * phase saturation φ = sat±90°(u);
 //! * steady speed with a dead-zone: v(φ) = sgn φ · ω_max ·
@@ -12,111 +12,19 @@
 //!   rotor inertia), integrated exactly;
 //! * holding: an undriven rotor (v = 0) slower than `hold_speed` is clamped
 //!   by the stator and stays put until the drive clears the dead-zone;
+//! * optional constant load and stator heating (ω_max falls, φ_dz grows);
 //! * a quadrature encoder that floors the angle to whole counts, with
 //!   optional Gaussian read noise from a seeded generator.
 
-use serde::Deserialize;
-use thiserror::Error;
+mod noise;
+mod params;
+mod thermal;
+
+pub use params::{MotorParams, MotorParamsError, steady_speed};
+pub use thermal::ThermalState;
 
 use crate::backend::DriveCommand;
-
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct MotorParams {
-    /// Speed at |φ| = 90°, degrees per second. Default 170: the paper's
-    /// 35.28° in 0.2253 s averages 157 °/s at 51.5 kHz, a tenth of rated speed.
-    pub max_speed_deg_per_s: f64,
-    /// Phase below which the rotor does not turn, degrees. Default 2.2: near
-    /// the target the loop commands u ≈ Kp·e/(b0 + b1 + λ) ≈ 0.85·Kp degrees
-    /// per count of error, so with Kp = 2 a 1-count error stays inside the
-    /// dead-zone (the paper's stall) and with Kp = 3 it clears it with margin.
-    pub dead_zone_deg: f64,
-    /// Speed lag time constant τ, milliseconds. Default 2: a few ms is what
-    /// USM step responses show (stator amplitude build-up ≈ 1 ms plus the
-    /// rotor); 2 ms is the value at which the paper's step ends on target with
-    /// no overshoot and Kp = 2 stalls one count short.
-    pub lag_ms: f64,
-    /// An undriven rotor slower than this is held, degrees per second. Default 2.
-    pub hold_speed_deg_per_s: f64,
-    /// Encoder counts per revolution. Default 10 000 (2500 lines × 4).
-    pub counts_per_rev: u32,
-    /// Standard deviation of encoder read noise, counts. Default 0.
-    pub encoder_noise_counts: f64,
-    /// Encoder count at start. Default 0.
-    pub initial_position_counts: i64,
-    /// Seed of the noise generator. Default 1.
-    pub seed: u64,
-}
-
-impl Default for MotorParams {
-    fn default() -> Self {
-        MotorParams {
-            max_speed_deg_per_s: 170.0,
-            dead_zone_deg: 2.2,
-            lag_ms: 2.0,
-            hold_speed_deg_per_s: 2.0,
-            counts_per_rev: usm_shm_schema::DEFAULT_COUNTS_PER_REV,
-            encoder_noise_counts: 0.0,
-            initial_position_counts: 0,
-            seed: 1,
-        }
-    }
-}
-
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum MotorParamsError {
-    #[error("motor.max_speed_deg_per_s = {0} is not accepted: use a finite number > 0")]
-    MaxSpeed(f64),
-    #[error("motor.dead_zone_deg = {0} is not accepted: use a value in [0, 90)")]
-    DeadZone(f64),
-    #[error("motor.lag_ms = {0} is not accepted: use a finite number > 0")]
-    Lag(f64),
-    #[error("motor.hold_speed_deg_per_s = {0} is not accepted: use a finite number ≥ 0")]
-    HoldSpeed(f64),
-    #[error("motor.counts_per_rev = {0} is not accepted: use 4 or more")]
-    CountsPerRev(u32),
-    #[error("motor.encoder_noise_counts = {0} is not accepted: use a finite number ≥ 0")]
-    Noise(f64),
-    #[error("motor.initial_position_counts = {0} is not accepted: use a value within ±1e9")]
-    InitialPosition(i64),
-}
-
-impl MotorParams {
-    pub fn validate(&self) -> Result<(), MotorParamsError> {
-        use MotorParamsError as E;
-        let non_negative = |v: f64| v.is_finite() && v >= 0.0;
-        if !(self.max_speed_deg_per_s.is_finite() && self.max_speed_deg_per_s > 0.0) {
-            return Err(E::MaxSpeed(self.max_speed_deg_per_s));
-        }
-        if !(self.dead_zone_deg >= 0.0 && self.dead_zone_deg < 90.0) {
-            return Err(E::DeadZone(self.dead_zone_deg));
-        }
-        if !(self.lag_ms.is_finite() && self.lag_ms > 0.0) {
-            return Err(E::Lag(self.lag_ms));
-        }
-        if !non_negative(self.hold_speed_deg_per_s) {
-            return Err(E::HoldSpeed(self.hold_speed_deg_per_s));
-        }
-        if self.counts_per_rev < 4 {
-            return Err(E::CountsPerRev(self.counts_per_rev));
-        }
-        if !non_negative(self.encoder_noise_counts) {
-            return Err(E::Noise(self.encoder_noise_counts));
-        }
-        if self.initial_position_counts.abs() > usm_shm_schema::position::POSITION_LIMIT_COUNTS {
-            return Err(E::InitialPosition(self.initial_position_counts));
-        }
-        Ok(())
-    }
-
-    /// Steady speed for a phase command, degrees per second.
-    pub fn steady_speed_deg_per_s(&self, phase_deg: f64) -> f64 {
-        let phase = phase_deg.clamp(-90.0, 90.0);
-        let dead_zone_sin = self.dead_zone_deg.to_radians().sin();
-        let drive = (phase.abs().to_radians().sin() - dead_zone_sin) / (1.0 - dead_zone_sin);
-        phase.signum() * self.max_speed_deg_per_s * drive.max(0.0)
-    }
-}
+use noise::NormalNoise;
 
 #[derive(Debug, Clone)]
 pub struct SimulatedMotor {
@@ -125,6 +33,7 @@ pub struct SimulatedMotor {
     angle_counts: f64,
     /// Rotor speed, counts per second.
     speed_counts_per_s: f64,
+    thermal: ThermalState,
     noise: NormalNoise,
     /// (t, e^(−t/τ)) of the last integration step.
     decay_cache: (f64, f64),
@@ -138,6 +47,7 @@ impl SimulatedMotor {
             // Mid-count, so a rotor at rest never flickers between two counts.
             angle_counts: params.initial_position_counts as f64 + 0.5,
             speed_counts_per_s: 0.0,
+            thermal: ThermalState::default(),
             noise: NormalNoise::new(params.seed),
             decay_cache: (0.0, 1.0),
         })
@@ -147,6 +57,43 @@ impl SimulatedMotor {
         &self.params
     }
 
+    /// Present max speed (°/s) and dead-zone (°), after heating.
+    pub fn present_characteristic(&self) -> (f64, f64) {
+        if self.params.thermal_drift {
+            (
+                self.thermal.max_speed(&self.params),
+                self.thermal.dead_zone(&self.params),
+            )
+        } else {
+            (self.params.max_speed_deg_per_s, self.params.dead_zone_deg)
+        }
+    }
+
+    pub fn thermal(&self) -> ThermalState {
+        self.thermal
+    }
+
+    /// Speed the drive holds the rotor at in steady state, counts per second
+    /// (0 inside the dead-zone, or when the load wins).
+    fn target_speed(&self, drive: DriveCommand) -> f64 {
+        if !(drive.enabled && drive.phase_deg.is_finite()) {
+            return 0.0;
+        }
+        let (max_speed, dead_zone) = self.present_characteristic();
+        let driven = steady_speed(drive.phase_deg, max_speed, dead_zone);
+        if driven == 0.0 {
+            return 0.0;
+        }
+        let loaded = driven - self.params.load_fraction * max_speed;
+        let counts_per_deg = f64::from(self.params.counts_per_rev) / 360.0;
+        // A load stronger than the drive stalls the rotor; the stator holds it.
+        if loaded.signum() == driven.signum() {
+            loaded * counts_per_deg
+        } else {
+            0.0
+        }
+    }
+
     /// Integrates `dt_s` seconds under a constant drive command, exactly:
     /// ω(t) = v + (ω0 − v)·e^(−t/τ), and for an undriven rotor the moment its
     /// speed falls to the holding speed, after which it stays put.
@@ -154,12 +101,16 @@ impl SimulatedMotor {
         if dt_s.is_nan() || dt_s <= 0.0 {
             return;
         }
+        let target = self.target_speed(drive);
+        if self.params.thermal_drift {
+            let level = if drive.enabled && drive.phase_deg.is_finite() {
+                drive.phase_deg.clamp(-90.0, 90.0).to_radians().sin().abs()
+            } else {
+                0.0
+            };
+            self.thermal.advance(&self.params, dt_s, level);
+        }
         let counts_per_deg = f64::from(self.params.counts_per_rev) / 360.0;
-        let target = if drive.enabled && drive.phase_deg.is_finite() {
-            self.params.steady_speed_deg_per_s(drive.phase_deg) * counts_per_deg
-        } else {
-            0.0
-        };
         let tau = self.params.lag_ms * 1e-3;
         let speed = self.speed_counts_per_s;
         let mut duration = dt_s;
@@ -216,33 +167,6 @@ impl SimulatedMotor {
 
     pub fn speed_deg_per_s(&self) -> f64 {
         self.speed_counts_per_s * 360.0 / f64::from(self.params.counts_per_rev)
-    }
-}
-
-/// SplitMix64 with Box–Muller: small, fast, and the same numbers everywhere.
-#[derive(Debug, Clone)]
-struct NormalNoise {
-    state: u64,
-}
-
-impl NormalNoise {
-    fn new(seed: u64) -> NormalNoise {
-        NormalNoise { state: seed }
-    }
-
-    fn uniform(&mut self) -> f64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        // In (0, 1]: never 0, so the logarithm below is finite.
-        ((z >> 11) as f64 + 1.0) / (1u64 << 53) as f64
-    }
-
-    fn sample(&mut self) -> f64 {
-        let radius = (-2.0 * self.uniform().ln()).sqrt();
-        radius * (core::f64::consts::TAU * self.uniform()).cos()
     }
 }
 
@@ -337,6 +261,43 @@ mod tests {
         assert_eq!(read(params), read(params));
         assert_ne!(read(params), read(MotorParams { seed: 43, ..params }));
         assert!(read(params).iter().any(|&c| c != 0));
+    }
+
+    #[test]
+    fn a_load_slows_one_way_and_speeds_the_other_and_can_stall() {
+        let loaded = |load_fraction, phase| {
+            let mut m = SimulatedMotor::new(MotorParams {
+                load_fraction,
+                ..MotorParams::default()
+            })
+            .unwrap();
+            m.advance(0.2, drive(phase));
+            m.speed_deg_per_s()
+        };
+        let free = loaded(0.0, 45.0);
+        assert!(loaded(0.2, 45.0) < free && loaded(0.2, -45.0).abs() > free);
+        // 0.9 of the speed at 90° is more than the drive gives at 20°.
+        assert_eq!(loaded(0.9, 20.0), 0.0);
+    }
+
+    #[test]
+    fn heating_slows_the_motor_and_widens_the_dead_zone() {
+        let mut m = SimulatedMotor::new(MotorParams {
+            thermal_drift: true,
+            ..MotorParams::default()
+        })
+        .unwrap();
+        let cold = m.present_characteristic();
+        // Ten minutes at full drive: five time constants, nearly the full 60 K.
+        m.advance(600.0, drive(90.0));
+        let rise = m.thermal().rise_k;
+        assert!(rise > 59.0 && rise <= 60.0, "{rise}");
+        let (speed, dead_zone) = m.present_characteristic();
+        assert!((speed - cold.0 * (1.0 - 0.004 * rise)).abs() < 1e-9);
+        assert!((dead_zone - cold.1 * (1.0 + 0.015 * rise)).abs() < 1e-9);
+        // It cools when the drive is off.
+        m.advance(600.0, DriveCommand::OFF);
+        assert!(m.thermal().rise_k < 1.0);
     }
 
     #[test]
