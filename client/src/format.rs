@@ -23,6 +23,7 @@ pub fn law_name(sample: &StateSample) -> &'static str {
     match sample.law {
         0 => "eq3",
         1 => "strict",
+        2 => "pid",
         _ => "unknown",
     }
 }
@@ -55,6 +56,8 @@ pub fn to_json(instance: &str, sample: &StateSample) -> Value {
         "p_trace": sample.p_trace,
         "innovation": sample.innovation,
         "estimator_resets": sample.estimator_resets,
+        "dead_zone_estimate_deg": sample.dead_zone_estimate_deg,
+        "samples_dropped": sample.samples_dropped,
         "wakeup_latency_us": f64::from(sample.wakeup_latency_ns) / 1e3,
         "exec_time_us": f64::from(sample.exec_time_ns) / 1e3,
         "period_us": f64::from(sample.period_ns) / 1e3,

@@ -105,6 +105,7 @@ pub struct ControllerSection {
     pub theta0_pole: f64,
     pub theta0_b0: f64,
     pub b0_min: f64,
+    pub dead_zone_learning: bool,
 }
 
 impl Default for ControllerSection {
@@ -126,6 +127,7 @@ impl Default for ControllerSection {
             theta0_pole: c.theta0_pole,
             theta0_b0: c.theta0_b0,
             b0_min: c.b0_min,
+            dead_zone_learning: c.dead_zone_learning,
         }
     }
 }
@@ -146,6 +148,7 @@ impl ControllerSection {
             theta0_pole: self.theta0_pole,
             theta0_b0: self.theta0_b0,
             b0_min: self.b0_min,
+            dead_zone_learning: self.dead_zone_learning,
         };
         config.validate()?;
         Ok(config)

@@ -7,7 +7,7 @@ use usm_shm_schema::position::POSITION_LIMIT_COUNTS;
 use usm_shm_schema::{FaultCode, Mode, StateSample, THETA_CAPACITY};
 
 use crate::backend::{Backend, DriveCommand};
-use crate::control::SelfTuningController;
+use crate::control::{PositionController, SelfTuningController};
 
 /// A validated command on its way to the loop. Plain `Copy` data, so it
 /// crosses the lock-free hand-off without allocating.
@@ -43,9 +43,9 @@ pub struct TickTiming {
     pub overruns: u64,
 }
 
-pub struct LoopBody<B: Backend> {
+pub struct LoopBody<B: Backend, C: PositionController = SelfTuningController> {
     backend: B,
-    controller: SelfTuningController,
+    controller: C,
     period_ns: u32,
     mode: Mode,
     fault: FaultCode,
@@ -59,13 +59,8 @@ pub struct LoopBody<B: Backend> {
     last_timing: TickTiming,
 }
 
-impl<B: Backend> LoopBody<B> {
-    pub fn new(
-        backend: B,
-        controller: SelfTuningController,
-        period_ns: u32,
-        start_enabled: bool,
-    ) -> Self {
+impl<B: Backend, C: PositionController> LoopBody<B, C> {
+    pub fn new(backend: B, controller: C, period_ns: u32, start_enabled: bool) -> Self {
         LoopBody {
             backend,
             controller,
@@ -94,7 +89,7 @@ impl<B: Backend> LoopBody<B> {
         &self.backend
     }
 
-    pub fn controller(&self) -> &SelfTuningController {
+    pub fn controller(&self) -> &C {
         &self.controller
     }
 
@@ -195,7 +190,7 @@ impl<B: Backend> LoopBody<B> {
     }
 
     fn describe(&self, timing: &TickTiming, drive: DriveCommand, out: &mut StateSample) {
-        let config = self.controller.config();
+        let (model_n, model_m, model_d) = self.controller.model_orders();
         let theta = self.controller.theta();
         let mut theta_out = [0.0; THETA_CAPACITY];
         theta_out[..theta.len()].copy_from_slice(theta);
@@ -214,6 +209,7 @@ impl<B: Backend> LoopBody<B> {
             overruns: timing.overruns,
             last_command_id: self.last_command_id,
             estimator_resets: self.controller.estimator_resets(),
+            dead_zone_estimate_deg: self.controller.dead_zone_estimate_deg(),
             samples_dropped: out.samples_dropped,
             wakeup_latency_ns: timing.wakeup_latency_ns,
             exec_time_ns: 0,
@@ -223,10 +219,10 @@ impl<B: Backend> LoopBody<B> {
             mode: self.mode.code(),
             fault_code: self.fault.code(),
             theta_len: theta.len() as u32,
-            model_n: config.orders.n() as u32,
-            model_m: config.orders.m() as u32,
-            model_d: config.orders.d() as u32,
-            law: config.law.code(),
+            model_n,
+            model_m,
+            model_d,
+            law: self.controller.law_code(),
         };
     }
 }

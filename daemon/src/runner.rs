@@ -13,6 +13,7 @@ use core::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use usm_shm_schema::StateSample;
 
 use crate::backend::Backend;
+use crate::control::PositionController;
 use crate::loop_body::{LoopBody, LoopCommand, TickTiming};
 
 /// Source of tick deadlines.
@@ -57,16 +58,18 @@ impl LoopStatus {
     }
 }
 
-pub struct Runner<B: Backend, C: TickClock, Q: CommandSource, S: StateSink> {
-    pub body: LoopBody<B>,
+pub struct Runner<B: Backend, K: PositionController, C: TickClock, Q: CommandSource, S: StateSink> {
+    pub body: LoopBody<B, K>,
     pub clock: C,
     pub commands: Q,
     pub sink: S,
     seq: u64,
 }
 
-impl<B: Backend, C: TickClock, Q: CommandSource, S: StateSink> Runner<B, C, Q, S> {
-    pub fn new(body: LoopBody<B>, clock: C, commands: Q, sink: S) -> Self {
+impl<B: Backend, K: PositionController, C: TickClock, Q: CommandSource, S: StateSink>
+    Runner<B, K, C, Q, S>
+{
+    pub fn new(body: LoopBody<B, K>, clock: C, commands: Q, sink: S) -> Self {
         Runner {
             body,
             clock,

@@ -107,6 +107,8 @@ pub struct StateSample {
     /// Samples the loop could not hand to the publisher (its queue was full);
     /// they also show as gaps in `seq`.
     pub samples_dropped: u64,
+    /// Learned dead-zone compensation added to the phase, degrees (0 unless learning).
+    pub dead_zone_estimate_deg: f64,
     /// How late this tick woke after its deadline, nanoseconds.
     pub wakeup_latency_ns: u32,
     /// Time from wake-up to publishing this sample, nanoseconds.
@@ -122,7 +124,7 @@ pub struct StateSample {
     pub model_n: u32,
     pub model_m: u32,
     pub model_d: u32,
-    /// 0 = eq. (3) as printed, 1 = strict minimiser of J.
+    /// 0 = eq. (3) as printed, 1 = strict minimiser of J, 2 = fixed-gain PID.
     pub law: u32,
 }
 
@@ -144,6 +146,7 @@ impl Default for StateSample {
             last_command_id: 0,
             estimator_resets: 0,
             samples_dropped: 0,
+            dead_zone_estimate_deg: 0.0,
             wakeup_latency_ns: 0,
             exec_time_ns: 0,
             period_ns: 0,
@@ -182,8 +185,8 @@ mod tests {
 
     #[test]
     fn layout_has_no_padding() {
-        // 14 eight-byte fields + 8 θ entries + 12 four-byte fields.
-        assert_eq!(core::mem::size_of::<StateSample>(), 14 * 8 + 8 * 8 + 12 * 4);
+        // 15 eight-byte fields + 8 θ entries + 12 four-byte fields.
+        assert_eq!(core::mem::size_of::<StateSample>(), 15 * 8 + 8 * 8 + 12 * 4);
         assert_eq!(core::mem::align_of::<StateSample>(), 8);
     }
 

@@ -3,7 +3,9 @@
 use thiserror::Error;
 
 use super::{Backend, BackendError, DriveCommand, Reading};
-use crate::control::{ControllerConfig, ControllerConfigError, SelfTuningController};
+use crate::control::{
+    ControllerConfig, ControllerConfigError, PositionController, SelfTuningController,
+};
 use crate::loop_body::LoopBody;
 use crate::motor::{MotorParams, MotorParamsError, SimulatedMotor};
 
@@ -24,8 +26,20 @@ impl LoopBody<SimBackend> {
         period_ns: u32,
         start_enabled: bool,
     ) -> Result<LoopBody<SimBackend>, SimulatedLoopError> {
-        let backend = SimBackend::new(SimulatedMotor::new(motor)?, f64::from(period_ns) * 1e-9);
         let controller = SelfTuningController::new(controller)?;
+        LoopBody::simulated_with(motor, controller, period_ns, start_enabled)
+    }
+}
+
+impl<C: PositionController> LoopBody<SimBackend, C> {
+    /// The simulated motor under any position controller (e.g. the PID baseline).
+    pub fn simulated_with(
+        motor: MotorParams,
+        controller: C,
+        period_ns: u32,
+        start_enabled: bool,
+    ) -> Result<LoopBody<SimBackend, C>, SimulatedLoopError> {
+        let backend = SimBackend::new(SimulatedMotor::new(motor)?, f64::from(period_ns) * 1e-9);
         Ok(LoopBody::new(backend, controller, period_ns, start_enabled))
     }
 }

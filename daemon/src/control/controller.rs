@@ -9,8 +9,10 @@
 
 use thiserror::Error;
 
+use super::dead_zone::DeadZoneLearner;
 use super::law::{Law, LawInputs, control_input};
 use super::orders::{MAX_D, MAX_M, MAX_N, ModelOrders};
+use super::position_controller::PositionController;
 use super::rls::{Rls, RlsConfig, Vector};
 
 const HISTORY: usize = MAX_D + MAX_M + 1;
@@ -65,6 +67,8 @@ pub struct ControllerConfig {
     pub theta0_b0: f64,
     /// b0 is kept at or above this (its sign is known to be positive).
     pub b0_min: f64,
+    /// Learn the dead-zone online and add its inverse (see `dead_zone`).
+    pub dead_zone_learning: bool,
 }
 
 impl Default for ControllerConfig {
@@ -83,6 +87,7 @@ impl Default for ControllerConfig {
             theta0_pole: 0.5,
             theta0_b0: 0.1,
             b0_min: 1.0e-3,
+            dead_zone_learning: false,
         }
     }
 }
@@ -187,6 +192,7 @@ pub struct SelfTuningController {
     u0_past: [f64; HISTORY],
     primed: bool,
     resets: u64,
+    dead_zone: DeadZoneLearner,
 }
 
 impl SelfTuningController {
@@ -209,6 +215,7 @@ impl SelfTuningController {
             u0_past: [0.0; HISTORY],
             primed: false,
             resets: 0,
+            dead_zone: DeadZoneLearner::default(),
         })
     }
 
@@ -265,6 +272,17 @@ impl SelfTuningController {
             U0History::Commanded => u0,
         };
         self.push_history(position_counts, remembered);
+        // The inverse dead-zone linearises the motor, so the estimator keeps
+        // seeing the law's own (uncompensated) input.
+        let phase_deg = if self.config.dead_zone_learning {
+            let error = setpoint_counts - position_counts;
+            let limit = self.config.phase_limit_deg;
+            self.dead_zone
+                .compensate(position_counts, error, phase_deg)
+                .clamp(-limit, limit)
+        } else {
+            phase_deg
+        };
         ControlOutput {
             u0,
             phase_deg,
@@ -277,6 +295,12 @@ impl SelfTuningController {
     pub fn observe_without_drive(&mut self, position_counts: f64) {
         self.prime(position_counts);
         self.push_history(position_counts, 0.0);
+        self.dead_zone.observe_without_drive(position_counts);
+    }
+
+    /// Learned dead-zone compensation, degrees.
+    pub fn dead_zone_estimate_deg(&self) -> f64 {
+        self.dead_zone.estimate_deg()
     }
 
     /// Identified θ = [-a1 … -an, b0 … bm].
@@ -313,6 +337,41 @@ impl SelfTuningController {
     fn phase(&self, u0: f64) -> f64 {
         let limit = self.config.phase_limit_deg;
         (self.config.phase_bias_deg + self.config.kp * u0).clamp(-limit, limit)
+    }
+}
+
+impl PositionController for SelfTuningController {
+    fn next_control_output(&mut self, position_counts: f64, setpoint_counts: f64) -> ControlOutput {
+        SelfTuningController::next_control_output(self, position_counts, setpoint_counts)
+    }
+
+    fn observe_without_drive(&mut self, position_counts: f64) {
+        SelfTuningController::observe_without_drive(self, position_counts);
+    }
+
+    fn theta(&self) -> &[f64] {
+        SelfTuningController::theta(self)
+    }
+
+    fn p_trace(&self) -> f64 {
+        SelfTuningController::p_trace(self)
+    }
+
+    fn estimator_resets(&self) -> u64 {
+        SelfTuningController::estimator_resets(self)
+    }
+
+    fn model_orders(&self) -> (u32, u32, u32) {
+        let orders = self.config.orders;
+        (orders.n() as u32, orders.m() as u32, orders.d() as u32)
+    }
+
+    fn law_code(&self) -> u32 {
+        self.config.law.code()
+    }
+
+    fn dead_zone_estimate_deg(&self) -> f64 {
+        SelfTuningController::dead_zone_estimate_deg(self)
     }
 }
 

@@ -4,15 +4,21 @@
 //! construction: the real-time loop and the offline simulator drive it alike.
 
 mod controller;
+mod dead_zone;
 mod diophantine;
 mod law;
 mod orders;
+mod pid;
+mod position_controller;
 mod rls;
 
 pub use controller::{
     ControlOutput, ControllerConfig, ControllerConfigError, SelfTuningController, U0History,
 };
+pub use dead_zone::DeadZoneLearner;
 pub use diophantine::{Diophantine, multiply};
 pub use law::{Law, LawInputs, control_input};
 pub use orders::{MAX_D, MAX_M, MAX_N, ModelOrders, ModelOrdersError};
+pub use pid::{PidConfig, PidConfigError, PidController};
+pub use position_controller::{LAW_CODE_PID, PositionController};
 pub use rls::{Rls, RlsConfig, RlsUpdate, Vector};

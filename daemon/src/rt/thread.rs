@@ -11,6 +11,7 @@ use thiserror::Error;
 use super::clock::MonotonicClock;
 use super::setup::{RtOptions, RtReport, RtSetupError, prepare_current_thread};
 use crate::backend::Backend;
+use crate::control::PositionController;
 use crate::loop_body::{LoopBody, LoopCommand};
 use crate::runner::{LoopStatus, Runner, StateQueue, StateSink};
 
@@ -54,8 +55,8 @@ impl LoopThread {
 }
 
 /// Starts the loop; returns once it is set up and about to tick, or failed.
-pub fn spawn_loop_thread<B: Backend + Send + 'static>(
-    body: LoopBody<B>,
+pub fn spawn_loop_thread<B: Backend + Send + 'static, K: PositionController + Send + 'static>(
+    body: LoopBody<B, K>,
     commands: rtrb::Consumer<LoopCommand>,
     states: StateQueue,
     status: Arc<LoopStatus>,

@@ -1,0 +1,42 @@
+//! What the loop needs from a position controller, so that the same loop
+//! runs the self-tuning controller or a fixed-gain baseline.
+
+use super::controller::ControlOutput;
+
+/// Code of a fixed-gain PID in `StateSample::law` (0 and 1 are the eq. 3
+/// and strict laws of the self-tuning controller).
+pub const LAW_CODE_PID: u32 = 2;
+
+pub trait PositionController {
+    /// One closed-loop tick: the phase command for this measurement.
+    fn next_control_output(&mut self, position_counts: f64, setpoint_counts: f64) -> ControlOutput;
+
+    /// A tick with the drive off: follow the motor, learn nothing.
+    fn observe_without_drive(&mut self, position_counts: f64);
+
+    /// Identified parameters to publish; none for a fixed-gain controller.
+    fn theta(&self) -> &[f64] {
+        &[]
+    }
+
+    fn p_trace(&self) -> f64 {
+        0.0
+    }
+
+    fn estimator_resets(&self) -> u64 {
+        0
+    }
+
+    /// (n, m, d) of the identified model; zeros without one.
+    fn model_orders(&self) -> (u32, u32, u32) {
+        (0, 0, 0)
+    }
+
+    /// `StateSample::law` code.
+    fn law_code(&self) -> u32;
+
+    /// Learned dead-zone compensation, degrees (0 when not learning).
+    fn dead_zone_estimate_deg(&self) -> f64 {
+        0.0
+    }
+}
