@@ -10,5 +10,7 @@ pub mod control;
 pub mod ipc;
 pub mod loop_body;
 pub mod motor;
+pub mod offline;
+pub mod reproduce;
 pub mod rt;
 pub mod runner;

@@ -1,4 +1,6 @@
-//! Error words shared by the command-line tools.
+//! Text the command-line tools share: error words and durations.
+
+use core::time::Duration;
 
 /// Folds a rendered clap error into the one line an operator gets: the
 /// error with what is accepted (`[possible values: …]`, tips), without the
@@ -19,9 +21,39 @@ pub fn one_line_error(rendered: &str) -> String {
     }
 }
 
+/// `10s`, `1.5s`, `500ms`; a bare number is seconds (up to 24 h).
+pub fn parse_duration(text: &str) -> Result<Duration, String> {
+    let trimmed = text.trim();
+    let (number, scale) = if let Some(ms) = trimmed.strip_suffix("ms") {
+        (ms, 1e-3)
+    } else if let Some(s) = trimmed.strip_suffix('s') {
+        (s, 1.0)
+    } else {
+        (trimmed, 1.0)
+    };
+    match number.trim().parse::<f64>() {
+        Ok(value) if value.is_finite() && value >= 0.0 && value * scale <= 86_400.0 => {
+            Ok(Duration::from_secs_f64(value * scale))
+        }
+        _ => Err(format!(
+            "'{text}' is not a duration: use seconds or milliseconds such as 10s, 1.5s or 500ms (up to 24 h)"
+        )),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn durations() {
+        assert_eq!(parse_duration("10s"), Ok(Duration::from_secs(10)));
+        assert_eq!(parse_duration("500ms"), Ok(Duration::from_millis(500)));
+        assert_eq!(parse_duration("1.5"), Ok(Duration::from_millis(1500)));
+        for bad in ["", "abc", "-1s", "nan", "1e9s", "10 min"] {
+            assert!(parse_duration(bad).unwrap_err().contains("10s"), "{bad}");
+        }
+    }
 
     #[test]
     fn folds_clap_errors() {

@@ -4,6 +4,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::{Result, bail};
+use usm_shm_schema::cli::parse_duration;
 use usm_shm_schema::{CommandKind, CommandRequest, InstanceName, Mode, Position, StateSample};
 
 use crate::connection::{Connection, ExchangeError, POLL_INTERVAL, RESPONSE_TIMEOUT};
@@ -38,26 +39,6 @@ pub struct Args {
 
 fn parse_position(text: &str) -> Result<Position, String> {
     Position::parse(text).map_err(|error| error.to_string())
-}
-
-/// `10s`, `1.5s`, `500ms`; a bare number is seconds.
-pub fn parse_duration(text: &str) -> Result<Duration, String> {
-    let trimmed = text.trim();
-    let (number, scale) = if let Some(ms) = trimmed.strip_suffix("ms") {
-        (ms, 1e-3)
-    } else if let Some(s) = trimmed.strip_suffix('s') {
-        (s, 1.0)
-    } else {
-        (trimmed, 1.0)
-    };
-    match number.trim().parse::<f64>() {
-        Ok(value) if value.is_finite() && value >= 0.0 && value * scale <= 86_400.0 => {
-            Ok(Duration::from_secs_f64(value * scale))
-        }
-        _ => Err(format!(
-            "'{text}' is not a duration: use seconds or milliseconds such as 10s, 1.5s or 500ms (up to 24 h)"
-        )),
-    }
 }
 
 pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
@@ -174,20 +155,5 @@ fn wait_until_settled(
             );
         }
         std::thread::sleep(POLL_INTERVAL);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn durations() {
-        assert_eq!(parse_duration("10s"), Ok(Duration::from_secs(10)));
-        assert_eq!(parse_duration("500ms"), Ok(Duration::from_millis(500)));
-        assert_eq!(parse_duration("1.5"), Ok(Duration::from_millis(1500)));
-        for bad in ["", "abc", "-1s", "nan", "1e9s", "10 min"] {
-            assert!(parse_duration(bad).unwrap_err().contains("10s"), "{bad}");
-        }
     }
 }

@@ -10,9 +10,9 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result};
 use usm_shm_schema::{InstanceName, StateSample};
 
-use crate::cmd::setpoint::parse_duration;
 use crate::connection::{Connection, ExchangeError, POLL_INTERVAL, RESPONSE_TIMEOUT};
 use crate::format;
+use usm_shm_schema::cli::parse_duration;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {

@@ -1,10 +1,11 @@
-//! The command line of `usmd`. Flags override the config file, which
-//! overrides the built-in defaults.
+//! The command line of `usmd`: with no subcommand it runs the daemon; the
+//! subcommands run the same loop offline. Flags override the config file,
+//! which overrides the built-in defaults.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::Parser;
+use clap::{Parser, Subcommand};
 use usm_shm_schema::services::{DEFAULT_INSTANCE, INSTANCE_ENV};
 
 #[derive(Debug, Parser)]
@@ -14,9 +15,28 @@ use usm_shm_schema::services::{DEFAULT_INSTANCE, INSTANCE_ENV};
     about = "Real-time position control of an ultrasonic motor with the self-tuning controller",
     long_about = "Runs the self-tuning position loop every 1.024 ms against the chosen backend \
                   (the simulated motor by default) and publishes its state over iceoryx2 under \
-                  usm/<instance>/. Stop it with SIGINT or SIGTERM: the drive is switched off first."
+                  usm/<instance>/. Stop it with SIGINT or SIGTERM: the drive is switched off first. \
+                  The subcommands run the same loop offline on a virtual clock.",
+    args_conflicts_with_subcommands = true
 )]
 pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// One step on the simulated motor, offline, as fast as the CPU allows.
+    Simulate(crate::simulate::Args),
+    /// The paper's results, side by side with ours, and where we go past it.
+    Reproduce(crate::reproduce::Args),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
     /// Instance (axis) name; services live under usm/<instance>/.
     #[arg(long, env = INSTANCE_ENV, default_value = DEFAULT_INSTANCE, value_name = "NAME")]
     pub instance: String,

@@ -1,7 +1,11 @@
-//! `usmd`: runs the real-time position loop of one motor axis.
+//! `usmd`: runs the real-time position loop of one motor axis, or the same
+//! loop offline (`simulate`, `reproduce`).
 
 mod cli;
+mod flags;
+mod reproduce;
 mod serve;
+mod simulate;
 
 use std::process::ExitCode;
 
@@ -10,12 +14,29 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(code) => return code,
     };
-    serve::init_logging();
-    match serve::run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(error) => {
-            tracing::error!("{error:#}");
-            ExitCode::FAILURE
+    match cli.command {
+        None => {
+            serve::init_logging();
+            match serve::run(cli.run) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(error) => {
+                    tracing::error!("{error:#}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        Some(command) => {
+            let result = match command {
+                cli::Command::Simulate(args) => simulate::run(args),
+                cli::Command::Reproduce(args) => reproduce::run(args),
+            };
+            match result {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(error) => {
+                    eprintln!("usmd: {error:#}");
+                    ExitCode::FAILURE
+                }
+            }
         }
     }
 }

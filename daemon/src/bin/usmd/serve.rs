@@ -14,7 +14,7 @@ use usmd::loop_body::{LoopBody, LoopCommand};
 use usmd::rt::{CpuLatencyGuard, RtReport, spawn_loop_thread};
 use usmd::runner::{LoopStatus, StateQueue};
 
-use crate::cli::{BackendArg, Cli};
+use crate::cli::{BackendArg, RunArgs};
 
 /// Commands waiting for the loop; more than a few means the loop is not ticking.
 const COMMAND_QUEUE: usize = 64;
@@ -35,7 +35,7 @@ pub fn init_logging() {
         .init();
 }
 
-pub fn run(cli: Cli) -> Result<()> {
+pub fn run(cli: RunArgs) -> Result<()> {
     let instance = InstanceName::new(&cli.instance)?;
     // Dropped last, after every node: the instance leaves no files behind.
     let _domain = DomainGuard::new(&instance);
@@ -143,7 +143,7 @@ pub fn run(cli: Cli) -> Result<()> {
     }
 }
 
-fn effective_config(cli: &Cli) -> Result<Config> {
+fn effective_config(cli: &RunArgs) -> Result<Config> {
     let mut config = match &cli.config {
         Some(path) => Config::load(path)?,
         None => Config::default(),

@@ -1,0 +1,129 @@
+//! `usmd simulate`: one step on the simulated motor, on the virtual clock.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use serde_json::json;
+use usm_shm_schema::{Position, StateSample};
+use usmd::config::DEFAULT_PERIOD_NS;
+use usmd::control::SelfTuningController;
+use usmd::offline::{SETTLE_BAND_COUNTS, run_step};
+
+use crate::flags::{ControllerFlags, PlantFlags, describe, resolve};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Where the motor starts (held there by the loop), with a unit.
+    #[arg(long, default_value = "0.72deg", value_parser = parse_position, allow_hyphen_values = true, value_name = "POS")]
+    pub from: Position,
+    /// Step target, with a unit.
+    #[arg(long, default_value = "36deg", value_parser = parse_position, allow_hyphen_values = true, value_name = "POS")]
+    pub to: Position,
+    /// Length of the run (the step is applied at the second tick).
+    #[arg(long, default_value = "1.5s", value_parser = usm_shm_schema::cli::parse_duration, value_name = "TIME")]
+    pub duration: Duration,
+    #[command(flatten)]
+    pub controller: ControllerFlags,
+    #[command(flatten)]
+    pub plant: PlantFlags,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Write every tick to this CSV file.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+}
+
+fn parse_position(text: &str) -> Result<Position, String> {
+    Position::parse(text).map_err(|error| error.to_string())
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let (motor, config) = resolve(&args.plant, &args.controller)?;
+    let from = args.from.to_counts(motor.counts_per_rev)?;
+    let to = args.to.to_counts(motor.counts_per_rev)?;
+    let period_ns = DEFAULT_PERIOD_NS as u32;
+    let ticks = (args.duration.as_nanos() / u128::from(period_ns)).max(2) as u64;
+    let controller = SelfTuningController::new(config)?;
+    let run = run_step(
+        motor,
+        controller,
+        period_ns,
+        from,
+        to,
+        ticks,
+        args.csv.is_some(),
+    )?;
+    if let Some(path) = &args.csv {
+        write_csv(path, &run.samples)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    let m = run.metrics;
+    if args.json {
+        let value = json!({
+            "response_time_s": m.response_time_s,
+            "rise_time_s": m.rise_time_s,
+            "overshoot_counts": m.overshoot_counts,
+            "final_error_counts": m.final_error_counts,
+            "final_position_counts": m.final_position_counts,
+            "from_counts": m.from_counts,
+            "to_counts": m.to_counts,
+            "ticks": m.ticks,
+            "period_s": f64::from(period_ns) * 1e-9,
+            "settle_band_counts": SETTLE_BAND_COUNTS,
+            "controller": describe(&config),
+            "plant": motor,
+        });
+        println!("{value}");
+        return Ok(());
+    }
+    let seconds = |value: Option<f64>| value.map_or("never".to_string(), |s| format!("{s:.4} s"));
+    println!(
+        "step {from} → {to} counts, {} ticks ({:.3} s), {}",
+        m.ticks,
+        m.ticks as f64 * f64::from(period_ns) * 1e-9,
+        describe(&config)
+    );
+    println!(
+        "response time {} (within ±{SETTLE_BAND_COUNTS} count from then to the end)   rise time 10→90 % {}",
+        seconds(m.response_time_s),
+        seconds(m.rise_time_s)
+    );
+    println!(
+        "overshoot {} counts   final error {} counts (final position {})",
+        m.overshoot_counts, m.final_error_counts, m.final_position_counts
+    );
+    Ok(())
+}
+
+fn write_csv(path: &PathBuf, samples: &[StateSample]) -> std::io::Result<()> {
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let theta_len = samples.first().map_or(0, |s| s.theta().len());
+    let theta_header: Vec<String> = (0..theta_len).map(|i| format!("theta{i}")).collect();
+    writeln!(
+        out,
+        "tick,time_s,setpoint_counts,position_counts,error_counts,u0,phase_deg,{},p_trace,innovation,dead_zone_estimate_deg",
+        theta_header.join(",")
+    )?;
+    for s in samples {
+        let theta: Vec<String> = s.theta().iter().map(|v| v.to_string()).collect();
+        writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{},{},{}",
+            s.tick,
+            s.timestamp_ns as f64 * 1e-9,
+            s.setpoint_counts,
+            s.position_counts,
+            s.error_counts,
+            s.u0,
+            s.phase_deg,
+            theta.join(","),
+            s.p_trace,
+            s.innovation,
+            s.dead_zone_estimate_deg
+        )?;
+    }
+    out.flush()
+}

@@ -1,0 +1,10 @@
+//! Offline runs: the real loop body and runner on the virtual clock, as fast
+//! as the CPU allows and bit-for-bit repeatable, with the step-response
+//! figures every report uses. `usmd simulate` and `usmd reproduce` are thin
+//! command lines over this.
+
+pub mod metrics;
+pub mod scenario;
+
+pub use metrics::{SETTLE_BAND_COUNTS, StepMetrics, StepObserver};
+pub use scenario::{ScenarioError, StepRun, run_script, run_step};

@@ -1,0 +1,88 @@
+//! Runs on the virtual clock: a motor, a controller, commands at given
+//! ticks, and a sink that sees every sample. The same `Runner` and
+//! `LoopBody` as the daemon; only the clock differs.
+
+use thiserror::Error;
+use usm_shm_schema::StateSample;
+
+use super::metrics::{StepMetrics, StepObserver};
+use crate::backend::SimulatedLoopError;
+use crate::control::PositionController;
+use crate::loop_body::{LoopBody, LoopCommand};
+use crate::motor::{MotorParams, MotorParamsError};
+use crate::runner::{LoopStatus, Runner, ScriptedCommands, StateSink, VirtualClock};
+
+#[derive(Debug, Error)]
+pub enum ScenarioError {
+    #[error(transparent)]
+    Loop(#[from] SimulatedLoopError),
+    #[error(transparent)]
+    Motor(#[from] MotorParamsError),
+}
+
+/// Runs `ticks` ticks with `script` (commands released at their tick) into `sink`.
+pub fn run_script<C: PositionController, S: StateSink>(
+    motor: MotorParams,
+    controller: C,
+    period_ns: u32,
+    script: Vec<(u64, LoopCommand)>,
+    ticks: u64,
+    sink: S,
+) -> Result<S, ScenarioError> {
+    let body = LoopBody::simulated_with(motor, controller, period_ns, true)?;
+    let mut runner = Runner::new(
+        body,
+        VirtualClock::new(period_ns.into()),
+        ScriptedCommands::new(script),
+        sink,
+    );
+    let status = LoopStatus::default();
+    for _ in 0..ticks {
+        runner.step(&status);
+    }
+    Ok(runner.sink)
+}
+
+/// One step, its figures, and (if asked) every sample.
+#[derive(Debug, Clone)]
+pub struct StepRun {
+    pub metrics: StepMetrics,
+    pub samples: Vec<StateSample>,
+}
+
+/// The motor starts at `from_counts` (the loop holds it there), the step to
+/// `to_counts` is commanded at tick 1, and the run lasts `ticks` ticks.
+pub fn run_step<C: PositionController>(
+    motor: MotorParams,
+    controller: C,
+    period_ns: u32,
+    from_counts: i64,
+    to_counts: i64,
+    ticks: u64,
+    keep_samples: bool,
+) -> Result<StepRun, ScenarioError> {
+    let motor = MotorParams {
+        initial_position_counts: from_counts,
+        ..motor
+    };
+    motor.validate()?;
+    let script = vec![(
+        1,
+        LoopCommand::SetpointAbsolute {
+            id: 1,
+            counts: to_counts,
+        },
+    )];
+    let observer = StepObserver::new(
+        from_counts,
+        to_counts,
+        1,
+        f64::from(period_ns) * 1e-9,
+        keep_samples,
+    );
+    let observer = run_script(motor, controller, period_ns, script, ticks, observer)?;
+    Ok(StepRun {
+        metrics: observer.finish(),
+        samples: observer.samples.unwrap_or_default(),
+    })
+}

@@ -1,0 +1,50 @@
+//! Figs. 5 and 9–10 of the paper: Kp = 3 reaches the target, Kp = 2 stops in
+//! the dead-zone short of it (n = 2, m = 1, d = 1).
+
+use serde::Serialize;
+
+use super::table2::ReproduceError;
+use super::{PAPER_FROM_COUNTS, PAPER_TO_COUNTS, PERIOD_NS, STEP_TICKS, paper_controller};
+use crate::control::SelfTuningController;
+use crate::motor::MotorParams;
+use crate::offline::{StepRun, run_step};
+
+#[derive(Debug, Clone, Serialize)]
+pub struct KpCase {
+    pub kp: f64,
+    pub response_time_s: Option<f64>,
+    pub overshoot_counts: i64,
+    pub final_error_counts: i64,
+    pub final_position_counts: i64,
+    /// |phase| at the end of the run, degrees, and whether it lies in the dead-zone.
+    pub final_phase_deg: f64,
+    pub final_phase_in_dead_zone: bool,
+}
+
+/// The step of the paper's Figs. 5–10 with gain `kp`, every sample kept.
+pub fn run(motor: MotorParams, kp: f64) -> Result<StepRun, ReproduceError> {
+    let controller = SelfTuningController::new(paper_controller(2, 1, 1, kp)?)?;
+    Ok(run_step(
+        motor,
+        controller,
+        PERIOD_NS,
+        PAPER_FROM_COUNTS,
+        PAPER_TO_COUNTS,
+        STEP_TICKS,
+        true,
+    )?)
+}
+
+pub fn case(motor: MotorParams, kp: f64) -> Result<KpCase, ReproduceError> {
+    let run = run(motor, kp)?;
+    let final_phase = run.samples.last().map_or(0.0, |s| s.phase_deg);
+    Ok(KpCase {
+        kp,
+        response_time_s: run.metrics.response_time_s,
+        overshoot_counts: run.metrics.overshoot_counts,
+        final_error_counts: run.metrics.final_error_counts,
+        final_position_counts: run.metrics.final_position_counts,
+        final_phase_deg: final_phase,
+        final_phase_in_dead_zone: final_phase.abs() < motor.dead_zone_deg,
+    })
+}

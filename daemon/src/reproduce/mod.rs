@@ -1,0 +1,38 @@
+//! The paper's experiments on the simulated motor, with the paper's figures
+//! beside ours, and the runs that go past it. Each returns plain data; the
+//! `usmd reproduce` command line prints it and draws it.
+//!
+//! Runs of the paper use its controller exactly as printed
+//! (`u0_history = commanded`, eq. (3), Kp = 3, λ = 1, ρ = 0.99) on the
+//! calibrated motor, stepping 0.72° → 36° (20 → 1000 counts).
+
+pub mod kp;
+pub mod table2;
+
+use crate::config::DEFAULT_PERIOD_NS;
+use crate::control::{ControllerConfig, ModelOrders, ModelOrdersError, U0History};
+
+/// The paper's experiment: 0.72° → 36°.
+pub const PAPER_FROM_COUNTS: i64 = 20;
+pub const PAPER_TO_COUNTS: i64 = 1000;
+
+/// Control period of every run, ns.
+pub const PERIOD_NS: u32 = DEFAULT_PERIOD_NS as u32;
+
+/// Ticks of one paper step run: 1.5 s, long enough to show the position stays.
+pub const STEP_TICKS: u64 = 1465;
+
+/// The paper's controller with the given orders and gain.
+pub fn paper_controller(
+    n: usize,
+    m: usize,
+    d: usize,
+    kp: f64,
+) -> Result<ControllerConfig, ModelOrdersError> {
+    Ok(ControllerConfig {
+        orders: ModelOrders::new(n, m, d)?,
+        kp,
+        u0_history: U0History::Commanded,
+        ..ControllerConfig::default()
+    })
+}
