@@ -30,7 +30,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// One step on the simulated motor, offline, as fast as the CPU allows.
-    Simulate(crate::simulate::Args),
+    Simulate(Box<crate::simulate::Args>),
     /// The paper's results, side by side with ours, and where we go past it.
     Reproduce(crate::reproduce::Args),
 }

@@ -27,7 +27,7 @@ fn main() -> ExitCode {
         }
         Some(command) => {
             let result = match command {
-                cli::Command::Simulate(args) => simulate::run(args),
+                cli::Command::Simulate(args) => simulate::run(*args),
                 cli::Command::Reproduce(args) => reproduce::run(args),
             };
             match result {
