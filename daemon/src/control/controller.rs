@@ -17,6 +17,10 @@ use super::rls::{Rls, RlsConfig, Vector};
 
 const HISTORY: usize = MAX_D + MAX_M + 1;
 
+/// The motor counts as resting after this many ticks without an encoder
+/// count (about 50 ms); only then may the estimator's covariance be reset.
+const REST_TICKS: u32 = 50;
+
 /// What the estimator and the law remember of past inputs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -59,7 +63,7 @@ pub struct ControllerConfig {
     pub phase_limit_deg: f64,
     /// P0 = p0·I.
     pub p0: f64,
-    /// Bound on trace(P) against wind-up at standstill.
+    /// Against wind-up at standstill: when trace(P) passes this, P is reset to P0.
     pub p_trace_max: f64,
     /// θ0 models an integrator with one pole at this value: A0 = (1 − q⁻¹)(1 − p·q⁻¹).
     pub theta0_pole: f64,
@@ -193,6 +197,8 @@ pub struct SelfTuningController {
     primed: bool,
     resets: u64,
     dead_zone: DeadZoneLearner,
+    /// Ticks since the encoder last changed.
+    ticks_at_rest: u32,
 }
 
 impl SelfTuningController {
@@ -216,6 +222,7 @@ impl SelfTuningController {
             primed: false,
             resets: 0,
             dead_zone: DeadZoneLearner::default(),
+            ticks_at_rest: 0,
         })
     }
 
@@ -236,10 +243,17 @@ impl SelfTuningController {
         phi.rows_mut(0, n).copy_from_slice(&self.y_past[..n]);
         phi.rows_mut(n, m + 1)
             .copy_from_slice(&self.u0_past[d - 1..d + m]);
-        let update = self.rls.update(&phi, position_counts);
+        if position_counts == self.y_past[0] {
+            self.ticks_at_rest = self.ticks_at_rest.saturating_add(1);
+        } else {
+            self.ticks_at_rest = 0;
+        }
+        let at_rest = self.ticks_at_rest >= REST_TICKS;
+        let update = self.rls.update(&phi, position_counts, at_rest);
         if update.reset {
             self.resets += 1;
         }
+        let innovation = update.innovation;
         if self.rls.theta()[n] < self.config.b0_min {
             self.rls.set_theta(n, self.config.b0_min);
         }
@@ -286,7 +300,7 @@ impl SelfTuningController {
         ControlOutput {
             u0,
             phase_deg,
-            innovation: update.innovation,
+            innovation,
         }
     }
 
@@ -315,6 +329,11 @@ impl SelfTuningController {
     /// Times the estimator went non-finite and was re-initialised.
     pub fn estimator_resets(&self) -> u64 {
         self.resets
+    }
+
+    /// Times P was reset to P0 against wind-up (trace past `p_trace_max`).
+    pub fn covariance_resets(&self) -> u64 {
+        self.rls.covariance_resets()
     }
 
     /// The first measurement fills the past as if the motor had been at rest.

@@ -3,9 +3,11 @@
 //! stack-allocated code serves every model order without allocating.
 //!
 //! The paper's RLS winds up at standstill (P grows by 1/ρ per tick in every
-//! direction the regressor does not excite). Two guards keep it usable: the
-//! trace of P is held at or below a bound by scaling, and a non-finite θ or
-//! P re-initialises the estimator (counted, never silent).
+//! direction the regressor does not excite, overflowing f64 within about a
+//! minute). Two guards keep it usable: when trace(P) passes its bound, P is
+//! reset to P0 with θ kept if the motor rests (covariance resetting) and
+//! scaled back to the bound if it moves; and a non-finite θ or P
+//! re-initialises the estimator. Resets are counted, never silent.
 
 use nalgebra::{SMatrix, SVector};
 use usm_shm_schema::THETA_CAPACITY;
@@ -19,7 +21,8 @@ pub struct RlsConfig {
     pub forgetting: f64,
     /// P0 = p0 · I.
     pub p0: f64,
-    /// trace(P) is scaled back to this when an update would exceed it.
+    /// When trace(P) passes this, P is reset to P0 at rest (θ is kept), or
+    /// scaled back to it while moving.
     pub p_trace_max: f64,
 }
 
@@ -49,6 +52,7 @@ pub struct Rls {
     theta: Vector,
     theta_initial: Vector,
     covariance: Matrix,
+    covariance_resets: u64,
 }
 
 impl Rls {
@@ -63,6 +67,7 @@ impl Rls {
             theta: theta_initial,
             theta_initial,
             covariance: Matrix::zeros(),
+            covariance_resets: 0,
         };
         rls.reset();
         rls
@@ -78,9 +83,10 @@ impl Rls {
     }
 
     /// One step of eq. (5) for regressor `phi` (zero past θ's length) and
-    /// measurement `y`. Works on the leading len×len block only and keeps P
-    /// exactly symmetric by computing one triangle and mirroring it.
-    pub fn update(&mut self, phi: &Vector, y: f64) -> RlsUpdate {
+    /// measurement `y`; `at_rest` says the motor has not moved for a while.
+    /// Works on the leading len×len block only and keeps P exactly
+    /// symmetric by computing one triangle and mirroring it.
+    pub fn update(&mut self, phi: &Vector, y: f64, at_rest: bool) -> RlsUpdate {
         let n = self.len;
         let phi = &phi.as_slice()[..n];
         let theta = &mut self.theta.as_mut_slice()[..n];
@@ -111,11 +117,26 @@ impl Rls {
             }
             trace += p[at(row, row)];
         }
+        // Past the bound: at rest, P goes back to P0 = p0·I with θ kept
+        // (covariance resetting) — the next move then starts as the first one
+        // did, where scaling would keep P's lopsided shape (all its mass in
+        // the directions rest does not excite). While moving, P is scaled
+        // down instead, keeping the directions the move has taught it;
+        // resetting there (e.g. seconds at the ±90° limit) scatters θ.
         if trace > self.config.p_trace_max {
-            let scale = self.config.p_trace_max / trace;
-            for col in 0..n {
-                for row in 0..n {
-                    p[at(row, col)] *= scale;
+            if at_rest {
+                for col in 0..n {
+                    for row in 0..n {
+                        p[at(row, col)] = if row == col { self.config.p0 } else { 0.0 };
+                    }
+                }
+                self.covariance_resets += 1;
+            } else {
+                let scale = self.config.p_trace_max / trace;
+                for col in 0..n {
+                    for row in 0..n {
+                        p[at(row, col)] *= scale;
+                    }
                 }
             }
         }
@@ -154,6 +175,11 @@ impl Rls {
     pub fn p_trace(&self) -> f64 {
         self.covariance.trace()
     }
+
+    /// Times P was reset to P0 because its trace passed the bound.
+    pub fn covariance_resets(&self) -> u64 {
+        self.covariance_resets
+    }
 }
 
 #[cfg(test)]
@@ -186,7 +212,7 @@ mod tests {
                 + noise_amplitude * random();
             let mut phi = Vector::zeros();
             phi.rows_mut(0, 4).copy_from_slice(&[y1, y2, u1, u2]);
-            rls.update(&phi, y);
+            rls.update(&phi, y, false);
             (y2, y1, u2, u1) = (y1, y, u1, u);
         }
         let mut estimate = *rls.theta();
@@ -222,14 +248,46 @@ mod tests {
         phi[0] = 1000.0;
         phi[1] = 1000.0;
         // One simulated hour at 1.024 ms: the regressor never changes.
-        for _ in 0..3_515_625 {
-            let update = rls.update(&phi, 1000.0);
+        for tick in 0..3_515_625u64 {
+            // Half the hour counted as motion (scaling), half as rest (resetting).
+            let update = rls.update(&phi, 1000.0, tick % 2 == 0);
             assert!(!update.reset);
+            assert!(rls.p_trace() <= config.p_trace_max);
         }
-        assert!(rls.p_trace() <= config.p_trace_max * (1.0 + 1e-12));
+        assert!(rls.p_trace() <= config.p_trace_max);
         assert!(rls.p_trace() > 0.0);
         assert!(rls.theta().iter().all(|v| v.is_finite()));
-        // Without the bound P would have grown by 1/ρ per tick: (1/0.99)^3.5e6 overflows.
+        // Without the bound P would have grown by 1/ρ per tick: (1/0.99)^3.5e6
+        // overflows. With it, P went back to P0 every few hundred ticks.
+        assert!(
+            rls.covariance_resets() > 1000,
+            "{}",
+            rls.covariance_resets()
+        );
+    }
+
+    #[test]
+    fn past_the_bound_p_is_reset_at_rest_and_scaled_while_moving() {
+        let config = RlsConfig {
+            forgetting: 0.5,
+            p0: 10.0,
+            p_trace_max: 100.0,
+        };
+        let mut phi = Vector::zeros();
+        phi[0] = 1.0;
+        let grown = |at_rest: bool| {
+            let mut rls = Rls::new(config, Vector::zeros(), 2);
+            // ρ = 0.5 doubles the unexcited direction each tick.
+            for _ in 0..4 {
+                rls.update(&phi, 0.0, at_rest);
+            }
+            rls
+        };
+        let resting = grown(true);
+        assert_eq!(resting.covariance_resets(), 1);
+        let moving = grown(false);
+        assert_eq!(moving.covariance_resets(), 0);
+        assert!(moving.p_trace() <= 100.0 + 1e-9 && moving.p_trace() > 90.0);
     }
 
     #[test]
@@ -239,7 +297,7 @@ mod tests {
         let mut phi = Vector::zeros();
         phi[0] = 1.0;
         phi[2] = -1.0;
-        rls.update(&phi, 2.0);
+        rls.update(&phi, 2.0, false);
         assert!(rls.theta().rows(3, 5).iter().all(|v| *v == 0.0));
         assert!((rls.p_trace() - rls.covariance.fixed_view::<3, 3>(0, 0).trace()).abs() < 1e-9);
     }
@@ -249,7 +307,7 @@ mod tests {
         let mut rls = Rls::new(RlsConfig::default(), Vector::repeat(0.5), 2);
         let mut phi = Vector::zeros();
         phi[0] = 1.0;
-        let update = rls.update(&phi, f64::NAN);
+        let update = rls.update(&phi, f64::NAN, false);
         assert!(update.reset);
         assert_eq!(rls.theta()[0], 0.5);
     }

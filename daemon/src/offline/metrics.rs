@@ -134,6 +134,69 @@ impl StateSink for StepObserver {
     }
 }
 
+/// Figures of every step of a run with many setpoints: each step is
+/// measured from the tick that applied it to the tick the next one applied.
+#[derive(Debug, Clone)]
+pub struct StepSeries {
+    /// (command id, target) of the steps not yet begun, in order.
+    upcoming: std::collections::VecDeque<(u64, i64)>,
+    current: Option<StepObserver>,
+    last_target: i64,
+    period_s: f64,
+    pub steps: Vec<StepMetrics>,
+}
+
+impl StepSeries {
+    /// `steps` are (command id, target) in the order they are commanded; the
+    /// motor starts at `start_counts`.
+    pub fn new(start_counts: i64, steps: &[(u64, i64)], period_s: f64) -> StepSeries {
+        StepSeries {
+            upcoming: steps.iter().copied().collect(),
+            current: None,
+            last_target: start_counts,
+            period_s,
+            steps: Vec::new(),
+        }
+    }
+
+    pub fn observe(&mut self, sample: &StateSample) {
+        while let Some(&(id, target)) = self.upcoming.front() {
+            if sample.last_command_id < id {
+                break;
+            }
+            self.upcoming.pop_front();
+            if let Some(done) = self.current.take() {
+                self.steps.push(done.finish());
+            }
+            self.current = Some(StepObserver::new(
+                self.last_target,
+                target,
+                id,
+                self.period_s,
+                false,
+            ));
+            self.last_target = target;
+        }
+        if let Some(current) = &mut self.current {
+            current.observe(sample);
+        }
+    }
+
+    /// All steps, the last one measured to the end of the run.
+    pub fn finish(mut self) -> Vec<StepMetrics> {
+        if let Some(done) = self.current.take() {
+            self.steps.push(done.finish());
+        }
+        self.steps
+    }
+}
+
+impl StateSink for StepSeries {
+    fn publish(&mut self, sample: &StateSample) {
+        self.observe(sample);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -160,6 +223,34 @@ mod tests {
         assert_eq!(m.response_time_s, Some(0.006));
         assert_eq!(m.final_error_counts, -1);
         assert_eq!(m.ticks, 11);
+    }
+
+    #[test]
+    fn a_series_splits_at_each_command() {
+        let mut series = StepSeries::new(0, &[(1, 10), (2, 0)], 0.001);
+        let positions = [0, 5, 10, 10, 10, 6, 1, 0, 0];
+        for (tick, &position) in positions.iter().enumerate() {
+            let id = match tick {
+                0 => 0,
+                1..=4 => 1,
+                _ => 2,
+            };
+            series.observe(&StateSample {
+                tick: tick as u64,
+                position_counts: position,
+                last_command_id: id,
+                ..StateSample::default()
+            });
+        }
+        let steps = series.finish();
+        assert_eq!(steps.len(), 2);
+        assert_eq!((steps[0].from_counts, steps[0].to_counts), (0, 10));
+        // Within ±1 of 10 from tick 2; applied at tick 1.
+        assert_eq!(steps[0].response_time_s, Some(0.001));
+        assert_eq!(steps[0].ticks, 4);
+        assert_eq!((steps[1].from_counts, steps[1].to_counts), (10, 0));
+        assert_eq!(steps[1].response_time_s, Some(0.001));
+        assert_eq!(steps[1].final_error_counts, 0);
     }
 
     #[test]

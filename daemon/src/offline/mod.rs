@@ -6,5 +6,5 @@
 pub mod metrics;
 pub mod scenario;
 
-pub use metrics::{SETTLE_BAND_COUNTS, StepMetrics, StepObserver};
+pub use metrics::{SETTLE_BAND_COUNTS, StepMetrics, StepObserver, StepSeries};
 pub use scenario::{ScenarioError, StepRun, run_script, run_step};

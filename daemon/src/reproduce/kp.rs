@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use super::table2::ReproduceError;
 use super::{PAPER_FROM_COUNTS, PAPER_TO_COUNTS, PERIOD_NS, STEP_TICKS, paper_controller};
-use crate::control::SelfTuningController;
+use crate::control::{ControllerConfig, SelfTuningController};
 use crate::motor::MotorParams;
 use crate::offline::{StepRun, run_step};
 
@@ -22,8 +22,12 @@ pub struct KpCase {
 }
 
 /// The step of the paper's Figs. 5–10 with gain `kp`, every sample kept.
-pub fn run(motor: MotorParams, kp: f64) -> Result<StepRun, ReproduceError> {
-    let controller = SelfTuningController::new(paper_controller(2, 1, 1, kp)?)?;
+pub fn run(
+    motor: MotorParams,
+    base: &ControllerConfig,
+    kp: f64,
+) -> Result<StepRun, ReproduceError> {
+    let controller = SelfTuningController::new(paper_controller(base, 2, 1, 1, kp)?)?;
     Ok(run_step(
         motor,
         controller,
@@ -35,8 +39,12 @@ pub fn run(motor: MotorParams, kp: f64) -> Result<StepRun, ReproduceError> {
     )?)
 }
 
-pub fn case(motor: MotorParams, kp: f64) -> Result<KpCase, ReproduceError> {
-    let run = run(motor, kp)?;
+pub fn case(
+    motor: MotorParams,
+    base: &ControllerConfig,
+    kp: f64,
+) -> Result<KpCase, ReproduceError> {
+    let run = run(motor, base, kp)?;
     let final_phase = run.samples.last().map_or(0.0, |s| s.phase_deg);
     Ok(KpCase {
         kp,

@@ -6,8 +6,13 @@
 //! (`u0_history = commanded`, eq. (3), Kp = 3, λ = 1, ρ = 0.99) on the
 //! calibrated motor, stepping 0.72° → 36° (20 → 1000 counts).
 
+pub mod dead_zone;
 pub mod kp;
+pub mod pid_tuning;
+pub mod series;
+pub mod standstill;
 pub mod table2;
+pub mod thermal;
 
 use crate::config::DEFAULT_PERIOD_NS;
 use crate::control::{ControllerConfig, ModelOrders, ModelOrdersError, U0History};
@@ -22,8 +27,10 @@ pub const PERIOD_NS: u32 = DEFAULT_PERIOD_NS as u32;
 /// Ticks of one paper step run: 1.5 s, long enough to show the position stays.
 pub const STEP_TICKS: u64 = 1465;
 
-/// The paper's controller with the given orders and gain.
+/// The paper's controller with the given orders and gain; the other keys
+/// (λ, ρ, P0, the trace bound, θ0) come from `base`.
 pub fn paper_controller(
+    base: &ControllerConfig,
     n: usize,
     m: usize,
     d: usize,
@@ -33,6 +40,7 @@ pub fn paper_controller(
         orders: ModelOrders::new(n, m, d)?,
         kp,
         u0_history: U0History::Commanded,
-        ..ControllerConfig::default()
+        dead_zone_learning: false,
+        ..*base
     })
 }

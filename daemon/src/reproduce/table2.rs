@@ -5,7 +5,9 @@ use serde::Serialize;
 use thiserror::Error;
 
 use super::{PAPER_FROM_COUNTS, PAPER_TO_COUNTS, PERIOD_NS, STEP_TICKS, paper_controller};
-use crate::control::{ControllerConfigError, ModelOrdersError, SelfTuningController};
+use crate::control::{
+    ControllerConfig, ControllerConfigError, ModelOrdersError, PidConfigError, SelfTuningController,
+};
 use crate::motor::MotorParams;
 use crate::offline::{ScenarioError, StepMetrics, run_step};
 
@@ -32,6 +34,8 @@ pub enum ReproduceError {
     Controller(#[from] ControllerConfigError),
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
+    #[error(transparent)]
+    Pid(#[from] PidConfigError),
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -61,12 +65,13 @@ pub struct Table2 {
 /// One row's step.
 pub fn step(
     motor: MotorParams,
+    base: &ControllerConfig,
     n: usize,
     m: usize,
     d: usize,
     kp: f64,
 ) -> Result<StepMetrics, ReproduceError> {
-    let controller = SelfTuningController::new(paper_controller(n, m, d, kp)?)?;
+    let controller = SelfTuningController::new(paper_controller(base, n, m, d, kp)?)?;
     let run = run_step(
         motor,
         controller,
@@ -79,10 +84,10 @@ pub fn step(
     Ok(run.metrics)
 }
 
-pub fn reproduce(motor: MotorParams) -> Result<Table2, ReproduceError> {
+pub fn reproduce(motor: MotorParams, base: &ControllerConfig) -> Result<Table2, ReproduceError> {
     let mut rows = Vec::new();
     for (n, m, d, paper_s) in PAPER_TABLE2 {
-        let metrics = step(motor, n, m, d, 3.0)?;
+        let metrics = step(motor, base, n, m, d, 3.0)?;
         rows.push(Table2Row {
             n,
             m,

@@ -1,13 +1,17 @@
 //! `usmd reproduce …`: the paper's results next to ours.
 
 use anyhow::Result;
-use usmd::motor::MotorParams;
-use usmd::reproduce::{kp, table2};
+use usmd::config::Config;
+use usmd::reproduce::{PERIOD_NS, dead_zone, kp, standstill, table2, thermal};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(subcommand)]
     pub what: What,
+    /// TOML file whose [controller] and [motor] sections replace the
+    /// defaults (the paper's runs still set n, m, d, Kp and the u0 history).
+    #[arg(long, global = true, value_name = "FILE")]
+    pub config: Option<std::path::PathBuf>,
 }
 
 #[derive(Debug, clap::Subcommand)]
@@ -23,14 +27,44 @@ pub enum What {
         #[arg(long)]
         json: bool,
     },
+    /// Ten minutes of steps while the stator heats: self-tuning against a
+    /// PID tuned on the cold motor.
+    Thermal {
+        #[arg(long)]
+        json: bool,
+        /// Length of the run.
+        #[arg(long, default_value = "600s", value_parser = usm_shm_schema::cli::parse_duration)]
+        duration: std::time::Duration,
+    },
+    /// Ten minutes at rest between two identical steps: trace(P) stays bounded.
+    Standstill {
+        #[arg(long)]
+        json: bool,
+        /// Length of the rest.
+        #[arg(long, default_value = "600s", value_parser = usm_shm_schema::cli::parse_duration)]
+        rest: std::time::Duration,
+    },
+    /// A motor with four times the dead-zone: fixed Kp against dead-zone learning.
+    DeadZone {
+        #[arg(long)]
+        json: bool,
+        /// Length of the run.
+        #[arg(long, default_value = "60s", value_parser = usm_shm_schema::cli::parse_duration)]
+        duration: std::time::Duration,
+    },
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let motor = MotorParams::default();
+    let config = match &args.config {
+        Some(path) => Config::load(path)?,
+        None => Config::default(),
+    };
+    let motor = config.motor;
+    let base = config.controller.to_controller_config()?;
     match args.what {
-        What::Table2 { json } => print_table2(&table2::reproduce(motor)?, json),
+        What::Table2 { json } => print_table2(&table2::reproduce(motor, &base)?, json),
         What::Kp { json } => {
-            let cases = [kp::case(motor, 3.0)?, kp::case(motor, 2.0)?];
+            let cases = [kp::case(motor, &base, 3.0)?, kp::case(motor, &base, 2.0)?];
             if json {
                 println!("{}", serde_json::json!({ "cases": cases }));
             } else {
@@ -70,7 +104,125 @@ pub fn run(args: Args) -> Result<()> {
             }
             Ok(())
         }
+        What::Thermal { json, duration } => {
+            let ticks = (duration.as_nanos() / u128::from(PERIOD_NS)) as u64;
+            let report = thermal::reproduce(motor, &base, ticks)?;
+            if json {
+                println!("{}", serde_json::to_string(&report)?);
+                return Ok(());
+            }
+            print_thermal(&report);
+            Ok(())
+        }
+        What::Standstill { json, rest } => {
+            let ticks = (rest.as_nanos() / u128::from(PERIOD_NS)) as u64;
+            let report = standstill::reproduce(motor, base, ticks)?;
+            if json {
+                println!("{}", serde_json::to_string(&report)?);
+                return Ok(());
+            }
+            let line = |name: &str, m: &usmd::offline::StepMetrics| {
+                println!(
+                    "{name:<22} {} → {} counts: response {}  overshoot {} counts  final error {} counts",
+                    m.from_counts,
+                    m.to_counts,
+                    m.response_time_s
+                        .map_or("never".to_string(), |t| format!("{t:.4} s")),
+                    m.overshoot_counts,
+                    m.final_error_counts
+                );
+            };
+            println!("{:.0} s at rest between two 980-count steps", report.rest_s);
+            line("before the rest", &report.first);
+            line("after the rest", &report.after_rest);
+            println!(
+                "trace(P): bound {:.0}, max during the rest {:.1}, at its end {:.1}; P reset to P0 {} times; non-finite resets {}",
+                report.p_trace_bound,
+                report.p_trace_max_during_rest,
+                report.p_trace_at_end_of_rest,
+                report.covariance_resets,
+                report.estimator_resets
+            );
+            println!(
+                "θ before the rest {:?}\nθ after the rest  {:?}",
+                report.theta_before_rest, report.theta_after_rest
+            );
+            Ok(())
+        }
+        What::DeadZone { json, duration } => {
+            let ticks = (duration.as_nanos() / u128::from(PERIOD_NS)) as u64;
+            let report = dead_zone::reproduce(motor, &base, ticks)?;
+            if json {
+                println!("{}", serde_json::to_string(&report)?);
+                return Ok(());
+            }
+            println!(
+                "dead-zone {:.1}° ({}× the calibrated {:.1}°), steps 20 ↔ 1000 counts every 0.512 s",
+                report.dead_zone_deg,
+                dead_zone::WIDENING,
+                report.calibrated_dead_zone_deg
+            );
+            for run in &report.runs {
+                let s = &run.summary;
+                println!(
+                    "{:<40} steps {:>4}  final error: worst {} counts, {} steps off  overshoot: worst {} counts, {} steps  response median {:.4} s",
+                    run.name,
+                    s.steps,
+                    s.final_error_max_abs_counts,
+                    s.steps_with_final_error,
+                    s.overshoot_max_counts,
+                    s.steps_with_overshoot,
+                    s.response_median_s
+                );
+            }
+            Ok(())
+        }
     }
+}
+
+fn print_thermal(report: &thermal::ThermalReport) {
+    let last = report.trace.last();
+    println!(
+        "{:.0} s of steps 20 ↔ 1000 counts every {:.3} s; stator +{:.1} K at the end (max speed {:.0} → {:.0} °/s, dead-zone {:.2} → {:.2}°)",
+        report.duration_s,
+        report.step_every_s,
+        last.map_or(0.0, |p| p.rise_k),
+        report.motor.max_speed_deg_per_s,
+        last.map_or(0.0, |p| p.max_speed_deg_per_s),
+        report.motor.dead_zone_deg,
+        last.map_or(0.0, |p| p.dead_zone_deg),
+    );
+    println!(
+        "PID tuned on the cold motor ({} candidates): kp {} °/count, ki {} °/(count·s), kd {} °·s/count, cold response {:.4} s",
+        report.pid.candidates_tried,
+        report.pid.kp_deg_per_count,
+        report.pid.ki_deg_per_count_s,
+        report.pid.kd_deg_s_per_count,
+        report.pid.cold_response_s
+    );
+    println!(
+        "{:<46} {:>5} {:>9} {:>9} {:>9} {:>9} {:>10} {:>12}",
+        "controller", "steps", "min (s)", "median", "max", "spread", "overshoot", "final error"
+    );
+    for run in &report.runs {
+        let s = &run.summary;
+        println!(
+            "{:<46} {:>5} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>4} ({:>3}) {:>5} ({:>4})",
+            run.name,
+            s.steps,
+            s.response_min_s,
+            s.response_median_s,
+            s.response_max_s,
+            s.response_spread_s,
+            s.overshoot_max_counts,
+            s.steps_with_overshoot,
+            s.final_error_max_abs_counts,
+            s.steps_with_final_error,
+        );
+    }
+    println!(
+        "(overshoot: worst counts (steps with any); final error: worst |counts| (steps with any); unsettled steps count as never)"
+    );
 }
 
 fn print_table2(table: &table2::Table2, json: bool) -> Result<()> {

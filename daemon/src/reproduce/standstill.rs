@@ -1,0 +1,119 @@
+//! Past the paper, 3: ten minutes at rest between two identical steps. The
+//! paper's RLS with ρ = 0.99 would wind up (P grows ×1/ρ per tick in every
+//! direction the resting regressor does not excite, overflowing f64 within
+//! about a minute); covariance resetting keeps it bounded, and the step
+//! after the rest must behave as well as the one before it.
+
+use serde::Serialize;
+
+use super::table2::ReproduceError;
+use super::{PAPER_FROM_COUNTS, PAPER_TO_COUNTS, PERIOD_NS};
+use crate::control::ControllerConfig;
+use crate::loop_body::{LoopBody, LoopCommand};
+use crate::motor::MotorParams;
+use crate::offline::{StepMetrics, StepSeries};
+use crate::runner::{LoopStatus, Runner, ScriptedCommands, VirtualClock};
+
+/// Ticks given to each step before the rest starts (1.5 s).
+pub const STEP_TICKS: u64 = 1465;
+/// Ten minutes of rest.
+pub const REST_TICKS: u64 = 585_938;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct StandstillReport {
+    pub rest_s: f64,
+    pub first: StepMetrics,
+    pub after_rest: StepMetrics,
+    pub p_trace_max_during_rest: f64,
+    pub p_trace_at_end_of_rest: f64,
+    pub p_trace_bound: f64,
+    pub theta_before_rest: Vec<f64>,
+    pub theta_after_rest: Vec<f64>,
+    pub estimator_resets: u64,
+    /// Times P went back to P0 (covariance resetting, the wind-up protection).
+    pub covariance_resets: u64,
+    /// trace(P) once per second of the run, for the figure.
+    pub p_trace_per_second: Vec<f64>,
+}
+
+pub fn reproduce(
+    motor: MotorParams,
+    config: ControllerConfig,
+    rest_ticks: u64,
+) -> Result<StandstillReport, ReproduceError> {
+    let second_target = PAPER_TO_COUNTS + (PAPER_TO_COUNTS - PAPER_FROM_COUNTS);
+    let second_at = 1 + STEP_TICKS + rest_ticks;
+    let script = vec![
+        (
+            1,
+            LoopCommand::SetpointAbsolute {
+                id: 1,
+                counts: PAPER_TO_COUNTS,
+            },
+        ),
+        (
+            second_at,
+            LoopCommand::SetpointAbsolute {
+                id: 2,
+                counts: second_target,
+            },
+        ),
+    ];
+    let series = StepSeries::new(
+        PAPER_FROM_COUNTS,
+        &[(1, PAPER_TO_COUNTS), (2, second_target)],
+        f64::from(PERIOD_NS) * 1e-9,
+    );
+    let motor = MotorParams {
+        initial_position_counts: PAPER_FROM_COUNTS,
+        ..motor
+    };
+    let body = LoopBody::simulated(motor, config, PERIOD_NS, true)
+        .map_err(crate::offline::ScenarioError::from)?;
+    let mut runner = Runner::new(
+        body,
+        VirtualClock::new(PERIOD_NS.into()),
+        ScriptedCommands::new(script),
+        series,
+    );
+    let status = LoopStatus::default();
+    let mut p_trace_max_during_rest: f64 = 0.0;
+    let mut p_trace_at_end_of_rest = 0.0;
+    let mut theta_before_rest = Vec::new();
+    let mut theta_after_rest = Vec::new();
+    let mut p_trace_per_second = Vec::new();
+    let ticks_per_second = (1e9 / f64::from(PERIOD_NS)).round() as u64;
+    for tick in 0..second_at + STEP_TICKS {
+        runner.step(&status);
+        let controller = runner.body.controller();
+        if tick == STEP_TICKS {
+            theta_before_rest = controller.theta().to_vec();
+        }
+        if tick > STEP_TICKS && tick < second_at {
+            p_trace_max_during_rest = p_trace_max_during_rest.max(controller.p_trace());
+        }
+        if tick + 1 == second_at {
+            p_trace_at_end_of_rest = controller.p_trace();
+            theta_after_rest = controller.theta().to_vec();
+        }
+        if tick % ticks_per_second == 0 {
+            p_trace_per_second.push(controller.p_trace());
+        }
+    }
+    let estimator_resets = runner.body.controller().estimator_resets();
+    let covariance_resets = runner.body.controller().covariance_resets();
+    let steps = runner.sink.finish();
+    Ok(StandstillReport {
+        rest_s: rest_ticks as f64 * f64::from(PERIOD_NS) * 1e-9,
+        first: steps[0],
+        after_rest: steps[1],
+        p_trace_max_during_rest,
+        p_trace_at_end_of_rest,
+        p_trace_bound: config.p_trace_max,
+        theta_before_rest,
+        theta_after_rest,
+        estimator_resets,
+        covariance_resets,
+        p_trace_per_second,
+    })
+}
