@@ -11,6 +11,7 @@ pub mod ipc;
 pub mod loop_body;
 pub mod motor;
 pub mod offline;
+pub mod plot;
 pub mod reproduce;
 pub mod rt;
 pub mod runner;

@@ -85,6 +85,11 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         self.mode
     }
 
+    /// The position the last tick read, counts.
+    pub fn position_counts(&self) -> i64 {
+        self.position_counts
+    }
+
     pub fn backend(&self) -> &B {
         &self.backend
     }

@@ -207,6 +207,59 @@ impl TickClock for VirtualClock {
     }
 }
 
+/// Replays the timing of another run, tick by tick: with the same commands
+/// and the same motor, the loop body then computes exactly what it computed
+/// in that run (how offline runs are checked against the real-time path).
+#[derive(Debug, Clone)]
+pub struct ReplayClock {
+    timings: Vec<TickTiming>,
+    next: usize,
+    now_ns: u64,
+}
+
+impl ReplayClock {
+    pub fn new(timings: Vec<TickTiming>) -> ReplayClock {
+        ReplayClock {
+            timings,
+            next: 0,
+            now_ns: 0,
+        }
+    }
+
+    /// The timing of each published sample (the period counts of skipped
+    /// deadlines are the gaps in `tick`).
+    pub fn timings_of(samples: &[StateSample]) -> Vec<TickTiming> {
+        let mut previous: Option<u64> = None;
+        samples
+            .iter()
+            .map(|s| {
+                let elapsed = previous.map_or(0, |p| s.tick.saturating_sub(p));
+                previous = Some(s.tick);
+                TickTiming {
+                    tick: s.tick,
+                    timestamp_ns: s.timestamp_ns,
+                    elapsed_periods: u32::try_from(elapsed).unwrap_or(u32::MAX),
+                    wakeup_latency_ns: s.wakeup_latency_ns,
+                    overruns: s.overruns,
+                }
+            })
+            .collect()
+    }
+}
+
+impl TickClock for ReplayClock {
+    fn wait_next(&mut self) -> TickTiming {
+        let timing = self.timings.get(self.next).copied().unwrap_or_default();
+        self.next += 1;
+        self.now_ns = timing.timestamp_ns;
+        timing
+    }
+
+    fn now_ns(&self) -> u64 {
+        self.now_ns
+    }
+}
+
 /// Commands queued up front, each released at its tick (for offline runs and tests).
 #[derive(Debug, Clone, Default)]
 pub struct ScriptedCommands {

@@ -82,6 +82,13 @@ pub fn run_bounded(mut command: Command) -> Output {
     }
 }
 
+/// `usmd <args…>` run to completion (offline subcommands, refused starts).
+pub fn usmd(args: &[&str]) -> Output {
+    let mut command = Command::new(usmd_path());
+    command.args(args).env_remove("USM_INSTANCE");
+    run_bounded(command)
+}
+
 /// `usmctl --instance <instance> <args…>`.
 pub fn usmctl(instance: &str, args: &[&str]) -> Output {
     let mut command = Command::new(usmctl_path());

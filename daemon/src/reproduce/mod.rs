@@ -7,6 +7,7 @@
 //! calibrated motor, stepping 0.72° → 36° (20 → 1000 counts).
 
 pub mod dead_zone;
+pub mod figures;
 pub mod kp;
 pub mod pid_tuning;
 pub mod series;

@@ -34,6 +34,11 @@ pub struct StandstillReport {
     pub covariance_resets: u64,
     /// trace(P) once per second of the run, for the figure.
     pub p_trace_per_second: Vec<f64>,
+    /// (seconds since the step, position − target in counts) of each step, for the figure.
+    #[serde(skip)]
+    pub first_error: Vec<(f64, f64)>,
+    #[serde(skip)]
+    pub after_rest_error: Vec<(f64, f64)>,
 }
 
 pub fn reproduce(
@@ -83,8 +88,24 @@ pub fn reproduce(
     let mut theta_after_rest = Vec::new();
     let mut p_trace_per_second = Vec::new();
     let ticks_per_second = (1e9 / f64::from(PERIOD_NS)).round() as u64;
+    let period_s = f64::from(PERIOD_NS) * 1e-9;
+    let mut first_error = Vec::new();
+    let mut after_rest_error = Vec::new();
     for tick in 0..second_at + STEP_TICKS {
         runner.step(&status);
+        let position = runner.body.position_counts();
+        if (1..=STEP_TICKS).contains(&tick) {
+            first_error.push((
+                (tick - 1) as f64 * period_s,
+                (position - PAPER_TO_COUNTS) as f64,
+            ));
+        }
+        if tick >= second_at {
+            after_rest_error.push((
+                (tick - second_at) as f64 * period_s,
+                (position - second_target) as f64,
+            ));
+        }
         let controller = runner.body.controller();
         if tick == STEP_TICKS {
             theta_before_rest = controller.theta().to_vec();
@@ -115,5 +136,7 @@ pub fn reproduce(
         estimator_resets,
         covariance_resets,
         p_trace_per_second,
+        first_error,
+        after_rest_error,
     })
 }

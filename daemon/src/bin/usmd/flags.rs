@@ -20,13 +20,13 @@ pub struct ControllerFlags {
     #[arg(long)]
     pub d: Option<usize>,
     /// Dead-zone gain Kp.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub kp: Option<f64>,
     /// Control weight λ.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub lambda: Option<f64>,
     /// RLS forgetting factor ρ.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub rho: Option<f64>,
     /// Control law.
     #[arg(long, value_enum)]
@@ -58,13 +58,13 @@ pub enum U0HistoryArg {
 #[derive(Debug, Clone, clap::Args)]
 pub struct PlantFlags {
     /// Dead-zone of the simulated motor, degrees.
-    #[arg(long, value_name = "DEG")]
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub plant_dead_zone: Option<f64>,
     /// Speed at |φ| = 90°, degrees per second.
-    #[arg(long, value_name = "DEG_PER_S")]
+    #[arg(long, value_name = "DEG_PER_S", allow_hyphen_values = true)]
     pub plant_max_speed: Option<f64>,
     /// Speed lag time constant, milliseconds.
-    #[arg(long, value_name = "MS")]
+    #[arg(long, value_name = "MS", allow_hyphen_values = true)]
     pub plant_lag: Option<f64>,
     /// Stator heating (speed falls, dead-zone widens).
     #[arg(long, value_enum, value_name = "ON|OFF")]
@@ -73,7 +73,7 @@ pub struct PlantFlags {
     #[arg(long, value_name = "FRACTION", allow_hyphen_values = true)]
     pub plant_load: Option<f64>,
     /// Encoder read noise, standard deviation in counts.
-    #[arg(long, value_name = "COUNTS")]
+    #[arg(long, value_name = "COUNTS", allow_hyphen_values = true)]
     pub plant_noise: Option<f64>,
     /// Seed of the plant's noise generator.
     #[arg(long)]

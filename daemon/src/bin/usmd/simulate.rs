@@ -14,6 +14,7 @@ use usmd::offline::{SETTLE_BAND_COUNTS, run_step};
 use crate::flags::{ControllerFlags, PlantFlags, describe, resolve};
 
 #[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Where the motor starts (held there by the loop), with a unit.
     #[arg(long, default_value = "0.72deg", value_parser = parse_position, allow_hyphen_values = true, value_name = "POS")]

@@ -1,0 +1,108 @@
+//! `usmd simulate` and `usmd reproduce` as a user runs them.
+
+use serde_json::Value;
+use usm_tests::{stderr, stdout, usmd};
+
+fn json_of(args: &[&str]) -> Value {
+    let output = usmd(args);
+    assert!(output.status.success(), "{args:?}: {}", stderr(&output));
+    serde_json::from_slice(&output.stdout)
+        .unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {}", stdout(&output)))
+}
+
+#[test]
+fn the_paper_step_ends_on_target_with_kp_3_and_short_with_kp_2() {
+    let three = json_of(&[
+        "simulate", "--from", "0.72deg", "--to", "36deg", "--kp", "3", "--json",
+    ]);
+    assert_eq!(three["final_error_counts"], 0, "{three}");
+    assert_eq!(three["overshoot_counts"], 0, "{three}");
+    for key in ["response_time_s", "rise_time_s", "ticks"] {
+        assert!(three[key].is_number(), "{key} missing: {three}");
+    }
+    let two = json_of(&[
+        "simulate", "--from", "0.72deg", "--to", "36deg", "--kp", "2", "--json",
+    ]);
+    assert_ne!(two["final_error_counts"], 0, "{two}");
+}
+
+#[test]
+fn simulate_is_deterministic() {
+    let args = [
+        "simulate",
+        "--to",
+        "20deg",
+        "--plant-noise",
+        "0.5",
+        "--seed",
+        "3",
+        "--n",
+        "3",
+        "--json",
+    ];
+    let first = usmd(&args);
+    let second = usmd(&args);
+    assert!(first.status.success(), "{}", stderr(&first));
+    assert_eq!(first.stdout, second.stdout);
+}
+
+#[test]
+fn simulate_writes_every_tick_to_csv() {
+    let path = std::env::temp_dir().join(format!("usm-simulate-{}.csv", std::process::id()));
+    let path_text = path.display().to_string();
+    let output = usmd(&["simulate", "--duration", "0.5s", "--csv", &path_text]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::remove_file(&path).unwrap();
+    let mut lines = text.lines();
+    assert!(
+        lines
+            .next()
+            .unwrap()
+            .starts_with("tick,time_s,setpoint_counts,position_counts")
+    );
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 488, "0.5 s is 488 ticks of 1.024 ms");
+    assert!(
+        rows.last().unwrap().split(',').nth(3) == Some("1000"),
+        "{}",
+        rows.last().unwrap()
+    );
+}
+
+#[test]
+fn reproduce_table2_json_has_the_eleven_rows() {
+    let table = json_of(&["reproduce", "table2", "--json"]);
+    let rows = table["rows"].as_array().expect("rows");
+    assert_eq!(rows.len(), 11);
+    for row in rows {
+        for key in ["n", "m", "d", "paper_s", "response_time_s"] {
+            assert!(row[key].is_number(), "{key} missing in {row}");
+        }
+    }
+}
+
+#[test]
+fn bad_simulate_input_is_a_one_line_error() {
+    for (args, expected) in [
+        (vec!["simulate", "--to", "36"], "has no unit"),
+        (vec!["simulate", "--n", "9"], "n = 9 is not accepted"),
+        (
+            vec!["simulate", "--plant-dead-zone", "-1"],
+            "dead_zone_deg = -1 is not accepted",
+        ),
+        (vec!["simulate", "--duration", "soon"], "is not a duration"),
+        (vec!["simulate", "--kp", "nan"], "kp = NaN is not accepted"),
+        (
+            vec!["simulate", "--plant-thermal", "maybe"],
+            "possible values: on, off",
+        ),
+        (vec!["reproduce", "table3"], "unrecognized subcommand"),
+    ] {
+        let output = usmd(&args);
+        assert!(!output.status.success(), "{args:?} succeeded");
+        let error = stderr(&output);
+        assert!(error.contains(expected), "{args:?}: {error}");
+        assert_eq!(error.trim().lines().count(), 1, "{args:?}: {error}");
+    }
+}
