@@ -1,6 +1,7 @@
 //! Cost of one controller tick and of one full loop tick (encoder read,
 //! estimation, control law, drive write, hand-off of the sample), plus the
 //! main thread's iceoryx2 publish of one sample to a live subscriber.
+//! Also the offline simulator's throughput in ticks per second.
 //! Run with `cargo bench -p usmd --bench tick`.
 
 use std::hint::black_box;
@@ -109,5 +110,36 @@ fn iceoryx2_publish(c: &mut Criterion) {
     drop(publisher);
 }
 
-criterion_group!(benches, controller_tick, loop_tick, iceoryx2_publish);
+/// Offline simulation throughput: `usmd simulate`'s whole path (virtual
+/// clock, loop body, step metrics) for a 10-second step run.
+fn offline_throughput(c: &mut Criterion) {
+    const TICKS: u64 = 9766;
+    let mut group = c.benchmark_group("offline");
+    group.throughput(criterion::Throughput::Elements(TICKS));
+    group.bench_function("simulate 10 s step (ticks per second)", |b| {
+        b.iter(|| {
+            let controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+            usmd::offline::run_step(
+                MotorParams::default(),
+                controller,
+                PERIOD_NS,
+                20,
+                1000,
+                TICKS,
+                false,
+            )
+            .unwrap()
+            .metrics
+        })
+    });
+    group.finish();
+}
+
+criterion_group! {
+    name = benches;
+    // Criterion's own plots would draw text through the workspace's plotters
+    // build, which has no system fonts; the numbers are what matter here.
+    config = Criterion::default().without_plots();
+    targets = controller_tick, loop_tick, iceoryx2_publish, offline_throughput
+}
 criterion_main!(benches);

@@ -52,22 +52,37 @@ pub struct LawInputs<'a> {
 
 /// u0(k) for the chosen law.
 pub fn control_input(law: Law, inputs: &LawInputs<'_>) -> f64 {
-    let split = Diophantine::solve(inputs.a, inputs.delay);
-    let mut bf = [0.0; MAX_M + MAX_D];
-    let bf_len = multiply(inputs.b, split.f(), &mut bf);
-    let g_y: f64 = split
-        .g()
-        .iter()
-        .zip(inputs.y_recent)
-        .map(|(g, y)| g * y)
-        .sum();
-    let past: f64 = bf[1..bf_len]
-        .iter()
-        .zip(inputs.u0_past)
-        .map(|(coefficient, u0)| coefficient * u0)
-        .sum();
-    let drive = inputs.setpoint - g_y - past;
-    let b0 = bf[0];
+    let (drive, b0) = if inputs.delay == 1 {
+        // d = 1, the paper's choice: F = 1, so G = −(a1 … an) shifted and BF = B.
+        let g_y: f64 = inputs
+            .a
+            .iter()
+            .zip(inputs.y_recent)
+            .map(|(a, y)| -a * y)
+            .sum();
+        let past: f64 = inputs.b[1..]
+            .iter()
+            .zip(inputs.u0_past)
+            .map(|(b, u0)| b * u0)
+            .sum();
+        (inputs.setpoint - g_y - past, inputs.b[0])
+    } else {
+        let split = Diophantine::solve(inputs.a, inputs.delay);
+        let mut bf = [0.0; MAX_M + MAX_D];
+        let bf_len = multiply(inputs.b, split.f(), &mut bf);
+        let g_y: f64 = split
+            .g()
+            .iter()
+            .zip(inputs.y_recent)
+            .map(|(g, y)| g * y)
+            .sum();
+        let past: f64 = bf[1..bf_len]
+            .iter()
+            .zip(inputs.u0_past)
+            .map(|(c, u0)| c * u0)
+            .sum();
+        (inputs.setpoint - g_y - past, bf[0])
+    };
     match law {
         Law::Eq3 => drive / (b0 + inputs.lambda),
         Law::Strict => b0 * drive / (b0 * b0 + inputs.lambda),
@@ -77,6 +92,31 @@ pub fn control_input(law: Law, inputs: &LawInputs<'_>) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The d = 1 shortcut computes what the general Diophantine path does.
+    #[test]
+    fn the_d1_shortcut_matches_the_general_form() {
+        let a = [-1.6, 0.55, 0.05];
+        let b = [0.3, 0.1, -0.02];
+        let y_recent = [120.0, 118.0, 115.0];
+        let u0_past = [4.0, 3.0];
+        let inputs = LawInputs {
+            a: &a,
+            b: &b,
+            delay: 1,
+            lambda: 1.0,
+            setpoint: 200.0,
+            y_recent: &y_recent,
+            u0_past: &u0_past,
+        };
+        let split = Diophantine::solve(&a, 1);
+        let mut bf = [0.0; 8];
+        let bf_len = multiply(&b, split.f(), &mut bf);
+        let g_y: f64 = split.g().iter().zip(&y_recent).map(|(g, y)| g * y).sum();
+        let past: f64 = bf[1..bf_len].iter().zip(&u0_past).map(|(c, u)| c * u).sum();
+        let general = (200.0 - g_y - past) / (bf[0] + 1.0);
+        assert!((control_input(Law::Eq3, &inputs) - general).abs() < 1e-12);
+    }
 
     #[test]
     fn n2_m1_d1_equals_its_hand_expanded_form() {

@@ -84,38 +84,63 @@ impl Rls {
 
     /// One step of eq. (5) for regressor `phi` (zero past θ's length) and
     /// measurement `y`; `at_rest` says the motor has not moved for a while.
-    /// Works on the leading len×len block only and keeps P exactly
-    /// symmetric by computing one triangle and mirroring it.
     pub fn update(&mut self, phi: &Vector, y: f64, at_rest: bool) -> RlsUpdate {
-        let n = self.len;
-        let phi = &phi.as_slice()[..n];
-        let theta = &mut self.theta.as_mut_slice()[..n];
-        let p = self.covariance.as_mut_slice();
-        let at = |row: usize, col: usize| col * THETA_CAPACITY + row;
-
-        let innovation = y - phi
-            .iter()
-            .zip(theta.iter())
-            .map(|(f, t)| f * t)
-            .sum::<f64>();
-        let mut p_phi = [0.0; THETA_CAPACITY];
-        for (row, slot) in p_phi.iter_mut().enumerate().take(n) {
-            *slot = (0..n).map(|col| p[at(row, col)] * phi[col]).sum();
+        // Dispatch to a copy of the step compiled for each length, so the
+        // small loops unroll (θ has n + m + 1 ≤ 8 entries, at least 2).
+        match self.len {
+            0..=2 => self.update_len::<2>(phi, y, at_rest),
+            3 => self.update_len::<3>(phi, y, at_rest),
+            4 => self.update_len::<4>(phi, y, at_rest),
+            5 => self.update_len::<5>(phi, y, at_rest),
+            6 => self.update_len::<6>(phi, y, at_rest),
+            7 => self.update_len::<7>(phi, y, at_rest),
+            _ => self.update_len::<THETA_CAPACITY>(phi, y, at_rest),
         }
-        let denominator =
-            self.config.forgetting + phi.iter().zip(&p_phi).map(|(f, q)| f * q).sum::<f64>();
+    }
+
+    /// The step on the leading N×N block. P stays exactly symmetric: one
+    /// triangle is computed and mirrored.
+    fn update_len<const N: usize>(&mut self, phi: &Vector, y: f64, at_rest: bool) -> RlsUpdate {
+        let phi: &[f64; N] = phi.as_slice()[..N].try_into().unwrap_or(&[0.0; N]);
+        let mut theta = [0.0; N];
+        theta.copy_from_slice(&self.theta.as_slice()[..N]);
+        let storage = self.covariance.as_mut_slice();
+        // Column-major: entry (row, col) of P is at col·8 + row.
+        let mut p = [[0.0; N]; N];
+        for (col, column) in p.iter_mut().enumerate() {
+            column.copy_from_slice(&storage[col * THETA_CAPACITY..col * THETA_CAPACITY + N]);
+        }
+
+        let mut innovation = y;
+        for i in 0..N {
+            innovation -= phi[i] * theta[i];
+        }
+        let mut p_phi = [0.0; N];
+        for (row, slot) in p_phi.iter_mut().enumerate() {
+            for col in 0..N {
+                *slot += p[col][row] * phi[col];
+            }
+        }
+        let mut denominator = self.config.forgetting;
+        for i in 0..N {
+            denominator += phi[i] * p_phi[i];
+        }
         let inverse_rho = 1.0 / self.config.forgetting;
         let mut trace = 0.0;
-        for row in 0..n {
+        // Any NaN or infinity anywhere shows in this sum.
+        let mut checksum = innovation;
+        for row in 0..N {
             let gain = p_phi[row] / denominator;
             theta[row] += gain * innovation;
+            checksum += theta[row];
             // P ← (P − K φᵀP)/ρ, with φᵀP = (Pφ)ᵀ since P is symmetric.
-            for col in row..n {
-                let value = (p[at(row, col)] - gain * p_phi[col]) * inverse_rho;
-                p[at(row, col)] = value;
-                p[at(col, row)] = value;
+            for col in row..N {
+                let value = (p[col][row] - gain * p_phi[col]) * inverse_rho;
+                p[col][row] = value;
+                p[row][col] = value;
+                checksum += value;
             }
-            trace += p[at(row, row)];
+            trace += p[row][row];
         }
         // Past the bound: at rest, P goes back to P0 = p0·I with θ kept
         // (covariance resetting) — the next move then starts as the first one
@@ -125,31 +150,33 @@ impl Rls {
         // resetting there (e.g. seconds at the ±90° limit) scatters θ.
         if trace > self.config.p_trace_max {
             if at_rest {
-                for col in 0..n {
-                    for row in 0..n {
-                        p[at(row, col)] = if row == col { self.config.p0 } else { 0.0 };
+                for (col, column) in p.iter_mut().enumerate() {
+                    for (row, value) in column.iter_mut().enumerate() {
+                        *value = if row == col { self.config.p0 } else { 0.0 };
                     }
                 }
                 self.covariance_resets += 1;
             } else {
                 let scale = self.config.p_trace_max / trace;
-                for col in 0..n {
-                    for row in 0..n {
-                        p[at(row, col)] *= scale;
-                    }
+                for value in p.iter_mut().flatten() {
+                    *value *= scale;
                 }
             }
         }
-        let finite = innovation.is_finite()
-            && theta.iter().all(|v| v.is_finite())
-            && trace.is_finite()
-            && (0..n).all(|col| (0..n).all(|row| p[at(row, col)].is_finite()));
-        if !finite {
+        if !checksum.is_finite() {
             self.reset();
+            return RlsUpdate {
+                innovation,
+                reset: true,
+            };
+        }
+        self.theta.as_mut_slice()[..N].copy_from_slice(&theta);
+        for (col, column) in p.iter().enumerate() {
+            storage[col * THETA_CAPACITY..col * THETA_CAPACITY + N].copy_from_slice(column);
         }
         RlsUpdate {
             innovation,
-            reset: !finite,
+            reset: false,
         }
     }
 

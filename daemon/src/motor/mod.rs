@@ -21,6 +21,7 @@ mod params;
 mod thermal;
 
 pub use params::{MotorParams, MotorParamsError, steady_speed};
+use params::{dead_zone_sin, steady_speed_with_sin};
 pub use thermal::ThermalState;
 
 use crate::backend::DriveCommand;
@@ -37,6 +38,8 @@ pub struct SimulatedMotor {
     noise: NormalNoise,
     /// (t, e^(−t/τ)) of the last integration step.
     decay_cache: (f64, f64),
+    /// (φ_dz, sin φ_dz) last used.
+    dead_zone_sin_cache: (f64, f64),
 }
 
 impl SimulatedMotor {
@@ -50,6 +53,7 @@ impl SimulatedMotor {
             thermal: ThermalState::default(),
             noise: NormalNoise::new(params.seed),
             decay_cache: (0.0, 1.0),
+            dead_zone_sin_cache: (params.dead_zone_deg, dead_zone_sin(params.dead_zone_deg)),
         })
     }
 
@@ -75,12 +79,15 @@ impl SimulatedMotor {
 
     /// Speed the drive holds the rotor at in steady state, counts per second
     /// (0 inside the dead-zone, or when the load wins).
-    fn target_speed(&self, drive: DriveCommand) -> f64 {
+    fn target_speed(&mut self, drive: DriveCommand) -> f64 {
         if !(drive.enabled && drive.phase_deg.is_finite()) {
             return 0.0;
         }
         let (max_speed, dead_zone) = self.present_characteristic();
-        let driven = steady_speed(drive.phase_deg, max_speed, dead_zone);
+        if dead_zone != self.dead_zone_sin_cache.0 {
+            self.dead_zone_sin_cache = (dead_zone, dead_zone_sin(dead_zone));
+        }
+        let driven = steady_speed_with_sin(drive.phase_deg, max_speed, self.dead_zone_sin_cache.1);
         if driven == 0.0 {
             return 0.0;
         }

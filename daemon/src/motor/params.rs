@@ -170,8 +170,20 @@ impl MotorParams {
 
 /// v(φ) = sgn φ · ω_max · max(0, (sin|φ| − sin φ_dz)/(1 − sin φ_dz)), φ limited to ±90°.
 pub fn steady_speed(phase_deg: f64, max_speed: f64, dead_zone_deg: f64) -> f64 {
+    steady_speed_with_sin(phase_deg, max_speed, dead_zone_sin(dead_zone_deg))
+}
+
+/// sin φ_dz, the dead-zone's edge on the speed curve.
+pub(crate) fn dead_zone_sin(dead_zone_deg: f64) -> f64 {
+    dead_zone_deg.min(89.9).to_radians().sin()
+}
+
+/// [`steady_speed`] with sin φ_dz already known.
+pub(crate) fn steady_speed_with_sin(phase_deg: f64, max_speed: f64, dead_zone_sin: f64) -> f64 {
     let phase = phase_deg.clamp(-90.0, 90.0);
-    let dead_zone_sin = dead_zone_deg.min(89.9).to_radians().sin();
-    let drive = (phase.abs().to_radians().sin() - dead_zone_sin) / (1.0 - dead_zone_sin);
-    phase.signum() * max_speed * drive.max(0.0)
+    let abs_sin = phase.abs().to_radians().sin();
+    if abs_sin <= dead_zone_sin {
+        return 0.0;
+    }
+    phase.signum() * max_speed * (abs_sin - dead_zone_sin) / (1.0 - dead_zone_sin)
 }

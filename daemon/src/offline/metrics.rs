@@ -43,7 +43,7 @@ pub struct StepObserver {
     rise_10: Option<u64>,
     rise_90: Option<u64>,
     beyond_max: i64,
-    last: Option<StateSample>,
+    last_position: Option<i64>,
     ticks: u64,
     /// Every sample, when asked to keep them.
     pub samples: Option<Vec<StateSample>>,
@@ -67,7 +67,7 @@ impl StepObserver {
             rise_10: None,
             rise_90: None,
             beyond_max: 0,
-            last: None,
+            last_position: None,
             ticks: 0,
             samples: keep_samples.then(Vec::new),
         }
@@ -75,7 +75,7 @@ impl StepObserver {
 
     pub fn observe(&mut self, sample: &StateSample) {
         self.ticks += 1;
-        self.last = Some(*sample);
+        self.last_position = Some(sample.position_counts);
         if let Some(samples) = &mut self.samples {
             samples.push(*sample);
         }
@@ -107,7 +107,7 @@ impl StepObserver {
 
     pub fn finish(&self) -> StepMetrics {
         let seconds = |from: u64, to: u64| to.saturating_sub(from) as f64 * self.period_s;
-        let final_position = self.last.map_or(self.from, |s| s.position_counts);
+        let final_position = self.last_position.unwrap_or(self.from);
         let applied = self.applied_tick;
         StepMetrics {
             response_time_s: match (applied, self.inside_since) {
