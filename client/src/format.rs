@@ -99,7 +99,7 @@ pub fn to_text(instance: &str, sample: &StateSample) -> String {
          error     {:>10} counts\n\
          phase     {:>10.2}°        u0 {:.4}\n\
          model     n={} m={} d={} law {}   {}\n\
-         estimator trace(P) {:.3e}   innovation {:+.3} counts   resets {}\n\
+         estimator trace(P) {:.3e}   innovation {:+.3} counts   resets {}   dead-zone comp {:.2}°\n\
          timing    wake-up {:.1} µs   exec {:.1} µs   period {:.3} ms   overruns {}",
         sample.seq,
         sample.position_counts,
@@ -117,6 +117,7 @@ pub fn to_text(instance: &str, sample: &StateSample) -> String {
         sample.p_trace,
         sample.innovation,
         sample.estimator_resets,
+        sample.dead_zone_estimate_deg,
         f64::from(sample.wakeup_latency_ns) / 1e3,
         f64::from(sample.exec_time_ns) / 1e3,
         f64::from(sample.period_ns) / 1e6,

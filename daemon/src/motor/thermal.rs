@@ -1,9 +1,12 @@
 //! Stator heating. The piezoceramic's losses grow with the vibration it is
 //! driven to, so the temperature rise follows the drive level with a first
 //! order lag of minutes: τ_th·dΔT/dt = ΔT_full·p − ΔT, p = sin|φ| while
-//! driven. USM measurements (e.g. Senjyu et al. on the Shinsei USR60; the
-//! paper's own conclusion) report speed falling and the dead-zone widening
-//! as the stator warms; here both are linear in ΔT.
+//! driven. The paper's conclusion names temperature rise as what makes the
+//! motor's characteristics vary, and its reference [5] (Senjyu et al.)
+//! compensates a dead-zone that changes with drive conditions; here speed
+//! falls and the dead-zone widens linearly in ΔT, with coefficients chosen
+//! in the range DESIGN.md §2 calls plausible (10–30 % over minutes), not
+//! measured.
 
 use super::params::MotorParams;
 
