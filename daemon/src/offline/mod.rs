@@ -7,4 +7,4 @@ pub mod metrics;
 pub mod scenario;
 
 pub use metrics::{SETTLE_BAND_COUNTS, StepMetrics, StepObserver, StepSeries};
-pub use scenario::{ScenarioError, StepRun, run_script, run_step};
+pub use scenario::{ScenarioError, StepRun, VirtualRunner, run_script, run_step, virtual_runner};

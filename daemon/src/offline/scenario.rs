@@ -6,7 +6,7 @@ use thiserror::Error;
 use usm_shm_schema::StateSample;
 
 use super::metrics::{StepMetrics, StepObserver};
-use crate::backend::SimulatedLoopError;
+use crate::backend::{SimBackend, SimulatedLoopError};
 use crate::control::PositionController;
 use crate::loop_body::{LoopBody, LoopCommand};
 use crate::motor::{MotorParams, MotorParamsError};
@@ -20,6 +20,26 @@ pub enum ScenarioError {
     Motor(#[from] MotorParamsError),
 }
 
+/// The loop on the simulated motor and the virtual clock, commands released
+/// at their ticks, samples into `sink`: step it and look inside as needed.
+pub type VirtualRunner<C, S> = Runner<SimBackend, C, VirtualClock, ScriptedCommands, S>;
+
+pub fn virtual_runner<C: PositionController, S: StateSink>(
+    motor: MotorParams,
+    controller: C,
+    period_ns: u32,
+    script: Vec<(u64, LoopCommand)>,
+    sink: S,
+) -> Result<VirtualRunner<C, S>, ScenarioError> {
+    let body = LoopBody::simulated_with(motor, controller, period_ns, true)?;
+    Ok(Runner::new(
+        body,
+        VirtualClock::new(period_ns.into()),
+        ScriptedCommands::new(script),
+        sink,
+    ))
+}
+
 /// Runs `ticks` ticks with `script` (commands released at their tick) into `sink`.
 pub fn run_script<C: PositionController, S: StateSink>(
     motor: MotorParams,
@@ -29,13 +49,7 @@ pub fn run_script<C: PositionController, S: StateSink>(
     ticks: u64,
     sink: S,
 ) -> Result<S, ScenarioError> {
-    let body = LoopBody::simulated_with(motor, controller, period_ns, true)?;
-    let mut runner = Runner::new(
-        body,
-        VirtualClock::new(period_ns.into()),
-        ScriptedCommands::new(script),
-        sink,
-    );
+    let mut runner = virtual_runner(motor, controller, period_ns, script, sink)?;
     let status = LoopStatus::default();
     for _ in 0..ticks {
         runner.step(&status);

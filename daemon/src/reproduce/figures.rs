@@ -5,9 +5,9 @@
 use usm_shm_schema::StateSample;
 use usm_shm_schema::position::counts_to_deg;
 
-use super::dead_zone::DeadZoneReport;
+use super::dead_zone::{DeadZoneReport, DeadZoneRun};
 use super::standstill::StandstillReport;
-use super::thermal::ThermalReport;
+use super::thermal::{ControllerRun, ThermalReport};
 use crate::offline::StepRun;
 use crate::plot::{Figure, Panel, Series};
 
@@ -149,6 +149,22 @@ pub fn fig9_10_kp2(run: &StepRun, dead_zone_deg: f64) -> Figure {
     }
 }
 
+/// One series of points per run: `value` of each step at the step's time.
+fn per_run_points<R>(
+    runs: &[R],
+    name: impl Fn(&R) -> String,
+    values: impl Fn(&R) -> Vec<Option<f64>>,
+    every_s: f64,
+) -> Vec<Series> {
+    runs.iter()
+        .map(|run| Series::points(name(run), per_step(values(run).into_iter(), every_s)))
+        .collect()
+}
+
+fn counts(values: &[i64]) -> Vec<Option<f64>> {
+    values.iter().map(|&v| Some(v as f64)).collect()
+}
+
 fn per_step(values: impl Iterator<Item = Option<f64>>, every_s: f64) -> Vec<(f64, f64)> {
     values
         .enumerate()
@@ -159,26 +175,14 @@ fn per_step(values: impl Iterator<Item = Option<f64>>, every_s: f64) -> Vec<(f64
 /// Ten minutes of steps on a heating motor.
 pub fn thermal(report: &ThermalReport) -> Figure {
     let every = report.step_every_s;
-    let response = report
-        .runs
-        .iter()
-        .map(|r| {
-            Series::points(
-                r.name.clone(),
-                per_step(r.response_times_s.iter().copied(), every),
-            )
-        })
-        .collect();
-    let errors = report
-        .runs
-        .iter()
-        .map(|r| {
-            Series::points(
-                r.name.clone(),
-                per_step(r.final_errors_counts.iter().map(|&e| Some(e as f64)), every),
-            )
-        })
-        .collect();
+    let name = |r: &ControllerRun| r.name.clone();
+    let response = per_run_points(&report.runs, name, |r| r.response_times_s.clone(), every);
+    let errors = per_run_points(
+        &report.runs,
+        name,
+        |r| counts(&r.final_errors_counts),
+        every,
+    );
     let trace = &report.trace;
     Figure {
         title: format!(
@@ -221,29 +225,19 @@ pub fn thermal(report: &ThermalReport) -> Figure {
 
 /// A wide dead-zone: fixed Kp against learning, step by step over the run.
 pub fn dead_zone_steps(report: &DeadZoneReport, every_s: f64) -> Figure {
-    let errors = report
-        .runs
-        .iter()
-        .map(|r| {
-            Series::points(
-                r.name.clone(),
-                per_step(
-                    r.final_errors_counts.iter().map(|&e| Some(e as f64)),
-                    every_s,
-                ),
-            )
-        })
-        .collect();
-    let overshoots = report
-        .runs
-        .iter()
-        .map(|r| {
-            Series::points(
-                r.name.clone(),
-                per_step(r.overshoots_counts.iter().map(|&e| Some(e as f64)), every_s),
-            )
-        })
-        .collect();
+    let name = |r: &DeadZoneRun| r.name.clone();
+    let errors = per_run_points(
+        &report.runs,
+        name,
+        |r| counts(&r.final_errors_counts),
+        every_s,
+    );
+    let overshoots = per_run_points(
+        &report.runs,
+        name,
+        |r| counts(&r.overshoots_counts),
+        every_s,
+    );
     Figure {
         title: format!(
             "Dead-zone {:.1}° ({}x the calibrated one): steps 20 and 1000 counts in turn",

@@ -4,10 +4,10 @@
 use serde::Serialize;
 
 use super::table2::ReproduceError;
-use super::{PAPER_FROM_COUNTS, PAPER_TO_COUNTS, PERIOD_NS, STEP_TICKS, paper_controller};
+use super::{paper_controller, paper_step};
 use crate::control::{ControllerConfig, SelfTuningController};
 use crate::motor::MotorParams;
-use crate::offline::{StepRun, run_step};
+use crate::offline::StepRun;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct KpCase {
@@ -28,15 +28,7 @@ pub fn run(
     kp: f64,
 ) -> Result<StepRun, ReproduceError> {
     let controller = SelfTuningController::new(paper_controller(base, 2, 1, 1, kp)?)?;
-    Ok(run_step(
-        motor,
-        controller,
-        PERIOD_NS,
-        PAPER_FROM_COUNTS,
-        PAPER_TO_COUNTS,
-        STEP_TICKS,
-        true,
-    )?)
+    Ok(paper_step(motor, controller, true)?)
 }
 
 pub fn case(

@@ -16,7 +16,11 @@ pub mod table2;
 pub mod thermal;
 
 use crate::config::DEFAULT_PERIOD_NS;
-use crate::control::{ControllerConfig, ModelOrders, ModelOrdersError, U0History};
+use crate::control::{
+    ControllerConfig, ModelOrders, ModelOrdersError, PositionController, U0History,
+};
+use crate::motor::MotorParams;
+use crate::offline::{ScenarioError, StepRun, run_step};
 
 /// The paper's experiment: 0.72° → 36°.
 pub const PAPER_FROM_COUNTS: i64 = 20;
@@ -44,4 +48,21 @@ pub fn paper_controller(
         dead_zone_learning: false,
         ..*base
     })
+}
+
+/// The paper's step, 20 → 1000 counts over 1.5 s, under any controller.
+pub fn paper_step<C: PositionController>(
+    motor: MotorParams,
+    controller: C,
+    keep_samples: bool,
+) -> Result<StepRun, ScenarioError> {
+    run_step(
+        motor,
+        controller,
+        PERIOD_NS,
+        PAPER_FROM_COUNTS,
+        PAPER_TO_COUNTS,
+        STEP_TICKS,
+        keep_samples,
+    )
 }

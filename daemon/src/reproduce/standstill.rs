@@ -8,11 +8,11 @@ use serde::Serialize;
 
 use super::table2::ReproduceError;
 use super::{PAPER_FROM_COUNTS, PAPER_TO_COUNTS, PERIOD_NS};
-use crate::control::ControllerConfig;
-use crate::loop_body::{LoopBody, LoopCommand};
+use crate::control::{ControllerConfig, SelfTuningController};
+use crate::loop_body::LoopCommand;
 use crate::motor::MotorParams;
-use crate::offline::{StepMetrics, StepSeries};
-use crate::runner::{LoopStatus, Runner, ScriptedCommands, VirtualClock};
+use crate::offline::{StepMetrics, StepSeries, virtual_runner};
+use crate::runner::LoopStatus;
 
 /// Ticks given to each step before the rest starts (1.5 s).
 pub const STEP_TICKS: u64 = 1465;
@@ -73,14 +73,8 @@ pub fn reproduce(
         initial_position_counts: PAPER_FROM_COUNTS,
         ..motor
     };
-    let body = LoopBody::simulated(motor, config, PERIOD_NS, true)
-        .map_err(crate::offline::ScenarioError::from)?;
-    let mut runner = Runner::new(
-        body,
-        VirtualClock::new(PERIOD_NS.into()),
-        ScriptedCommands::new(script),
-        series,
-    );
+    let controller = SelfTuningController::new(config)?;
+    let mut runner = virtual_runner(motor, controller, PERIOD_NS, script, series)?;
     let status = LoopStatus::default();
     let mut p_trace_max_during_rest: f64 = 0.0;
     let mut p_trace_at_end_of_rest = 0.0;

@@ -4,12 +4,12 @@
 use serde::Serialize;
 use thiserror::Error;
 
-use super::{PAPER_FROM_COUNTS, PAPER_TO_COUNTS, PERIOD_NS, STEP_TICKS, paper_controller};
+use super::{paper_controller, paper_step};
 use crate::control::{
     ControllerConfig, ControllerConfigError, ModelOrdersError, PidConfigError, SelfTuningController,
 };
 use crate::motor::MotorParams;
-use crate::offline::{ScenarioError, StepMetrics, run_step};
+use crate::offline::{ScenarioError, StepMetrics};
 
 /// (n, m, d, response time in s) as printed in the paper, in its order.
 pub const PAPER_TABLE2: [(usize, usize, usize, f64); 11] = [
@@ -72,15 +72,7 @@ pub fn step(
     kp: f64,
 ) -> Result<StepMetrics, ReproduceError> {
     let controller = SelfTuningController::new(paper_controller(base, n, m, d, kp)?)?;
-    let run = run_step(
-        motor,
-        controller,
-        PERIOD_NS,
-        PAPER_FROM_COUNTS,
-        PAPER_TO_COUNTS,
-        STEP_TICKS,
-        false,
-    )?;
+    let run = paper_step(motor, controller, false)?;
     Ok(run.metrics)
 }
 

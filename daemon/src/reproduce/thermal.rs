@@ -7,14 +7,13 @@ use super::pid_tuning::{TunedPid, tune_on_cold_motor};
 use super::series::SeriesSummary;
 use super::table2::ReproduceError;
 use super::{PAPER_FROM_COUNTS, PAPER_TO_COUNTS, PERIOD_NS};
-use crate::backend::SimBackend;
 use crate::control::{
     ControllerConfig, PidController, PositionController, SelfTuningController, U0History,
 };
-use crate::loop_body::{LoopBody, LoopCommand};
+use crate::loop_body::LoopCommand;
 use crate::motor::MotorParams;
-use crate::offline::{StepMetrics, StepSeries};
-use crate::runner::{LoopStatus, Runner, ScriptedCommands, VirtualClock};
+use crate::offline::{StepMetrics, StepSeries, virtual_runner};
+use crate::runner::LoopStatus;
 
 /// Ticks between step commands (0.512 s): a busy axis, moving 40 % of the time.
 pub const STEP_EVERY_TICKS: u64 = 500;
@@ -90,16 +89,8 @@ pub fn run_profile<C: PositionController>(
         initial_position_counts: PAPER_FROM_COUNTS,
         ..motor
     };
-    let body: LoopBody<SimBackend, C> =
-        LoopBody::simulated_with(motor, controller, PERIOD_NS, true)
-            .map_err(crate::offline::ScenarioError::from)?;
     let series = StepSeries::new(PAPER_FROM_COUNTS, &steps, period_s);
-    let mut runner = Runner::new(
-        body,
-        VirtualClock::new(PERIOD_NS.into()),
-        ScriptedCommands::new(script),
-        series,
-    );
+    let mut runner = virtual_runner(motor, controller, PERIOD_NS, script, series)?;
     let status = LoopStatus::default();
     for tick in 0..ticks {
         runner.step(&status);

@@ -192,9 +192,8 @@ fn write_figures(
     out: &std::path::Path,
 ) -> Result<()> {
     use usmd::control::{ControllerConfig, SelfTuningController};
-    use usmd::offline::run_step;
     use usmd::plot::draw;
-    use usmd::reproduce::{PAPER_FROM_COUNTS, PAPER_TO_COUNTS, STEP_TICKS, figures};
+    use usmd::reproduce::{figures, paper_step};
 
     std::fs::create_dir_all(out)
         .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
@@ -229,15 +228,7 @@ fn write_figures(
             dead_zone_learning: learning,
             ..*base
         })?;
-        Ok(run_step(
-            wide,
-            controller,
-            PERIOD_NS,
-            PAPER_FROM_COUNTS,
-            PAPER_TO_COUNTS,
-            STEP_TICKS,
-            true,
-        )?)
+        Ok(paper_step(wide, controller, true)?)
     };
     let every_s = dead_zone::STEP_EVERY_TICKS as f64 * f64::from(PERIOD_NS) * 1e-9;
     save(
