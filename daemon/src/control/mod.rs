@@ -3,6 +3,7 @@
 //! eq. (3) law and the dead-zone gain. No I/O, no clock, no allocation after
 //! construction: the real-time loop and the offline simulator drive it alike.
 
+mod config;
 mod controller;
 mod dead_zone;
 mod diophantine;
@@ -12,9 +13,8 @@ mod pid;
 mod position_controller;
 mod rls;
 
-pub use controller::{
-    ControlOutput, ControllerConfig, ControllerConfigError, SelfTuningController, U0History,
-};
+pub use config::{ControllerConfig, ControllerConfigError, U0History};
+pub use controller::{ControlOutput, SelfTuningController};
 pub use dead_zone::DeadZoneLearner;
 pub use diophantine::{Diophantine, multiply};
 pub use law::{Law, LawInputs, control_input};

@@ -2,6 +2,7 @@
 //! loop offline (`simulate`, `reproduce`).
 
 mod cli;
+mod figures;
 mod flags;
 mod reproduce;
 mod serve;

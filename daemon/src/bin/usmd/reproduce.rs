@@ -119,7 +119,7 @@ pub fn run(args: Args) -> Result<()> {
             print_thermal(&report);
             Ok(())
         }
-        What::Figures { out } => write_figures(motor, &base, &out),
+        What::Figures { out } => crate::figures::write_all(motor, &base, &out),
         What::Standstill { json, rest } => {
             let ticks = (rest.as_nanos() / u128::from(PERIOD_NS)) as u64;
             let report = standstill::reproduce(motor, base, ticks)?;
@@ -184,69 +184,6 @@ pub fn run(args: Args) -> Result<()> {
             Ok(())
         }
     }
-}
-
-fn write_figures(
-    motor: usmd::motor::MotorParams,
-    base: &usmd::control::ControllerConfig,
-    out: &std::path::Path,
-) -> Result<()> {
-    use usmd::control::{ControllerConfig, SelfTuningController};
-    use usmd::plot::draw;
-    use usmd::reproduce::{figures, paper_step};
-
-    std::fs::create_dir_all(out)
-        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
-    let mut written = Vec::new();
-    let mut save = |name: &str, figure: &usmd::plot::Figure| -> Result<()> {
-        let path = out.join(name);
-        draw(figure, &path)?;
-        written.push(path);
-        Ok(())
-    };
-    let kp3 = kp::run(motor, base, 3.0)?;
-    let kp2 = kp::run(motor, base, 2.0)?;
-    save("fig5-position.png", &figures::fig5_position(&kp3, 3.0))?;
-    save(
-        "fig6-phase.png",
-        &figures::fig6_phase(&kp3, motor.dead_zone_deg),
-    )?;
-    save("fig7-a.png", &figures::fig7_a(&kp3))?;
-    save("fig8-b.png", &figures::fig8_b(&kp3))?;
-    save(
-        "fig9-10-kp2.png",
-        &figures::fig9_10_kp2(&kp2, motor.dead_zone_deg),
-    )?;
-
-    let heating = thermal::reproduce(motor, base, thermal::RUN_TICKS)?;
-    save("thermal.png", &figures::thermal(&heating))?;
-
-    let wide = dead_zone::wide(motor);
-    let report = dead_zone::reproduce(motor, base, dead_zone::RUN_TICKS)?;
-    let single = |learning: bool| -> Result<usmd::offline::StepRun> {
-        let controller = SelfTuningController::new(ControllerConfig {
-            dead_zone_learning: learning,
-            ..*base
-        })?;
-        Ok(paper_step(wide, controller, true)?)
-    };
-    let every_s = dead_zone::STEP_EVERY_TICKS as f64 * f64::from(PERIOD_NS) * 1e-9;
-    save(
-        "dead-zone-steps.png",
-        &figures::dead_zone_steps(&report, every_s),
-    )?;
-    save(
-        "dead-zone-approach.png",
-        &figures::dead_zone_approach(wide.dead_zone_deg, &single(false)?, &single(true)?),
-    )?;
-
-    let rest = standstill::reproduce(motor, *base, standstill::REST_TICKS)?;
-    save("standstill-trace.png", &figures::standstill_trace(&rest))?;
-    save("standstill-steps.png", &figures::standstill_steps(&rest))?;
-    for path in written {
-        println!("wrote {}", path.display());
-    }
-    Ok(())
 }
 
 fn print_thermal(report: &thermal::ThermalReport) {

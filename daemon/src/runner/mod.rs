@@ -1,0 +1,133 @@
+//! The tick sequence around the loop body, generic over where time, commands
+//! and published samples come from. The real-time thread and the offline
+//! simulator both call [`Runner::step`]; only the clock differs (absolute
+//! sleeps on CLOCK_MONOTONIC, or a virtual clock that never sleeps).
+//!
+//! The real-time loop never touches iceoryx2 itself: iceoryx2 0.10 allocates
+//! on every sample loan and makes system calls when subscribers come and go,
+//! so the loop hands each sample to the publishing thread through
+//! [`StateQueue`].
+
+use core::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
+
+use usm_shm_schema::StateSample;
+
+mod clocks;
+mod queues;
+mod scripted;
+
+pub use clocks::{ReplayClock, VirtualClock};
+pub use queues::StateQueue;
+pub use scripted::{RecordingSink, ScriptedCommands};
+
+use crate::backend::Backend;
+use crate::control::PositionController;
+use crate::loop_body::{LoopBody, LoopCommand, TickTiming};
+
+/// Source of tick deadlines.
+pub trait TickClock {
+    /// Waits for the next deadline and says how this tick stands.
+    fn wait_next(&mut self) -> TickTiming;
+    /// The clock's present time, nanoseconds, for execution-time measurement.
+    fn now_ns(&self) -> u64;
+}
+
+/// Commands validated elsewhere, waiting for the loop.
+pub trait CommandSource {
+    fn next_command(&mut self) -> Option<LoopCommand>;
+}
+
+/// Where each tick's sample goes.
+pub trait StateSink {
+    fn publish(&mut self, sample: &StateSample);
+
+    /// Samples this sink could not take so far.
+    fn dropped(&self) -> u64 {
+        0
+    }
+}
+
+/// What other threads may read about the loop without touching it: plain
+/// atomics, written once per tick, no lock.
+#[derive(Debug, Default)]
+pub struct LoopStatus {
+    pub mode: AtomicU32,
+    pub ticks: AtomicU64,
+    pub stop: AtomicBool,
+}
+
+impl LoopStatus {
+    pub fn request_stop(&self) {
+        self.stop.store(true, Ordering::Release);
+    }
+
+    pub fn stop_requested(&self) -> bool {
+        self.stop.load(Ordering::Acquire)
+    }
+}
+
+pub struct Runner<B: Backend, K: PositionController, C: TickClock, Q: CommandSource, S: StateSink> {
+    pub body: LoopBody<B, K>,
+    pub clock: C,
+    pub commands: Q,
+    pub sink: S,
+    seq: u64,
+}
+
+impl<B: Backend, K: PositionController, C: TickClock, Q: CommandSource, S: StateSink>
+    Runner<B, K, C, Q, S>
+{
+    pub fn new(body: LoopBody<B, K>, clock: C, commands: Q, sink: S) -> Self {
+        Runner {
+            body,
+            clock,
+            commands,
+            sink,
+            seq: 0,
+        }
+    }
+
+    /// One tick: wait → take commands → read/update/write → publish.
+    pub fn step(&mut self, status: &LoopStatus) {
+        let timing = self.clock.wait_next();
+        let woke_ns = self.clock.now_ns();
+        while let Some(command) = self.commands.next_command() {
+            self.body.apply(command);
+        }
+        let mut sample = StateSample {
+            seq: self.seq,
+            samples_dropped: self.sink.dropped(),
+            ..StateSample::default()
+        };
+        self.body.tick(&timing, &mut sample);
+        sample.seq = self.seq;
+        self.seq += 1;
+        let exec_ns = self.clock.now_ns().saturating_sub(woke_ns);
+        sample.exec_time_ns = u32::try_from(exec_ns).unwrap_or(u32::MAX);
+        self.sink.publish(&sample);
+        status.mode.store(sample.mode, Ordering::Relaxed);
+        status.ticks.store(timing.tick, Ordering::Relaxed);
+    }
+
+    /// Ticks until another thread asks the loop to stop, then turns the
+    /// drive off and publishes one last sample that says so.
+    pub fn run_until_stopped(&mut self, status: &LoopStatus) {
+        while !status.stop_requested() {
+            self.step(status);
+        }
+        self.shutdown(status);
+    }
+
+    /// Drive off, and one last sample that shows it.
+    pub fn shutdown(&mut self, status: &LoopStatus) {
+        let mut sample = StateSample {
+            samples_dropped: self.sink.dropped(),
+            ..StateSample::default()
+        };
+        self.body.shutdown(&mut sample);
+        sample.seq = self.seq;
+        self.seq += 1;
+        self.sink.publish(&sample);
+        status.mode.store(sample.mode, Ordering::Relaxed);
+    }
+}
