@@ -10,7 +10,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use iceoryx2::prelude::{NodeBuilder, ServiceName, ipc};
 use usm_shm_schema::{InstanceName, StateSample};
 use usmd::control::{ControllerConfig, SelfTuningController};
-use usmd::ipc::StatePublisher;
+use usmd::ipc::TelemetryPublisher;
 use usmd::loop_body::{LoopBody, LoopCommand};
 use usmd::motor::MotorParams;
 use usmd::runner::{LoopStatus, Runner, StateQueue, VirtualClock};
@@ -66,7 +66,8 @@ fn loop_tick(c: &mut Criterion) {
                 tick += 1;
                 runner.step(&status);
                 // What the main thread does; negligible next to the tick.
-                while from_loop.pop().is_ok() {}
+                while from_loop.samples.pop().is_ok() {}
+                while from_loop.snapshots.pop().is_ok() {}
             })
         },
     );
@@ -75,7 +76,7 @@ fn loop_tick(c: &mut Criterion) {
 fn iceoryx2_publish(c: &mut Criterion) {
     let instance = InstanceName::new(&format!("bench-{}", std::process::id())).unwrap();
     let _domain = usm_shm_schema::domain::DomainGuard::new(&instance);
-    let mut publisher = StatePublisher::create(&instance).unwrap();
+    let mut publisher = TelemetryPublisher::create(&instance).unwrap();
     let node = NodeBuilder::new()
         .config(&instance.iceoryx2_config())
         .create::<ipc::Service>()

@@ -16,7 +16,7 @@ use crate::rt::{RtOptions, RtSetupError};
 /// 1.024 ms, the paper's sample period.
 pub const DEFAULT_PERIOD_NS: u64 = 1_024_000;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum BackendKind {
     /// The simulated motor of `motor.rs`.
@@ -32,7 +32,7 @@ impl BackendKind {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
     pub backend: BackendKind,
@@ -56,7 +56,7 @@ impl Default for Config {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LoopSection {
     /// Control period, nanoseconds (1 024 000 = 1.024 ms).
@@ -87,7 +87,7 @@ impl Default for LoopSection {
 }
 
 /// The controller's keys as written in the file; see `ControllerConfig`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerSection {
     pub n: usize,
@@ -110,7 +110,13 @@ pub struct ControllerSection {
 
 impl Default for ControllerSection {
     fn default() -> Self {
-        let c = ControllerConfig::default();
+        ControllerSection::from_config(&ControllerConfig::default())
+    }
+}
+
+impl ControllerSection {
+    /// The keys that describe `c`.
+    pub fn from_config(c: &ControllerConfig) -> ControllerSection {
         ControllerSection {
             n: c.orders.n(),
             m: c.orders.m(),
@@ -130,9 +136,7 @@ impl Default for ControllerSection {
             dead_zone_learning: c.dead_zone_learning,
         }
     }
-}
 
-impl ControllerSection {
     pub fn to_controller_config(&self) -> Result<ControllerConfig, ConfigError> {
         let config = ControllerConfig {
             orders: ModelOrders::new(self.n, self.m, self.d)?,
@@ -215,6 +219,23 @@ impl Config {
         Ok(())
     }
 
+    /// The configuration as JSON (for the info service and recordings).
+    pub fn to_json(&self) -> String {
+        // Plain data with string keys: serialising cannot fail.
+        serde_json::to_string(self).unwrap_or_default()
+    }
+
+    /// Parses what [`Config::to_json`] wrote, and checks it.
+    pub fn from_json(text: &str) -> Result<Config, ConfigError> {
+        let config: Config = serde_json::from_str(text).map_err(|error| ConfigError::Parse {
+            path: "recorded configuration".to_string(),
+            line: error.line(),
+            message: error.to_string(),
+        })?;
+        config.validate()?;
+        Ok(config)
+    }
+
     pub fn rt_options(&self) -> RtOptions {
         RtOptions {
             priority: self.loop_.priority,
@@ -243,6 +264,19 @@ mod tests {
         assert_eq!(
             Config::parse(text, "usmd.example.toml").unwrap(),
             Config::default()
+        );
+    }
+
+    #[test]
+    fn json_round_trips() {
+        let config =
+            Config::parse("[controller]\nn = 3\n[motor]\nthermal_drift = true\n", "t").unwrap();
+        assert_eq!(Config::from_json(&config.to_json()).unwrap(), config);
+        assert!(
+            Config::from_json("{\"controller\": {\"n\": 9}}")
+                .unwrap_err()
+                .to_string()
+                .contains("n = 9")
         );
     }
 

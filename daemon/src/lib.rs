@@ -12,6 +12,7 @@ pub mod loop_body;
 pub mod motor;
 pub mod offline;
 pub mod plot;
+pub mod recording;
 pub mod reproduce;
 pub mod rt;
 pub mod runner;

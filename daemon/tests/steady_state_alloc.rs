@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use iceoryx2::prelude::{NodeBuilder, ServiceName, ipc};
 use usm_shm_schema::{InstanceName, StateSample};
 use usmd::control::ControllerConfig;
-use usmd::ipc::StatePublisher;
+use usmd::ipc::TelemetryPublisher;
 use usmd::loop_body::{LoopBody, LoopCommand};
 use usmd::motor::MotorParams;
 use usmd::rt::MonotonicClock;
@@ -64,7 +64,7 @@ fn a_steady_state_tick_allocates_nothing() {
     // Dropped last, also when an assertion fails: no files are left behind.
     let _domain = usm_shm_schema::domain::DomainGuard::new(&instance);
     {
-        let mut publisher = StatePublisher::create(&instance).expect("state publisher");
+        let mut publisher = TelemetryPublisher::create(&instance).expect("state publisher");
         let node = NodeBuilder::new()
             .config(&instance.iceoryx2_config())
             .create::<ipc::Service>()

@@ -38,7 +38,16 @@ impl CommandKind {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    ZeroCopySend,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
 #[repr(C)]
 #[type_name("usm.v1.CommandRequest")]
 pub struct CommandRequest {
@@ -136,7 +145,17 @@ impl RejectReason {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    ZeroCopySend,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
 #[repr(C)]
 #[type_name("usm.v1.CommandReply")]
 pub struct CommandReply {

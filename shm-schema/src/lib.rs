@@ -11,11 +11,13 @@ pub mod command;
 pub mod domain;
 pub mod position;
 pub mod services;
+pub mod snapshot;
 pub mod state;
 
 pub use command::{CommandKind, CommandReply, CommandRequest, RejectReason, ReplyStatus};
 pub use position::{Position, PositionError, PositionUnit};
 pub use services::{InstanceName, InstanceNameError, ServiceNames};
+pub use snapshot::{CommandLogEntry, ControllerSnapshot, InfoSample};
 pub use state::{FaultCode, Mode, StateSample, THETA_CAPACITY};
 
 /// Version of the payload layouts in this crate. It is stored in every

@@ -81,6 +81,12 @@ pub struct ServiceNames {
     pub state: String,
     /// Request-response of [`crate::CommandRequest`] → [`crate::CommandReply`].
     pub command: String,
+    /// Publish-subscribe of [`crate::ControllerSnapshot`], once a second.
+    pub snapshot: String,
+    /// Publish-subscribe of [`crate::InfoSample`], once, kept as history.
+    pub info: String,
+    /// Publish-subscribe of [`crate::CommandLogEntry`], one per answered request.
+    pub command_log: String,
 }
 
 impl ServiceNames {
@@ -88,6 +94,9 @@ impl ServiceNames {
         ServiceNames {
             state: format!("usm/{instance}/state"),
             command: format!("usm/{instance}/command"),
+            snapshot: format!("usm/{instance}/snapshot"),
+            info: format!("usm/{instance}/info"),
+            command_log: format!("usm/{instance}/command-log"),
         }
     }
 
@@ -98,17 +107,23 @@ impl ServiceNames {
     }
 }
 
-/// Depth of each subscriber's state buffer: one second of ticks, so a client
-/// that drains on a timer (or a briefly descheduled one) loses nothing, and
-/// the publisher overwrites the oldest sample rather than blocking.
-pub const STATE_SUBSCRIBER_BUFFER: usize = 1024;
+/// Deepest state buffer a subscriber may ask for: four seconds of ticks, so
+/// a recorder on a loaded machine loses nothing; the publisher overwrites a
+/// subscriber's oldest sample rather than blocking.
+pub const STATE_SUBSCRIBER_BUFFER: usize = 4096;
+
+/// The buffer interactive clients (status, watch, setpoint --wait) use: one second.
+pub const STATE_CLIENT_BUFFER: usize = 1024;
 
 /// Samples a new subscriber receives at once, so `status` has an answer
 /// without waiting for the next tick.
 pub const STATE_HISTORY: usize = 1;
 
 /// Subscribers the state service accepts (status, watch, recorders, …).
-pub const STATE_MAX_SUBSCRIBERS: usize = 16;
+pub const STATE_MAX_SUBSCRIBERS: usize = 8;
+
+/// Snapshots, command-log entries: buffer of each subscriber.
+pub const SIDE_CHANNEL_BUFFER: usize = 64;
 
 /// Clients the command service accepts at once.
 pub const COMMAND_MAX_CLIENTS: usize = 16;

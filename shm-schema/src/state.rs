@@ -74,7 +74,16 @@ impl FaultCode {
 /// One control tick, published every 1.024 ms.
 ///
 /// Fields are ordered widest first so the layout has no hidden padding.
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    ZeroCopySend,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
 #[repr(C)]
 #[type_name("usm.v1.StateSample")]
 pub struct StateSample {

@@ -8,6 +8,8 @@
 //! which is the paper taken literally and what reproduces its Table 2.
 
 use super::config::{ControllerConfig, ControllerConfigError, U0History};
+use usm_shm_schema::ControllerSnapshot;
+
 use super::dead_zone::DeadZoneLearner;
 use super::law::{LawInputs, control_input};
 use super::orders::{MAX_D, MAX_M, MAX_N};
@@ -181,6 +183,39 @@ impl SelfTuningController {
         self.rls.covariance_resets()
     }
 
+    /// The whole state, to continue from later (`tick` and `seq` are the caller's).
+    pub fn snapshot(&self) -> ControllerSnapshot {
+        let (theta, covariance) = self.rls.state();
+        let mut snapshot = ControllerSnapshot {
+            covariance,
+            estimator_resets: self.resets,
+            covariance_resets: self.rls.covariance_resets(),
+            ticks_at_rest: self.ticks_at_rest,
+            primed: u32::from(self.primed),
+            ..ControllerSnapshot::default()
+        };
+        snapshot.theta.copy_from_slice(theta.as_slice());
+        snapshot.y_past[..HISTORY].copy_from_slice(&self.y_past);
+        snapshot.u0_past[..HISTORY].copy_from_slice(&self.u0_past);
+        self.dead_zone.save(&mut snapshot);
+        snapshot
+    }
+
+    /// Continues from a snapshot taken of a controller with the same configuration.
+    pub fn restore(&mut self, snapshot: &ControllerSnapshot) {
+        self.rls.restore(
+            &Vector::from_row_slice(&snapshot.theta),
+            &snapshot.covariance,
+            snapshot.covariance_resets,
+        );
+        self.resets = snapshot.estimator_resets;
+        self.ticks_at_rest = snapshot.ticks_at_rest;
+        self.primed = snapshot.primed != 0;
+        self.y_past.copy_from_slice(&snapshot.y_past[..HISTORY]);
+        self.u0_past.copy_from_slice(&snapshot.u0_past[..HISTORY]);
+        self.dead_zone.load(snapshot);
+    }
+
     /// The first measurement fills the past as if the motor had been at rest.
     fn prime(&mut self, position_counts: f64) {
         if !self.primed {
@@ -237,6 +272,10 @@ impl PositionController for SelfTuningController {
     fn dead_zone_estimate_deg(&self) -> f64 {
         SelfTuningController::dead_zone_estimate_deg(self)
     }
+
+    fn snapshot(&self) -> Option<ControllerSnapshot> {
+        Some(SelfTuningController::snapshot(self))
+    }
 }
 
 #[cfg(test)]
@@ -273,6 +312,35 @@ mod tests {
         assert!((output.u0 - 1000.0 / 1.1).abs() < 1e-9, "{}", output.u0);
         let output = controller.next_control_output(0.0, -1000.0);
         assert_eq!(output.phase_deg, -90.0);
+    }
+
+    /// A controller restored from a snapshot continues bit for bit.
+    #[test]
+    fn a_restored_controller_continues_exactly() {
+        let config = ControllerConfig {
+            dead_zone_learning: true,
+            ..ControllerConfig::default()
+        };
+        let mut original = SelfTuningController::new(config).unwrap();
+        let mut position = 20.0;
+        let drive = |controller: &mut SelfTuningController, position: &mut f64| {
+            let output = controller.next_control_output(*position, 1000.0);
+            *position += (output.phase_deg / 20.0).round();
+            output
+        };
+        for _ in 0..150 {
+            drive(&mut original, &mut position);
+        }
+        let mut copy = SelfTuningController::new(config).unwrap();
+        copy.restore(&original.snapshot());
+        let mut position_copy = position;
+        for tick in 0..300 {
+            let a = drive(&mut original, &mut position);
+            let b = drive(&mut copy, &mut position_copy);
+            assert_eq!(a, b, "tick {tick} after the restore");
+        }
+        assert_eq!(original.theta(), copy.theta());
+        assert_eq!(original.snapshot(), copy.snapshot());
     }
 
     /// The second tick's prediction error shows which u0 was remembered:

@@ -69,6 +69,24 @@ impl DeadZoneLearner {
         phase_deg + direction * self.estimate_deg
     }
 
+    /// Writes this learner's state into a snapshot.
+    pub fn save(&self, snapshot: &mut usm_shm_schema::ControllerSnapshot) {
+        snapshot.dead_zone_estimate_deg = self.estimate_deg;
+        snapshot.dead_zone_ticks_without_motion = self.ticks_without_motion;
+        snapshot.dead_zone_has_last_position = u32::from(self.last_position.is_some());
+        snapshot.dead_zone_last_position = self.last_position.unwrap_or(0.0);
+        snapshot.dead_zone_last_error_sign = self.last_error_sign;
+    }
+
+    /// Continues from a snapshot.
+    pub fn load(&mut self, snapshot: &usm_shm_schema::ControllerSnapshot) {
+        self.estimate_deg = snapshot.dead_zone_estimate_deg;
+        self.ticks_without_motion = snapshot.dead_zone_ticks_without_motion;
+        self.last_position =
+            (snapshot.dead_zone_has_last_position != 0).then_some(snapshot.dead_zone_last_position);
+        self.last_error_sign = snapshot.dead_zone_last_error_sign;
+    }
+
     /// The drive is off: motion tracking starts over, the estimate is kept.
     pub fn observe_without_drive(&mut self, position_counts: f64) {
         self.last_position = Some(position_counts);

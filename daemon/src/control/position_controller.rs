@@ -39,4 +39,10 @@ pub trait PositionController {
     fn dead_zone_estimate_deg(&self) -> f64 {
         0.0
     }
+
+    /// The whole internal state, for recordings that must be re-executable;
+    /// None for a controller without one worth saving.
+    fn snapshot(&self) -> Option<usm_shm_schema::ControllerSnapshot> {
+        None
+    }
 }

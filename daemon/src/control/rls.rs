@@ -207,6 +207,41 @@ impl Rls {
     pub fn covariance_resets(&self) -> u64 {
         self.covariance_resets
     }
+
+    /// θ and P (column-major, `[col][row]`) as they are now.
+    pub fn state(&self) -> (Vector, [[f64; THETA_CAPACITY]; THETA_CAPACITY]) {
+        let mut covariance = [[0.0; THETA_CAPACITY]; THETA_CAPACITY];
+        for (col, column) in covariance.iter_mut().enumerate() {
+            column.copy_from_slice(
+                &self.covariance.as_slice()[col * THETA_CAPACITY..(col + 1) * THETA_CAPACITY],
+            );
+        }
+        (self.theta, covariance)
+    }
+
+    /// Continues from a saved θ and P; entries past θ's length are kept zero.
+    pub fn restore(
+        &mut self,
+        theta: &Vector,
+        covariance: &[[f64; THETA_CAPACITY]; THETA_CAPACITY],
+        covariance_resets: u64,
+    ) {
+        self.theta = *theta;
+        self.theta
+            .rows_mut(self.len, THETA_CAPACITY - self.len)
+            .fill(0.0);
+        let storage = self.covariance.as_mut_slice();
+        for (col, column) in covariance.iter().enumerate() {
+            for (row, value) in column.iter().enumerate() {
+                storage[col * THETA_CAPACITY + row] = if row < self.len && col < self.len {
+                    *value
+                } else {
+                    0.0
+                };
+            }
+        }
+        self.covariance_resets = covariance_resets;
+    }
 }
 
 #[cfg(test)]

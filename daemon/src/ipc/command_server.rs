@@ -1,6 +1,7 @@
 //! Answers command requests on an ordinary thread: validates each one, hands
-//! the accepted ones to the loop through the lock-free queue, and replies
-//! accepted (with the command id) or rejected (with a reason code).
+//! the accepted ones to the loop through the lock-free queue, replies
+//! accepted (with the command id) or rejected (with a reason code), and
+//! logs each request with its reply on `usm/<instance>/command-log`.
 
 use core::sync::atomic::Ordering;
 use std::sync::Arc;
@@ -11,13 +12,15 @@ use iceoryx2::prelude::ipc;
 use iceoryx2::service::builder::request_response::RequestResponseCreateError;
 use iceoryx2::service::port_factory::request_response::PortFactory;
 use thiserror::Error;
-use usm_shm_schema::services::COMMAND_MAX_CLIENTS;
+use usm_shm_schema::services::{COMMAND_MAX_CLIENTS, SIDE_CHANNEL_BUFFER};
 use usm_shm_schema::{
-    CommandReply, CommandRequest, InstanceName, Mode, RejectReason, ServiceNames,
+    CommandLogEntry, CommandReply, CommandRequest, InstanceName, Mode, RejectReason, ServiceNames,
 };
 
+use super::channel::Channel;
 use crate::commands::validate;
 use crate::loop_body::LoopCommand;
+use crate::rt::MonotonicClock;
 use crate::runner::LoopStatus;
 
 #[derive(Debug, Error)]
@@ -49,6 +52,7 @@ pub struct CommandServer {
     server: Server<ipc::Service, CommandRequest, (), CommandReply, ()>,
     _service: PortFactory<ipc::Service, CommandRequest, (), CommandReply, ()>,
     _node: Node<ipc::Service>,
+    log: Channel<CommandLogEntry>,
     to_loop: rtrb::Producer<LoopCommand>,
     status: Arc<LoopStatus>,
     counts_per_rev: u32,
@@ -98,7 +102,16 @@ impl CommandServer {
             .server_builder()
             .create()
             .map_err(|cause| CommandServerError::Server(format!("{cause:?}")))?;
+        let log = Channel::create(
+            &node,
+            instance,
+            &instance.services().command_log,
+            SIDE_CHANNEL_BUFFER,
+            0,
+        )
+        .map_err(|cause| CommandServerError::Server(cause.to_string()))?;
         Ok(CommandServer {
+            log,
             server,
             _service: service,
             _node: node,
@@ -120,6 +133,12 @@ impl CommandServer {
         {
             served += 1;
             let reply = self.decide(request.payload());
+            // Recorders subscribe to this; nobody listening is not an error.
+            let _ = self.log.send(CommandLogEntry {
+                answered_ns: MonotonicClock::now(),
+                request: *request.payload(),
+                reply,
+            });
             if reply.is_accepted() {
                 self.counters.accepted += 1;
             } else {

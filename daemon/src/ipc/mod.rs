@@ -1,12 +1,14 @@
-//! The daemon's side of iceoryx2: the state publisher the loop thread owns,
-//! and the command server that validates requests on an ordinary thread.
+//! The daemon's side of iceoryx2, all on its main thread: the telemetry
+//! publisher (state, snapshots, info) and the command server that validates
+//! requests and hands them to the loop.
 //! Each operation has its own error enum; the binary turns them into words.
 
+mod channel;
 mod command_server;
-mod state_publisher;
+mod telemetry;
 
 pub use command_server::{CommandServer, CommandServerError};
-pub use state_publisher::{StatePublisher, StatePublisherError};
+pub use telemetry::{TelemetryError, TelemetryPublisher};
 
 use iceoryx2::node::{Node, NodeBuilder, NodeCreationFailure};
 use iceoryx2::prelude::{NodeName, SignalHandlingMode, ipc};

@@ -7,4 +7,6 @@ pub mod metrics;
 pub mod scenario;
 
 pub use metrics::{SETTLE_BAND_COUNTS, StepMetrics, StepObserver, StepSeries};
-pub use scenario::{ScenarioError, StepRun, VirtualRunner, run_script, run_step, virtual_runner};
+pub use scenario::{
+    ScenarioError, StepRun, VirtualRunner, run_script, run_step, run_step_into, virtual_runner,
+};

@@ -10,7 +10,7 @@ use crate::backend::{SimBackend, SimulatedLoopError};
 use crate::control::PositionController;
 use crate::loop_body::{LoopBody, LoopCommand};
 use crate::motor::{MotorParams, MotorParamsError};
-use crate::runner::{LoopStatus, Runner, ScriptedCommands, StateSink, VirtualClock};
+use crate::runner::{LoopStatus, NullSink, Runner, ScriptedCommands, StateSink, Tee, VirtualClock};
 
 #[derive(Debug, Error)]
 pub enum ScenarioError {
@@ -75,6 +75,28 @@ pub fn run_step<C: PositionController>(
     ticks: u64,
     keep_samples: bool,
 ) -> Result<StepRun, ScenarioError> {
+    let (run, _) = run_step_into(
+        motor,
+        controller,
+        period_ns,
+        (from_counts, to_counts),
+        ticks,
+        keep_samples,
+        NullSink,
+    )?;
+    Ok(run)
+}
+
+/// [`run_step`] that also feeds every sample and snapshot to `sink` (a recording).
+pub fn run_step_into<C: PositionController, S: StateSink>(
+    motor: MotorParams,
+    controller: C,
+    period_ns: u32,
+    (from_counts, to_counts): (i64, i64),
+    ticks: u64,
+    keep_samples: bool,
+    sink: S,
+) -> Result<(StepRun, S), ScenarioError> {
     let motor = MotorParams {
         initial_position_counts: from_counts,
         ..motor
@@ -94,9 +116,17 @@ pub fn run_step<C: PositionController>(
         f64::from(period_ns) * 1e-9,
         keep_samples,
     );
-    let observer = run_script(motor, controller, period_ns, script, ticks, observer)?;
-    Ok(StepRun {
+    let Tee(observer, sink) = run_script(
+        motor,
+        controller,
+        period_ns,
+        script,
+        ticks,
+        Tee(observer, sink),
+    )?;
+    let run = StepRun {
         metrics: observer.finish(),
         samples: observer.samples.unwrap_or_default(),
-    })
+    };
+    Ok((run, sink))
 }

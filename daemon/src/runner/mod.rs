@@ -10,15 +10,20 @@
 
 use core::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 
-use usm_shm_schema::StateSample;
+use usm_shm_schema::{ControllerSnapshot, StateSample};
+
+/// A controller snapshot follows the first tick and then every this many
+/// ticks (about a second), so a recording can be re-executed from within a
+/// second of its start.
+pub const SNAPSHOT_EVERY_TICKS: u32 = 977;
 
 mod clocks;
 mod queues;
 mod scripted;
 
 pub use clocks::{ReplayClock, VirtualClock};
-pub use queues::StateQueue;
-pub use scripted::{RecordingSink, ScriptedCommands};
+pub use queues::{StateQueue, StateQueueReceiver};
+pub use scripted::{NullSink, RecordingSink, ScriptedCommands, Tee};
 
 use crate::backend::Backend;
 use crate::control::PositionController;
@@ -40,6 +45,9 @@ pub trait CommandSource {
 /// Where each tick's sample goes.
 pub trait StateSink {
     fn publish(&mut self, sample: &StateSample);
+
+    /// A controller snapshot, about once a second (none by default).
+    fn publish_snapshot(&mut self, _snapshot: &ControllerSnapshot) {}
 
     /// Samples this sink could not take so far.
     fn dropped(&self) -> u64 {
@@ -72,6 +80,7 @@ pub struct Runner<B: Backend, K: PositionController, C: TickClock, Q: CommandSou
     pub commands: Q,
     pub sink: S,
     seq: u64,
+    ticks_until_snapshot: u32,
 }
 
 impl<B: Backend, K: PositionController, C: TickClock, Q: CommandSource, S: StateSink>
@@ -84,6 +93,7 @@ impl<B: Backend, K: PositionController, C: TickClock, Q: CommandSource, S: State
             commands,
             sink,
             seq: 0,
+            ticks_until_snapshot: 0,
         }
     }
 
@@ -105,6 +115,15 @@ impl<B: Backend, K: PositionController, C: TickClock, Q: CommandSource, S: State
         let exec_ns = self.clock.now_ns().saturating_sub(woke_ns);
         sample.exec_time_ns = u32::try_from(exec_ns).unwrap_or(u32::MAX);
         self.sink.publish(&sample);
+        if self.ticks_until_snapshot == 0 {
+            if let Some(mut snapshot) = self.body.controller().snapshot() {
+                snapshot.tick = sample.tick;
+                snapshot.seq = sample.seq;
+                self.sink.publish_snapshot(&snapshot);
+            }
+            self.ticks_until_snapshot = SNAPSHOT_EVERY_TICKS;
+        }
+        self.ticks_until_snapshot -= 1;
         status.mode.store(sample.mode, Ordering::Relaxed);
         status.ticks.store(timing.tick, Ordering::Relaxed);
     }

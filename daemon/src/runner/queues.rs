@@ -1,10 +1,14 @@
 //! The real-time loop's lock-free hand-offs: commands in from the command
-//! server, samples out to the publishing thread.
+//! server, samples and snapshots out to the publishing thread.
 
-use usm_shm_schema::StateSample;
+use usm_shm_schema::{ControllerSnapshot, StateSample};
 
 use super::{CommandSource, StateSink};
 use crate::loop_body::LoopCommand;
+
+/// Snapshots come once a second; a few of them cover any publisher stall
+/// the sample ring covers.
+const SNAPSHOT_QUEUE: usize = 8;
 
 /// The lock-free queue from the command server: `pop` neither locks nor allocates.
 impl CommandSource for rtrb::Consumer<LoopCommand> {
@@ -13,26 +17,34 @@ impl CommandSource for rtrb::Consumer<LoopCommand> {
     }
 }
 
-/// The loop's end of the hand-off to the publishing thread: a bounded
-/// lock-free ring, filled without allocating. When the publisher falls
+/// The loop's end of the hand-off to the publishing thread: bounded
+/// lock-free rings, filled without allocating. When the publisher falls
 /// behind and the ring is full, the newest sample is dropped and counted
 /// rather than the loop waiting.
 pub struct StateQueue {
     producer: rtrb::Producer<StateSample>,
+    snapshots: rtrb::Producer<ControllerSnapshot>,
     dropped: u64,
 }
 
+/// The publisher's ends of a [`StateQueue`].
+pub struct StateQueueReceiver {
+    pub samples: rtrb::Consumer<StateSample>,
+    pub snapshots: rtrb::Consumer<ControllerSnapshot>,
+}
+
 impl StateQueue {
-    /// A ring of `capacity` samples and the consumer end for the publisher.
-    pub fn new(capacity: usize) -> (StateQueue, rtrb::Consumer<StateSample>) {
-        let (producer, consumer) = rtrb::RingBuffer::new(capacity);
-        (
-            StateQueue {
-                producer,
-                dropped: 0,
-            },
-            consumer,
-        )
+    /// A ring of `capacity` samples (and a small one of snapshots) and the
+    /// consumer ends for the publisher.
+    pub fn new(capacity: usize) -> (StateQueue, StateQueueReceiver) {
+        let (producer, samples) = rtrb::RingBuffer::new(capacity);
+        let (snapshot_producer, snapshots) = rtrb::RingBuffer::new(SNAPSHOT_QUEUE);
+        let queue = StateQueue {
+            producer,
+            snapshots: snapshot_producer,
+            dropped: 0,
+        };
+        (queue, StateQueueReceiver { samples, snapshots })
     }
 }
 
@@ -41,6 +53,12 @@ impl StateSink for StateQueue {
         if self.producer.push(*sample).is_err() {
             self.dropped += 1;
         }
+    }
+
+    fn publish_snapshot(&mut self, snapshot: &ControllerSnapshot) {
+        // A full snapshot ring only means the publisher is far behind; the
+        // next snapshot comes in a second.
+        let _ = self.snapshots.push(*snapshot);
     }
 
     fn dropped(&self) -> u64 {

@@ -1,7 +1,7 @@
 //! Commands and sinks for offline runs and tests: a script of commands at
 //! given ticks, and a sink that keeps every sample.
 
-use usm_shm_schema::StateSample;
+use usm_shm_schema::{ControllerSnapshot, StateSample};
 
 use super::{CommandSource, StateSink};
 use crate::loop_body::LoopCommand;
@@ -39,14 +39,46 @@ impl CommandSource for ScriptedCommands {
     }
 }
 
-/// Keeps every sample (offline runs and tests).
+/// Keeps every sample and snapshot (offline runs and tests).
 #[derive(Debug, Clone, Default)]
 pub struct RecordingSink {
     pub samples: Vec<StateSample>,
+    pub snapshots: Vec<ControllerSnapshot>,
 }
 
 impl StateSink for RecordingSink {
     fn publish(&mut self, sample: &StateSample) {
         self.samples.push(*sample);
     }
+
+    fn publish_snapshot(&mut self, snapshot: &ControllerSnapshot) {
+        self.snapshots.push(*snapshot);
+    }
+}
+
+/// Feeds two sinks (e.g. step metrics and a recording).
+pub struct Tee<A: StateSink, B: StateSink>(pub A, pub B);
+
+impl<A: StateSink, B: StateSink> StateSink for Tee<A, B> {
+    fn publish(&mut self, sample: &StateSample) {
+        self.0.publish(sample);
+        self.1.publish(sample);
+    }
+
+    fn publish_snapshot(&mut self, snapshot: &ControllerSnapshot) {
+        self.0.publish_snapshot(snapshot);
+        self.1.publish_snapshot(snapshot);
+    }
+
+    fn dropped(&self) -> u64 {
+        self.0.dropped().max(self.1.dropped())
+    }
+}
+
+/// Throws everything away.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NullSink;
+
+impl StateSink for NullSink {
+    fn publish(&mut self, _sample: &StateSample) {}
 }

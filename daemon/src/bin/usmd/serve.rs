@@ -5,11 +5,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use anyhow::{Context, Result};
-use usm_shm_schema::InstanceName;
 use usm_shm_schema::domain::DomainGuard;
+use usm_shm_schema::{InfoSample, InstanceName};
 use usmd::backend::Backend;
 use usmd::config::{BackendKind, Config};
-use usmd::ipc::{CommandServer, StatePublisher};
+use usmd::ipc::{CommandServer, TelemetryPublisher};
 use usmd::loop_body::{LoopBody, LoopCommand};
 use usmd::rt::{CpuLatencyGuard, RtReport, spawn_loop_thread};
 use usmd::runner::{LoopStatus, StateQueue};
@@ -63,7 +63,17 @@ pub fn run(cli: RunArgs) -> Result<()> {
     let counts_per_rev = body.backend().counts_per_rev();
 
     // IPC first: a second daemon on this instance is refused before it drives anything.
-    let mut publisher = StatePublisher::create(&instance)?;
+    let mut publisher = TelemetryPublisher::create(&instance)?;
+    match InfoSample::new(
+        env!("CARGO_PKG_VERSION"),
+        &config.to_json(),
+        monotonic_minus_realtime_ns(),
+    ) {
+        Some(info) => publisher.publish_info(info),
+        None => {
+            tracing::warn!("configuration too large for the info service; recordings will lack it")
+        }
+    }
     let status = Arc::new(LoopStatus::default());
     status.mode.store(body.mode().code(), Ordering::Relaxed);
     let (to_loop, from_server) = rtrb::RingBuffer::<LoopCommand>::new(COMMAND_QUEUE);
@@ -167,6 +177,17 @@ fn effective_config(cli: &RunArgs) -> Result<Config> {
     }
     config.validate()?;
     Ok(config)
+}
+
+/// CLOCK_MONOTONIC − CLOCK_REALTIME now, ns: how tick times map to wall time.
+fn monotonic_minus_realtime_ns() -> i64 {
+    use nix::time::{ClockId, clock_gettime};
+    let ns = |clock| {
+        clock_gettime(clock)
+            .map(|t| t.tv_sec() * 1_000_000_000 + t.tv_nsec())
+            .unwrap_or(0)
+    };
+    ns(ClockId::CLOCK_MONOTONIC) - ns(ClockId::CLOCK_REALTIME)
 }
 
 fn log_rt_report(report: &RtReport, priority: u8) {

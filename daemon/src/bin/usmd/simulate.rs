@@ -7,9 +7,10 @@ use std::time::Duration;
 use anyhow::{Context, Result};
 use serde_json::json;
 use usm_shm_schema::{Position, StateSample};
-use usmd::config::DEFAULT_PERIOD_NS;
+use usmd::config::{Config, ControllerSection, DEFAULT_PERIOD_NS};
 use usmd::control::SelfTuningController;
-use usmd::offline::{SETTLE_BAND_COUNTS, run_step};
+use usmd::offline::{SETTLE_BAND_COUNTS, run_step, run_step_into};
+use usmd::recording::{RecordingSink, RecordingStart, RecordingWriter};
 
 use crate::flags::{ControllerFlags, PlantFlags, describe, resolve};
 
@@ -35,6 +36,9 @@ pub struct Args {
     /// Write every tick to this CSV file.
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
+    /// Record the run to this MCAP file (the format of `usmctl record`).
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
 }
 
 fn parse_position(text: &str) -> Result<Position, String> {
@@ -48,20 +52,48 @@ pub fn run(args: Args) -> Result<()> {
     let period_ns = DEFAULT_PERIOD_NS as u32;
     let ticks = (args.duration.as_nanos() / u128::from(period_ns)).max(2) as u64;
     let controller = SelfTuningController::new(config)?;
-    let run = run_step(
-        motor,
-        controller,
-        period_ns,
-        from,
-        to,
-        ticks,
-        args.csv.is_some(),
-    )?;
+    let keep = args.csv.is_some();
+    let (run, recorded) = match &args.record {
+        Some(path) => {
+            let start = RecordingStart {
+                instance: "simulation".to_string(),
+                source: "simulation".to_string(),
+                daemon_version: env!("CARGO_PKG_VERSION").to_string(),
+                config_json: Some(
+                    Config {
+                        motor,
+                        controller: ControllerSection::from_config(&config),
+                        ..Config::default()
+                    }
+                    .to_json(),
+                ),
+                recorder: format!("usmd simulate {}", env!("CARGO_PKG_VERSION")),
+            };
+            let sink = RecordingSink::new(RecordingWriter::create(path, &start)?);
+            let (run, sink) =
+                run_step_into(motor, controller, period_ns, (from, to), ticks, keep, sink)?;
+            (run, Some(sink.finish()?))
+        }
+        None => (
+            run_step(motor, controller, period_ns, from, to, ticks, keep)?,
+            None,
+        ),
+    };
     if let Some(path) = &args.csv {
         write_csv(path, &run.samples)
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
     let m = run.metrics;
+    if let (Some(path), Some(end)) = (&args.record, recorded)
+        && !args.json
+    {
+        println!(
+            "recorded {} ticks and {} snapshots to {}",
+            end.state_samples,
+            end.snapshots,
+            path.display()
+        );
+    }
     if args.json {
         let value = json!({
             "response_time_s": m.response_time_s,

@@ -1,0 +1,104 @@
+//! Publishes what the loop hands over, from the daemon's main thread: the
+//! state sample of every tick (`usm/<instance>/state`), the controller
+//! snapshot of every second (`…/snapshot`), and once the daemon's
+//! description (`…/info`, kept as history). Publishing never blocks:
+//! subscribers' buffers overwrite their oldest entry when full.
+
+use iceoryx2::node::Node;
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::ipc;
+use thiserror::Error;
+use usm_shm_schema::services::{SIDE_CHANNEL_BUFFER, STATE_HISTORY, STATE_SUBSCRIBER_BUFFER};
+use usm_shm_schema::{ControllerSnapshot, InfoSample, InstanceName, StateSample};
+
+use super::channel::Channel;
+
+use crate::runner::StateQueueReceiver;
+
+#[derive(Debug, Error)]
+pub enum TelemetryError {
+    #[error("cannot create the iceoryx2 node for instance '{instance}': {cause:?}")]
+    Node {
+        instance: String,
+        cause: iceoryx2::node::NodeCreationFailure,
+    },
+    #[error("instance '{0}' is already served by another running usmd")]
+    AlreadyRunning(String),
+    #[error("cannot create the service '{service}': {cause}")]
+    Service { service: String, cause: String },
+    #[error("cannot create a publisher on '{service}': {cause}")]
+    Publisher { service: String, cause: String },
+}
+
+pub struct TelemetryPublisher {
+    state: Channel<StateSample>,
+    snapshot: Channel<ControllerSnapshot>,
+    info: Channel<InfoSample>,
+    _node: Node<ipc::Service>,
+    /// Samples that could not be loaned or sent.
+    pub send_failures: u64,
+    pub sent: u64,
+}
+
+impl TelemetryPublisher {
+    /// Creates the services; fails if another daemon already has the instance.
+    pub fn create(instance: &InstanceName) -> Result<TelemetryPublisher, TelemetryError> {
+        let node =
+            super::create_node(instance, "telemetry").map_err(|cause| TelemetryError::Node {
+                instance: instance.to_string(),
+                cause,
+            })?;
+        let names = instance.services();
+        // State first: its existence is what says "a daemon runs here".
+        let state = Channel::create(
+            &node,
+            instance,
+            &names.state,
+            STATE_SUBSCRIBER_BUFFER,
+            STATE_HISTORY,
+        )?;
+        let snapshot = Channel::create(&node, instance, &names.snapshot, SIDE_CHANNEL_BUFFER, 1)?;
+        let info = Channel::create(&node, instance, &names.info, 1, 1)?;
+        Ok(TelemetryPublisher {
+            state,
+            snapshot,
+            info,
+            _node: node,
+            send_failures: 0,
+            sent: 0,
+        })
+    }
+
+    /// Publishes the daemon's description; later subscribers get it from history.
+    pub fn publish_info(&mut self, info: InfoSample) {
+        if !self.info.send(info) {
+            self.send_failures += 1;
+        }
+    }
+
+    /// Publishes everything the loop has queued; returns how many samples.
+    pub fn publish_pending(&mut self, queue: &mut StateQueueReceiver) -> usize {
+        let mut count = 0;
+        while let Ok(sample) = queue.samples.pop() {
+            self.publish(&sample);
+            count += 1;
+        }
+        while let Ok(snapshot) = queue.snapshots.pop() {
+            if !self.snapshot.send(snapshot) {
+                self.send_failures += 1;
+            }
+        }
+        // Hands the kept info (and snapshot) to subscribers that joined since.
+        let _ = self.info.publisher.update_connections();
+        let _ = self.snapshot.publisher.update_connections();
+        count
+    }
+
+    pub fn publish(&mut self, sample: &StateSample) {
+        if self.state.send(*sample) {
+            self.sent += 1;
+        } else {
+            self.send_failures += 1;
+        }
+    }
+}

@@ -1,0 +1,185 @@
+//! Reads a recording back, refusing what it cannot trust in one line: a
+//! file that is not MCAP, one that was never finished, one from a newer
+//! schema or one that is not a usm recording.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use enumset::enum_set;
+use mcap::read::{LinearReader, MessageStream, Options};
+use mcap::records::Record;
+use thiserror::Error;
+use usm_shm_schema::{CommandLogEntry, ControllerSnapshot, StateSample};
+
+use super::{COMMAND_TOPIC, END_METADATA, SNAPSHOT_TOPIC, START_METADATA, STATE_TOPIC};
+
+#[derive(Debug, Error)]
+pub enum RecordingError {
+    #[error("cannot read {path}: {cause}")]
+    Read { path: String, cause: String },
+    #[error("cannot write {path}: {cause}")]
+    Write { path: String, cause: String },
+    #[error("{0} is not an MCAP file (it does not start with the MCAP magic bytes)")]
+    NotMcap(String),
+    #[error(
+        "{0} is incomplete (the recorder did not finish it); `usmctl recover {0} -o FIXED.mcap` rewrites what is readable"
+    )]
+    Truncated(String),
+    #[error("{path} is not a usm recording: {why}")]
+    NotUsm { path: String, why: String },
+    #[error(
+        "{path} was recorded with usm schema v{found}; this build reads schema v{supported} and older: use a newer usm"
+    )]
+    NewerSchema {
+        path: String,
+        found: u32,
+        supported: u32,
+    },
+    #[error("{path}: message {sequence} on {topic} is damaged: {cause}")]
+    Damaged {
+        path: String,
+        topic: String,
+        sequence: u32,
+        cause: String,
+    },
+}
+
+/// Everything a recording holds, in file order.
+#[derive(Debug, Clone, Default)]
+pub struct Recording {
+    pub path: String,
+    pub start: BTreeMap<String, String>,
+    /// None when the recorder never finished (a recovered file).
+    pub end: Option<BTreeMap<String, String>>,
+    /// (log time, publish time, sample).
+    pub states: Vec<(u64, u64, StateSample)>,
+    pub snapshots: Vec<(u64, u64, ControllerSnapshot)>,
+    pub commands: Vec<(u64, u64, CommandLogEntry)>,
+}
+
+impl Recording {
+    pub fn open(path: &Path) -> Result<Recording, RecordingError> {
+        let shown = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|e| RecordingError::Read {
+            path: shown.clone(),
+            cause: e.to_string(),
+        })?;
+        if !bytes.starts_with(mcap::MAGIC) {
+            return Err(RecordingError::NotMcap(shown));
+        }
+        if !bytes.ends_with(mcap::MAGIC) || mcap::read::footer(&bytes).is_err() {
+            return Err(RecordingError::Truncated(shown));
+        }
+        let recording = Recording::parse(&bytes, &shown, false)?;
+        Ok(recording)
+    }
+
+    /// Reads records until the file ends or a record is cut off; with
+    /// `lenient`, a cut-off end is not an error (what `recover` needs).
+    pub(crate) fn parse(
+        bytes: &[u8],
+        shown: &str,
+        lenient: bool,
+    ) -> Result<Recording, RecordingError> {
+        let options = if lenient {
+            enum_set!(Options::IgnoreEndMagic)
+        } else {
+            enum_set!()
+        };
+        let mut recording = Recording {
+            path: shown.to_string(),
+            ..Recording::default()
+        };
+        let reader = LinearReader::new_with_options(bytes, options)
+            .map_err(|_| RecordingError::NotMcap(shown.to_string()))?;
+        for record in reader {
+            match record {
+                Ok(Record::Metadata(metadata)) if metadata.name == START_METADATA => {
+                    recording.start = metadata.metadata
+                }
+                Ok(Record::Metadata(metadata)) if metadata.name == END_METADATA => {
+                    recording.end = Some(metadata.metadata)
+                }
+                Ok(_) => {}
+                Err(_) if lenient => break,
+                Err(_) => return Err(RecordingError::Truncated(shown.to_string())),
+            }
+        }
+        check_start(&recording.start, shown)?;
+        let stream = MessageStream::new_with_options(bytes, options)
+            .map_err(|_| RecordingError::NotMcap(shown.to_string()))?;
+        for message in stream {
+            let message = match message {
+                Ok(message) => message,
+                Err(_) if lenient => break,
+                Err(_) => return Err(RecordingError::Truncated(shown.to_string())),
+            };
+            let damaged = |cause: String| RecordingError::Damaged {
+                path: shown.to_string(),
+                topic: message.channel.topic.clone(),
+                sequence: message.sequence,
+                cause,
+            };
+            let times = (message.log_time, message.publish_time);
+            match message.channel.topic.as_str() {
+                STATE_TOPIC => {
+                    let sample: StateSample = serde_json::from_slice(&message.data)
+                        .map_err(|e| damaged(e.to_string()))?;
+                    recording.states.push((times.0, times.1, sample));
+                }
+                SNAPSHOT_TOPIC => {
+                    let snapshot: ControllerSnapshot = serde_json::from_slice(&message.data)
+                        .map_err(|e| damaged(e.to_string()))?;
+                    recording.snapshots.push((times.0, times.1, snapshot));
+                }
+                COMMAND_TOPIC => {
+                    let entry: CommandLogEntry = serde_json::from_slice(&message.data)
+                        .map_err(|e| damaged(e.to_string()))?;
+                    recording.commands.push((times.0, times.1, entry));
+                }
+                // Channels added by later versions are skipped, not refused.
+                _ => {}
+            }
+        }
+        Ok(recording)
+    }
+
+    /// The daemon's configuration as recorded, if it was.
+    pub fn config_json(&self) -> Option<&str> {
+        self.start.get("config").map(String::as_str)
+    }
+
+    /// Samples the recorder lost: from the end metadata, or counted from
+    /// `seq` gaps when the recorder never finished.
+    pub fn samples_lost(&self) -> u64 {
+        match self.end.as_ref().and_then(|end| end.get("samples_lost")) {
+            Some(lost) => lost.parse().unwrap_or(0),
+            None => self
+                .states
+                .windows(2)
+                .map(|pair| pair[1].2.seq.saturating_sub(pair[0].2.seq + 1))
+                .sum(),
+        }
+    }
+}
+
+fn check_start(start: &BTreeMap<String, String>, shown: &str) -> Result<(), RecordingError> {
+    let version = start
+        .get("schema_version")
+        .ok_or_else(|| RecordingError::NotUsm {
+            path: shown.to_string(),
+            why: format!("it has no '{START_METADATA}' metadata with a schema_version"),
+        })?;
+    let found: u32 = version.parse().map_err(|_| RecordingError::NotUsm {
+        path: shown.to_string(),
+        why: format!("its schema_version '{version}' is not a number"),
+    })?;
+    if found > usm_shm_schema::SCHEMA_VERSION {
+        return Err(RecordingError::NewerSchema {
+            path: shown.to_string(),
+            found,
+            supported: usm_shm_schema::SCHEMA_VERSION,
+        });
+    }
+    Ok(())
+}
