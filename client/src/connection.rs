@@ -8,11 +8,11 @@ use std::time::{Duration, Instant};
 use iceoryx2::node::Node;
 use iceoryx2::port::client::Client;
 use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
+use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ZeroCopySend, ipc};
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError;
 use iceoryx2::service::builder::request_response::RequestResponseOpenError;
 use thiserror::Error;
-use usm_shm_schema::services::STATE_SUBSCRIBER_BUFFER;
+use usm_shm_schema::services::STATE_CLIENT_BUFFER;
 use usm_shm_schema::{CommandReply, CommandRequest, InstanceName, ServiceNames, StateSample};
 
 /// How long a client waits for a first state sample or a reply.
@@ -84,14 +84,30 @@ impl Connection {
         &self.instance
     }
 
-    /// Subscribes to the state, receiving the newest sample first.
+    /// Subscribes to the state with a one-second buffer, newest sample first.
     pub fn subscribe_state(&mut self) -> Result<(), ConnectError> {
+        self.subscribe_state_buffered(STATE_CLIENT_BUFFER)
+    }
+
+    /// Subscribes to the state with a buffer of `buffer` samples.
+    pub fn subscribe_state_buffered(&mut self, buffer: usize) -> Result<(), ConnectError> {
+        let subscriber = self.subscriber::<StateSample>(&self.instance.services().state, buffer)?;
+        self.state = Some(subscriber);
+        Ok(())
+    }
+
+    /// A subscriber to one of the instance's publish-subscribe services.
+    pub fn subscriber<T: core::fmt::Debug + ZeroCopySend + 'static>(
+        &self,
+        service: &str,
+        buffer: usize,
+    ) -> Result<Subscriber<ipc::Service, T, ()>, ConnectError> {
         let instance = self.instance.to_string();
-        let name = service_name(&self.instance.services().state, &instance)?;
+        let name = service_name(service, &instance)?;
         let service = self
             .node
             .service_builder(&name)
-            .publish_subscribe::<StateSample>()
+            .publish_subscribe::<T>()
             .open()
             .map_err(|cause| match cause {
                 PublishSubscribeOpenError::DoesNotExist => ConnectError::NoDaemon(instance.clone()),
@@ -103,19 +119,17 @@ impl Connection {
                 }
                 other => ConnectError::Other {
                     instance: instance.clone(),
-                    cause: format!("state service: {other:?}"),
+                    cause: format!("service {service}: {other:?}"),
                 },
             })?;
-        let subscriber = service
+        service
             .subscriber_builder()
-            .buffer_size(STATE_SUBSCRIBER_BUFFER)
+            .buffer_size(buffer)
             .create()
             .map_err(|cause| ConnectError::Other {
                 instance: instance.clone(),
-                cause: format!("state subscriber: {cause:?}"),
-            })?;
-        self.state = Some(subscriber);
-        Ok(())
+                cause: format!("subscriber: {cause:?}"),
+            })
     }
 
     pub fn open_commands(&mut self) -> Result<(), ConnectError> {

@@ -37,6 +37,14 @@ enum Command {
     Enable,
     /// Drive off, phase 0.
     Disable,
+    /// Record the daemon's state, snapshots and commands to MCAP.
+    Record(cmd::record::Args),
+    /// Publish a recording at its pace, or re-execute it (--verify).
+    Replay(cmd::replay::Args),
+    /// Draw a recording: position, phase, θ, tick timing.
+    Plot(cmd::plot::Args),
+    /// Rewrite the readable part of an unfinished recording.
+    Recover(cmd::recover::Args),
 }
 
 fn main() -> ExitCode {
@@ -71,6 +79,10 @@ fn main() -> ExitCode {
         Command::Watch(args) => cmd::watch::run(&instance, args),
         Command::Enable => cmd::enable::run(&instance),
         Command::Disable => cmd::disable::run(&instance),
+        Command::Record(args) => cmd::record::run(&instance, args),
+        Command::Replay(args) => cmd::replay::run(&instance, args),
+        Command::Plot(args) => cmd::plot::run(args),
+        Command::Recover(args) => cmd::recover::run(args),
     };
     // The last process of an instance tidies its shared-memory domain.
     drop(domain);

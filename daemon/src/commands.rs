@@ -26,6 +26,7 @@ pub fn validate(
             _ => Ok(LoopCommand::Enable { id }),
         },
         CommandKind::Disable => Ok(LoopCommand::Disable { id }),
+        CommandKind::Snapshot => Ok(LoopCommand::Snapshot { id }),
         CommandKind::SetpointAbsolute | CommandKind::SetpointRelative => {
             let unit = PositionUnit::from_code(request.unit).ok_or(RejectReason::UnknownUnit)?;
             let counts = Position {

@@ -13,10 +13,24 @@ use crate::control::{PositionController, SelfTuningController};
 /// crosses the lock-free hand-off without allocating.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LoopCommand {
-    SetpointAbsolute { id: u64, counts: i64 },
-    SetpointRelative { id: u64, delta_counts: i64 },
-    Enable { id: u64 },
-    Disable { id: u64 },
+    SetpointAbsolute {
+        id: u64,
+        counts: i64,
+    },
+    SetpointRelative {
+        id: u64,
+        delta_counts: i64,
+    },
+    Enable {
+        id: u64,
+    },
+    Disable {
+        id: u64,
+    },
+    /// Emit a controller snapshot after this tick (handled by the runner).
+    Snapshot {
+        id: u64,
+    },
 }
 
 impl LoopCommand {
@@ -25,7 +39,8 @@ impl LoopCommand {
             LoopCommand::SetpointAbsolute { id, .. }
             | LoopCommand::SetpointRelative { id, .. }
             | LoopCommand::Enable { id }
-            | LoopCommand::Disable { id } => id,
+            | LoopCommand::Disable { id }
+            | LoopCommand::Snapshot { id } => id,
         }
     }
 }

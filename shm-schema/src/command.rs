@@ -20,6 +20,9 @@ pub enum CommandKind {
     Enable = 3,
     /// Drive off, phase 0.
     Disable = 4,
+    /// Publish a controller snapshot after the next tick (a recorder asks,
+    /// so its recording can be re-executed from its first second).
+    Snapshot = 5,
 }
 
 impl CommandKind {
@@ -33,6 +36,7 @@ impl CommandKind {
             2 => Some(CommandKind::SetpointRelative),
             3 => Some(CommandKind::Enable),
             4 => Some(CommandKind::Disable),
+            5 => Some(CommandKind::Snapshot),
             _ => None,
         }
     }
@@ -77,6 +81,10 @@ impl CommandRequest {
 
     pub fn disable() -> CommandRequest {
         CommandRequest::new(CommandKind::Disable, 0.0, PositionUnit::Counts)
+    }
+
+    pub fn snapshot() -> CommandRequest {
+        CommandRequest::new(CommandKind::Snapshot, 0.0, PositionUnit::Counts)
     }
 }
 
@@ -233,6 +241,7 @@ mod tests {
             CommandKind::SetpointRelative,
             CommandKind::Enable,
             CommandKind::Disable,
+            CommandKind::Snapshot,
         ] {
             assert_eq!(CommandKind::from_code(kind.code()), Some(kind));
         }

@@ -116,6 +116,86 @@ pub fn status_json(instance: &str) -> serde_json::Value {
     serde_json::from_slice(&output.stdout).expect("status --json prints one JSON object")
 }
 
+/// A `usmctl` left running in the background (record, replay); stopped on drop.
+pub struct Background {
+    child: Option<Child>,
+    pub stderr_path: PathBuf,
+}
+
+impl Background {
+    pub fn start(instance: &str, args: &[&str]) -> Background {
+        let stderr_path = std::env::temp_dir().join(format!(
+            "usmctl-{instance}-{}.log",
+            NEXT_INSTANCE.fetch_add(1, Ordering::Relaxed)
+        ));
+        let log = std::fs::File::create(&stderr_path).expect("log file");
+        let child = Command::new(usmctl_path())
+            .arg("--instance")
+            .arg(instance)
+            .args(args)
+            .env_remove("USM_INSTANCE")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(log)
+            .spawn()
+            .expect("spawn usmctl");
+        Background {
+            child: Some(child),
+            stderr_path,
+        }
+    }
+
+    pub fn pid(&self) -> u32 {
+        self.child.as_ref().map_or(0, Child::id)
+    }
+
+    pub fn stderr(&self) -> String {
+        std::fs::read_to_string(&self.stderr_path).unwrap_or_default()
+    }
+
+    /// Waits until its stderr contains `text` (it has started), or fails.
+    pub fn wait_for(&self, text: &str) {
+        let start = Instant::now();
+        while !self.stderr().contains(text) {
+            assert!(
+                start.elapsed() < HANG_LIMIT,
+                "never printed {text:?}: {}",
+                self.stderr()
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    /// Sends `signal` (if given) and waits for the exit status.
+    pub fn finish(&mut self, signal: Option<Signal>) -> ExitStatus {
+        let mut child = self.child.take().expect("still running");
+        if let Some(signal) = signal {
+            let _ = kill(Pid::from_raw(child.id() as i32), signal);
+        }
+        let start = Instant::now();
+        loop {
+            if let Some(status) = child.try_wait().expect("try_wait") {
+                return status;
+            }
+            if start.elapsed() > HANG_LIMIT {
+                let _ = child.kill();
+                panic!("usmctl did not exit: {}", self.stderr());
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+}
+
+impl Drop for Background {
+    fn drop(&mut self) {
+        if let Some(mut child) = self.child.take() {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+        let _ = std::fs::remove_file(&self.stderr_path);
+    }
+}
+
 /// Names of the shared-memory files of an instance that exist now.
 pub fn leftover_files(instance: &str) -> Vec<String> {
     let prefix = format!("usm_{instance}_");

@@ -2,6 +2,10 @@
 
 pub mod disable;
 pub mod enable;
+pub mod plot;
+pub mod record;
+pub mod recover;
+pub mod replay;
 pub mod setpoint;
 pub mod status;
 pub mod watch;

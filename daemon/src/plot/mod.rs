@@ -1,7 +1,11 @@
 //! Figures of runs: time-aligned panels of lines, written as PNG or SVG
 //! (by the file's extension). Text is drawn with an embedded font through a
 //! pure-Rust rasteriser, so a new host needs no fontconfig or system fonts.
-//! The reproduction figures use it now; recorded runs will too.
+//! The reproduction figures and the plots of recorded runs both use it.
+
+mod run;
+
+pub use run::{decimate, run_figure};
 
 use std::path::Path;
 use std::sync::Once;

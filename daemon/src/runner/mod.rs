@@ -102,6 +102,9 @@ impl<B: Backend, K: PositionController, C: TickClock, Q: CommandSource, S: State
         let timing = self.clock.wait_next();
         let woke_ns = self.clock.now_ns();
         while let Some(command) = self.commands.next_command() {
+            if let LoopCommand::Snapshot { .. } = command {
+                self.ticks_until_snapshot = 0;
+            }
             self.body.apply(command);
         }
         let mut sample = StateSample {
