@@ -20,20 +20,11 @@ fn temp(name: &str) -> PathBuf {
 /// A simulated 20 → 1000 step of `ticks` ticks, recorded to `path`.
 fn record(path: &Path, config: ControllerConfig, ticks: u64) {
     let motor = MotorParams::default();
-    let start = RecordingStart {
-        instance: "test".into(),
-        source: "simulation".into(),
-        daemon_version: "test".into(),
-        config_json: Some(
-            Config {
-                motor,
-                controller: ControllerSection::from_config(&config),
-                ..Config::default()
-            }
-            .to_json(),
-        ),
-        recorder: "test".into(),
-    };
+    let start = RecordingStart::simulation(&Config {
+        motor,
+        controller: ControllerSection::from_config(&config),
+        ..Config::default()
+    });
     let sink = RecordingSink::new(RecordingWriter::create(path, &start).unwrap());
     let controller = SelfTuningController::new(config).unwrap();
     let (_, sink) =

@@ -10,7 +10,10 @@ pub mod setpoint;
 pub mod status;
 pub mod watch;
 
-use anyhow::{Result, bail};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+use anyhow::{Context, Result, bail};
 use usm_shm_schema::{CommandReply, CommandRequest, InstanceName};
 
 use crate::connection::Connection;
@@ -27,4 +30,14 @@ pub(crate) fn send(instance: &InstanceName, request: CommandRequest) -> Result<C
         );
     }
     Ok(reply)
+}
+
+/// A flag that SIGINT or SIGTERM sets, for commands that run until stopped.
+pub(crate) fn stop_flag() -> Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, Arc::clone(&stop))
+            .context("cannot install signal handlers")?;
+    }
+    Ok(stop)
 }

@@ -6,11 +6,10 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use usm_shm_schema::cli::parse_duration;
 use usm_shm_schema::services::{SIDE_CHANNEL_BUFFER, STATE_SUBSCRIBER_BUFFER};
 use usm_shm_schema::{
@@ -42,11 +41,7 @@ fn realtime_ns() -> u64 {
 }
 
 pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
-    let stop = Arc::new(AtomicBool::new(false));
-    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(signal, Arc::clone(&stop))
-            .context("cannot install signal handlers")?;
-    }
+    let stop = super::stop_flag()?;
     let mut connection = Connection::open(instance)?;
     connection.subscribe_state_buffered(STATE_SUBSCRIBER_BUFFER)?;
     let names = instance.services();

@@ -3,11 +3,10 @@
 
 use std::io::{IsTerminal, Write};
 use std::process::ExitCode;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use usm_shm_schema::{InstanceName, StateSample};
 
 use crate::connection::{Connection, ExchangeError, POLL_INTERVAL, RESPONSE_TIMEOUT};
@@ -35,11 +34,7 @@ struct Window {
 }
 
 pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
-    let stop = Arc::new(AtomicBool::new(false));
-    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(signal, Arc::clone(&stop))
-            .context("cannot install signal handlers")?;
-    }
+    let stop = super::stop_flag()?;
     let mut connection = Connection::open(instance)?;
     connection.subscribe_state()?;
     let terminal = std::io::stdout().is_terminal();

@@ -26,6 +26,19 @@ pub struct RecordingStart {
     pub recorder: String,
 }
 
+impl RecordingStart {
+    /// The start of an offline run's recording, with its whole configuration.
+    pub fn simulation(config: &crate::config::Config) -> RecordingStart {
+        RecordingStart {
+            instance: "simulation".to_string(),
+            source: "simulation".to_string(),
+            daemon_version: env!("CARGO_PKG_VERSION").to_string(),
+            config_json: Some(config.to_json()),
+            recorder: format!("usmd simulate {}", env!("CARGO_PKG_VERSION")),
+        }
+    }
+}
+
 /// What the end metadata says.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct RecordingEnd {

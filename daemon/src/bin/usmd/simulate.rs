@@ -55,20 +55,11 @@ pub fn run(args: Args) -> Result<()> {
     let keep = args.csv.is_some();
     let (run, recorded) = match &args.record {
         Some(path) => {
-            let start = RecordingStart {
-                instance: "simulation".to_string(),
-                source: "simulation".to_string(),
-                daemon_version: env!("CARGO_PKG_VERSION").to_string(),
-                config_json: Some(
-                    Config {
-                        motor,
-                        controller: ControllerSection::from_config(&config),
-                        ..Config::default()
-                    }
-                    .to_json(),
-                ),
-                recorder: format!("usmd simulate {}", env!("CARGO_PKG_VERSION")),
-            };
+            let start = RecordingStart::simulation(&Config {
+                motor,
+                controller: ControllerSection::from_config(&config),
+                ..Config::default()
+            });
             let sink = RecordingSink::new(RecordingWriter::create(path, &start)?);
             let (run, sink) =
                 run_step_into(motor, controller, period_ns, (from, to), ticks, keep, sink)?;
