@@ -2,11 +2,13 @@
 //! refused, and each value is checked, so a typo is a one-line error at start
 //! rather than a motor that behaves differently from what was written.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 use thiserror::Error;
 
+use crate::backend::MmapConfig;
+use crate::backend::fpga::{GpioError, LineSpec};
 use crate::control::{
     ControllerConfig, ControllerConfigError, Law, ModelOrders, ModelOrdersError, U0History,
 };
@@ -19,15 +21,54 @@ pub const DEFAULT_PERIOD_NS: u64 = 1_024_000;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum BackendKind {
-    /// The simulated motor of `motor.rs`.
+    /// The simulated motor of `motor/`.
     #[default]
     Sim,
+    /// The FPGA encoder/drive block, memory-mapped (`[mmap]`).
+    Mmap,
 }
 
 impl BackendKind {
     pub fn name(self) -> &'static str {
         match self {
             BackendKind::Sim => "sim",
+            BackendKind::Mmap => "mmap",
+        }
+    }
+}
+
+/// The configured (drive-enable, fault) GPIO lines; either may be absent.
+pub type SafetyLineSpecs = (Option<LineSpec>, Option<LineSpec>);
+
+/// The FPGA register block and its optional GPIO safety lines.
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MmapSection {
+    /// /dev/uioN, /dev/mem (with `address`) or a register file.
+    pub device: Option<PathBuf>,
+    /// Physical address of the block, for /dev/mem.
+    pub address: Option<u64>,
+    /// Encoder counts per revolution (×4 quadrature).
+    pub counts_per_rev: u32,
+    /// The core turns the drive off when the loop has not kicked it for this long.
+    pub watchdog_timeout_us: u32,
+    pub drive_frequency_hz: u32,
+    /// GPIO output asserted while the drive may run, as CHIP:OFFSET.
+    pub enable_line: Option<String>,
+    /// GPIO input that, asserted, means fault / emergency stop, as CHIP:OFFSET.
+    pub fault_line: Option<String>,
+}
+
+impl Default for MmapSection {
+    fn default() -> Self {
+        MmapSection {
+            device: None,
+            address: None,
+            counts_per_rev: usm_shm_schema::DEFAULT_COUNTS_PER_REV,
+            watchdog_timeout_us: crate::backend::fpga::regs::DEFAULT_WATCHDOG_TIMEOUT_US,
+            drive_frequency_hz: crate::backend::fpga::regs::DEFAULT_DRIVE_FREQUENCY_HZ,
+            enable_line: None,
+            fault_line: None,
         }
     }
 }
@@ -36,22 +77,25 @@ impl BackendKind {
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
     pub backend: BackendKind,
-    /// Closed-loop control from the first tick. Default true on the simulated motor.
-    pub start_enabled: bool,
+    /// Closed-loop control from the first tick. Default: true on the
+    /// simulated motor, false on hardware (`usmctl enable` turns it on).
+    pub start_enabled: Option<bool>,
     #[serde(rename = "loop")]
     pub loop_: LoopSection,
     pub controller: ControllerSection,
     pub motor: MotorParams,
+    pub mmap: MmapSection,
 }
 
 impl Default for Config {
     fn default() -> Self {
         Config {
             backend: BackendKind::Sim,
-            start_enabled: true,
+            start_enabled: None,
             loop_: LoopSection::default(),
             controller: ControllerSection::default(),
             motor: MotorParams::default(),
+            mmap: MmapSection::default(),
         }
     }
 }
@@ -179,6 +223,16 @@ pub enum ConfigError {
     Motor(#[from] MotorParamsError),
     #[error("{0}")]
     RealTime(#[from] RtSetupError),
+    #[error("backend = \"mmap\" needs the FPGA device: set [mmap] device or give --device PATH")]
+    NoDevice,
+    #[error("mmap.{key} = {value} is not accepted: use {accepted}")]
+    Mmap {
+        key: &'static str,
+        value: u64,
+        accepted: &'static str,
+    },
+    #[error("mmap.{key}: {cause}")]
+    Line { key: &'static str, cause: GpioError },
 }
 
 impl Config {
@@ -216,7 +270,70 @@ impl Config {
         self.controller.to_controller_config()?;
         self.motor.validate()?;
         self.rt_options().validate()?;
+        let mmap = &self.mmap;
+        for (key, value, range, accepted) in [
+            (
+                "watchdog_timeout_us",
+                mmap.watchdog_timeout_us,
+                1_000..=1_000_000,
+                "1000 to 1000000 (1 ms to 1 s)",
+            ),
+            (
+                "drive_frequency_hz",
+                mmap.drive_frequency_hz,
+                1_000..=200_000,
+                "1000 to 200000 Hz",
+            ),
+            (
+                "counts_per_rev",
+                mmap.counts_per_rev,
+                4..=u32::MAX,
+                "4 or more",
+            ),
+        ] {
+            if !range.contains(&value) {
+                return Err(ConfigError::Mmap {
+                    key,
+                    value: value.into(),
+                    accepted,
+                });
+            }
+        }
+        self.safety_lines()?;
+        if self.backend == BackendKind::Mmap && mmap.device.is_none() {
+            return Err(ConfigError::NoDevice);
+        }
         Ok(())
+    }
+
+    /// Whether the loop starts in closed loop.
+    pub fn starts_enabled(&self) -> bool {
+        self.start_enabled
+            .unwrap_or(self.backend == BackendKind::Sim)
+    }
+
+    /// The mmap backend's settings (checked by `validate`).
+    pub fn mmap_config(&self) -> Result<MmapConfig, ConfigError> {
+        Ok(MmapConfig {
+            device: self.mmap.device.clone().ok_or(ConfigError::NoDevice)?,
+            address: self.mmap.address,
+            counts_per_rev: self.mmap.counts_per_rev,
+            watchdog_timeout_us: self.mmap.watchdog_timeout_us,
+            drive_frequency_hz: self.mmap.drive_frequency_hz,
+        })
+    }
+
+    /// The GPIO lines, if any is configured: (enable, fault).
+    pub fn safety_lines(&self) -> Result<Option<SafetyLineSpecs>, ConfigError> {
+        let parse = |key: &'static str, text: &Option<String>| {
+            text.as_deref()
+                .map(LineSpec::parse)
+                .transpose()
+                .map_err(|cause| ConfigError::Line { key, cause })
+        };
+        let enable = parse("enable_line", &self.mmap.enable_line)?;
+        let fault = parse("fault_line", &self.mmap.fault_line)?;
+        Ok((enable.is_some() || fault.is_some()).then_some((enable, fault)))
     }
 
     /// The configuration as JSON (for the info service and recordings).
@@ -287,7 +404,7 @@ mod tests {
             "test",
         )
         .unwrap();
-        assert!(!config.start_enabled);
+        assert!(!config.starts_enabled());
         assert_eq!(config.loop_.cpu, Some(1));
         assert_eq!(config.controller.n, 3);
         assert_eq!(config.controller.law, Law::Strict);

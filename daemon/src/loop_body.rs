@@ -153,12 +153,12 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
                 }
                 self.update()
             }
-            Err(_) => self.trip(FaultCode::Backend),
+            Err(error) => self.trip(error.fault_code()),
         };
         let drive = match self.backend.write(drive) {
             Ok(()) => drive,
-            Err(_) => {
-                let off = self.trip(FaultCode::Backend);
+            Err(error) => {
+                let off = self.trip(error.fault_code());
                 // Best effort: the backend has already failed once.
                 let _ = self.backend.write(off);
                 off

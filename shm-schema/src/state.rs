@@ -48,6 +48,14 @@ pub enum FaultCode {
     None = 0,
     /// The backend failed to read the encoder or write the drive.
     Backend = 1,
+    /// The hardware watchdog tripped: the loop stopped kicking it.
+    Watchdog = 2,
+    /// The encoder interface reported a fault.
+    Encoder = 3,
+    /// The power stage reported a fault.
+    Drive = 4,
+    /// The fault / emergency-stop line is asserted.
+    EmergencyStop = 5,
 }
 
 impl FaultCode {
@@ -59,6 +67,10 @@ impl FaultCode {
         match code {
             0 => Some(FaultCode::None),
             1 => Some(FaultCode::Backend),
+            2 => Some(FaultCode::Watchdog),
+            3 => Some(FaultCode::Encoder),
+            4 => Some(FaultCode::Drive),
+            5 => Some(FaultCode::EmergencyStop),
             _ => None,
         }
     }
@@ -67,6 +79,12 @@ impl FaultCode {
         match self {
             FaultCode::None => "no fault",
             FaultCode::Backend => "the motor backend failed to read the encoder or write the drive",
+            FaultCode::Watchdog => {
+                "the hardware watchdog tripped (the loop stopped kicking it) and turned the drive off"
+            }
+            FaultCode::Encoder => "the encoder interface reported a fault",
+            FaultCode::Drive => "the power stage reported a fault",
+            FaultCode::EmergencyStop => "the fault / emergency-stop line is asserted",
         }
     }
 }

@@ -57,6 +57,78 @@ pub fn usmctl_path() -> PathBuf {
     binary("usmctl")
 }
 
+pub fn emulator_path() -> PathBuf {
+    binary("usm-fpga-emu")
+}
+
+/// `usm-fpga-emu` playing the FPGA behind a register file of its own;
+/// stopped, and the file removed, on drop.
+pub struct Emulator {
+    child: Option<Child>,
+    pub file: PathBuf,
+}
+
+impl Emulator {
+    pub fn start(tag: &str, extra: &[&str]) -> Emulator {
+        let file = std::env::temp_dir().join(format!("{}.regs", unique_instance(tag)));
+        let child = Command::new(emulator_path())
+            .arg("--file")
+            .arg(&file)
+            .args(extra)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("spawn usm-fpga-emu");
+        let emulator = Emulator {
+            child: Some(child),
+            file,
+        };
+        let start = Instant::now();
+        while emulator.try_status().is_none() {
+            assert!(
+                start.elapsed() < HANG_LIMIT,
+                "the emulator never created its register file"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        emulator
+    }
+
+    pub fn file_str(&self) -> &str {
+        self.file.to_str().expect("temp paths are UTF-8")
+    }
+
+    fn try_status(&self) -> Option<serde_json::Value> {
+        let mut command = Command::new(emulator_path());
+        command
+            .arg("--file")
+            .arg(&self.file)
+            .args(["--status", "--json"]);
+        let output = run_bounded(command);
+        output
+            .status
+            .success()
+            .then(|| serde_json::from_slice(&output.stdout).ok())
+            .flatten()
+    }
+
+    /// `usm-fpga-emu --status --json`.
+    pub fn status(&self) -> serde_json::Value {
+        self.try_status().expect("emulator status")
+    }
+}
+
+impl Drop for Emulator {
+    fn drop(&mut self) {
+        if let Some(mut child) = self.child.take() {
+            let _ = kill(Pid::from_raw(child.id() as i32), Signal::SIGTERM);
+            let _ = child.wait();
+        }
+        let _ = std::fs::remove_file(&self.file);
+    }
+}
+
 /// Runs a command to completion, killing it (and failing) if it hangs.
 pub fn run_bounded(mut command: Command) -> Output {
     let mut child = command
@@ -307,6 +379,12 @@ impl Daemon {
             }
             std::thread::sleep(Duration::from_millis(5));
         }
+    }
+
+    /// Sends a signal and returns at once.
+    pub fn signal(&self, signal: Signal) {
+        let pid = self.pid().expect("daemon running");
+        kill(Pid::from_raw(pid as i32), signal).expect("signal usmd");
     }
 
     /// Sends a signal and waits for the exit status.

@@ -2,8 +2,10 @@
 //! the drive. The simulated motor implements it now; the memory-mapped FPGA
 //! block will implement the same trait, and the loop never knows which.
 
+pub mod fpga;
 mod sim;
 
+pub use fpga::{MmapBackend, MmapConfig};
 pub use sim::{SimBackend, SimulatedLoopError};
 
 use thiserror::Error;
@@ -30,12 +32,41 @@ impl DriveCommand {
     };
 }
 
-#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
 pub enum BackendError {
     #[error("encoder read failed: {0}")]
     Read(&'static str),
     #[error("drive write failed: {0}")]
     Write(&'static str),
+    #[error("{0}")]
+    Hardware(HardwareFault),
+}
+
+/// Faults the hardware reports (latched in the FPGA, or a GPIO line).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
+pub enum HardwareFault {
+    #[error("the hardware watchdog tripped (the loop stopped kicking it) and turned the drive off")]
+    Watchdog,
+    #[error("the encoder interface reported a fault")]
+    Encoder,
+    #[error("the power stage reported a fault")]
+    Drive,
+    #[error("the fault / emergency-stop line is asserted")]
+    EmergencyStop,
+}
+
+impl BackendError {
+    /// The code the loop publishes for this error.
+    pub fn fault_code(&self) -> usm_shm_schema::FaultCode {
+        use usm_shm_schema::FaultCode;
+        match self {
+            BackendError::Read(_) | BackendError::Write(_) => FaultCode::Backend,
+            BackendError::Hardware(HardwareFault::Watchdog) => FaultCode::Watchdog,
+            BackendError::Hardware(HardwareFault::Encoder) => FaultCode::Encoder,
+            BackendError::Hardware(HardwareFault::Drive) => FaultCode::Drive,
+            BackendError::Hardware(HardwareFault::EmergencyStop) => FaultCode::EmergencyStop,
+        }
+    }
 }
 
 pub trait Backend {

@@ -64,12 +64,33 @@ pub struct RunArgs {
     /// Start with the drive disabled (usmctl enable turns it on).
     #[arg(long)]
     pub start_disabled: bool,
+
+    /// The FPGA register block for --backend mmap: /dev/uioN, /dev/mem or a register file.
+    #[arg(long, value_name = "PATH")]
+    pub device: Option<PathBuf>,
+
+    /// Physical address of the block, for --device /dev/mem (e.g. 0x43c00000).
+    #[arg(long, value_name = "ADDRESS", value_parser = parse_address)]
+    pub address: Option<u64>,
+}
+
+fn parse_address(text: &str) -> Result<u64, String> {
+    let digits = text.strip_prefix("0x").or_else(|| text.strip_prefix("0X"));
+    let parsed = match digits {
+        Some(hex) => u64::from_str_radix(&hex.replace('_', ""), 16),
+        None => text.parse(),
+    };
+    parsed.map_err(|_| {
+        format!("'{text}' is not an address: use hexadecimal such as 0x43c00000, or decimal")
+    })
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum BackendArg {
     /// The simulated ultrasonic motor.
     Sim,
+    /// The FPGA encoder/drive block, memory-mapped (--device).
+    Mmap,
 }
 
 /// Parses the command line; a bad one gets one line on stderr and exit 2.

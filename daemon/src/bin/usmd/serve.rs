@@ -7,8 +7,10 @@ use std::time::Duration;
 use anyhow::{Context, Result};
 use usm_shm_schema::domain::DomainGuard;
 use usm_shm_schema::{InfoSample, InstanceName};
-use usmd::backend::Backend;
+use usmd::backend::fpga::{GpiocdevLines, spawn_line_supervisor};
+use usmd::backend::{Backend, MmapBackend};
 use usmd::config::{BackendKind, Config};
+use usmd::control::SelfTuningController;
 use usmd::ipc::{CommandServer, TelemetryPublisher};
 use usmd::loop_body::{LoopBody, LoopCommand};
 use usmd::rt::{CpuLatencyGuard, RtReport, spawn_loop_thread};
@@ -51,19 +53,69 @@ pub fn run(cli: RunArgs) -> Result<()> {
 
     let controller_config = config.controller.to_controller_config()?;
     // validate() bounds the period to 100 ms, far inside u32 nanoseconds.
+    let period_ns = config.loop_.period_ns as u32;
+    let start_enabled = config.starts_enabled();
+    match config.backend {
+        BackendKind::Sim => {
+            let body =
+                LoopBody::simulated(config.motor, controller_config, period_ns, start_enabled)?;
+            serve(&instance, &config, body, None, &stop)
+        }
+        BackendKind::Mmap => {
+            let mmap = config.mmap_config()?;
+            let mut backend = MmapBackend::open(&mmap)?;
+            let lines = match config.safety_lines()? {
+                Some((enable, fault)) => {
+                    let requested = GpiocdevLines::request(enable.as_ref(), fault.as_ref())?;
+                    let (fault_flag, wanted) = (
+                        Arc::new(AtomicBool::new(false)),
+                        Arc::new(AtomicBool::new(false)),
+                    );
+                    backend =
+                        backend.with_safety_lines(Arc::clone(&fault_flag), Arc::clone(&wanted));
+                    let lines_stop = Arc::new(AtomicBool::new(false));
+                    let handle = spawn_line_supervisor(
+                        Box::new(requested),
+                        wanted,
+                        fault_flag,
+                        Arc::clone(&lines_stop),
+                    )?;
+                    Some((handle, lines_stop))
+                }
+                None => None,
+            };
+            tracing::info!(
+                "FPGA block at {} checked (ID USM1, version 1.x)",
+                backend.device().display()
+            );
+            let controller = SelfTuningController::new(controller_config)?;
+            let body = LoopBody::new(backend, controller, period_ns, start_enabled);
+            serve(&instance, &config, body, lines, &stop)
+        }
+    }
+}
+
+type LineSupervisor = (
+    std::thread::JoinHandle<Option<usmd::backend::fpga::GpioError>>,
+    Arc<AtomicBool>,
+);
+
+/// Everything after the backend is chosen: IPC, the loop thread, serving
+/// commands until a signal, and the orderly stop.
+fn serve<B: Backend + Send + 'static>(
+    instance: &InstanceName,
+    config: &Config,
+    body: LoopBody<B>,
+    lines: Option<LineSupervisor>,
+    stop: &AtomicBool,
+) -> Result<()> {
+    let controller_config = config.controller.to_controller_config()?;
+    let rt = config.rt_options();
     let period_ns = config.loop_.period_ns;
-    let body = match config.backend {
-        BackendKind::Sim => LoopBody::simulated(
-            config.motor,
-            controller_config,
-            period_ns as u32,
-            config.start_enabled,
-        )?,
-    };
     let counts_per_rev = body.backend().counts_per_rev();
 
     // IPC first: a second daemon on this instance is refused before it drives anything.
-    let mut publisher = TelemetryPublisher::create(&instance)?;
+    let mut publisher = TelemetryPublisher::create(instance)?;
     match InfoSample::new(
         env!("CARGO_PKG_VERSION"),
         &config.to_json(),
@@ -77,8 +129,7 @@ pub fn run(cli: RunArgs) -> Result<()> {
     let status = Arc::new(LoopStatus::default());
     status.mode.store(body.mode().code(), Ordering::Relaxed);
     let (to_loop, from_server) = rtrb::RingBuffer::<LoopCommand>::new(COMMAND_QUEUE);
-    let mut server =
-        CommandServer::create(&instance, to_loop, Arc::clone(&status), counts_per_rev)?;
+    let mut server = CommandServer::create(instance, to_loop, Arc::clone(&status), counts_per_rev)?;
     let (states, mut from_loop) = StateQueue::new(STATE_QUEUE);
     let loop_thread = spawn_loop_thread(
         body,
@@ -138,6 +189,12 @@ pub fn run(cli: RunArgs) -> Result<()> {
     publisher.publish_pending(&mut from_loop);
     let counters = server.counters;
     drop(server);
+    if let Some((handle, lines_stop)) = lines {
+        lines_stop.store(true, Ordering::Relaxed);
+        if let Ok(Some(error)) = handle.join() {
+            tracing::warn!("the GPIO safety lines failed: {error}");
+        }
+    }
     tracing::info!(
         "usmd stopped: drive off, {} ticks, {} overruns, {} samples dropped, {} publish failures, commands accepted {} rejected {}",
         summary.ticks,
@@ -161,7 +218,14 @@ fn effective_config(cli: &RunArgs) -> Result<Config> {
     if let Some(backend) = cli.backend {
         config.backend = match backend {
             BackendArg::Sim => BackendKind::Sim,
+            BackendArg::Mmap => BackendKind::Mmap,
         };
+    }
+    if let Some(device) = &cli.device {
+        config.mmap.device = Some(device.clone());
+    }
+    if let Some(address) = cli.address {
+        config.mmap.address = Some(address);
     }
     if let Some(priority) = cli.priority {
         config.loop_.priority = priority;
@@ -173,7 +237,7 @@ fn effective_config(cli: &RunArgs) -> Result<Config> {
         config.loop_.require_rt = true;
     }
     if cli.start_disabled {
-        config.start_enabled = false;
+        config.start_enabled = Some(false);
     }
     config.validate()?;
     Ok(config)

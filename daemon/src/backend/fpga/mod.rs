@@ -1,0 +1,170 @@
+//! The hardware backend: the FPGA encoder/drive core's registers, memory
+//! mapped. Per tick it reads STATUS and ENCODER_COUNT and writes
+//! PHASE_COMMAND and WATCHDOG_KICK (CONTROL only when the drive is switched):
+//! volatile 32-bit accesses to mapped memory, no system call.
+
+pub mod emulator;
+mod gpio;
+mod map;
+pub mod regs;
+
+pub use gpio::{GpioError, GpiocdevLines, LineSpec, SafetyLines, spawn_line_supervisor};
+pub use map::{MapError, RegisterMap};
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use regs::*;
+
+use super::{Backend, BackendError, DriveCommand, HardwareFault, Reading};
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct MmapConfig {
+    pub device: PathBuf,
+    /// Physical address, for /dev/mem.
+    pub address: Option<u64>,
+    pub counts_per_rev: u32,
+    pub watchdog_timeout_us: u32,
+    pub drive_frequency_hz: u32,
+}
+
+pub struct MmapBackend {
+    registers: Registers,
+    // Keeps the mapping `registers` points into alive; dropped after it.
+    map: RegisterMap,
+    counts_per_rev: u32,
+    /// Last raw count and the unwrapped position it stands for.
+    last_raw: Option<u32>,
+    position_counts: i64,
+    kick: u32,
+    control: u32,
+    /// Set by the GPIO supervisor when the fault / e-stop line is asserted.
+    external_fault: Option<Arc<AtomicBool>>,
+    /// Read by the GPIO supervisor to drive the enable line.
+    drive_wanted: Option<Arc<AtomicBool>>,
+}
+
+impl MmapBackend {
+    /// Maps the block, checks it, and puts it in a known state: drive off,
+    /// phase 0, stale latched faults cleared, the watchdog's timeout set. The
+    /// watchdog is armed by the first tick's write, with the first kick, so
+    /// the time from here to the loop's first tick cannot trip it.
+    pub fn open(config: &MmapConfig) -> Result<MmapBackend, MapError> {
+        let map = RegisterMap::open(&config.device, config.address)?;
+        let registers = map.registers();
+        registers.write(PHASE_COMMAND, phase_to_register(0.0));
+        registers.write(DRIVE_FREQUENCY_HZ, config.drive_frequency_hz);
+        registers.write(WATCHDOG_TIMEOUT_US, config.watchdog_timeout_us);
+        registers.write(CONTROL, CONTROL_FAULT_CLEAR);
+        Ok(MmapBackend {
+            registers,
+            map,
+            counts_per_rev: config.counts_per_rev,
+            last_raw: None,
+            position_counts: 0,
+            kick: 0,
+            control: 0,
+            external_fault: None,
+            drive_wanted: None,
+        })
+    }
+
+    /// Connects the GPIO supervisor's flags (fault in, drive wanted out).
+    pub fn with_safety_lines(
+        mut self,
+        external_fault: Arc<AtomicBool>,
+        drive_wanted: Arc<AtomicBool>,
+    ) -> MmapBackend {
+        self.external_fault = Some(external_fault);
+        self.drive_wanted = Some(drive_wanted);
+        self
+    }
+
+    pub fn device(&self) -> &std::path::Path {
+        self.map.device()
+    }
+
+    /// The position a new raw count stands for: the first read is taken as
+    /// a signed 32-bit count, later ones move by the wrapping difference.
+    fn unwrap(&mut self, raw: u32) -> i64 {
+        self.position_counts = match self.last_raw {
+            None => i64::from(raw as i32),
+            Some(last) => self.position_counts + i64::from(raw.wrapping_sub(last) as i32),
+        };
+        self.last_raw = Some(raw);
+        self.position_counts
+    }
+}
+
+impl Backend for MmapBackend {
+    fn name(&self) -> &'static str {
+        "mmap"
+    }
+
+    fn counts_per_rev(&self) -> u32 {
+        self.counts_per_rev
+    }
+
+    fn read(&mut self, _elapsed_periods: u32) -> Result<Reading, BackendError> {
+        let status = self.registers.read(STATUS);
+        if status & STATUS_WATCHDOG_TRIPPED != 0 {
+            return Err(BackendError::Hardware(HardwareFault::Watchdog));
+        }
+        if status & STATUS_ENCODER_FAULT != 0 {
+            return Err(BackendError::Hardware(HardwareFault::Encoder));
+        }
+        if status & STATUS_DRIVE_FAULT != 0 {
+            return Err(BackendError::Hardware(HardwareFault::Drive));
+        }
+        if self
+            .external_fault
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::Relaxed))
+        {
+            return Err(BackendError::Hardware(HardwareFault::EmergencyStop));
+        }
+        let raw = self.registers.read(ENCODER_COUNT);
+        Ok(Reading {
+            position_counts: self.unwrap(raw),
+        })
+    }
+
+    fn write(&mut self, command: DriveCommand) -> Result<(), BackendError> {
+        let phase = if command.enabled {
+            command.phase_deg
+        } else {
+            0.0
+        };
+        self.registers
+            .write(PHASE_COMMAND, phase_to_register(phase));
+        // Kick first: when this write arms the watchdog, it starts from a fresh kick.
+        self.kick = self.kick.wrapping_add(1);
+        self.registers.write(WATCHDOG_KICK, self.kick);
+        let control = CONTROL_WATCHDOG_ENABLE
+            | if command.enabled {
+                CONTROL_DRIVE_ENABLE
+            } else {
+                0
+            };
+        if control != self.control {
+            self.registers.write(CONTROL, control);
+            self.control = control;
+        }
+        if let Some(wanted) = &self.drive_wanted {
+            wanted.store(command.enabled, Ordering::Relaxed);
+        }
+        Ok(())
+    }
+}
+
+impl Drop for MmapBackend {
+    /// Leaves the block with the drive off and the watchdog disarmed.
+    fn drop(&mut self) {
+        self.registers.write(PHASE_COMMAND, phase_to_register(0.0));
+        self.registers.write(CONTROL, 0);
+        if let Some(wanted) = &self.drive_wanted {
+            wanted.store(false, Ordering::Relaxed);
+        }
+    }
+}

@@ -1,0 +1,120 @@
+//! The register block of the FPGA encoder/drive core (docs/fpga-registers.md):
+//! one 4 KiB page of 32-bit little-endian registers, accessed only with
+//! aligned 32-bit volatile loads and stores. Shared by the mmap backend and
+//! the emulator, so both read the same map.
+
+/// Size of the register page.
+pub const BLOCK_BYTES: usize = 4096;
+
+/// `ID`, read-only: "USM1" in ASCII, little-endian.
+pub const ID: usize = 0x000;
+/// `VERSION`, read-only: major << 16 | minor.
+pub const VERSION: usize = 0x004;
+/// `CONTROL`, read-write: the `CONTROL_*` bits.
+pub const CONTROL: usize = 0x008;
+/// `STATUS`, read-only: the `STATUS_*` bits.
+pub const STATUS: usize = 0x00C;
+/// `ENCODER_COUNT`, read-only: ×4 quadrature count, free-running, wraps at 2³².
+pub const ENCODER_COUNT: usize = 0x010;
+/// `PHASE_COMMAND`, read-write: phase difference, signed Q16.16 degrees, limited to ±90°.
+pub const PHASE_COMMAND: usize = 0x014;
+/// `DRIVE_FREQUENCY_HZ`, read-write: the two phases' frequency.
+pub const DRIVE_FREQUENCY_HZ: usize = 0x018;
+/// `WATCHDOG_TIMEOUT_US`, read-write.
+pub const WATCHDOG_TIMEOUT_US: usize = 0x01C;
+/// `WATCHDOG_KICK`, read-write: writing a value different from the last restarts the watchdog.
+pub const WATCHDOG_KICK: usize = 0x020;
+
+pub const ID_VALUE: u32 = u32::from_le_bytes(*b"USM1");
+pub const VERSION_MAJOR: u32 = 1;
+pub const VERSION_MINOR: u32 = 0;
+pub const VERSION_VALUE: u32 = (VERSION_MAJOR << 16) | VERSION_MINOR;
+
+pub const CONTROL_DRIVE_ENABLE: u32 = 1 << 0;
+pub const CONTROL_WATCHDOG_ENABLE: u32 = 1 << 1;
+/// Write 1 to clear the latched faults; the core clears the bit itself.
+pub const CONTROL_FAULT_CLEAR: u32 = 1 << 2;
+
+/// The two phases are being driven (drive enabled, no fault latched).
+pub const STATUS_DRIVE_ACTIVE: u32 = 1 << 0;
+/// Latched: the quadrature decoder saw an illegal transition or lost a channel.
+pub const STATUS_ENCODER_FAULT: u32 = 1 << 1;
+/// Latched: the watchdog was not kicked in time; the core turned the drive off.
+pub const STATUS_WATCHDOG_TRIPPED: u32 = 1 << 2;
+/// Latched: any other fault of the power stage (over-current, over-temperature).
+pub const STATUS_DRIVE_FAULT: u32 = 1 << 3;
+pub const STATUS_LATCHED: u32 = STATUS_ENCODER_FAULT | STATUS_WATCHDOG_TRIPPED | STATUS_DRIVE_FAULT;
+
+/// The paper's 51.5 kHz.
+pub const DEFAULT_DRIVE_FREQUENCY_HZ: u32 = 51_500;
+/// 10 ms: about ten control periods.
+pub const DEFAULT_WATCHDOG_TIMEOUT_US: u32 = 10_000;
+
+const Q16: f64 = 65_536.0;
+
+/// Degrees → the PHASE_COMMAND register (limited to ±90°, NaN → 0).
+pub fn phase_to_register(phase_deg: f64) -> u32 {
+    let limited = if phase_deg.is_finite() {
+        phase_deg.clamp(-90.0, 90.0)
+    } else {
+        0.0
+    };
+    ((limited * Q16).round() as i32) as u32
+}
+
+/// The PHASE_COMMAND register → degrees.
+pub fn register_to_phase(value: u32) -> f64 {
+    f64::from(value as i32) / Q16
+}
+
+/// A mapped register page. The memory stays valid for as long as this value
+/// lives (the mapping it came from owns it).
+#[derive(Debug)]
+pub struct Registers {
+    base: *mut u32,
+}
+
+// The pointer is only used for aligned 32-bit volatile accesses, which the
+// bus performs whole; the value can move to the loop thread.
+unsafe impl Send for Registers {}
+
+impl Registers {
+    /// # Safety
+    /// `base` must point to at least [`BLOCK_BYTES`] of readable and writable
+    /// memory, 4-byte aligned, that outlives the returned value.
+    pub unsafe fn new(base: *mut u8) -> Registers {
+        Registers { base: base.cast() }
+    }
+
+    pub fn read(&self, offset: usize) -> u32 {
+        debug_assert!(offset.is_multiple_of(4) && offset < BLOCK_BYTES);
+        // SAFETY: in the page (the offsets above), aligned, per `new`'s contract.
+        u32::from_le(unsafe { self.base.add(offset / 4).read_volatile() })
+    }
+
+    pub fn write(&self, offset: usize, value: u32) {
+        debug_assert!(offset.is_multiple_of(4) && offset < BLOCK_BYTES);
+        // SAFETY: as in `read`.
+        unsafe { self.base.add(offset / 4).write_volatile(value.to_le()) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn phase_fixed_point_round_trips_and_limits() {
+        for phase in [0.0, 1.5, -36.25, 89.999, -90.0] {
+            assert!((register_to_phase(phase_to_register(phase)) - phase).abs() < 1.0 / Q16);
+        }
+        assert_eq!(register_to_phase(phase_to_register(120.0)), 90.0);
+        assert_eq!(register_to_phase(phase_to_register(f64::NAN)), 0.0);
+        assert_eq!(phase_to_register(-1.0), 0xFFFF_0000);
+    }
+
+    #[test]
+    fn id_spells_usm1() {
+        assert_eq!(&ID_VALUE.to_le_bytes(), b"USM1");
+    }
+}

@@ -1,0 +1,276 @@
+//! The hardware path end to end: usmd on `--backend mmap`, the emulated FPGA
+//! behind a register file, usmctl moving it; the watchdog; the 2³² wrap;
+//! and the devices usmd refuses.
+
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use nix::sys::signal::Signal;
+use usm_tests::{
+    Background, Daemon, Emulator, HANG_LIMIT, leftover_files, run_bounded, status_json, stderr,
+    unique_instance, usmctl, usmd_path,
+};
+
+/// Generous for a shared VM, where a tick can stall for several ms.
+const WATCHDOG_CONFIG: &str = "[mmap]\nwatchdog_timeout_us = 200000\n";
+
+fn config_file(tag: &str) -> std::path::PathBuf {
+    let path = std::env::temp_dir().join(format!("{}.toml", unique_instance(tag)));
+    std::fs::write(&path, WATCHDOG_CONFIG).unwrap();
+    path
+}
+
+fn start_daemon(tag: &str, emulator: &Emulator, config: &std::path::Path) -> Daemon {
+    Daemon::start(
+        tag,
+        &[
+            "--backend",
+            "mmap",
+            "--device",
+            emulator.file_str(),
+            "--config",
+            config.to_str().unwrap(),
+        ],
+    )
+}
+
+#[test]
+fn setpoint_36deg_reaches_1000_counts_on_the_emulated_fpga() {
+    let emulator = Emulator::start("emu", &[]);
+    let config = config_file("emu");
+    let daemon = start_daemon("hw", &emulator, &config);
+    // Hardware starts with the drive off.
+    assert_eq!(status_json(&daemon.instance)["mode"], "disabled");
+    assert_eq!(emulator.status()["drive_enabled"], false);
+    let enabled = usmctl(&daemon.instance, &["enable"]);
+    assert!(enabled.status.success(), "{}", stderr(&enabled));
+    let moved = usmctl(&daemon.instance, &["setpoint", "36deg", "--wait"]);
+    assert!(moved.status.success(), "{}", stderr(&moved));
+    assert_eq!(status_json(&daemon.instance)["position_counts"], 1000);
+    let registers = emulator.status();
+    assert_eq!(registers["encoder_count"], 1000);
+    assert_eq!(registers["drive_enabled"], true);
+    assert_eq!(registers["watchdog_enabled"], true);
+    assert_eq!(registers["watchdog_tripped"], false);
+    drop(daemon);
+    // Stopped: drive off, watchdog disarmed.
+    let registers = emulator.status();
+    assert_eq!(registers["drive_enable_requested"], false, "{registers}");
+    assert_eq!(registers["watchdog_enabled"], false, "{registers}");
+    std::fs::remove_file(config).unwrap();
+}
+
+#[test]
+fn a_stopped_daemon_trips_the_watchdog_and_the_drive_goes_off() {
+    let emulator = Emulator::start("emu-wd", &[]);
+    let config = config_file("emu-wd");
+    let daemon = start_daemon("hw-wd", &emulator, &config);
+    assert!(usmctl(&daemon.instance, &["enable"]).status.success());
+    assert!(
+        usmctl(&daemon.instance, &["setpoint", "360deg"])
+            .status
+            .success()
+    );
+    let start = Instant::now();
+    while emulator.status()["drive_enabled"] != true {
+        assert!(start.elapsed() < HANG_LIMIT, "the drive never came on");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    daemon.signal(Signal::SIGSTOP);
+    let start = Instant::now();
+    while emulator.status()["watchdog_tripped"] != true {
+        assert!(start.elapsed() < HANG_LIMIT, "the watchdog never tripped");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert_eq!(emulator.status()["drive_enabled"], false);
+    daemon.signal(Signal::SIGCONT);
+    let start = Instant::now();
+    loop {
+        let status = status_json(&daemon.instance);
+        if status["mode"] == "fault" {
+            assert!(
+                status["fault"]
+                    .as_str()
+                    .unwrap()
+                    .contains("watchdog tripped"),
+                "{status}"
+            );
+            break;
+        }
+        assert!(
+            start.elapsed() < HANG_LIMIT,
+            "usmd never saw the trip: {status}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let refused = usmctl(&daemon.instance, &["setpoint", "0deg"]);
+    assert!(
+        stderr(&refused).contains("in fault"),
+        "{}",
+        stderr(&refused)
+    );
+    std::fs::remove_file(config).unwrap();
+}
+
+#[test]
+fn a_move_across_the_32_bit_wrap_has_no_jump() {
+    // −1000 as a signed 32-bit count: the move to 0 crosses 2³².
+    let emulator = Emulator::start("emu-wrap", &["--initial-count", "4294966296"]);
+    let config = config_file("emu-wrap");
+    let daemon = start_daemon("hw-wrap", &emulator, &config);
+    assert_eq!(status_json(&daemon.instance)["position_counts"], -1000);
+    let file = std::env::temp_dir().join(format!("{}.mcap", daemon.instance));
+    let mut recorder = Background::start(
+        &daemon.instance,
+        &["record", file.to_str().unwrap(), "--duration", "2s"],
+    );
+    recorder.wait_for("recording instance");
+    assert!(usmctl(&daemon.instance, &["enable"]).status.success());
+    let moved = usmctl(
+        &daemon.instance,
+        &["setpoint", "--relative", "36deg", "--wait"],
+    );
+    assert!(moved.status.success(), "{}", stderr(&moved));
+    assert!(recorder.finish(None).success(), "{}", recorder.stderr());
+    assert_eq!(status_json(&daemon.instance)["position_counts"], 0);
+    assert_eq!(emulator.status()["encoder_count"], 0);
+    let recording = usmd::recording::Recording::open(&file).unwrap();
+    let positions: Vec<i64> = recording
+        .states
+        .iter()
+        .map(|(_, _, s)| s.position_counts)
+        .collect();
+    // A wrap mistake jumps by about 2³² counts. Real steps stay far below
+    // 500, even when the emulator (an ordinary process) is descheduled for
+    // milliseconds and then catches its motor up in one step.
+    let largest_step = positions
+        .windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .max()
+        .unwrap();
+    assert!(
+        largest_step <= 500,
+        "the position jumped by {largest_step} counts"
+    );
+    assert_eq!(positions.first(), Some(&-1000));
+    assert_eq!(positions.last(), Some(&0));
+    std::fs::remove_file(file).unwrap();
+    std::fs::remove_file(config).unwrap();
+}
+
+fn refused_with(device: &str, extra: &[&str], expected: &str) {
+    let instance = unique_instance("refuse");
+    let mut command = Command::new(usmd_path());
+    command
+        .args([
+            "--instance",
+            &instance,
+            "--backend",
+            "mmap",
+            "--device",
+            device,
+        ])
+        .args(extra);
+    let output = run_bounded(command);
+    assert_eq!(
+        output.status.code(),
+        Some(1),
+        "{device}: {}",
+        stderr(&output)
+    );
+    let error = stderr(&output);
+    assert!(error.contains(expected), "{device}: {error}");
+    assert!(
+        error.contains(device),
+        "{device}: the error does not name the device: {error}"
+    );
+    assert_eq!(error.trim().lines().count(), 1, "{device}: {error}");
+    assert!(!error.contains("panicked"));
+    assert_eq!(leftover_files(&instance), Vec::<String>::new());
+}
+
+#[test]
+fn unusable_devices_are_refused_in_one_line_naming_them() {
+    let dir = std::env::temp_dir().join(unique_instance("devices"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let blank = dir.join("blank.regs");
+    std::fs::write(&blank, vec![0u8; 4096]).unwrap();
+    refused_with(
+        blank.to_str().unwrap(),
+        &[],
+        "is not a usm encoder/drive block: ID reads 0x00000000",
+    );
+    let small = dir.join("small.regs");
+    std::fs::write(&small, vec![0u8; 100]).unwrap();
+    refused_with(
+        small.to_str().unwrap(),
+        &[],
+        "is 100 bytes; the register block needs 4096",
+    );
+    let newer = dir.join("newer.regs");
+    let mut bytes = vec![0u8; 4096];
+    bytes[0..4].copy_from_slice(b"USM1");
+    bytes[4..8].copy_from_slice(&(2u32 << 16).to_le_bytes());
+    std::fs::write(&newer, &bytes).unwrap();
+    refused_with(
+        newer.to_str().unwrap(),
+        &[],
+        "has register map version 2.0; this usmd drives version 1.x",
+    );
+    refused_with(
+        dir.join("missing.regs").to_str().unwrap(),
+        &[],
+        "does not exist",
+    );
+    refused_with(
+        "/dev/mem",
+        &[],
+        "give the block's physical address with --address",
+    );
+    refused_with(
+        "/dev/mem",
+        &["--address", "0x1001"],
+        "must be a multiple of 4096",
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_device_the_user_may_not_open_is_refused() {
+    let root = nix::unistd::Uid::effective().is_root();
+    let setpriv = Command::new("setpriv")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !(root && setpriv) {
+        eprintln!("skipped: needs root and setpriv to run usmd as another user");
+        return;
+    }
+    let emulator = Emulator::start("emu-perm", &[]);
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&emulator.file, std::fs::Permissions::from_mode(0o600)).unwrap();
+    let instance = unique_instance("perm");
+    let mut command = Command::new("setpriv");
+    command
+        .args(["--reuid=65534", "--regid=65534", "--clear-groups", "--"])
+        .arg(usmd_path())
+        .args([
+            "--instance",
+            &instance,
+            "--backend",
+            "mmap",
+            "--device",
+            emulator.file_str(),
+        ]);
+    let output = run_bounded(command);
+    assert_eq!(output.status.code(), Some(1));
+    let error = stderr(&output);
+    assert!(
+        error.contains(&format!(
+            "no permission to open FPGA device {}",
+            emulator.file_str()
+        )),
+        "{error}"
+    );
+    assert_eq!(error.trim().lines().count(), 1, "{error}");
+}
