@@ -111,6 +111,42 @@ fn iceoryx2_publish(c: &mut Criterion) {
     drop(publisher);
 }
 
+/// The mmap backend's share of a tick: STATUS and ENCODER_COUNT read,
+/// PHASE_COMMAND and WATCHDOG_KICK written, on a register file in /dev/shm.
+fn mmap_backend_tick(c: &mut Criterion) {
+    use usmd::backend::fpga::RegisterMap;
+    use usmd::backend::{Backend, DriveCommand, MmapBackend, MmapConfig};
+    let path = std::env::temp_dir().join(format!("usm-bench-{}.regs", std::process::id()));
+    let _block = RegisterMap::create_file(&path).unwrap();
+    let mut backend = MmapBackend::open(&MmapConfig {
+        device: path.clone(),
+        address: None,
+        counts_per_rev: 10_000,
+        watchdog_timeout_us: 10_000,
+        drive_frequency_hz: 51_500,
+    })
+    .unwrap();
+    let mut phase = 0.0;
+    c.bench_function(
+        "mmap_backend read + write (4 volatile 32-bit accesses)",
+        |b| {
+            b.iter(|| {
+                let reading = backend.read(1).unwrap();
+                phase = (phase + 0.5) % 90.0;
+                backend
+                    .write(DriveCommand {
+                        enabled: true,
+                        phase_deg: black_box(phase),
+                    })
+                    .unwrap();
+                reading
+            })
+        },
+    );
+    drop(backend);
+    let _ = std::fs::remove_file(path);
+}
+
 /// Offline simulation throughput: `usmd simulate`'s whole path (virtual
 /// clock, loop body, step metrics) for a 10-second step run.
 fn offline_throughput(c: &mut Criterion) {
@@ -141,6 +177,6 @@ criterion_group! {
     // Criterion's own plots would draw text through the workspace's plotters
     // build, which has no system fonts; the numbers are what matter here.
     config = Criterion::default().without_plots();
-    targets = controller_tick, loop_tick, iceoryx2_publish, offline_throughput
+    targets = controller_tick, loop_tick, iceoryx2_publish, mmap_backend_tick, offline_throughput
 }
 criterion_main!(benches);

@@ -21,13 +21,51 @@ fn loop_thread_id(pid: u32) -> u32 {
     panic!("usmd {pid} has no thread named usmd-loop");
 }
 
+fn strace_missing() -> bool {
+    let missing = Command::new("strace").arg("-V").output().is_err();
+    if missing {
+        eprintln!("skipped: strace is not installed (apt-get install strace)");
+    }
+    missing
+}
+
 #[test]
 fn the_loop_thread_only_sleeps() {
-    if Command::new("strace").arg("-V").output().is_err() {
-        eprintln!("skipped: strace is not installed (apt-get install strace)");
+    if strace_missing() {
         return;
     }
     let daemon = Daemon::start("strace", &[]);
+    assert_the_loop_only_sleeps(&daemon, &[]);
+}
+
+/// The FPGA backend too: its reads and writes are volatile accesses to
+/// mapped memory, not system calls.
+#[test]
+fn the_loop_thread_only_sleeps_on_the_fpga_backend() {
+    if strace_missing() {
+        return;
+    }
+    let emulator = usm_tests::Emulator::start("strace-emu", &[]);
+    let config =
+        std::env::temp_dir().join(format!("{}.toml", usm_tests::unique_instance("strace-cfg")));
+    std::fs::write(&config, "[mmap]\nwatchdog_timeout_us = 200000\n").unwrap();
+    let daemon = Daemon::start(
+        "strace-hw",
+        &[
+            "--backend",
+            "mmap",
+            "--device",
+            emulator.file_str(),
+            "--config",
+            config.to_str().unwrap(),
+        ],
+    );
+    assert_the_loop_only_sleeps(&daemon, &[vec!["enable"]]);
+    std::fs::remove_file(config).unwrap();
+}
+
+/// Traces the loop thread while `first` and then the usual clients run.
+fn assert_the_loop_only_sleeps(daemon: &Daemon, first: &[Vec<&str>]) {
     let tid = loop_thread_id(daemon.pid().expect("running"));
     let summary = std::env::temp_dir().join(format!("usm-strace-{tid}.txt"));
     let mut strace = Command::new("strace")
@@ -41,13 +79,13 @@ fn the_loop_thread_only_sleeps() {
         .expect("start strace");
     // Give strace time to attach before the clients come.
     std::thread::sleep(Duration::from_millis(300));
-    for args in [
+    for args in first.iter().cloned().chain([
         vec!["status"],
         vec!["status", "--json"],
         vec!["setpoint", "36deg", "--wait"],
         vec!["watch", "--count", "2", "--interval", "50ms"],
         vec!["setpoint", "--relative", "-10deg", "--wait"],
-    ] {
+    ]) {
         let output = usmctl(&daemon.instance, &args);
         assert!(output.status.success(), "{args:?}: {}", stderr(&output));
     }
