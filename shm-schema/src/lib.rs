@@ -8,17 +8,21 @@
 
 pub mod cli;
 pub mod command;
+pub mod doctor;
 pub mod domain;
 pub mod position;
 pub mod services;
 pub mod snapshot;
 pub mod state;
+pub mod stats;
 
 pub use command::{CommandKind, CommandReply, CommandRequest, RejectReason, ReplyStatus};
 pub use position::{Position, PositionError, PositionUnit};
 pub use services::{InstanceName, InstanceNameError, ServiceNames};
 pub use snapshot::{CommandLogEntry, ControllerSnapshot, InfoSample};
+pub use doctor::{Check, DoctorReport, DoctorSample, Verdict};
 pub use state::{FaultCode, Mode, StateSample, THETA_CAPACITY};
+pub use stats::{LatencyHistogram, StatsSample};
 
 /// Version of the payload layouts in this crate. It is stored in every
 /// payload and is part of every iceoryx2 type name, so a client built against

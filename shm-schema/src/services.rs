@@ -87,6 +87,10 @@ pub struct ServiceNames {
     pub info: String,
     /// Publish-subscribe of [`crate::CommandLogEntry`], one per answered request.
     pub command_log: String,
+    /// Publish-subscribe of [`crate::StatsSample`], once a second, kept as history.
+    pub stats: String,
+    /// Publish-subscribe of [`crate::DoctorSample`], once at start, kept as history.
+    pub doctor: String,
 }
 
 impl ServiceNames {
@@ -97,6 +101,8 @@ impl ServiceNames {
             snapshot: format!("usm/{instance}/snapshot"),
             info: format!("usm/{instance}/info"),
             command_log: format!("usm/{instance}/command-log"),
+            stats: format!("usm/{instance}/stats"),
+            doctor: format!("usm/{instance}/doctor"),
         }
     }
 

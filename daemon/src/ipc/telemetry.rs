@@ -1,7 +1,8 @@
 //! Publishes what the loop hands over, from the daemon's main thread: the
 //! state sample of every tick (`usm/<instance>/state`), the controller
-//! snapshot of every second (`…/snapshot`), and once the daemon's
-//! description (`…/info`, kept as history). Publishing never blocks:
+//! snapshot and the timing statistics of every second (`…/snapshot`,
+//! `…/stats`), and once the daemon's description and real-time self-check
+//! (`…/info`, `…/doctor`, kept as history). Publishing never blocks:
 //! subscribers' buffers overwrite their oldest entry when full.
 
 use iceoryx2::node::Node;
@@ -9,7 +10,9 @@ use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::ipc;
 use thiserror::Error;
 use usm_shm_schema::services::{SIDE_CHANNEL_BUFFER, STATE_HISTORY, STATE_SUBSCRIBER_BUFFER};
-use usm_shm_schema::{ControllerSnapshot, InfoSample, InstanceName, StateSample};
+use usm_shm_schema::{
+    ControllerSnapshot, DoctorSample, InfoSample, InstanceName, StateSample, StatsSample,
+};
 
 use super::channel::Channel;
 
@@ -34,6 +37,10 @@ pub struct TelemetryPublisher {
     state: Channel<StateSample>,
     snapshot: Channel<ControllerSnapshot>,
     info: Channel<InfoSample>,
+    stats: Channel<StatsSample>,
+    doctor: Channel<DoctorSample>,
+    /// The newest statistics handed over by the loop.
+    pub latest_stats: Option<StatsSample>,
     _node: Node<ipc::Service>,
     /// Samples that could not be loaned or sent.
     pub send_failures: u64,
@@ -59,10 +66,16 @@ impl TelemetryPublisher {
         )?;
         let snapshot = Channel::create(&node, instance, &names.snapshot, SIDE_CHANNEL_BUFFER, 1)?;
         let info = Channel::create(&node, instance, &names.info, 1, 1)?;
+        // A reader wants the newest statistics only; each holds all before it.
+        let stats = Channel::create(&node, instance, &names.stats, 2, 1)?;
+        let doctor = Channel::create(&node, instance, &names.doctor, 1, 1)?;
         Ok(TelemetryPublisher {
             state,
             snapshot,
             info,
+            stats,
+            doctor,
+            latest_stats: None,
             _node: node,
             send_failures: 0,
             sent: 0,
@@ -72,6 +85,13 @@ impl TelemetryPublisher {
     /// Publishes the daemon's description; later subscribers get it from history.
     pub fn publish_info(&mut self, info: InfoSample) {
         if !self.info.send(info) {
+            self.send_failures += 1;
+        }
+    }
+
+    /// Publishes the start-up self-check; later subscribers get it from history.
+    pub fn publish_doctor(&mut self, doctor: DoctorSample) {
+        if !self.doctor.send(doctor) {
             self.send_failures += 1;
         }
     }
@@ -88,9 +108,17 @@ impl TelemetryPublisher {
                 self.send_failures += 1;
             }
         }
-        // Hands the kept info (and snapshot) to subscribers that joined since.
+        while let Ok(stats) = queue.stats.pop() {
+            if !self.stats.send(stats) {
+                self.send_failures += 1;
+            }
+            self.latest_stats = Some(stats);
+        }
+        // Hands the kept samples to subscribers that joined since.
         let _ = self.info.publisher.update_connections();
         let _ = self.snapshot.publisher.update_connections();
+        let _ = self.stats.publisher.update_connections();
+        let _ = self.doctor.publisher.update_connections();
         count
     }
 

@@ -39,7 +39,11 @@ impl Default for RtOptions {
 /// What the setup achieved, for the start-up log.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct RtReport {
+    /// Kernel thread id of the thread that was set up.
+    pub thread_id: u32,
     pub memory_locked: bool,
+    /// The lock covers later mappings too (MCL_FUTURE).
+    pub future_locked: bool,
     /// Achieved SCHED_FIFO priority, if any.
     pub fifo_priority: Option<u8>,
     pub pinned_cpu: Option<usize>,
@@ -85,20 +89,27 @@ impl RtOptions {
 /// Makes the calling thread the real-time loop thread.
 pub fn prepare_current_thread(options: &RtOptions) -> Result<RtReport, RtSetupError> {
     options.validate()?;
-    let mut report = RtReport::default();
+    let mut report = RtReport {
+        thread_id: nix::unistd::gettid().as_raw().unsigned_abs(),
+        ..RtReport::default()
+    };
 
     // Everything the loop touches exists by now (its stack, the body, the
     // queues), so locking the current mappings covers the loop. Future
     // mappings are locked too only where no limit applies: under a finite
     // RLIMIT_MEMLOCK, MCL_FUTURE would make the main thread's later mmaps
     // (a subscriber connecting, heap growth) fail once the limit is reached.
-    let flags = if memlock_unlimited() {
+    let future = memlock_unlimited();
+    let flags = if future {
         MlockAllFlags::MCL_CURRENT | MlockAllFlags::MCL_FUTURE
     } else {
         MlockAllFlags::MCL_CURRENT
     };
     match mlockall(flags) {
-        Ok(()) => report.memory_locked = true,
+        Ok(()) => {
+            report.memory_locked = true;
+            report.future_locked = future;
+        }
         Err(errno) => report.problems.push(format!(
             "memory not locked (mlockall: {errno}): page faults may stall the loop; \
              run as root, grant CAP_IPC_LOCK, or raise LimitMEMLOCK"

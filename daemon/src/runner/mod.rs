@@ -10,7 +10,7 @@
 
 use core::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 
-use usm_shm_schema::{ControllerSnapshot, StateSample};
+use usm_shm_schema::{ControllerSnapshot, StateSample, StatsSample};
 
 /// A controller snapshot follows the first tick and then every this many
 /// ticks (about a second), so a recording can be re-executed from within a
@@ -49,6 +49,9 @@ pub trait StateSink {
     /// A controller snapshot, about once a second (none by default).
     fn publish_snapshot(&mut self, _snapshot: &ControllerSnapshot) {}
 
+    /// The loop's timing statistics, about once a second (none by default).
+    fn publish_stats(&mut self, _stats: &StatsSample) {}
+
     /// Samples this sink could not take so far.
     fn dropped(&self) -> u64 {
         0
@@ -81,6 +84,8 @@ pub struct Runner<B: Backend, K: PositionController, C: TickClock, Q: CommandSou
     pub sink: S,
     seq: u64,
     ticks_until_snapshot: u32,
+    /// Timing since start; copied out once a second, never reset.
+    stats: StatsSample,
 }
 
 impl<B: Backend, K: PositionController, C: TickClock, Q: CommandSource, S: StateSink>
@@ -94,7 +99,13 @@ impl<B: Backend, K: PositionController, C: TickClock, Q: CommandSource, S: State
             sink,
             seq: 0,
             ticks_until_snapshot: 0,
+            stats: StatsSample::default(),
         }
+    }
+
+    /// The timing statistics so far.
+    pub fn stats(&self) -> &StatsSample {
+        &self.stats
     }
 
     /// One tick: wait → take commands → read/update/write → publish.
@@ -118,6 +129,15 @@ impl<B: Backend, K: PositionController, C: TickClock, Q: CommandSource, S: State
         let exec_ns = self.clock.now_ns().saturating_sub(woke_ns);
         sample.exec_time_ns = u32::try_from(exec_ns).unwrap_or(u32::MAX);
         self.sink.publish(&sample);
+        self.stats
+            .record_tick(timing.tick, u64::from(timing.wakeup_latency_ns), exec_ns);
+        // Half a second away from the snapshot, so no tick carries both copies.
+        if self.ticks_until_snapshot == SNAPSHOT_EVERY_TICKS / 2 {
+            self.stats.overruns = timing.overruns;
+            self.stats.samples_dropped = self.sink.dropped();
+            self.stats.period_ns = sample.period_ns;
+            self.sink.publish_stats(&self.stats);
+        }
         if self.ticks_until_snapshot == 0 {
             if let Some(mut snapshot) = self.body.controller().snapshot() {
                 snapshot.tick = sample.tick;

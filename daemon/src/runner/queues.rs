@@ -1,7 +1,7 @@
 //! The real-time loop's lock-free hand-offs: commands in from the command
 //! server, samples and snapshots out to the publishing thread.
 
-use usm_shm_schema::{ControllerSnapshot, StateSample};
+use usm_shm_schema::{ControllerSnapshot, StateSample, StatsSample};
 
 use super::{CommandSource, StateSink};
 use crate::loop_body::LoopCommand;
@@ -9,6 +9,10 @@ use crate::loop_body::LoopCommand;
 /// Snapshots come once a second; a few of them cover any publisher stall
 /// the sample ring covers.
 const SNAPSHOT_QUEUE: usize = 8;
+
+/// Statistics come once a second and each one holds all before it: the
+/// newest is all that matters.
+const STATS_QUEUE: usize = 4;
 
 /// The lock-free queue from the command server: `pop` neither locks nor allocates.
 impl CommandSource for rtrb::Consumer<LoopCommand> {
@@ -24,6 +28,7 @@ impl CommandSource for rtrb::Consumer<LoopCommand> {
 pub struct StateQueue {
     producer: rtrb::Producer<StateSample>,
     snapshots: rtrb::Producer<ControllerSnapshot>,
+    stats: rtrb::Producer<StatsSample>,
     dropped: u64,
 }
 
@@ -31,6 +36,7 @@ pub struct StateQueue {
 pub struct StateQueueReceiver {
     pub samples: rtrb::Consumer<StateSample>,
     pub snapshots: rtrb::Consumer<ControllerSnapshot>,
+    pub stats: rtrb::Consumer<StatsSample>,
 }
 
 impl StateQueue {
@@ -39,12 +45,19 @@ impl StateQueue {
     pub fn new(capacity: usize) -> (StateQueue, StateQueueReceiver) {
         let (producer, samples) = rtrb::RingBuffer::new(capacity);
         let (snapshot_producer, snapshots) = rtrb::RingBuffer::new(SNAPSHOT_QUEUE);
+        let (stats_producer, stats) = rtrb::RingBuffer::new(STATS_QUEUE);
         let queue = StateQueue {
             producer,
             snapshots: snapshot_producer,
+            stats: stats_producer,
             dropped: 0,
         };
-        (queue, StateQueueReceiver { samples, snapshots })
+        let receiver = StateQueueReceiver {
+            samples,
+            snapshots,
+            stats,
+        };
+        (queue, receiver)
     }
 }
 
@@ -59,6 +72,12 @@ impl StateSink for StateQueue {
         // A full snapshot ring only means the publisher is far behind; the
         // next snapshot comes in a second.
         let _ = self.snapshots.push(*snapshot);
+    }
+
+    fn publish_stats(&mut self, stats: &StatsSample) {
+        // Full only when the publisher stalls for seconds; the next one
+        // carries everything this one would have.
+        let _ = self.stats.push(*stats);
     }
 
     fn dropped(&self) -> u64 {

@@ -1,7 +1,7 @@
 //! Commands and sinks for offline runs and tests: a script of commands at
 //! given ticks, and a sink that keeps every sample.
 
-use usm_shm_schema::{ControllerSnapshot, StateSample};
+use usm_shm_schema::{ControllerSnapshot, StateSample, StatsSample};
 
 use super::{CommandSource, StateSink};
 use crate::loop_body::LoopCommand;
@@ -68,6 +68,11 @@ impl<A: StateSink, B: StateSink> StateSink for Tee<A, B> {
     fn publish_snapshot(&mut self, snapshot: &ControllerSnapshot) {
         self.0.publish_snapshot(snapshot);
         self.1.publish_snapshot(snapshot);
+    }
+
+    fn publish_stats(&mut self, stats: &StatsSample) {
+        self.0.publish_stats(stats);
+        self.1.publish_stats(stats);
     }
 
     fn dropped(&self) -> u64 {

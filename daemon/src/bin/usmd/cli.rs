@@ -57,7 +57,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub require_rt: bool,
 
-    /// TOML configuration file; every key has a default.
+    /// TOML configuration file; every key has a default [default: /etc/usmd/usmd.toml if it exists].
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
 

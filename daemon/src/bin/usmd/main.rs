@@ -4,9 +4,12 @@
 mod cli;
 mod figures;
 mod flags;
+mod logging;
 mod reproduce;
+mod selfcheck;
 mod serve;
 mod simulate;
+mod supervision;
 
 use std::process::ExitCode;
 
@@ -17,7 +20,7 @@ fn main() -> ExitCode {
     };
     match cli.command {
         None => {
-            serve::init_logging();
+            logging::init_logging();
             match serve::run(cli.run) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(error) => {

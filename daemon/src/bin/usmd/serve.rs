@@ -1,5 +1,6 @@
 //! Start-up, the command-serving main thread, and shutdown of the daemon.
 
+use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -13,10 +14,12 @@ use usmd::config::{BackendKind, Config};
 use usmd::control::SelfTuningController;
 use usmd::ipc::{CommandServer, TelemetryPublisher};
 use usmd::loop_body::{LoopBody, LoopCommand};
-use usmd::rt::{CpuLatencyGuard, RtReport, spawn_loop_thread};
+use usmd::rt::{CpuLatencyGuard, spawn_loop_thread};
 use usmd::runner::{LoopStatus, StateQueue};
 
 use crate::cli::{BackendArg, RunArgs};
+use crate::selfcheck::{log_rt_report, run_self_check};
+use crate::supervision::Supervision;
 
 /// Commands waiting for the loop; more than a few means the loop is not ticking.
 const COMMAND_QUEUE: usize = 64;
@@ -25,20 +28,16 @@ const COMMAND_QUEUE: usize = 64;
 /// for seconds on a loaded machine still loses nothing.
 const STATE_QUEUE: usize = 4096;
 
+/// Read when no --config is given and the file exists.
+pub const DEFAULT_CONFIG: &str = "/etc/usmd/usmd.toml";
+
 /// How often the main thread publishes queued samples and looks for requests.
 const SERVE_INTERVAL: Duration = Duration::from_micros(500);
 
-pub fn init_logging() {
-    use std::io::IsTerminal;
-    tracing_subscriber::fmt()
-        .with_writer(std::io::stderr)
-        .with_ansi(std::io::stderr().is_terminal())
-        .with_target(false)
-        .init();
-}
-
 pub fn run(cli: RunArgs) -> Result<()> {
     let instance = InstanceName::new(&cli.instance)?;
+    // Before anything that could take long: a bad NOTIFY_SOCKET is a set-up error.
+    let supervision = Supervision::from_env()?;
     // Dropped last, after every node: the instance leaves no files behind.
     let _domain = DomainGuard::new(&instance);
     let config = effective_config(&cli)?;
@@ -59,7 +58,7 @@ pub fn run(cli: RunArgs) -> Result<()> {
         BackendKind::Sim => {
             let body =
                 LoopBody::simulated(config.motor, controller_config, period_ns, start_enabled)?;
-            serve(&instance, &config, body, None, &stop)
+            serve(&instance, &config, body, None, &stop, supervision)
         }
         BackendKind::Mmap => {
             let mmap = config.mmap_config()?;
@@ -90,7 +89,7 @@ pub fn run(cli: RunArgs) -> Result<()> {
             );
             let controller = SelfTuningController::new(controller_config)?;
             let body = LoopBody::new(backend, controller, period_ns, start_enabled);
-            serve(&instance, &config, body, lines, &stop)
+            serve(&instance, &config, body, lines, &stop, supervision)
         }
     }
 }
@@ -108,6 +107,7 @@ fn serve<B: Backend + Send + 'static>(
     body: LoopBody<B>,
     lines: Option<LineSupervisor>,
     stop: &AtomicBool,
+    mut supervision: Supervision,
 ) -> Result<()> {
     let controller_config = config.controller.to_controller_config()?;
     let rt = config.rt_options();
@@ -140,6 +140,7 @@ fn serve<B: Backend + Send + 'static>(
         period_ns,
     )?;
     log_rt_report(&loop_thread.report, rt.priority);
+    run_self_check(&loop_thread.report, rt.priority, &mut publisher);
     let _idle_guard = match config.loop_.cpu_dma_latency_us {
         Some(target_us) => match CpuLatencyGuard::request(target_us) {
             Ok(guard) => {
@@ -156,8 +157,8 @@ fn serve<B: Backend + Send + 'static>(
         },
         None => None,
     };
-    tracing::info!(
-        "usmd ready: instance '{instance}', backend {}, period {:.3} ms, n={} m={} d={} kp={} lambda={} rho={} law={}",
+    let summary = format!(
+        "instance '{instance}', backend {}, period {:.3} ms, n={} m={} d={} kp={} lambda={} rho={} law={}",
         config.backend.name(),
         period_ns as f64 * 1e-6,
         controller_config.orders.n(),
@@ -168,6 +169,8 @@ fn serve<B: Backend + Send + 'static>(
         controller_config.forgetting,
         controller_config.law.name(),
     );
+    supervision.ready(&status, &summary);
+    tracing::info!("usmd ready: {summary}");
 
     let mut failure = None;
     while !stop.load(Ordering::Relaxed) {
@@ -180,11 +183,13 @@ fn serve<B: Backend + Send + 'static>(
             failure = Some(anyhow::anyhow!("the control loop stopped on its own"));
             break;
         }
+        supervision.poll(&status);
         std::thread::sleep(SERVE_INTERVAL);
     }
 
+    supervision.stopping();
     status.request_stop();
-    let summary = loop_thread.join()?;
+    let ended = loop_thread.join()?;
     // The loop's last sample says the drive is off; subscribers get it too.
     publisher.publish_pending(&mut from_loop);
     let counters = server.counters;
@@ -195,11 +200,24 @@ fn serve<B: Backend + Send + 'static>(
             tracing::warn!("the GPIO safety lines failed: {error}");
         }
     }
+    let timing = publisher
+        .latest_stats
+        .map(|stats| {
+            let p99 = |histogram: &usm_shm_schema::LatencyHistogram| {
+                histogram.quantile_ns(0.99).unwrap_or(0) as f64 / 1000.0
+            };
+            format!(
+                ", wake-up p99 {:.1} µs, execution p99 {:.1} µs",
+                p99(&stats.wakeup_latency),
+                p99(&stats.exec_time)
+            )
+        })
+        .unwrap_or_default();
     tracing::info!(
-        "usmd stopped: drive off, {} ticks, {} overruns, {} samples dropped, {} publish failures, commands accepted {} rejected {}",
-        summary.ticks,
-        summary.overruns,
-        summary.samples_dropped,
+        "usmd stopped: drive off, {} ticks, {} overruns{timing}, {} samples dropped, {} publish failures, commands accepted {} rejected {}",
+        ended.ticks,
+        ended.overruns,
+        ended.samples_dropped,
         publisher.send_failures,
         counters.accepted,
         counters.rejected,
@@ -212,8 +230,18 @@ fn serve<B: Backend + Send + 'static>(
 
 fn effective_config(cli: &RunArgs) -> Result<Config> {
     let mut config = match &cli.config {
-        Some(path) => Config::load(path)?,
-        None => Config::default(),
+        Some(path) => {
+            tracing::info!("configuration: {}", path.display());
+            Config::load(path)?
+        }
+        None if Path::new(DEFAULT_CONFIG).exists() => {
+            tracing::info!("configuration: {DEFAULT_CONFIG}");
+            Config::load(Path::new(DEFAULT_CONFIG))?
+        }
+        None => {
+            tracing::info!("configuration: built-in defaults (no {DEFAULT_CONFIG})");
+            Config::default()
+        }
     };
     if let Some(backend) = cli.backend {
         config.backend = match backend {
@@ -252,22 +280,4 @@ fn monotonic_minus_realtime_ns() -> i64 {
             .unwrap_or(0)
     };
     ns(ClockId::CLOCK_MONOTONIC) - ns(ClockId::CLOCK_REALTIME)
-}
-
-fn log_rt_report(report: &RtReport, priority: u8) {
-    if report.is_real_time() && report.problems.is_empty() {
-        tracing::info!(
-            "real-time: SCHED_FIFO priority {}, memory locked{}",
-            report.fifo_priority.unwrap_or(priority),
-            report
-                .pinned_cpu
-                .map(|cpu| format!(", pinned to CPU {cpu}"))
-                .unwrap_or_default()
-        );
-    } else {
-        tracing::warn!(
-            "NOT REAL-TIME — the loop runs, but its timing is not guaranteed: {} (use --require-rt to make this fatal)",
-            report.problems.join("; ")
-        );
-    }
 }

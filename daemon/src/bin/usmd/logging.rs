@@ -1,0 +1,45 @@
+//! Where the daemon's log goes: the journal when systemd connected stderr
+//! to it (JOURNAL_STREAM names stderr's device and inode), stderr otherwise.
+
+use std::io::IsTerminal;
+
+use tracing_subscriber::EnvFilter;
+use tracing_subscriber::prelude::*;
+
+pub fn init_logging() {
+    let filter = EnvFilter::try_from_env("USMD_LOG").unwrap_or_else(|_| EnvFilter::new("info"));
+    if stderr_is_journal() {
+        match tracing_journald::layer() {
+            Ok(journal) => {
+                tracing_subscriber::registry()
+                    .with(filter)
+                    .with(journal.with_syslog_identifier("usmd".to_string()))
+                    .init();
+                return;
+            }
+            Err(error) => eprintln!("usmd: cannot reach the journal ({error}); logging to stderr"),
+        }
+    }
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
+        .with_target(false)
+        .init();
+}
+
+/// True when stderr is the stream systemd said leads to the journal.
+fn stderr_is_journal() -> bool {
+    let Ok(stream) = std::env::var("JOURNAL_STREAM") else {
+        return false;
+    };
+    let Some((device, inode)) = stream.split_once(':') else {
+        return false;
+    };
+    let (Ok(device), Ok(inode)) = (device.parse::<u64>(), inode.parse::<u64>()) else {
+        return false;
+    };
+    // What stderr is now: it may have been redirected since systemd set the variable.
+    nix::sys::stat::fstat(std::io::stderr())
+        .is_ok_and(|meta| meta.st_dev == device && meta.st_ino == inode)
+}
