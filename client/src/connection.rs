@@ -204,6 +204,37 @@ impl Connection {
         }
     }
 
+    /// The newest sample of `subscriber`, waiting up to `timeout` for one.
+    pub fn newest<T: core::fmt::Debug + ZeroCopySend + Copy + 'static>(
+        &self,
+        subscriber: &Subscriber<ipc::Service, T, ()>,
+        timeout: Duration,
+    ) -> Result<T, ExchangeError> {
+        let deadline = Instant::now() + timeout;
+        let mut newest = None;
+        loop {
+            loop {
+                match subscriber.receive() {
+                    Ok(Some(sample)) => newest = Some(*sample.payload()),
+                    Ok(None) => break,
+                    Err(cause) => {
+                        return Err(ExchangeError::Lost {
+                            instance: self.instance.to_string(),
+                            cause: format!("{cause:?}"),
+                        });
+                    }
+                }
+            }
+            if let Some(sample) = newest {
+                return Ok(sample);
+            }
+            if Instant::now() >= deadline {
+                return Err(ExchangeError::Timeout(self.instance.to_string()));
+            }
+            std::thread::sleep(POLL_INTERVAL);
+        }
+    }
+
     /// Sends one request and waits up to [`RESPONSE_TIMEOUT`] for the reply.
     pub fn command(&mut self, request: CommandRequest) -> Result<CommandReply, ExchangeError> {
         let instance = self.instance.to_string();

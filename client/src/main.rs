@@ -33,6 +33,10 @@ enum Command {
     Status(cmd::status::Args),
     /// Live view of the axis; Ctrl-C to leave.
     Watch(cmd::watch::Args),
+    /// Loop timing: wake-up latency and execution-time percentiles, histogram.
+    Stats(cmd::stats::Args),
+    /// Real-time self-check: kernel, scheduling, memory lock, CPU, cgroup.
+    Doctor(cmd::doctor::Args),
     /// Drive on: closed-loop control holding the present position.
     Enable,
     /// Drive off, phase 0.
@@ -48,6 +52,16 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // `usmctl stats | head` ends quietly, as other Unix tools do, instead of
+    // panicking on the closed pipe; what the process leaves behind is cleaned
+    // by the next client, as after any crash.
+    // SAFETY: no other thread exists yet, and SIG_DFL installs no handler code.
+    unsafe {
+        let _ = nix::sys::signal::signal(
+            nix::sys::signal::Signal::SIGPIPE,
+            nix::sys::signal::SigHandler::SigDfl,
+        );
+    }
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(error) if error.use_stderr() => {
@@ -77,6 +91,8 @@ fn main() -> ExitCode {
         Command::Setpoint(args) => cmd::setpoint::run(&instance, args),
         Command::Status(args) => cmd::status::run(&instance, args),
         Command::Watch(args) => cmd::watch::run(&instance, args),
+        Command::Stats(args) => cmd::stats::run(&instance, args),
+        Command::Doctor(args) => cmd::doctor::run(&instance, args),
         Command::Enable => cmd::enable::run(&instance),
         Command::Disable => cmd::disable::run(&instance),
         Command::Record(args) => cmd::record::run(&instance, args),

@@ -88,7 +88,10 @@ impl Notifier {
     }
 
     pub fn ready(&self, status: &str) -> std::io::Result<()> {
-        self.send(&format!("READY=1\nSTATUS={status}\nMAINPID={}", std::process::id()))
+        self.send(&format!(
+            "READY=1\nSTATUS={status}\nMAINPID={}",
+            std::process::id()
+        ))
     }
 
     pub fn stopping(&self) -> std::io::Result<()> {

@@ -131,5 +131,10 @@ fn a_steady_state_tick_allocates_nothing() {
         );
         assert_eq!(publisher.send_failures, 0);
         assert_eq!(runner.sink.dropped(), 0);
+        // The timing histograms were filled and handed over on the counted ticks too.
+        let stats = publisher.latest_stats.expect("statistics handed over");
+        assert!(stats.ticks > 1000, "{}", stats.ticks);
+        assert_eq!(stats.wakeup_latency.total(), stats.ticks);
+        assert_eq!(runner.stats().ticks, 1500);
     }
 }

@@ -147,6 +147,9 @@ mod tests {
         assert_eq!(report.verdict(), Verdict::Warn);
         let text = report.to_text();
         assert_eq!(text.lines().count(), 2);
-        assert!(text.starts_with("WARN  kernel  not PREEMPT_RT — install"), "{text}");
+        assert!(
+            text.starts_with("WARN  kernel  not PREEMPT_RT — install"),
+            "{text}"
+        );
     }
 }

@@ -17,10 +17,10 @@ pub mod state;
 pub mod stats;
 
 pub use command::{CommandKind, CommandReply, CommandRequest, RejectReason, ReplyStatus};
+pub use doctor::{Check, DoctorReport, DoctorSample, Verdict};
 pub use position::{Position, PositionError, PositionUnit};
 pub use services::{InstanceName, InstanceNameError, ServiceNames};
 pub use snapshot::{CommandLogEntry, ControllerSnapshot, InfoSample};
-pub use doctor::{Check, DoctorReport, DoctorSample, Verdict};
 pub use state::{FaultCode, Mode, StateSample, THETA_CAPACITY};
 pub use stats::{LatencyHistogram, StatsSample};
 

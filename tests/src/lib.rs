@@ -312,6 +312,28 @@ impl Daemon {
         daemon
     }
 
+    /// Starts a prepared `usmd` command (e.g. with environment) on a unique
+    /// instance and waits until it serves.
+    pub fn start_command(tag: &str, command: Command, extra: &[&str]) -> Daemon {
+        let instance = unique_instance(tag);
+        let daemon = Daemon::spawn_command(&instance, command, extra);
+        daemon.wait_until_serving();
+        daemon
+    }
+
+    /// Kernel thread id of the daemon's loop thread (named `usmd-loop`).
+    pub fn loop_thread_id(&self) -> u32 {
+        let pid = self.pid().expect("daemon running");
+        let tasks = std::fs::read_dir(format!("/proc/{pid}/task")).expect("/proc task list");
+        for task in tasks.flatten() {
+            let comm = std::fs::read_to_string(task.path().join("comm")).unwrap_or_default();
+            if comm.trim() == "usmd-loop" {
+                return task.file_name().to_string_lossy().parse().expect("tid");
+            }
+        }
+        panic!("usmd {pid} has no thread named usmd-loop");
+    }
+
     /// Starts usmd without waiting (for tests of start-up failures).
     pub fn spawn(instance: &str, extra: &[&str]) -> Daemon {
         Daemon::spawn_command(instance, Command::new(usmd_path()), extra)

@@ -10,17 +10,6 @@ use nix::sys::signal::{Signal, kill};
 use nix::unistd::Pid;
 use usm_tests::{Daemon, stderr, usmctl};
 
-fn loop_thread_id(pid: u32) -> u32 {
-    let tasks = std::fs::read_dir(format!("/proc/{pid}/task")).expect("/proc task list");
-    for task in tasks.flatten() {
-        let comm = std::fs::read_to_string(task.path().join("comm")).unwrap_or_default();
-        if comm.trim() == "usmd-loop" {
-            return task.file_name().to_string_lossy().parse().expect("tid");
-        }
-    }
-    panic!("usmd {pid} has no thread named usmd-loop");
-}
-
 fn strace_missing() -> bool {
     let missing = Command::new("strace").arg("-V").output().is_err();
     if missing {
@@ -66,7 +55,7 @@ fn the_loop_thread_only_sleeps_on_the_fpga_backend() {
 
 /// Traces the loop thread while `first` and then the usual clients run.
 fn assert_the_loop_only_sleeps(daemon: &Daemon, first: &[Vec<&str>]) {
-    let tid = loop_thread_id(daemon.pid().expect("running"));
+    let tid = daemon.loop_thread_id();
     let summary = std::env::temp_dir().join(format!("usm-strace-{tid}.txt"));
     let mut strace = Command::new("strace")
         .args(["-qq", "-c", "-o"])

@@ -1,12 +1,14 @@
 //! One module per subcommand.
 
 pub mod disable;
+pub mod doctor;
 pub mod enable;
 pub mod plot;
 pub mod record;
 pub mod recover;
 pub mod replay;
 pub mod setpoint;
+pub mod stats;
 pub mod status;
 pub mod watch;
 

@@ -9,8 +9,7 @@ pub fn kernel(root: &SysRoot) -> Check {
     let release = root.read("/proc/sys/kernel/osrelease").unwrap_or_default();
     let version = root.read("/proc/sys/kernel/version").unwrap_or_default();
     let described = format!("{release} {version}").trim().to_string();
-    if root.read("/sys/kernel/realtime").as_deref() == Some("1") || version.contains("PREEMPT_RT")
-    {
+    if root.read("/sys/kernel/realtime").as_deref() == Some("1") || version.contains("PREEMPT_RT") {
         return check(
             "kernel",
             Verdict::Ok,
@@ -38,8 +37,7 @@ pub fn rt_throttling(root: &SysRoot) -> Check {
         (Some(-1), _) => check(
             "RT throttling",
             Verdict::Ok,
-            "off (sched_rt_runtime_us = -1): nothing limits the loop, nor a runaway RT task"
-                .into(),
+            "off (sched_rt_runtime_us = -1): nothing limits the loop, nor a runaway RT task".into(),
             "",
         ),
         (Some(0), _) => check(
@@ -152,7 +150,9 @@ pub fn cpu_isolation(root: &SysRoot, cpu: Option<usize>) -> Check {
         (true, false) => check(
             "CPU isolation",
             Verdict::Warn,
-            format!("CPU {cpu} is isolated but not nohz_full: the scheduler tick still interrupts it"),
+            format!(
+                "CPU {cpu} is isolated but not nohz_full: the scheduler tick still interrupts it"
+            ),
             &advice,
         ),
         (false, true) => check(

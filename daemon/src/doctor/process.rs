@@ -46,7 +46,10 @@ pub fn loop_scheduling(root: &SysRoot, facts: &LoopThreadFacts) -> Check {
         return check(
             NAME,
             Verdict::Fail,
-            format!("cannot read the loop thread's scheduling (thread {})", facts.tid),
+            format!(
+                "cannot read the loop thread's scheduling (thread {})",
+                facts.tid
+            ),
             "check that /proc is mounted and the daemon is running",
         );
     };

@@ -60,7 +60,10 @@ fn kernel_is_recognised_as_preempt_rt_or_not() {
     let plain = FakeRoot::new("plain");
     plain
         .file("/proc/sys/kernel/osrelease", "6.1.0-28-amd64\n")
-        .file("/proc/sys/kernel/version", "#1 SMP PREEMPT_DYNAMIC Debian\n");
+        .file(
+            "/proc/sys/kernel/version",
+            "#1 SMP PREEMPT_DYNAMIC Debian\n",
+        );
     let verdict = kernel(&plain.root());
     assert_eq!(verdict.verdict, Verdict::Warn);
     assert!(verdict.advice.contains("linux-image-rt"), "{verdict:?}");
@@ -72,7 +75,10 @@ fn loop_scheduling_is_read_back_from_the_thread() {
     tree.file("/proc/10/task/4242/stat", &stat_line(1, 80));
     assert_eq!(loop_scheduling(&tree.root(), &facts()).verdict, Verdict::Ok);
     tree.file("/proc/10/task/4242/stat", &stat_line(1, 20));
-    assert_eq!(loop_scheduling(&tree.root(), &facts()).verdict, Verdict::Warn);
+    assert_eq!(
+        loop_scheduling(&tree.root(), &facts()).verdict,
+        Verdict::Warn
+    );
     tree.file("/proc/10/task/4242/stat", &stat_line(0, 0));
     let other = loop_scheduling(&tree.root(), &facts());
     assert_eq!(other.verdict, Verdict::Fail);
@@ -100,8 +106,14 @@ fn throttling_governor_and_isolation() {
     tree.file("/proc/sys/kernel/sched_rt_runtime_us", "950000")
         .file("/proc/sys/kernel/sched_rt_period_us", "1000000")
         .file("/sys/devices/system/cpu/online", "0-3")
-        .file("/sys/devices/system/cpu/cpu1/cpufreq/scaling_governor", "performance")
-        .file("/sys/devices/system/cpu/cpu2/cpufreq/scaling_governor", "powersave")
+        .file(
+            "/sys/devices/system/cpu/cpu1/cpufreq/scaling_governor",
+            "performance",
+        )
+        .file(
+            "/sys/devices/system/cpu/cpu2/cpufreq/scaling_governor",
+            "powersave",
+        )
         .file("/sys/devices/system/cpu/isolated", "1-2")
         .file("/sys/devices/system/cpu/nohz_full", "1");
     let root = tree.root();

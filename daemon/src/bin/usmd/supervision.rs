@@ -43,8 +43,11 @@ impl Supervision {
             tracing::warn!("cannot tell systemd the daemon is ready: {error}");
         }
         if let Some(timeout) = self.notifier.watchdog_timeout() {
-            let watchdog =
-                ProgressWatchdog::new(timeout, status.ticks.load(Ordering::Relaxed), Instant::now());
+            let watchdog = ProgressWatchdog::new(
+                timeout,
+                status.ticks.load(Ordering::Relaxed),
+                Instant::now(),
+            );
             tracing::info!(
                 "systemd watchdog: {} ms, pinged every {} ms while the loop ticks",
                 timeout.as_millis(),
