@@ -147,6 +147,21 @@ fn mmap_backend_tick(c: &mut Criterion) {
     let _ = std::fs::remove_file(path);
 }
 
+/// What the timing histograms add to a tick: two bucket increments and two maxima.
+fn stats_record(c: &mut Criterion) {
+    let mut stats = usm_shm_schema::StatsSample::default();
+    let mut tick = 0u64;
+    c.bench_function("loop statistics: record one tick", |b| {
+        b.iter(|| {
+            tick += 1;
+            // Values spread over many buckets, as real latencies are.
+            let wakeup = 20_000 + (tick * 7919) % 100_000;
+            stats.record_tick(tick, black_box(wakeup), black_box(900 + tick % 4000));
+        })
+    });
+    black_box(&stats);
+}
+
 /// Offline simulation throughput: `usmd simulate`'s whole path (virtual
 /// clock, loop body, step metrics) for a 10-second step run.
 fn offline_throughput(c: &mut Criterion) {
@@ -177,6 +192,6 @@ criterion_group! {
     // Criterion's own plots would draw text through the workspace's plotters
     // build, which has no system fonts; the numbers are what matter here.
     config = Criterion::default().without_plots();
-    targets = controller_tick, loop_tick, iceoryx2_publish, mmap_backend_tick, offline_throughput
+    targets = controller_tick, loop_tick, iceoryx2_publish, mmap_backend_tick, stats_record, offline_throughput
 }
 criterion_main!(benches);
