@@ -40,7 +40,7 @@ pub fn run(cli: RunArgs) -> Result<()> {
     let supervision = Supervision::from_env()?;
     // Dropped last, after every node: the instance leaves no files behind.
     let _domain = DomainGuard::new(&instance);
-    let config = effective_config(&cli)?;
+    let (config, config_source) = effective_config(&cli)?;
     let rt = config.rt_options();
     rt.validate()?;
 
@@ -58,7 +58,14 @@ pub fn run(cli: RunArgs) -> Result<()> {
         BackendKind::Sim => {
             let body =
                 LoopBody::simulated(config.motor, controller_config, period_ns, start_enabled)?;
-            serve(&instance, &config, body, None, &stop, supervision)
+            serve(
+                &instance,
+                (&config, &config_source),
+                body,
+                None,
+                &stop,
+                supervision,
+            )
         }
         BackendKind::Mmap => {
             let mmap = config.mmap_config()?;
@@ -89,7 +96,14 @@ pub fn run(cli: RunArgs) -> Result<()> {
             );
             let controller = SelfTuningController::new(controller_config)?;
             let body = LoopBody::new(backend, controller, period_ns, start_enabled);
-            serve(&instance, &config, body, lines, &stop, supervision)
+            serve(
+                &instance,
+                (&config, &config_source),
+                body,
+                lines,
+                &stop,
+                supervision,
+            )
         }
     }
 }
@@ -103,7 +117,7 @@ type LineSupervisor = (
 /// commands until a signal, and the orderly stop.
 fn serve<B: Backend + Send + 'static>(
     instance: &InstanceName,
-    config: &Config,
+    (config, config_source): (&Config, &str),
     body: LoopBody<B>,
     lines: Option<LineSupervisor>,
     stop: &AtomicBool,
@@ -158,7 +172,7 @@ fn serve<B: Backend + Send + 'static>(
         None => None,
     };
     let summary = format!(
-        "instance '{instance}', backend {}, period {:.3} ms, n={} m={} d={} kp={} lambda={} rho={} law={}",
+        "instance '{instance}', config {config_source}, backend {}, period {:.3} ms, n={} m={} d={} kp={} lambda={} rho={} law={}",
         config.backend.name(),
         period_ns as f64 * 1e-6,
         controller_config.orders.n(),
@@ -228,20 +242,19 @@ fn serve<B: Backend + Send + 'static>(
     }
 }
 
-fn effective_config(cli: &RunArgs) -> Result<Config> {
-    let mut config = match &cli.config {
-        Some(path) => {
-            tracing::info!("configuration: {}", path.display());
-            Config::load(path)?
-        }
-        None if Path::new(DEFAULT_CONFIG).exists() => {
-            tracing::info!("configuration: {DEFAULT_CONFIG}");
-            Config::load(Path::new(DEFAULT_CONFIG))?
-        }
-        None => {
-            tracing::info!("configuration: built-in defaults (no {DEFAULT_CONFIG})");
-            Config::default()
-        }
+/// The configuration to run with, and where it came from.
+fn effective_config(cli: &RunArgs) -> Result<(Config, String)> {
+    // Said in the ready line, not now: a refused start-up stays one line.
+    let (mut config, source) = match &cli.config {
+        Some(path) => (Config::load(path)?, path.display().to_string()),
+        None if Path::new(DEFAULT_CONFIG).exists() => (
+            Config::load(Path::new(DEFAULT_CONFIG))?,
+            DEFAULT_CONFIG.to_string(),
+        ),
+        None => (
+            Config::default(),
+            format!("built-in defaults (no {DEFAULT_CONFIG})"),
+        ),
     };
     if let Some(backend) = cli.backend {
         config.backend = match backend {
@@ -268,7 +281,7 @@ fn effective_config(cli: &RunArgs) -> Result<Config> {
         config.start_enabled = Some(false);
     }
     config.validate()?;
-    Ok(config)
+    Ok((config, source))
 }
 
 /// CLOCK_MONOTONIC − CLOCK_REALTIME now, ns: how tick times map to wall time.
