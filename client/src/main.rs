@@ -3,6 +3,8 @@
 mod cmd;
 mod connection;
 mod format;
+#[cfg(test)]
+mod generated;
 
 use std::process::ExitCode;
 
@@ -45,6 +47,8 @@ enum Command {
     Plot(cmd::plot::Args),
     /// Rewrite the readable part of an unfinished recording.
     Recover(cmd::recover::Args),
+    /// Print a shell completion script (bash, zsh, fish, …).
+    Completions(cmd::completions::Args),
 }
 
 fn main() -> ExitCode {
@@ -62,6 +66,13 @@ fn main() -> ExitCode {
             return ExitCode::SUCCESS;
         }
     };
+    // Needs no daemon: shells may run it at every start.
+    if let Command::Completions(args) = &cli.command {
+        return cmd::completions::run(args).unwrap_or_else(|error| {
+            eprintln!("usmctl: {error:#}");
+            ExitCode::FAILURE
+        });
+    }
     // iceoryx2 would otherwise print its own warnings for expected cases
     // such as "no such service"; usmctl says those in its own words.
     iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Fatal);
@@ -83,6 +94,7 @@ fn main() -> ExitCode {
         Command::Replay(args) => cmd::replay::run(&instance, args),
         Command::Plot(args) => cmd::plot::run(args),
         Command::Recover(args) => cmd::recover::run(args),
+        Command::Completions(args) => cmd::completions::run(&args),
     };
     // The last process of an instance tidies its shared-memory domain.
     drop(domain);

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod completions;
 pub mod disable;
 pub mod enable;
 pub mod plot;

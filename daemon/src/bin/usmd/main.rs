@@ -4,6 +4,8 @@
 mod cli;
 mod figures;
 mod flags;
+#[cfg(test)]
+mod manpages;
 mod reproduce;
 mod serve;
 mod simulate;

@@ -1,0 +1,86 @@
+# Print an optspec for argparse to handle cmd's options that are independent of any subcommand.
+function __fish_usmctl_global_optspecs
+    string join \n instance= h/help V/version
+end
+
+function __fish_usmctl_needs_command
+    # Figure out if the current invocation already has a command.
+    set -l cmd (commandline -opc)
+    set -e cmd[1]
+    argparse -s (__fish_usmctl_global_optspecs) -- $cmd 2>/dev/null
+    or return
+    if set -q argv[1]
+        # Also print the command, so this can be used to figure out what it is.
+        echo $argv[1]
+        return 1
+    end
+    return 0
+end
+
+function __fish_usmctl_using_subcommand
+    set -l cmd (__fish_usmctl_needs_command)
+    test -z "$cmd"
+    and return 1
+    contains -- $cmd[1] $argv
+end
+
+complete -c usmctl -n "__fish_usmctl_needs_command" -l instance -d 'Instance (axis) to talk to' -r
+complete -c usmctl -n "__fish_usmctl_needs_command" -s h -l help -d 'Print help'
+complete -c usmctl -n "__fish_usmctl_needs_command" -s V -l version -d 'Print version'
+complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "setpoint" -d 'Move to a position (36deg, 0.1rev, 1000counts, …)'
+complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "status" -d 'Print the newest state once'
+complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "watch" -d 'Live view of the axis; Ctrl-C to leave'
+complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "enable" -d 'Drive on: closed-loop control holding the present position'
+complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "disable" -d 'Drive off, phase 0'
+complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "record" -d 'Record the daemon\'s state, snapshots and commands to MCAP'
+complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "replay" -d 'Publish a recording at its pace, or re-execute it (--verify)'
+complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "plot" -d 'Draw a recording: position, phase, θ, tick timing'
+complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "recover" -d 'Rewrite the readable part of an unfinished recording'
+complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "completions" -d 'Print a shell completion script (bash, zsh, fish, …)'
+complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "help" -d 'Print this message or the help of the given subcommand(s)'
+complete -c usmctl -n "__fish_usmctl_using_subcommand setpoint" -l timeout -d 'Give up waiting after this long (e.g. 10s, 500ms)' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand setpoint" -l hold -d 'How long the position must stay within ±1 count (e.g. 100ms)' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand setpoint" -l instance -d 'Instance (axis) to talk to' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand setpoint" -l relative -d 'Move by POS from the present setpoint instead of to POS'
+complete -c usmctl -n "__fish_usmctl_using_subcommand setpoint" -l wait -d 'Block until the position has held within ±1 count of the setpoint for the hold time, then print how long it took and the final error'
+complete -c usmctl -n "__fish_usmctl_using_subcommand setpoint" -s h -l help -d 'Print help'
+complete -c usmctl -n "__fish_usmctl_using_subcommand status" -l instance -d 'Instance (axis) to talk to' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand status" -l json -d 'One JSON object instead of text'
+complete -c usmctl -n "__fish_usmctl_using_subcommand status" -s h -l help -d 'Print help'
+complete -c usmctl -n "__fish_usmctl_using_subcommand watch" -l interval -d 'Time between refreshes (e.g. 100ms, 1s)' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand watch" -l count -d 'Stop after this many refreshes (default: until Ctrl-C)' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand watch" -l instance -d 'Instance (axis) to talk to' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand watch" -s h -l help -d 'Print help'
+complete -c usmctl -n "__fish_usmctl_using_subcommand enable" -l instance -d 'Instance (axis) to talk to' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand enable" -s h -l help -d 'Print help'
+complete -c usmctl -n "__fish_usmctl_using_subcommand disable" -l instance -d 'Instance (axis) to talk to' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand disable" -s h -l help -d 'Print help'
+complete -c usmctl -n "__fish_usmctl_using_subcommand record" -l duration -d 'Stop after this long (e.g. 3s, 10min is 600s); until Ctrl-C without it' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand record" -l instance -d 'Instance (axis) to talk to' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand record" -s h -l help -d 'Print help'
+complete -c usmctl -n "__fish_usmctl_using_subcommand replay" -l rate -d 'Playback speed: 2 plays twice as fast' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand replay" -l set -d 'With --verify: re-run with a changed controller setting (e.g. kp=4); repeatable' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand replay" -l instance -d 'Instance (axis) to talk to' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand replay" -l loop -d 'Start over at the end (sequence numbers keep counting up)'
+complete -c usmctl -n "__fish_usmctl_using_subcommand replay" -l verify -d 'Re-execute the recording through the controller instead of publishing it'
+complete -c usmctl -n "__fish_usmctl_using_subcommand replay" -l json -d 'With --verify: print one JSON object'
+complete -c usmctl -n "__fish_usmctl_using_subcommand replay" -s h -l help -d 'Print help'
+complete -c usmctl -n "__fish_usmctl_using_subcommand plot" -s o -l output -d 'The figure to write: .png or .svg' -r -F
+complete -c usmctl -n "__fish_usmctl_using_subcommand plot" -l instance -d 'Instance (axis) to talk to' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand plot" -s h -l help -d 'Print help'
+complete -c usmctl -n "__fish_usmctl_using_subcommand recover" -s o -l output -d 'Where to write the complete one' -r -F
+complete -c usmctl -n "__fish_usmctl_using_subcommand recover" -l instance -d 'Instance (axis) to talk to' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand recover" -s h -l help -d 'Print help'
+complete -c usmctl -n "__fish_usmctl_using_subcommand completions" -l instance -d 'Instance (axis) to talk to' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand completions" -s h -l help -d 'Print help'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "setpoint" -d 'Move to a position (36deg, 0.1rev, 1000counts, …)'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "status" -d 'Print the newest state once'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "watch" -d 'Live view of the axis; Ctrl-C to leave'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "enable" -d 'Drive on: closed-loop control holding the present position'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "disable" -d 'Drive off, phase 0'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "record" -d 'Record the daemon\'s state, snapshots and commands to MCAP'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "replay" -d 'Publish a recording at its pace, or re-execute it (--verify)'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "plot" -d 'Draw a recording: position, phase, θ, tick timing'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "recover" -d 'Rewrite the readable part of an unfinished recording'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "completions" -d 'Print a shell completion script (bash, zsh, fish, …)'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "help" -d 'Print this message or the help of the given subcommand(s)'
