@@ -5,6 +5,8 @@
 //! The binaries are the ones `cargo test --workspace` builds next to the
 //! test executables (target/<profile>/usmd and usmctl).
 
+pub mod units;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Output, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
