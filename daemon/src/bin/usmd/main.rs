@@ -5,6 +5,8 @@ mod cli;
 mod figures;
 mod flags;
 mod logging;
+#[cfg(test)]
+mod manpages;
 mod reproduce;
 mod selfcheck;
 mod serve;
