@@ -22,6 +22,9 @@ _usmctl() {
             usmctl,disable)
                 cmd="usmctl__subcmd__disable"
                 ;;
+            usmctl,doctor)
+                cmd="usmctl__subcmd__doctor"
+                ;;
             usmctl,enable)
                 cmd="usmctl__subcmd__enable"
                 ;;
@@ -43,6 +46,9 @@ _usmctl() {
             usmctl,setpoint)
                 cmd="usmctl__subcmd__setpoint"
                 ;;
+            usmctl,stats)
+                cmd="usmctl__subcmd__stats"
+                ;;
             usmctl,status)
                 cmd="usmctl__subcmd__status"
                 ;;
@@ -54,6 +60,9 @@ _usmctl() {
                 ;;
             usmctl__subcmd__help,disable)
                 cmd="usmctl__subcmd__help__subcmd__disable"
+                ;;
+            usmctl__subcmd__help,doctor)
+                cmd="usmctl__subcmd__help__subcmd__doctor"
                 ;;
             usmctl__subcmd__help,enable)
                 cmd="usmctl__subcmd__help__subcmd__enable"
@@ -76,6 +85,9 @@ _usmctl() {
             usmctl__subcmd__help,setpoint)
                 cmd="usmctl__subcmd__help__subcmd__setpoint"
                 ;;
+            usmctl__subcmd__help,stats)
+                cmd="usmctl__subcmd__help__subcmd__stats"
+                ;;
             usmctl__subcmd__help,status)
                 cmd="usmctl__subcmd__help__subcmd__status"
                 ;;
@@ -89,7 +101,7 @@ _usmctl() {
 
     case "${cmd}" in
         usmctl)
-            opts="-h -V --instance --help --version setpoint status watch enable disable record replay plot recover completions help"
+            opts="-h -V --instance --help --version setpoint status watch stats doctor enable disable record replay plot recover completions help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 1 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -142,6 +154,24 @@ _usmctl() {
             COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
             return 0
             ;;
+        usmctl__subcmd__doctor)
+            opts="-h --json --instance --help"
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                --instance)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
         usmctl__subcmd__enable)
             opts="-h --instance --help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
@@ -161,7 +191,7 @@ _usmctl() {
             return 0
             ;;
         usmctl__subcmd__help)
-            opts="setpoint status watch enable disable record replay plot recover completions help"
+            opts="setpoint status watch stats doctor enable disable record replay plot recover completions help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -189,6 +219,20 @@ _usmctl() {
             return 0
             ;;
         usmctl__subcmd__help__subcmd__disable)
+            opts=""
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
+        usmctl__subcmd__help__subcmd__doctor)
             opts=""
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
@@ -287,6 +331,20 @@ _usmctl() {
             return 0
             ;;
         usmctl__subcmd__help__subcmd__setpoint)
+            opts=""
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
+        usmctl__subcmd__help__subcmd__stats)
             opts=""
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
@@ -440,6 +498,28 @@ _usmctl() {
                     return 0
                     ;;
                 --hold)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --instance)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
+        usmctl__subcmd__stats)
+            opts="-h --json --window --instance --help"
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                --window)
                     COMPREPLY=($(compgen -f "${cur}"))
                     return 0
                     ;;

@@ -30,6 +30,8 @@ complete -c usmctl -n "__fish_usmctl_needs_command" -s V -l version -d 'Print ve
 complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "setpoint" -d 'Move to a position (36deg, 0.1rev, 1000counts, …)'
 complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "status" -d 'Print the newest state once'
 complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "watch" -d 'Live view of the axis; Ctrl-C to leave'
+complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "stats" -d 'Loop timing: wake-up latency and execution-time percentiles, histogram'
+complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "doctor" -d 'Real-time self-check: kernel, scheduling, memory lock, CPU, cgroup'
 complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "enable" -d 'Drive on: closed-loop control holding the present position'
 complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "disable" -d 'Drive off, phase 0'
 complete -c usmctl -n "__fish_usmctl_needs_command" -f -a "record" -d 'Record the daemon\'s state, snapshots and commands to MCAP'
@@ -51,6 +53,13 @@ complete -c usmctl -n "__fish_usmctl_using_subcommand watch" -l interval -d 'Tim
 complete -c usmctl -n "__fish_usmctl_using_subcommand watch" -l count -d 'Stop after this many refreshes (default: until Ctrl-C)' -r
 complete -c usmctl -n "__fish_usmctl_using_subcommand watch" -l instance -d 'Instance (axis) to talk to' -r
 complete -c usmctl -n "__fish_usmctl_using_subcommand watch" -s h -l help -d 'Print help'
+complete -c usmctl -n "__fish_usmctl_using_subcommand stats" -l window -d 'Statistics over the next DURATION (e.g. 10s, 1min) instead of since start' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand stats" -l instance -d 'Instance (axis) to talk to' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand stats" -l json -d 'One JSON object instead of text'
+complete -c usmctl -n "__fish_usmctl_using_subcommand stats" -s h -l help -d 'Print help'
+complete -c usmctl -n "__fish_usmctl_using_subcommand doctor" -l instance -d 'Instance (axis) to talk to' -r
+complete -c usmctl -n "__fish_usmctl_using_subcommand doctor" -l json -d 'One JSON object instead of text'
+complete -c usmctl -n "__fish_usmctl_using_subcommand doctor" -s h -l help -d 'Print help'
 complete -c usmctl -n "__fish_usmctl_using_subcommand enable" -l instance -d 'Instance (axis) to talk to' -r
 complete -c usmctl -n "__fish_usmctl_using_subcommand enable" -s h -l help -d 'Print help'
 complete -c usmctl -n "__fish_usmctl_using_subcommand disable" -l instance -d 'Instance (axis) to talk to' -r
@@ -73,14 +82,16 @@ complete -c usmctl -n "__fish_usmctl_using_subcommand recover" -l instance -d 'I
 complete -c usmctl -n "__fish_usmctl_using_subcommand recover" -s h -l help -d 'Print help'
 complete -c usmctl -n "__fish_usmctl_using_subcommand completions" -l instance -d 'Instance (axis) to talk to' -r
 complete -c usmctl -n "__fish_usmctl_using_subcommand completions" -s h -l help -d 'Print help'
-complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "setpoint" -d 'Move to a position (36deg, 0.1rev, 1000counts, …)'
-complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "status" -d 'Print the newest state once'
-complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "watch" -d 'Live view of the axis; Ctrl-C to leave'
-complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "enable" -d 'Drive on: closed-loop control holding the present position'
-complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "disable" -d 'Drive off, phase 0'
-complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "record" -d 'Record the daemon\'s state, snapshots and commands to MCAP'
-complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "replay" -d 'Publish a recording at its pace, or re-execute it (--verify)'
-complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "plot" -d 'Draw a recording: position, phase, θ, tick timing'
-complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "recover" -d 'Rewrite the readable part of an unfinished recording'
-complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "completions" -d 'Print a shell completion script (bash, zsh, fish, …)'
-complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch enable disable record replay plot recover completions help" -f -a "help" -d 'Print this message or the help of the given subcommand(s)'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch stats doctor enable disable record replay plot recover completions help" -f -a "setpoint" -d 'Move to a position (36deg, 0.1rev, 1000counts, …)'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch stats doctor enable disable record replay plot recover completions help" -f -a "status" -d 'Print the newest state once'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch stats doctor enable disable record replay plot recover completions help" -f -a "watch" -d 'Live view of the axis; Ctrl-C to leave'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch stats doctor enable disable record replay plot recover completions help" -f -a "stats" -d 'Loop timing: wake-up latency and execution-time percentiles, histogram'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch stats doctor enable disable record replay plot recover completions help" -f -a "doctor" -d 'Real-time self-check: kernel, scheduling, memory lock, CPU, cgroup'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch stats doctor enable disable record replay plot recover completions help" -f -a "enable" -d 'Drive on: closed-loop control holding the present position'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch stats doctor enable disable record replay plot recover completions help" -f -a "disable" -d 'Drive off, phase 0'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch stats doctor enable disable record replay plot recover completions help" -f -a "record" -d 'Record the daemon\'s state, snapshots and commands to MCAP'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch stats doctor enable disable record replay plot recover completions help" -f -a "replay" -d 'Publish a recording at its pace, or re-execute it (--verify)'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch stats doctor enable disable record replay plot recover completions help" -f -a "plot" -d 'Draw a recording: position, phase, θ, tick timing'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch stats doctor enable disable record replay plot recover completions help" -f -a "recover" -d 'Rewrite the readable part of an unfinished recording'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch stats doctor enable disable record replay plot recover completions help" -f -a "completions" -d 'Print a shell completion script (bash, zsh, fish, …)'
+complete -c usmctl -n "__fish_usmctl_using_subcommand help; and not __fish_seen_subcommand_from setpoint status watch stats doctor enable disable record replay plot recover completions help" -f -a "help" -d 'Print this message or the help of the given subcommand(s)'

@@ -23,6 +23,10 @@ fn main() -> ExitCode {
     match cli.command {
         None => {
             logging::init_logging();
+            // iceoryx2's own warnings are multi-line dumps (e.g. for every
+            // connection attempt of another user); usmd says what matters
+            // in its own words.
+            iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
             match serve::run(cli.run) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(error) => {
