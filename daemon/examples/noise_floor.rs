@@ -1,11 +1,13 @@
 //! The machine's own noise floor for per-tick execution time: the same
 //! real-time set-up and absolute-deadline clock as usmd's loop, but each
-//! tick only spins for a fixed time (default 1000 ns, about usmd's tick
-//! median). The spread of the measured spin is what the machine adds to any
-//! tick (interrupts, a hypervisor taking the vCPU, cold caches), so it is
-//! the floor under usmd's execution-time percentiles in the same run.
+//! tick does a fixed amount of synthetic work (floating-point updates over
+//! a 16 KiB table, calibrated at start to take WORK_NS, default 700 ns,
+//! about usmd's tick median, when warm). The spread of how long that same
+//! work takes per tick is what the machine adds to any tick (interrupts, a
+//! hypervisor taking or slowing the vCPU, caches emptied by others), so it
+//! is the floor under usmd's execution-time percentiles in the same run.
 //!
-//! `cargo run --release --example noise_floor -- SECONDS [SPIN_NS]`, as root.
+//! `cargo run --release --example noise_floor -- SECONDS [WORK_NS]`, as root.
 
 use usm_shm_schema::StatsSample;
 use usmd::rt::{MonotonicClock, RtOptions, prepare_current_thread};
@@ -16,7 +18,7 @@ const PERIOD_NS: u64 = 1_024_000;
 fn main() {
     let mut args = std::env::args().skip(1);
     let seconds: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(10);
-    let spin_ns: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(1000);
+    let work_ns: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(700);
     match prepare_current_thread(&RtOptions::default()) {
         Ok(report) if report.problems.is_empty() => {}
         Ok(report) => eprintln!("noise_floor: not real-time: {}", report.problems.join("; ")),
@@ -26,22 +28,23 @@ fn main() {
         }
     }
     let mut clock = MonotonicClock::new(PERIOD_NS);
+    let mut work = Work::new();
+    let units = work.calibrate(&clock, work_ns);
     let mut stats = StatsSample::default();
     let ticks = seconds * 1_000_000_000 / PERIOD_NS;
     for _ in 0..ticks {
         let timing = clock.wait_next();
         let start = clock.now_ns();
-        while clock.now_ns() - start < spin_ns {
-            std::hint::spin_loop();
-        }
-        let spun = clock.now_ns() - start;
-        stats.record_tick(timing.tick, u64::from(timing.wakeup_latency_ns), spun);
+        work.run(units);
+        let took = clock.now_ns() - start;
+        stats.record_tick(timing.tick, u64::from(timing.wakeup_latency_ns), took);
     }
+    std::hint::black_box(&work);
     let us = |q: f64, h: &usm_shm_schema::LatencyHistogram| {
         h.quantile_ns(q).unwrap_or(0) as f64 / 1000.0
     };
     println!(
-        "{{\"ticks\":{},\"spin_ns\":{spin_ns},\"spin_us\":{{\"p50\":{:.3},\"p99\":{:.3},\"p999\":{:.3},\"max\":{:.3}}},\"wakeup_latency_us\":{{\"p50\":{:.3},\"p99\":{:.3},\"p999\":{:.3},\"max\":{:.3}}}}}",
+        "{{\"ticks\":{},\"work_ns\":{work_ns},\"work_units\":{units},\"work_us\":{{\"p50\":{:.3},\"p99\":{:.3},\"p999\":{:.3},\"max\":{:.3}}},\"wakeup_latency_us\":{{\"p50\":{:.3},\"p99\":{:.3},\"p999\":{:.3},\"max\":{:.3}}}}}",
         stats.ticks,
         us(0.5, &stats.exec_time),
         us(0.99, &stats.exec_time),
@@ -52,4 +55,49 @@ fn main() {
         us(0.999, &stats.wakeup_latency),
         stats.wakeup_max_ns as f64 / 1000.0,
     );
+}
+
+/// Synthetic tick work: a chain of floating-point updates striding through
+/// a table, so that it needs both the FPU and the caches, as a tick does.
+struct Work {
+    table: Vec<f64>,
+    acc: f64,
+}
+
+impl Work {
+    fn new() -> Work {
+        Work {
+            table: vec![1.0; 2048],
+            acc: 0.5,
+        }
+    }
+
+    fn run(&mut self, units: u64) {
+        let len = self.table.len();
+        for unit in 0..units as usize {
+            let slot = (unit * 67) % len;
+            self.acc = self.acc * 0.999_999 + self.table[slot];
+            self.table[slot] = self.acc * 1e-9;
+        }
+    }
+
+    /// Units of work that take `target_ns` warm (median of 201 runs).
+    fn calibrate(&mut self, clock: &MonotonicClock, target_ns: u64) -> u64 {
+        let mut units = 64u64;
+        loop {
+            let mut times: Vec<u64> = (0..201)
+                .map(|_| {
+                    let start = clock.now_ns();
+                    self.run(units);
+                    clock.now_ns() - start
+                })
+                .collect();
+            times.sort_unstable();
+            let median = times[100].max(1);
+            if median >= target_ns || units > 1 << 24 {
+                return units * target_ns / median;
+            }
+            units *= 2;
+        }
+    }
 }
