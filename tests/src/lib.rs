@@ -19,6 +19,17 @@ use nix::unistd::Pid;
 /// Generous: it guards against hangs, it does not measure speed.
 pub const HANG_LIMIT: Duration = Duration::from_secs(30);
 
+/// Root with `setpriv` (util-linux): a test can run usmd as another user
+/// or without capabilities. Says why when not, for the skip message.
+pub fn can_switch_users() -> bool {
+    let root = nix::unistd::Uid::effective().is_root();
+    let setpriv = Command::new("setpriv")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    root && setpriv
+}
+
 /// Where the iceoryx2 files of every instance live.
 const SHARED_MEMORY_DIRS: [&str; 2] = ["/dev/shm", "/tmp/iceoryx2"];
 
@@ -311,6 +322,26 @@ impl Daemon {
         let instance = unique_instance(tag);
         let daemon = Daemon::spawn(&instance, extra);
         daemon.wait_until_serving();
+        daemon
+    }
+
+    /// Starts `usmd --backend mmap` on the emulator's register file, with a
+    /// hardware watchdog of 200 ms: generous for a shared VM, where a tick
+    /// can stall for several ms.
+    pub fn start_on_emulator(tag: &str, emulator: &Emulator) -> Daemon {
+        let config = std::env::temp_dir().join(format!("{}.toml", unique_instance(tag)));
+        std::fs::write(&config, "[mmap]\nwatchdog_timeout_us = 200000\n").expect("config file");
+        let args = [
+            "--backend",
+            "mmap",
+            "--device",
+            emulator.file_str(),
+            "--config",
+            config.to_str().expect("temp paths are UTF-8"),
+        ];
+        let daemon = Daemon::start(tag, &args);
+        // Read once at start; the daemon no longer needs it.
+        let _ = std::fs::remove_file(&config);
         daemon
     }
 

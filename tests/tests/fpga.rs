@@ -11,34 +11,10 @@ use usm_tests::{
     unique_instance, usmctl, usmd_path,
 };
 
-/// Generous for a shared VM, where a tick can stall for several ms.
-const WATCHDOG_CONFIG: &str = "[mmap]\nwatchdog_timeout_us = 200000\n";
-
-fn config_file(tag: &str) -> std::path::PathBuf {
-    let path = std::env::temp_dir().join(format!("{}.toml", unique_instance(tag)));
-    std::fs::write(&path, WATCHDOG_CONFIG).unwrap();
-    path
-}
-
-fn start_daemon(tag: &str, emulator: &Emulator, config: &std::path::Path) -> Daemon {
-    Daemon::start(
-        tag,
-        &[
-            "--backend",
-            "mmap",
-            "--device",
-            emulator.file_str(),
-            "--config",
-            config.to_str().unwrap(),
-        ],
-    )
-}
-
 #[test]
 fn setpoint_36deg_reaches_1000_counts_on_the_emulated_fpga() {
     let emulator = Emulator::start("emu", &[]);
-    let config = config_file("emu");
-    let daemon = start_daemon("hw", &emulator, &config);
+    let daemon = Daemon::start_on_emulator("hw", &emulator);
     // Hardware starts with the drive off.
     assert_eq!(status_json(&daemon.instance)["mode"], "disabled");
     assert_eq!(emulator.status()["drive_enabled"], false);
@@ -57,14 +33,12 @@ fn setpoint_36deg_reaches_1000_counts_on_the_emulated_fpga() {
     let registers = emulator.status();
     assert_eq!(registers["drive_enable_requested"], false, "{registers}");
     assert_eq!(registers["watchdog_enabled"], false, "{registers}");
-    std::fs::remove_file(config).unwrap();
 }
 
 #[test]
 fn a_stopped_daemon_trips_the_watchdog_and_the_drive_goes_off() {
     let emulator = Emulator::start("emu-wd", &[]);
-    let config = config_file("emu-wd");
-    let daemon = start_daemon("hw-wd", &emulator, &config);
+    let daemon = Daemon::start_on_emulator("hw-wd", &emulator);
     assert!(usmctl(&daemon.instance, &["enable"]).status.success());
     assert!(
         usmctl(&daemon.instance, &["setpoint", "360deg"])
@@ -109,15 +83,13 @@ fn a_stopped_daemon_trips_the_watchdog_and_the_drive_goes_off() {
         "{}",
         stderr(&refused)
     );
-    std::fs::remove_file(config).unwrap();
 }
 
 #[test]
 fn a_move_across_the_32_bit_wrap_has_no_jump() {
     // −1000 as a signed 32-bit count: the move to 0 crosses 2³².
     let emulator = Emulator::start("emu-wrap", &["--initial-count", "4294966296"]);
-    let config = config_file("emu-wrap");
-    let daemon = start_daemon("hw-wrap", &emulator, &config);
+    let daemon = Daemon::start_on_emulator("hw-wrap", &emulator);
     assert_eq!(status_json(&daemon.instance)["position_counts"], -1000);
     let file = std::env::temp_dir().join(format!("{}.mcap", daemon.instance));
     let mut recorder = Background::start(
@@ -155,7 +127,6 @@ fn a_move_across_the_32_bit_wrap_has_no_jump() {
     assert_eq!(positions.first(), Some(&-1000));
     assert_eq!(positions.last(), Some(&0));
     std::fs::remove_file(file).unwrap();
-    std::fs::remove_file(config).unwrap();
 }
 
 fn refused_with(device: &str, extra: &[&str], expected: &str) {
@@ -237,12 +208,7 @@ fn unusable_devices_are_refused_in_one_line_naming_them() {
 
 #[test]
 fn a_device_the_user_may_not_open_is_refused() {
-    let root = nix::unistd::Uid::effective().is_root();
-    let setpriv = Command::new("setpriv")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !(root && setpriv) {
+    if !usm_tests::can_switch_users() {
         eprintln!("skipped: needs root and setpriv to run usmd as another user");
         return;
     }

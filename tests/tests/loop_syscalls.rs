@@ -35,22 +35,8 @@ fn the_loop_thread_only_sleeps_on_the_fpga_backend() {
         return;
     }
     let emulator = usm_tests::Emulator::start("strace-emu", &[]);
-    let config =
-        std::env::temp_dir().join(format!("{}.toml", usm_tests::unique_instance("strace-cfg")));
-    std::fs::write(&config, "[mmap]\nwatchdog_timeout_us = 200000\n").unwrap();
-    let daemon = Daemon::start(
-        "strace-hw",
-        &[
-            "--backend",
-            "mmap",
-            "--device",
-            emulator.file_str(),
-            "--config",
-            config.to_str().unwrap(),
-        ],
-    );
+    let daemon = Daemon::start_on_emulator("strace-hw", &emulator);
     assert_the_loop_only_sleeps(&daemon, &[vec!["enable"]]);
-    std::fs::remove_file(config).unwrap();
 }
 
 /// Traces the loop thread while `first` and then the usual clients run.

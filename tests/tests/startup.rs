@@ -85,12 +85,7 @@ fn bad_config_and_flags_are_one_line_errors() {
 /// `setpriv` from util-linux drops the capabilities that SCHED_FIFO and
 /// mlockall need, so root can play the unprivileged developer.
 fn without_rt_privileges() -> Option<Command> {
-    let root = nix::unistd::Uid::effective().is_root();
-    let setpriv = Command::new("setpriv")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !(root && setpriv) {
+    if !usm_tests::can_switch_users() {
         eprintln!("skipped: needs root and setpriv to drop CAP_SYS_NICE and CAP_IPC_LOCK");
         return None;
     }

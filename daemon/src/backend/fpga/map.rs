@@ -102,6 +102,14 @@ impl RegisterMap {
                 size,
             });
         }
+        let map = RegisterMap::map_page(file, offset, device)?;
+        map.check_identity()?;
+        Ok(map)
+    }
+
+    /// Maps the one page of the block at `offset` of `file`, shared.
+    fn map_page(file: File, offset: u64, device: &Path) -> Result<RegisterMap, MapError> {
+        let shown = device.display().to_string();
         let length = NonZeroUsize::new(BLOCK_BYTES).ok_or_else(|| MapError::TooSmall {
             device: shown.clone(),
             size: 0,
@@ -119,17 +127,15 @@ impl RegisterMap {
             )
         }
         .map_err(|errno| MapError::Map {
-            device: shown.clone(),
+            device: shown,
             cause: errno.to_string(),
         })?;
-        let map = RegisterMap {
+        Ok(RegisterMap {
             base,
             length: BLOCK_BYTES,
             device: device.to_path_buf(),
             _file: file,
-        };
-        map.check_identity()?;
-        Ok(map)
+        })
     }
 
     /// Creates (or truncates) a one-page register file with the ID, version
@@ -151,41 +157,8 @@ impl RegisterMap {
                 device: shown.clone(),
                 cause: error.to_string(),
             })?;
-        drop(file);
         // Mapped without the identity check, which a blank file would fail.
-        let file = OpenOptions::new()
-            .read(true)
-            .write(true)
-            .open(path)
-            .map_err(|error| MapError::Open {
-                device: shown.clone(),
-                cause: error.to_string(),
-            })?;
-        let length = NonZeroUsize::new(BLOCK_BYTES).ok_or_else(|| MapError::TooSmall {
-            device: shown.clone(),
-            size: 0,
-        })?;
-        // SAFETY: as in `open`.
-        let base = unsafe {
-            mmap(
-                None,
-                length,
-                ProtFlags::PROT_READ | ProtFlags::PROT_WRITE,
-                MapFlags::MAP_SHARED,
-                &file,
-                0,
-            )
-        }
-        .map_err(|errno| MapError::Map {
-            device: shown.clone(),
-            cause: errno.to_string(),
-        })?;
-        let map = RegisterMap {
-            base,
-            length: BLOCK_BYTES,
-            device: path.to_path_buf(),
-            _file: file,
-        };
+        let map = RegisterMap::map_page(file, 0, path)?;
         let registers = map.registers();
         registers.write(super::regs::VERSION, super::regs::VERSION_VALUE);
         registers.write(
