@@ -43,6 +43,8 @@ enum Command {
     Enable,
     /// Drive off, phase 0.
     Disable,
+    /// Leave a latched fault (its cause is shown first); the drive stays off.
+    Reset,
     /// Record the daemon's state, snapshots and commands to MCAP.
     Record(cmd::record::Args),
     /// Publish a recording at its pace, or re-execute it (--verify).
@@ -106,6 +108,7 @@ fn main() -> ExitCode {
         Command::Doctor(args) => cmd::doctor::run(&instance, args),
         Command::Enable => cmd::enable::run(&instance),
         Command::Disable => cmd::disable::run(&instance),
+        Command::Reset => cmd::reset::run(&instance),
         Command::Record(args) => cmd::record::run(&instance, args),
         Command::Replay(args) => cmd::replay::run(&instance, args),
         Command::Plot(args) => cmd::plot::run(args),

@@ -3,55 +3,120 @@
 
 use usm_shm_schema::position::Position;
 use usm_shm_schema::{
-    CommandKind, CommandRequest, Mode, PositionError, PositionUnit, RejectReason,
+    CommandKind, CommandReply, CommandRequest, Mode, PositionError, PositionUnit, RejectReason,
 };
 
 use crate::loop_body::LoopCommand;
+use crate::supervisor::SupervisorConfig;
 
-/// Checks one request against the schema, the units and the loop's mode.
-/// `id` is what the loop will report once it has applied the command.
-pub fn validate(
-    request: &CommandRequest,
-    mode: Mode,
-    counts_per_rev: u32,
-    id: u64,
-) -> Result<LoopCommand, RejectReason> {
-    if request.schema_version != usm_shm_schema::SCHEMA_VERSION {
-        return Err(RejectReason::SchemaMismatch);
+/// Why a request was refused: a reason code, or the soft limit it crosses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Refusal {
+    Reason(RejectReason),
+    OutsideLimits { limit_counts: i64 },
+}
+
+impl Refusal {
+    pub fn reply(self) -> CommandReply {
+        match self {
+            Refusal::Reason(reason) => CommandReply::rejected(reason),
+            Refusal::OutsideLimits { limit_counts } => CommandReply::outside_limits(limit_counts),
+        }
     }
-    let kind = CommandKind::from_code(request.kind).ok_or(RejectReason::UnknownCommand)?;
-    match kind {
-        CommandKind::Enable => match mode {
-            Mode::Fault => Err(RejectReason::InFault),
-            _ => Ok(LoopCommand::Enable { id }),
-        },
-        CommandKind::Disable => Ok(LoopCommand::Disable { id }),
-        CommandKind::Snapshot => Ok(LoopCommand::Snapshot { id }),
-        CommandKind::SetpointAbsolute | CommandKind::SetpointRelative => {
-            let unit = PositionUnit::from_code(request.unit).ok_or(RejectReason::UnknownUnit)?;
-            let counts = Position {
-                value: request.value,
-                unit,
-            }
-            .to_counts(counts_per_rev)
-            .map_err(|error| match error {
-                PositionError::NotFinite(_) => RejectReason::NotFinite,
-                PositionError::NotWholeCounts(_) => RejectReason::NotWholeCounts,
-                _ => RejectReason::OutOfRange,
-            })?;
-            match mode {
-                Mode::Enabled => {}
-                Mode::Disabled => return Err(RejectReason::DriveDisabled),
-                Mode::Fault => return Err(RejectReason::InFault),
-            }
-            Ok(if kind == CommandKind::SetpointAbsolute {
-                LoopCommand::SetpointAbsolute { id, counts }
-            } else {
-                LoopCommand::SetpointRelative {
-                    id,
-                    delta_counts: counts,
+}
+
+impl From<RejectReason> for Refusal {
+    fn from(reason: RejectReason) -> Refusal {
+        Refusal::Reason(reason)
+    }
+}
+
+/// What a request is checked against besides its own fields.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CommandRules {
+    pub counts_per_rev: u32,
+    pub min_position_counts: i64,
+    pub max_position_counts: i64,
+}
+
+impl CommandRules {
+    pub fn new(counts_per_rev: u32, supervisor: &SupervisorConfig) -> CommandRules {
+        CommandRules {
+            counts_per_rev,
+            min_position_counts: supervisor.min_position_counts,
+            max_position_counts: supervisor.max_position_counts,
+        }
+    }
+
+    /// Checks one request against the schema, the units, the soft limits
+    /// and the loop's mode. `setpoint_counts` is the loop's present target
+    /// (what a relative move adds to); `id` is what the loop will report
+    /// once it has applied the command.
+    pub fn validate(
+        &self,
+        request: &CommandRequest,
+        mode: Mode,
+        setpoint_counts: i64,
+        id: u64,
+    ) -> Result<LoopCommand, Refusal> {
+        if request.schema_version != usm_shm_schema::SCHEMA_VERSION {
+            return Err(RejectReason::SchemaMismatch.into());
+        }
+        let kind = CommandKind::from_code(request.kind).ok_or(RejectReason::UnknownCommand)?;
+        match kind {
+            CommandKind::Enable => match mode {
+                Mode::Fault => Err(RejectReason::InFault.into()),
+                _ => Ok(LoopCommand::Enable { id }),
+            },
+            CommandKind::Disable => Ok(LoopCommand::Disable { id }),
+            CommandKind::Snapshot => Ok(LoopCommand::Snapshot { id }),
+            CommandKind::Reset => match mode {
+                Mode::Fault => Ok(LoopCommand::Reset { id }),
+                _ => Err(RejectReason::NoFault.into()),
+            },
+            CommandKind::SetpointAbsolute | CommandKind::SetpointRelative => {
+                let unit =
+                    PositionUnit::from_code(request.unit).ok_or(RejectReason::UnknownUnit)?;
+                let counts = Position {
+                    value: request.value,
+                    unit,
                 }
-            })
+                .to_counts(self.counts_per_rev)
+                .map_err(|error| match error {
+                    PositionError::NotFinite(_) => RejectReason::NotFinite,
+                    PositionError::NotWholeCounts(_) => RejectReason::NotWholeCounts,
+                    _ => RejectReason::OutOfRange,
+                })?;
+                match mode {
+                    Mode::Enabled => {}
+                    Mode::Disabled => return Err(RejectReason::DriveDisabled.into()),
+                    Mode::Fault => return Err(RejectReason::InFault.into()),
+                }
+                let absolute = kind == CommandKind::SetpointAbsolute;
+                let target = if absolute {
+                    counts
+                } else {
+                    setpoint_counts.saturating_add(counts)
+                };
+                if target < self.min_position_counts {
+                    return Err(Refusal::OutsideLimits {
+                        limit_counts: self.min_position_counts,
+                    });
+                }
+                if target > self.max_position_counts {
+                    return Err(Refusal::OutsideLimits {
+                        limit_counts: self.max_position_counts,
+                    });
+                }
+                Ok(if absolute {
+                    LoopCommand::SetpointAbsolute { id, counts }
+                } else {
+                    LoopCommand::SetpointRelative {
+                        id,
+                        delta_counts: counts,
+                    }
+                })
+            }
         }
     }
 }
@@ -59,6 +124,71 @@ pub fn validate(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The rules with default limits, a loop whose setpoint is 0.
+    fn validate(
+        request: &CommandRequest,
+        mode: Mode,
+        counts_per_rev: u32,
+        id: u64,
+    ) -> Result<LoopCommand, RejectReason> {
+        let rules = CommandRules::new(counts_per_rev, &SupervisorConfig::default());
+        rules
+            .validate(request, mode, 0, id)
+            .map_err(|refusal| match refusal {
+                Refusal::Reason(reason) => reason,
+                Refusal::OutsideLimits { .. } => RejectReason::OutsideLimits,
+            })
+    }
+
+    #[test]
+    fn soft_limits_refuse_targets_and_name_the_limit() {
+        let rules = CommandRules::new(
+            10_000,
+            &SupervisorConfig {
+                min_position_counts: -1000,
+                max_position_counts: 1000,
+                ..SupervisorConfig::default()
+            },
+        );
+        let at = |value: f64| {
+            CommandRequest::new(CommandKind::SetpointAbsolute, value, PositionUnit::Counts)
+        };
+        assert!(rules.validate(&at(1000.0), Mode::Enabled, 0, 1).is_ok());
+        assert_eq!(
+            rules.validate(&at(1001.0), Mode::Enabled, 0, 1),
+            Err(Refusal::OutsideLimits { limit_counts: 1000 })
+        );
+        assert_eq!(
+            rules.validate(&at(-2000.0), Mode::Enabled, 0, 1),
+            Err(Refusal::OutsideLimits {
+                limit_counts: -1000
+            })
+        );
+        // A relative move counts from the loop's present setpoint.
+        let by = CommandRequest::new(CommandKind::SetpointRelative, 300.0, PositionUnit::Counts);
+        assert!(rules.validate(&by, Mode::Enabled, 700, 1).is_ok());
+        assert_eq!(
+            rules.validate(&by, Mode::Enabled, 701, 1),
+            Err(Refusal::OutsideLimits { limit_counts: 1000 })
+        );
+        let reply = Refusal::OutsideLimits { limit_counts: 1000 }.reply();
+        assert!(reply.reason_words().contains("1000 counts"));
+    }
+
+    #[test]
+    fn reset_only_leaves_a_fault() {
+        assert_eq!(
+            validate(&CommandRequest::reset(), Mode::Fault, 10_000, 3),
+            Ok(LoopCommand::Reset { id: 3 })
+        );
+        for mode in [Mode::Enabled, Mode::Disabled] {
+            assert_eq!(
+                validate(&CommandRequest::reset(), mode, 10_000, 3),
+                Err(RejectReason::NoFault)
+            );
+        }
+    }
 
     fn setpoint(value: f64, unit: PositionUnit) -> CommandRequest {
         CommandRequest::new(CommandKind::SetpointAbsolute, value, unit)

@@ -14,6 +14,7 @@ use crate::control::{
 };
 use crate::motor::{MotorParams, MotorParamsError};
 use crate::rt::{RtOptions, RtSetupError};
+use crate::supervisor::{SupervisorConfig, SupervisorConfigError};
 
 /// 1.024 ms, the paper's sample period.
 pub const DEFAULT_PERIOD_NS: u64 = 1_024_000;
@@ -85,6 +86,7 @@ pub struct Config {
     pub controller: ControllerSection,
     pub motor: MotorParams,
     pub mmap: MmapSection,
+    pub supervisor: SupervisorConfig,
 }
 
 impl Default for Config {
@@ -96,6 +98,7 @@ impl Default for Config {
             controller: ControllerSection::default(),
             motor: MotorParams::default(),
             mmap: MmapSection::default(),
+            supervisor: SupervisorConfig::default(),
         }
     }
 }
@@ -223,6 +226,8 @@ pub enum ConfigError {
     Motor(#[from] MotorParamsError),
     #[error("{0}")]
     RealTime(#[from] RtSetupError),
+    #[error("{0}")]
+    Supervisor(#[from] SupervisorConfigError),
     #[error("backend = \"mmap\" needs the FPGA device: set [mmap] device or give --device PATH")]
     NoDevice,
     #[error("mmap.{key} = {value} is not accepted: use {accepted}")]
@@ -270,6 +275,7 @@ impl Config {
         self.controller.to_controller_config()?;
         self.motor.validate()?;
         self.rt_options().validate()?;
+        self.supervisor.validate()?;
         let mmap = &self.mmap;
         for (key, value, range, accepted) in [
             (

@@ -18,3 +18,4 @@ pub mod recording;
 pub mod reproduce;
 pub mod rt;
 pub mod runner;
+pub mod supervisor;

@@ -8,6 +8,7 @@ use usm_shm_schema::{FaultCode, Mode, StateSample, THETA_CAPACITY};
 
 use crate::backend::{Backend, DriveCommand};
 use crate::control::{PositionController, SelfTuningController};
+use crate::supervisor::{Supervisor, SupervisorConfig, TickFacts};
 
 /// A validated command on its way to the loop. Plain `Copy` data, so it
 /// crosses the lock-free hand-off without allocating.
@@ -31,6 +32,10 @@ pub enum LoopCommand {
     Snapshot {
         id: u64,
     },
+    /// Leave a latched fault for Disabled.
+    Reset {
+        id: u64,
+    },
 }
 
 impl LoopCommand {
@@ -40,7 +45,8 @@ impl LoopCommand {
             | LoopCommand::SetpointRelative { id, .. }
             | LoopCommand::Enable { id }
             | LoopCommand::Disable { id }
-            | LoopCommand::Snapshot { id } => id,
+            | LoopCommand::Snapshot { id }
+            | LoopCommand::Reset { id } => id,
         }
     }
 }
@@ -72,6 +78,11 @@ pub struct LoopBody<B: Backend, C: PositionController = SelfTuningController> {
     last_u0: f64,
     last_innovation: f64,
     last_timing: TickTiming,
+    supervisor: Supervisor,
+    /// |phase| at which the drive is saturated, degrees.
+    phase_limit_deg: f64,
+    /// The phase written on the previous tick.
+    last_phase_deg: f64,
 }
 
 impl<B: Backend, C: PositionController> LoopBody<B, C> {
@@ -93,7 +104,23 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             last_u0: 0.0,
             last_innovation: 0.0,
             last_timing: TickTiming::default(),
+            supervisor: Supervisor::new(SupervisorConfig::default(), period_ns),
+            phase_limit_deg: 90.0,
+            last_phase_deg: 0.0,
         }
+    }
+
+    /// The supervisor's checks as configured; `phase_limit_deg` is the
+    /// controller's, at which the drive counts as saturated.
+    pub fn with_supervisor(mut self, config: SupervisorConfig, phase_limit_deg: f64) -> Self {
+        self.supervisor = Supervisor::new(config, self.period_ns);
+        self.phase_limit_deg = phase_limit_deg;
+        self
+    }
+
+    /// The latched fault, `None` unless in Fault.
+    pub fn fault(&self) -> FaultCode {
+        self.fault
     }
 
     pub fn mode(&self) -> Mode {
@@ -109,6 +136,11 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         &self.backend
     }
 
+    /// For tests and tools that rig the backend between ticks.
+    pub fn backend_mut(&mut self) -> &mut B {
+        &mut self.backend
+    }
+
     pub fn controller(&self) -> &C {
         &self.controller
     }
@@ -117,23 +149,35 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
     /// enabled are dropped (the command server refuses them already; this
     /// covers one that crossed a disable in flight).
     pub fn apply(&mut self, command: LoopCommand) {
+        let config = *self.supervisor.config();
+        // The command server refuses targets outside the soft limits; this
+        // keeps one that raced a limit change (or a relative sum) inside.
+        let limit = |counts: i64| {
+            counts
+                .clamp(-POSITION_LIMIT_COUNTS, POSITION_LIMIT_COUNTS)
+                .clamp(config.min_position_counts, config.max_position_counts)
+        };
         match command {
             LoopCommand::SetpointAbsolute { counts, .. } if self.mode == Mode::Enabled => {
-                self.setpoint_counts = counts.clamp(-POSITION_LIMIT_COUNTS, POSITION_LIMIT_COUNTS);
+                self.setpoint_counts = limit(counts);
             }
             LoopCommand::SetpointRelative { delta_counts, .. } if self.mode == Mode::Enabled => {
-                self.setpoint_counts = self
-                    .setpoint_counts
-                    .saturating_add(delta_counts)
-                    .clamp(-POSITION_LIMIT_COUNTS, POSITION_LIMIT_COUNTS);
+                self.setpoint_counts = limit(self.setpoint_counts.saturating_add(delta_counts));
             }
             LoopCommand::Enable { .. } if self.mode == Mode::Disabled => {
                 self.mode = Mode::Enabled;
                 // Hold where the rotor is; never jump to a stale target.
                 self.setpoint_counts = self.position_counts;
+                self.supervisor.rearm();
             }
             LoopCommand::Disable { .. } if self.mode == Mode::Enabled => {
                 self.mode = Mode::Disabled;
+            }
+            LoopCommand::Reset { .. } if self.mode == Mode::Fault => {
+                self.mode = Mode::Disabled;
+                self.fault = FaultCode::None;
+                self.setpoint_counts = self.position_counts;
+                self.supervisor.rearm();
             }
             _ => {}
         }
@@ -146,12 +190,16 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         self.last_timing = *timing;
         let drive = match self.backend.read(timing.elapsed_periods) {
             Ok(reading) => {
+                let moved = reading.position_counts != self.position_counts;
                 self.position_counts = reading.position_counts;
                 if !self.setpoint_known {
                     self.setpoint_counts = reading.position_counts;
                     self.setpoint_known = true;
                 }
-                self.update()
+                match self.supervise(timing, moved) {
+                    Some(fault) => self.trip(fault),
+                    None => self.update(),
+                }
             }
             Err(error) => self.trip(error.fault_code()),
         };
@@ -164,7 +212,29 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
                 off
             }
         };
+        self.last_phase_deg = if drive.enabled { drive.phase_deg } else { 0.0 };
         self.describe(timing, drive, out);
+    }
+
+    /// The supervisor's verdict on this tick: jumps always, the rest while enabled.
+    fn supervise(&mut self, timing: &TickTiming, moved: bool) -> Option<FaultCode> {
+        let elapsed = timing.elapsed_periods;
+        if let Some(trip) = self.supervisor.observe(self.position_counts, elapsed) {
+            return Some(trip.fault);
+        }
+        if self.mode != Mode::Enabled {
+            return None;
+        }
+        let facts = TickFacts {
+            position_counts: self.position_counts,
+            setpoint_counts: self.setpoint_counts,
+            last_phase_deg: self.last_phase_deg,
+            phase_limit_deg: self.phase_limit_deg,
+            elapsed_periods: elapsed,
+        };
+        self.supervisor
+            .check_enabled(&facts, moved)
+            .map(|trip| trip.fault)
     }
 
     /// Drive off, phase 0: the last thing the loop does. `out` describes
@@ -203,9 +273,12 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         }
     }
 
+    /// Latches the first fault: later ones while in Fault do not replace it.
     fn trip(&mut self, fault: FaultCode) -> DriveCommand {
-        self.mode = Mode::Fault;
-        self.fault = fault;
+        if self.mode != Mode::Fault {
+            self.mode = Mode::Fault;
+            self.fault = fault;
+        }
         DriveCommand::OFF
     }
 

@@ -43,6 +43,9 @@ _usmctl() {
             usmctl,replay)
                 cmd="usmctl__subcmd__replay"
                 ;;
+            usmctl,reset)
+                cmd="usmctl__subcmd__reset"
+                ;;
             usmctl,setpoint)
                 cmd="usmctl__subcmd__setpoint"
                 ;;
@@ -82,6 +85,9 @@ _usmctl() {
             usmctl__subcmd__help,replay)
                 cmd="usmctl__subcmd__help__subcmd__replay"
                 ;;
+            usmctl__subcmd__help,reset)
+                cmd="usmctl__subcmd__help__subcmd__reset"
+                ;;
             usmctl__subcmd__help,setpoint)
                 cmd="usmctl__subcmd__help__subcmd__setpoint"
                 ;;
@@ -101,7 +107,7 @@ _usmctl() {
 
     case "${cmd}" in
         usmctl)
-            opts="-h -V --instance --help --version setpoint status watch stats doctor enable disable record replay plot recover completions help"
+            opts="-h -V --instance --help --version setpoint status watch stats doctor enable disable reset record replay plot recover completions help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 1 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -191,7 +197,7 @@ _usmctl() {
             return 0
             ;;
         usmctl__subcmd__help)
-            opts="setpoint status watch stats doctor enable disable record replay plot recover completions help"
+            opts="setpoint status watch stats doctor enable disable reset record replay plot recover completions help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -317,6 +323,20 @@ _usmctl() {
             return 0
             ;;
         usmctl__subcmd__help__subcmd__replay)
+            opts=""
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
+        usmctl__subcmd__help__subcmd__reset)
             opts=""
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
@@ -475,6 +495,24 @@ _usmctl() {
                     COMPREPLY=($(compgen -f "${cur}"))
                     return 0
                     ;;
+                --instance)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
+        usmctl__subcmd__reset)
+            opts="-h --instance --help"
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
                 --instance)
                     COMPREPLY=($(compgen -f "${cur}"))
                     return 0

@@ -23,6 +23,8 @@ pub enum CommandKind {
     /// Publish a controller snapshot after the next tick (a recorder asks,
     /// so its recording can be re-executed from its first second).
     Snapshot = 5,
+    /// Leave a latched fault for Disabled (the drive stays off).
+    Reset = 6,
 }
 
 impl CommandKind {
@@ -37,6 +39,7 @@ impl CommandKind {
             3 => Some(CommandKind::Enable),
             4 => Some(CommandKind::Disable),
             5 => Some(CommandKind::Snapshot),
+            6 => Some(CommandKind::Reset),
             _ => None,
         }
     }
@@ -86,6 +89,10 @@ impl CommandRequest {
     pub fn snapshot() -> CommandRequest {
         CommandRequest::new(CommandKind::Snapshot, 0.0, PositionUnit::Counts)
     }
+
+    pub fn reset() -> CommandRequest {
+        CommandRequest::new(CommandKind::Reset, 0.0, PositionUnit::Counts)
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -110,6 +117,11 @@ pub enum RejectReason {
     InFault = 8,
     /// The loop has not taken the previous commands yet.
     Busy = 9,
+    /// The target lies outside the soft limits; the reply's
+    /// `target_counts` is the limit it crosses.
+    OutsideLimits = 10,
+    /// A reset while no fault is latched.
+    NoFault = 11,
 }
 
 impl RejectReason {
@@ -130,6 +142,8 @@ impl RejectReason {
             DriveDisabled,
             InFault,
             Busy,
+            OutsideLimits,
+            NoFault,
         ]
         .into_iter()
         .find(|reason| reason.code() == code)
@@ -149,6 +163,8 @@ impl RejectReason {
             DriveDisabled => "the drive is disabled; run `usmctl enable` first",
             InFault => "the axis is in fault; reset it first",
             Busy => "the control loop has not taken the previous commands yet; try again",
+            OutsideLimits => "the target is outside the soft position limits",
+            NoFault => "there is no fault to reset",
         }
     }
 }
@@ -191,6 +207,14 @@ impl CommandReply {
         }
     }
 
+    /// Refused for crossing the soft limit `limit_counts`.
+    pub fn outside_limits(limit_counts: i64) -> CommandReply {
+        CommandReply {
+            target_counts: limit_counts,
+            ..CommandReply::rejected(RejectReason::OutsideLimits)
+        }
+    }
+
     pub fn rejected(reason: RejectReason) -> CommandReply {
         CommandReply {
             command_id: 0,
@@ -209,6 +233,10 @@ impl CommandReply {
     /// The reason in words, also for codes this build does not know.
     pub fn reason_words(&self) -> String {
         match RejectReason::from_code(self.reason) {
+            Some(RejectReason::OutsideLimits) => format!(
+                "the target is outside the soft position limits: it crosses the limit at {} counts",
+                self.target_counts
+            ),
             Some(reason) => reason.describe().to_string(),
             None => format!("rejected with unknown reason code {}", self.reason),
         }
@@ -221,12 +249,14 @@ mod tests {
 
     #[test]
     fn reason_codes_round_trip_and_have_words() {
-        for code in 0..10 {
-            let reason = RejectReason::from_code(code).expect("codes 0..10 are defined");
+        for code in 0..12 {
+            let reason = RejectReason::from_code(code).expect("codes 0..12 are defined");
             assert_eq!(reason.code(), code);
             assert!(!reason.describe().is_empty());
         }
-        assert_eq!(RejectReason::from_code(10), None);
+        assert_eq!(RejectReason::from_code(12), None);
+        let limited = CommandReply::outside_limits(-500);
+        assert!(limited.reason_words().contains("-500 counts"));
         let reply = CommandReply {
             reason: 4242,
             ..CommandReply::rejected(RejectReason::Busy)
@@ -242,6 +272,7 @@ mod tests {
             CommandKind::Enable,
             CommandKind::Disable,
             CommandKind::Snapshot,
+            CommandKind::Reset,
         ] {
             assert_eq!(CommandKind::from_code(kind.code()), Some(kind));
         }

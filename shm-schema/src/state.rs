@@ -56,6 +56,16 @@ pub enum FaultCode {
     Drive = 4,
     /// The fault / emergency-stop line is asserted.
     EmergencyStop = 5,
+    /// The position left the soft limits while enabled.
+    SoftLimit = 6,
+    /// At full drive, the position error did not shrink for the configured time.
+    FollowingError = 7,
+    /// Driven hard, the encoder did not count for the configured time.
+    EncoderStalled = 8,
+    /// The encoder count changed by more than the motor can move in the time.
+    EncoderJump = 9,
+    /// The loop missed too many consecutive deadlines.
+    Overruns = 10,
 }
 
 impl FaultCode {
@@ -71,6 +81,11 @@ impl FaultCode {
             3 => Some(FaultCode::Encoder),
             4 => Some(FaultCode::Drive),
             5 => Some(FaultCode::EmergencyStop),
+            6 => Some(FaultCode::SoftLimit),
+            7 => Some(FaultCode::FollowingError),
+            8 => Some(FaultCode::EncoderStalled),
+            9 => Some(FaultCode::EncoderJump),
+            10 => Some(FaultCode::Overruns),
             _ => None,
         }
     }
@@ -85,6 +100,21 @@ impl FaultCode {
             FaultCode::Encoder => "the encoder interface reported a fault",
             FaultCode::Drive => "the power stage reported a fault",
             FaultCode::EmergencyStop => "the fault / emergency-stop line is asserted",
+            FaultCode::SoftLimit => {
+                "the position left the soft limits ([supervisor] min/max_position_counts)"
+            }
+            FaultCode::FollowingError => {
+                "following error: at full drive the position error stopped shrinking (motor blocked or overloaded?)"
+            }
+            FaultCode::EncoderStalled => {
+                "no encoder counts while driven hard (encoder disconnected or motor blocked?)"
+            }
+            FaultCode::EncoderJump => {
+                "the encoder count jumped further than the motor can move (encoder or wiring fault?)"
+            }
+            FaultCode::Overruns => {
+                "the control loop missed too many consecutive deadlines ([supervisor] max_missed_periods)"
+            }
         }
     }
 }

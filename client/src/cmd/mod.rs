@@ -8,6 +8,7 @@ pub mod plot;
 pub mod record;
 pub mod recover;
 pub mod replay;
+pub mod reset;
 pub mod setpoint;
 pub mod stats;
 pub mod status;

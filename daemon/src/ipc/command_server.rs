@@ -18,7 +18,7 @@ use usm_shm_schema::{
 };
 
 use super::channel::Channel;
-use crate::commands::validate;
+use crate::commands::CommandRules;
 use crate::loop_body::LoopCommand;
 use crate::rt::MonotonicClock;
 use crate::runner::LoopStatus;
@@ -55,7 +55,7 @@ pub struct CommandServer {
     log: Channel<CommandLogEntry>,
     to_loop: rtrb::Producer<LoopCommand>,
     status: Arc<LoopStatus>,
-    counts_per_rev: u32,
+    rules: CommandRules,
     next_id: u64,
     pub counters: CommandCounters,
 }
@@ -65,7 +65,7 @@ impl CommandServer {
         instance: &InstanceName,
         to_loop: rtrb::Producer<LoopCommand>,
         status: Arc<LoopStatus>,
-        counts_per_rev: u32,
+        rules: CommandRules,
     ) -> Result<CommandServer, CommandServerError> {
         let node =
             super::create_node(instance, "commands").map_err(|cause| CommandServerError::Node {
@@ -117,7 +117,7 @@ impl CommandServer {
             _node: node,
             to_loop,
             status,
-            counts_per_rev,
+            rules,
             next_id: 1,
             counters: CommandCounters::default(),
         })
@@ -155,7 +155,8 @@ impl CommandServer {
     fn decide(&mut self, request: &CommandRequest) -> CommandReply {
         let mode = Mode::from_code(self.status.mode.load(Ordering::Relaxed)).unwrap_or(Mode::Fault);
         let id = self.next_id;
-        match validate(request, mode, self.counts_per_rev, id) {
+        let setpoint = self.status.setpoint_counts.load(Ordering::Relaxed);
+        match self.rules.validate(request, mode, setpoint, id) {
             Ok(command) => {
                 if self.to_loop.push(command).is_err() {
                     return CommandReply::rejected(RejectReason::Busy);
@@ -168,7 +169,7 @@ impl CommandServer {
                 };
                 CommandReply::accepted(id, target)
             }
-            Err(reason) => CommandReply::rejected(reason),
+            Err(refusal) => refusal.reply(),
         }
     }
 }

@@ -11,7 +11,8 @@ use iceoryx2::prelude::ipc;
 use thiserror::Error;
 use usm_shm_schema::services::{SIDE_CHANNEL_BUFFER, STATE_HISTORY, STATE_SUBSCRIBER_BUFFER};
 use usm_shm_schema::{
-    ControllerSnapshot, DoctorSample, InfoSample, InstanceName, StateSample, StatsSample,
+    ControllerSnapshot, DoctorSample, FaultCode, InfoSample, InstanceName, Mode, StateSample,
+    StatsSample,
 };
 
 use super::channel::Channel;
@@ -41,6 +42,8 @@ pub struct TelemetryPublisher {
     doctor: Channel<DoctorSample>,
     /// The newest statistics handed over by the loop.
     pub latest_stats: Option<StatsSample>,
+    /// Mode and fault of the last sample, to log every transition once.
+    last_mode_fault: Option<(u32, u32)>,
     _node: Node<ipc::Service>,
     /// Samples that could not be loaned or sent.
     pub send_failures: u64,
@@ -76,6 +79,7 @@ impl TelemetryPublisher {
             stats,
             doctor,
             latest_stats: None,
+            last_mode_fault: None,
             _node: node,
             send_failures: 0,
             sent: 0,
@@ -86,6 +90,35 @@ impl TelemetryPublisher {
     pub fn publish_info(&mut self, info: InfoSample) {
         if !self.info.send(info) {
             self.send_failures += 1;
+        }
+    }
+
+    /// Logs a change of mode or fault, with the fault's words.
+    fn log_transition(&mut self, sample: &StateSample) {
+        let now = (sample.mode, sample.fault_code);
+        let Some(before) = self.last_mode_fault.replace(now) else {
+            return;
+        };
+        if before == now {
+            return;
+        }
+        let name = |code: u32| Mode::from_code(code).map_or("unknown", Mode::name);
+        match sample.fault() {
+            Some(FaultCode::None) => tracing::info!(
+                "mode {} → {} at tick {}, position {} counts (command {})",
+                name(before.0),
+                name(now.0),
+                sample.tick,
+                sample.position_counts,
+                sample.last_command_id
+            ),
+            fault => tracing::error!(
+                "FAULT at tick {}, position {} counts, setpoint {} counts: {}; drive off until `usmctl reset`",
+                sample.tick,
+                sample.position_counts,
+                sample.setpoint_counts,
+                fault.map_or("unknown fault code", FaultCode::describe)
+            ),
         }
     }
 
@@ -123,6 +156,7 @@ impl TelemetryPublisher {
     }
 
     pub fn publish(&mut self, sample: &StateSample) {
+        self.log_transition(sample);
         if self.state.send(*sample) {
             self.sent += 1;
         } else {

@@ -10,6 +10,7 @@ use usm_shm_schema::domain::DomainGuard;
 use usm_shm_schema::{InfoSample, InstanceName};
 use usmd::backend::fpga::{GpiocdevLines, spawn_line_supervisor};
 use usmd::backend::{Backend, MmapBackend};
+use usmd::commands::CommandRules;
 use usmd::config::{BackendKind, Config};
 use usmd::control::SelfTuningController;
 use usmd::ipc::{CommandServer, TelemetryPublisher};
@@ -56,8 +57,10 @@ pub fn run(cli: RunArgs) -> Result<()> {
     let start_enabled = config.starts_enabled();
     match config.backend {
         BackendKind::Sim => {
+            let phase_limit_deg = controller_config.phase_limit_deg;
             let body =
-                LoopBody::simulated(config.motor, controller_config, period_ns, start_enabled)?;
+                LoopBody::simulated(config.motor, controller_config, period_ns, start_enabled)?
+                    .with_supervisor(config.supervisor, phase_limit_deg);
             serve(
                 &instance,
                 (&config, &config_source),
@@ -94,8 +97,10 @@ pub fn run(cli: RunArgs) -> Result<()> {
                 "FPGA block at {} checked (ID USM1, version 1.x)",
                 backend.device().display()
             );
+            let phase_limit_deg = controller_config.phase_limit_deg;
             let controller = SelfTuningController::new(controller_config)?;
-            let body = LoopBody::new(backend, controller, period_ns, start_enabled);
+            let body = LoopBody::new(backend, controller, period_ns, start_enabled)
+                .with_supervisor(config.supervisor, phase_limit_deg);
             serve(
                 &instance,
                 (&config, &config_source),
@@ -142,8 +147,12 @@ fn serve<B: Backend + Send + 'static>(
     }
     let status = Arc::new(LoopStatus::default());
     status.mode.store(body.mode().code(), Ordering::Relaxed);
+    status
+        .setpoint_counts
+        .store(body.position_counts(), Ordering::Relaxed);
     let (to_loop, from_server) = rtrb::RingBuffer::<LoopCommand>::new(COMMAND_QUEUE);
-    let mut server = CommandServer::create(instance, to_loop, Arc::clone(&status), counts_per_rev)?;
+    let rules = CommandRules::new(counts_per_rev, &config.supervisor);
+    let mut server = CommandServer::create(instance, to_loop, Arc::clone(&status), rules)?;
     let (states, mut from_loop) = StateQueue::new(STATE_QUEUE);
     let loop_thread = spawn_loop_thread(
         body,

@@ -1,0 +1,32 @@
+//! `usmctl reset`: leave a latched fault for Disabled, after saying what the
+//! fault was. The drive stays off; `usmctl enable` turns it on again.
+
+use std::process::ExitCode;
+
+use anyhow::{Result, bail};
+use usm_shm_schema::{CommandRequest, InstanceName, Mode};
+
+use crate::connection::Connection;
+use crate::format;
+
+pub fn run(instance: &InstanceName) -> Result<ExitCode> {
+    let mut connection = Connection::open(instance)?;
+    connection.subscribe_state()?;
+    let sample = connection.latest_state()?;
+    if sample.mode() != Some(Mode::Fault) {
+        bail!(
+            "instance {instance} is not in fault (mode {}): there is nothing to reset",
+            format::mode_name(&sample)
+        );
+    }
+    println!(
+        "instance {instance}: fault at position {} counts: {}",
+        sample.position_counts,
+        format::fault_words(&sample)
+    );
+    super::send(instance, CommandRequest::reset())?;
+    println!(
+        "instance {instance}: fault reset; drive off (disabled), run `usmctl enable` to hold the present position"
+    );
+    Ok(ExitCode::SUCCESS)
+}

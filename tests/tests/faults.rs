@@ -1,0 +1,89 @@
+//! Faults as an operator meets them: setpoints outside the soft limits are
+//! refused naming the limit, a stalled loop trips the axis into Fault (drive
+//! off, the words in status and in the log), `usmctl reset` shows the fault
+//! and leaves it, and the axis moves again after `usmctl enable`.
+
+use std::time::Duration;
+
+use nix::sys::signal::Signal;
+use usm_tests::{Daemon, status_json, stderr, stdout, unique_instance, usmctl};
+
+fn config(tag: &str, text: &str) -> std::path::PathBuf {
+    let path = std::env::temp_dir().join(format!("{}.toml", unique_instance(tag)));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn setpoints_outside_the_soft_limits_are_refused_naming_the_limit() {
+    let path = config(
+        "limits",
+        "[supervisor]\nmin_position_counts = -1000\nmax_position_counts = 1000\n",
+    );
+    let daemon = Daemon::start("limits", &["--config", path.to_str().unwrap()]);
+    std::fs::remove_file(&path).unwrap();
+
+    let inside = usmctl(&daemon.instance, &["setpoint", "36deg", "--wait"]);
+    assert!(inside.status.success(), "{}", stderr(&inside));
+    for (args, limit) in [
+        (vec!["setpoint", "50deg"], "1000 counts"),
+        (vec!["setpoint", "-0.2rev"], "-1000 counts"),
+        (vec!["setpoint", "--relative", "1counts"], "1000 counts"),
+    ] {
+        let output = usmctl(&daemon.instance, &args);
+        assert_eq!(output.status.code(), Some(1), "{args:?}");
+        let error = stderr(&output);
+        assert_eq!(error.trim().lines().count(), 1, "{error}");
+        assert!(error.contains("soft position limits"), "{error}");
+        assert!(error.contains(limit), "{args:?}: {error}");
+    }
+    assert_eq!(status_json(&daemon.instance)["position_counts"], 1000);
+}
+
+#[test]
+fn a_stalled_loop_trips_reset_shows_why_and_enable_moves_again() {
+    let mut daemon = Daemon::start("trip", &[]);
+    let moved = usmctl(&daemon.instance, &["setpoint", "10deg", "--wait"]);
+    assert!(moved.status.success(), "{}", stderr(&moved));
+
+    // 300 ms without a tick: far past the 100 missed periods allowed.
+    daemon.signal(Signal::SIGSTOP);
+    std::thread::sleep(Duration::from_millis(300));
+    daemon.signal(Signal::SIGCONT);
+    std::thread::sleep(Duration::from_millis(100));
+
+    let status = status_json(&daemon.instance);
+    assert_eq!(status["mode"], "fault", "{status}");
+    assert_eq!(status["phase_deg"], 0.0);
+    let words = status["fault"].as_str().unwrap_or_default().to_string();
+    assert!(
+        words.contains("missed too many consecutive deadlines"),
+        "{status}"
+    );
+    let refused = usmctl(&daemon.instance, &["setpoint", "0deg"]);
+    assert_eq!(refused.status.code(), Some(1));
+    assert!(stderr(&refused).contains("in fault; reset it first"));
+
+    let reset = usmctl(&daemon.instance, &["reset"]);
+    assert!(reset.status.success(), "{}", stderr(&reset));
+    let said = stdout(&reset);
+    assert!(said.contains(&words), "{said}");
+    assert!(said.contains("fault reset"), "{said}");
+    assert_eq!(status_json(&daemon.instance)["mode"], "disabled");
+
+    let again = usmctl(&daemon.instance, &["reset"]);
+    assert_eq!(again.status.code(), Some(1));
+    assert!(
+        stderr(&again).contains("not in fault"),
+        "{}",
+        stderr(&again)
+    );
+
+    assert!(usmctl(&daemon.instance, &["enable"]).status.success());
+    let back = usmctl(&daemon.instance, &["setpoint", "0deg", "--wait"]);
+    assert!(back.status.success(), "{}", stderr(&back));
+    let log = daemon.log();
+    assert!(log.contains("FAULT at tick"), "{log}");
+    assert!(log.contains("fault → disabled"), "{log}");
+    assert!(daemon.stop_with(Signal::SIGTERM).success());
+}
