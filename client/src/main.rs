@@ -45,6 +45,8 @@ enum Command {
     Disable,
     /// Leave a latched fault (its cause is shown first); the drive stays off.
     Reset,
+    /// Changes of mode and fault, with their reasons (the last 16; --follow for new ones).
+    Events(cmd::events::Args),
     /// Record the daemon's state, snapshots and commands to MCAP.
     Record(cmd::record::Args),
     /// Publish a recording at its pace, or re-execute it (--verify).
@@ -109,6 +111,7 @@ fn main() -> ExitCode {
         Command::Enable => cmd::enable::run(&instance),
         Command::Disable => cmd::disable::run(&instance),
         Command::Reset => cmd::reset::run(&instance),
+        Command::Events(args) => cmd::events::run(&instance, args),
         Command::Record(args) => cmd::record::run(&instance, args),
         Command::Replay(args) => cmd::replay::run(&instance, args),
         Command::Plot(args) => cmd::plot::run(args),

@@ -28,6 +28,9 @@ _usmctl() {
             usmctl,enable)
                 cmd="usmctl__subcmd__enable"
                 ;;
+            usmctl,events)
+                cmd="usmctl__subcmd__events"
+                ;;
             usmctl,help)
                 cmd="usmctl__subcmd__help"
                 ;;
@@ -70,6 +73,9 @@ _usmctl() {
             usmctl__subcmd__help,enable)
                 cmd="usmctl__subcmd__help__subcmd__enable"
                 ;;
+            usmctl__subcmd__help,events)
+                cmd="usmctl__subcmd__help__subcmd__events"
+                ;;
             usmctl__subcmd__help,help)
                 cmd="usmctl__subcmd__help__subcmd__help"
                 ;;
@@ -107,7 +113,7 @@ _usmctl() {
 
     case "${cmd}" in
         usmctl)
-            opts="-h -V --instance --help --version setpoint status watch stats doctor enable disable reset record replay plot recover completions help"
+            opts="-h -V --instance --help --version setpoint status watch stats doctor enable disable reset events record replay plot recover completions help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 1 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -196,8 +202,26 @@ _usmctl() {
             COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
             return 0
             ;;
+        usmctl__subcmd__events)
+            opts="-h --json --follow --instance --help"
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                --instance)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
         usmctl__subcmd__help)
-            opts="setpoint status watch stats doctor enable disable reset record replay plot recover completions help"
+            opts="setpoint status watch stats doctor enable disable reset events record replay plot recover completions help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -253,6 +277,20 @@ _usmctl() {
             return 0
             ;;
         usmctl__subcmd__help__subcmd__enable)
+            opts=""
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
+        usmctl__subcmd__help__subcmd__events)
             opts=""
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )

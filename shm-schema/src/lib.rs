@@ -10,6 +10,7 @@ pub mod cli;
 pub mod command;
 pub mod doctor;
 pub mod domain;
+pub mod events;
 pub mod position;
 pub mod services;
 pub mod snapshot;
@@ -18,6 +19,7 @@ pub mod stats;
 
 pub use command::{CommandKind, CommandReply, CommandRequest, RejectReason, ReplyStatus};
 pub use doctor::{Check, DoctorReport, DoctorSample, Verdict};
+pub use events::ModeEvent;
 pub use position::{Position, PositionError, PositionUnit};
 pub use services::{InstanceName, InstanceNameError, ServiceNames};
 pub use snapshot::{CommandLogEntry, ControllerSnapshot, InfoSample};

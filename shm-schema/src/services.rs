@@ -91,6 +91,8 @@ pub struct ServiceNames {
     pub stats: String,
     /// Publish-subscribe of [`crate::DoctorSample`], once at start, kept as history.
     pub doctor: String,
+    /// Publish-subscribe of [`crate::ModeEvent`], one per change of mode or fault.
+    pub events: String,
 }
 
 impl ServiceNames {
@@ -103,6 +105,7 @@ impl ServiceNames {
             command_log: format!("usm/{instance}/command-log"),
             stats: format!("usm/{instance}/stats"),
             doctor: format!("usm/{instance}/doctor"),
+            events: format!("usm/{instance}/events"),
         }
     }
 

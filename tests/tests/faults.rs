@@ -83,7 +83,30 @@ fn a_stalled_loop_trips_reset_shows_why_and_enable_moves_again() {
     let back = usmctl(&daemon.instance, &["setpoint", "0deg", "--wait"]);
     assert!(back.status.success(), "{}", stderr(&back));
     let log = daemon.log();
-    assert!(log.contains("FAULT at tick"), "{log}");
+    assert!(
+        log.contains("FAULT, drive off until `usmctl reset`: tick"),
+        "{log}"
+    );
     assert!(log.contains("fault → disabled"), "{log}");
+
+    // The same transitions, as events a late subscriber still gets.
+    let events = usmctl(&daemon.instance, &["events", "--json"]);
+    assert!(events.status.success(), "{}", stderr(&events));
+    let lines: Vec<serde_json::Value> = stdout(&events)
+        .lines()
+        .map(|line| serde_json::from_str(line).unwrap())
+        .collect();
+    let modes: Vec<(&str, &str)> = lines
+        .iter()
+        .map(|e| (e["from"].as_str().unwrap(), e["to"].as_str().unwrap()))
+        .collect();
+    assert!(modes.contains(&("enabled", "fault")), "{modes:?}");
+    assert!(modes.contains(&("fault", "disabled")), "{modes:?}");
+    assert!(modes.contains(&("disabled", "enabled")), "{modes:?}");
+    let trip = lines.iter().find(|e| e["to"] == "fault").unwrap();
+    assert!(
+        trip["fault"].as_str().unwrap().contains("deadlines"),
+        "{trip}"
+    );
     assert!(daemon.stop_with(Signal::SIGTERM).success());
 }

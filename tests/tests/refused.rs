@@ -68,6 +68,10 @@ fn every_command_says_no_daemon_in_one_line() {
         vec!["watch", "--count", "1"],
         vec!["enable"],
         vec!["disable"],
+        vec!["reset"],
+        vec!["events"],
+        vec!["stats"],
+        vec!["stats", "--json", "--window", "1s"],
     ] {
         let output = usmctl(&instance, &args);
         assert_eq!(output.status.code(), Some(1), "{args:?}");

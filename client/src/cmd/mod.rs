@@ -4,6 +4,7 @@ pub mod completions;
 pub mod disable;
 pub mod doctor;
 pub mod enable;
+pub mod events;
 pub mod plot;
 pub mod record;
 pub mod recover;

@@ -9,9 +9,10 @@ use iceoryx2::node::Node;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::ipc;
 use thiserror::Error;
+use usm_shm_schema::events::EVENT_HISTORY;
 use usm_shm_schema::services::{SIDE_CHANNEL_BUFFER, STATE_HISTORY, STATE_SUBSCRIBER_BUFFER};
 use usm_shm_schema::{
-    ControllerSnapshot, DoctorSample, FaultCode, InfoSample, InstanceName, Mode, StateSample,
+    ControllerSnapshot, DoctorSample, FaultCode, InfoSample, InstanceName, ModeEvent, StateSample,
     StatsSample,
 };
 
@@ -40,6 +41,7 @@ pub struct TelemetryPublisher {
     info: Channel<InfoSample>,
     stats: Channel<StatsSample>,
     doctor: Channel<DoctorSample>,
+    events: Channel<ModeEvent>,
     /// The newest statistics handed over by the loop.
     pub latest_stats: Option<StatsSample>,
     /// Mode and fault of the last sample, to log every transition once.
@@ -72,12 +74,14 @@ impl TelemetryPublisher {
         // A reader wants the newest statistics only; each holds all before it.
         let stats = Channel::create(&node, instance, &names.stats, 2, 1)?;
         let doctor = Channel::create(&node, instance, &names.doctor, 1, 1)?;
+        let events = Channel::create(&node, instance, &names.events, EVENT_HISTORY, EVENT_HISTORY)?;
         Ok(TelemetryPublisher {
             state,
             snapshot,
             info,
             stats,
             doctor,
+            events,
             latest_stats: None,
             last_mode_fault: None,
             _node: node,
@@ -93,7 +97,7 @@ impl TelemetryPublisher {
         }
     }
 
-    /// Logs a change of mode or fault, with the fault's words.
+    /// Logs and publishes a change of mode or fault, with the fault's words.
     fn log_transition(&mut self, sample: &StateSample) {
         let now = (sample.mode, sample.fault_code);
         let Some(before) = self.last_mode_fault.replace(now) else {
@@ -102,23 +106,27 @@ impl TelemetryPublisher {
         if before == now {
             return;
         }
-        let name = |code: u32| Mode::from_code(code).map_or("unknown", Mode::name);
-        match sample.fault() {
-            Some(FaultCode::None) => tracing::info!(
-                "mode {} → {} at tick {}, position {} counts (command {})",
-                name(before.0),
-                name(now.0),
-                sample.tick,
-                sample.position_counts,
-                sample.last_command_id
-            ),
-            fault => tracing::error!(
-                "FAULT at tick {}, position {} counts, setpoint {} counts: {}; drive off until `usmctl reset`",
-                sample.tick,
-                sample.position_counts,
-                sample.setpoint_counts,
-                fault.map_or("unknown fault code", FaultCode::describe)
-            ),
+        let event = ModeEvent {
+            tick: sample.tick,
+            timestamp_ns: sample.timestamp_ns,
+            position_counts: sample.position_counts,
+            setpoint_counts: sample.setpoint_counts,
+            last_command_id: sample.last_command_id,
+            from_mode: before.0,
+            to_mode: now.0,
+            fault_code: now.1,
+            schema_version: usm_shm_schema::SCHEMA_VERSION,
+        };
+        if sample.fault() == Some(FaultCode::None) {
+            tracing::info!("mode {}", event.describe());
+        } else {
+            tracing::error!(
+                "FAULT, drive off until `usmctl reset`: {}",
+                event.describe()
+            );
+        }
+        if !self.events.send(event) {
+            self.send_failures += 1;
         }
     }
 
@@ -152,6 +160,7 @@ impl TelemetryPublisher {
         let _ = self.snapshot.publisher.update_connections();
         let _ = self.stats.publisher.update_connections();
         let _ = self.doctor.publisher.update_connections();
+        let _ = self.events.publisher.update_connections();
         count
     }
 

@@ -1,0 +1,91 @@
+//! Supervisor events: one per change of mode or fault, with where the axis
+//! was and which command it had last applied. Published on
+//! `usm/<instance>/events` (the last [`EVENT_HISTORY`] kept for late
+//! subscribers) and logged by the daemon.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+use crate::state::{FaultCode, Mode};
+
+/// Events a new subscriber receives at once.
+pub const EVENT_HISTORY: usize = 16;
+
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    ZeroCopySend,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
+#[repr(C)]
+#[type_name("usm.v1.ModeEvent")]
+pub struct ModeEvent {
+    /// Tick of the first sample in the new mode.
+    pub tick: u64,
+    /// CLOCK_MONOTONIC time of that tick's deadline, ns.
+    pub timestamp_ns: u64,
+    pub position_counts: i64,
+    pub setpoint_counts: i64,
+    pub last_command_id: u64,
+    /// [`Mode`] codes before and after.
+    pub from_mode: u32,
+    pub to_mode: u32,
+    /// [`FaultCode`] after the change (`None` unless it entered Fault).
+    pub fault_code: u32,
+    pub schema_version: u32,
+}
+
+impl ModeEvent {
+    /// What happened, in one line.
+    pub fn describe(&self) -> String {
+        let name = |code| Mode::from_code(code).map_or("unknown", Mode::name);
+        let mut text = format!(
+            "tick {}: {} → {} at {} counts (setpoint {}, last command {})",
+            self.tick,
+            name(self.from_mode),
+            name(self.to_mode),
+            self.position_counts,
+            self.setpoint_counts,
+            self.last_command_id
+        );
+        match FaultCode::from_code(self.fault_code) {
+            Some(FaultCode::None) => {}
+            Some(fault) => {
+                text.push_str(": ");
+                text.push_str(fault.describe());
+            }
+            None => text.push_str(&format!(": unknown fault code {}", self.fault_code)),
+        }
+        text
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_event_says_what_happened() {
+        let event = ModeEvent {
+            tick: 7,
+            timestamp_ns: 0,
+            position_counts: 501,
+            setpoint_counts: 500,
+            last_command_id: 3,
+            from_mode: Mode::Enabled.code(),
+            to_mode: Mode::Fault.code(),
+            fault_code: FaultCode::SoftLimit.code(),
+            schema_version: crate::SCHEMA_VERSION,
+        };
+        let text = event.describe();
+        assert!(
+            text.starts_with("tick 7: enabled → fault at 501 counts"),
+            "{text}"
+        );
+        assert!(text.contains("soft limits"), "{text}");
+    }
+}
