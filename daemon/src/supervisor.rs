@@ -140,6 +140,9 @@ pub struct Supervisor {
     saturated_ticks: u32,
     still_ticks: u32,
     last_position: Option<i64>,
+    /// A new target restarts the following-error window: the error grows
+    /// with it, through no fault of the motor.
+    last_setpoint: Option<i64>,
 }
 
 impl Supervisor {
@@ -156,6 +159,7 @@ impl Supervisor {
             saturated_ticks: 0,
             still_ticks: 0,
             last_position: None,
+            last_setpoint: None,
         }
     }
 
@@ -219,6 +223,12 @@ impl Supervisor {
             .saturating_sub(facts.position_counts)
             .abs();
         let saturated = facts.last_phase_deg.abs() >= facts.phase_limit_deg - 1e-6;
+        let new_target =
+            self.last_setpoint.replace(facts.setpoint_counts) != Some(facts.setpoint_counts);
+        if new_target {
+            self.best_abs_error = i64::MAX;
+            self.saturated_ticks = 0;
+        }
         if saturated {
             if abs_error < self.best_abs_error {
                 self.best_abs_error = abs_error;
@@ -318,6 +328,22 @@ mod tests {
         let (tick, trip) = tripped.expect("following error");
         assert_eq!(trip.fault, FaultCode::FollowingError);
         assert!((499..=501).contains(&tick), "{tick}");
+    }
+
+    #[test]
+    fn a_target_that_keeps_moving_away_is_not_a_following_error() {
+        let mut supervisor = Supervisor::new(SupervisorConfig::default(), PERIOD_NS);
+        // A flood of setpoints jumping back and forth: the error never
+        // shrinks for long, but each new target restarts the window.
+        for tick in 0..5000i64 {
+            let setpoint = if (tick / 3) % 2 == 0 { 1000 } else { -1000 };
+            let position = tick % 2;
+            assert_eq!(
+                supervisor.check_enabled(&facts(position, setpoint, 90.0), true),
+                None,
+                "tick {tick}"
+            );
+        }
     }
 
     #[test]

@@ -135,6 +135,12 @@ pub struct StatsSample {
     pub exec_max_tick: u64,
     pub wakeup_latency: LatencyHistogram,
     pub exec_time: LatencyHistogram,
+    /// Requests the daemon accepted and refused, and accepted setpoints a
+    /// newer one replaced before the loop took them (filled by the daemon's
+    /// command server, not the loop).
+    pub commands_accepted: u64,
+    pub commands_rejected: u64,
+    pub commands_superseded: u64,
     pub period_ns: u32,
     pub schema_version: u32,
 }
@@ -152,6 +158,9 @@ impl Default for StatsSample {
             exec_max_tick: 0,
             wakeup_latency: LatencyHistogram::default(),
             exec_time: LatencyHistogram::default(),
+            commands_accepted: 0,
+            commands_rejected: 0,
+            commands_superseded: 0,
             period_ns: 0,
             schema_version: crate::SCHEMA_VERSION,
         }

@@ -76,6 +76,15 @@ fn window_between(first: &StatsSample, last: &StatsSample) -> Span {
         exec_max_tick: 0,
         wakeup_latency,
         exec_time,
+        commands_accepted: last
+            .commands_accepted
+            .saturating_sub(first.commands_accepted),
+        commands_rejected: last
+            .commands_rejected
+            .saturating_sub(first.commands_rejected),
+        commands_superseded: last
+            .commands_superseded
+            .saturating_sub(first.commands_superseded),
         period_ns: last.period_ns,
         schema_version: last.schema_version,
     };
@@ -132,6 +141,11 @@ fn to_json(instance: &InstanceName, span: &Span) -> Value {
         "period_us": f64::from(stats.period_ns) / 1000.0,
         "window_s": span.window_s,
         "last_tick": stats.tick,
+        "commands": {
+            "accepted": stats.commands_accepted,
+            "rejected": stats.commands_rejected,
+            "superseded": stats.commands_superseded,
+        },
         "wakeup_latency_us": part(&stats.wakeup_latency, stats.wakeup_max_ns, stats.wakeup_max_tick),
         "exec_time_us": part(&stats.exec_time, stats.exec_max_ns, stats.exec_max_tick),
         "histogram_us": {
@@ -148,8 +162,13 @@ fn to_text(instance: &InstanceName, span: &Span) -> String {
         None => format!("instance '{instance}', since start: "),
     };
     text.push_str(&format!(
-        "{} ticks, {} overruns, {} samples dropped\n\n",
-        stats.ticks, stats.overruns, stats.samples_dropped
+        "{} ticks, {} overruns, {} samples dropped; commands {} accepted, {} rejected, {} superseded\n\n",
+        stats.ticks,
+        stats.overruns,
+        stats.samples_dropped,
+        stats.commands_accepted,
+        stats.commands_rejected,
+        stats.commands_superseded
     ));
     text.push_str(&format!(
         "{:<12}{:>11}{:>11}{:>11}{:>11}\n",

@@ -2,6 +2,11 @@
 //! the accepted ones to the loop through the lock-free queue, replies
 //! accepted (with the command id) or rejected (with a reason code), and
 //! logs each request with its reply on `usm/<instance>/command-log`.
+//!
+//! Setpoints that arrive together are merged before they reach the loop:
+//! the newest absolute target wins and relative moves add up, so a client
+//! that floods setpoints costs the loop one command per pass, never a full
+//! queue; the superseded ones are counted.
 
 use core::sync::atomic::Ordering;
 use std::sync::Arc;
@@ -46,6 +51,8 @@ pub struct CommandCounters {
     pub accepted: u64,
     pub rejected: u64,
     pub reply_failures: u64,
+    /// Accepted setpoints replaced by a newer one before the loop took them.
+    pub superseded: u64,
 }
 
 pub struct CommandServer {
@@ -57,6 +64,8 @@ pub struct CommandServer {
     status: Arc<LoopStatus>,
     rules: CommandRules,
     next_id: u64,
+    /// The merged setpoint of this pass, not yet handed to the loop.
+    pending_setpoint: Option<LoopCommand>,
     pub counters: CommandCounters,
 }
 
@@ -119,6 +128,7 @@ impl CommandServer {
             status,
             rules,
             next_id: 1,
+            pending_setpoint: None,
             counters: CommandCounters::default(),
         })
     }
@@ -149,15 +159,83 @@ impl CommandServer {
                 self.counters.reply_failures += 1;
             }
         }
+        self.flush_setpoint();
         Ok(served)
+    }
+
+    /// Merges a setpoint into the pending one: an absolute target replaces
+    /// what was pending, a relative move adds to it. The id is the newest,
+    /// which is what the loop then reports as applied.
+    fn merge_setpoint(&mut self, command: LoopCommand) {
+        let merged = match (self.pending_setpoint, command) {
+            (None, command) => command,
+            (Some(_), LoopCommand::SetpointAbsolute { id, counts }) => {
+                LoopCommand::SetpointAbsolute { id, counts }
+            }
+            (
+                Some(LoopCommand::SetpointAbsolute { counts, .. }),
+                LoopCommand::SetpointRelative { id, delta_counts },
+            ) => LoopCommand::SetpointAbsolute {
+                id,
+                counts: counts.saturating_add(delta_counts),
+            },
+            (
+                Some(LoopCommand::SetpointRelative {
+                    delta_counts: before,
+                    ..
+                }),
+                LoopCommand::SetpointRelative { id, delta_counts },
+            ) => LoopCommand::SetpointRelative {
+                id,
+                delta_counts: before.saturating_add(delta_counts),
+            },
+            (Some(_), other) => other,
+        };
+        if self.pending_setpoint.is_some() {
+            self.counters.superseded += 1;
+        }
+        self.pending_setpoint = Some(merged);
+    }
+
+    /// Hands the merged setpoint to the loop, if there is one.
+    fn flush_setpoint(&mut self) {
+        if let Some(command) = self.pending_setpoint.take() {
+            // The queue holds 64 commands and the loop empties it every
+            // tick; full means the loop has stopped, which the watchdog reports.
+            if self.to_loop.push(command).is_err() {
+                self.counters.superseded += 1;
+            }
+        }
     }
 
     fn decide(&mut self, request: &CommandRequest) -> CommandReply {
         let mode = Mode::from_code(self.status.mode.load(Ordering::Relaxed)).unwrap_or(Mode::Fault);
         let id = self.next_id;
         let setpoint = self.status.setpoint_counts.load(Ordering::Relaxed);
+        let setpoint = match self.pending_setpoint {
+            Some(LoopCommand::SetpointAbsolute { counts, .. }) => counts,
+            Some(LoopCommand::SetpointRelative { delta_counts, .. }) => {
+                setpoint.saturating_add(delta_counts)
+            }
+            _ => setpoint,
+        };
         match self.rules.validate(request, mode, setpoint, id) {
+            Ok(
+                command @ (LoopCommand::SetpointAbsolute { .. }
+                | LoopCommand::SetpointRelative { .. }),
+            ) => {
+                self.merge_setpoint(command);
+                self.next_id += 1;
+                let target = match command {
+                    LoopCommand::SetpointAbsolute { counts, .. } => counts,
+                    LoopCommand::SetpointRelative { delta_counts, .. } => delta_counts,
+                    _ => 0,
+                };
+                CommandReply::accepted(id, target)
+            }
             Ok(command) => {
+                // Order matters across kinds: a setpoint before a disable goes first.
+                self.flush_setpoint();
                 if self.to_loop.push(command).is_err() {
                     return CommandReply::rejected(RejectReason::Busy);
                 }

@@ -8,7 +8,7 @@ mod command_server;
 mod telemetry;
 
 pub use command_server::{CommandServer, CommandServerError};
-pub use telemetry::{TelemetryError, TelemetryPublisher};
+pub use telemetry::{CommandCounts, TelemetryError, TelemetryPublisher};
 
 use iceoryx2::node::{Node, NodeBuilder, NodeCreationFailure};
 use iceoryx2::prelude::{NodeName, SignalHandlingMode, ipc};

@@ -35,6 +35,14 @@ pub enum TelemetryError {
     Publisher { service: String, cause: String },
 }
 
+/// What the command server has done, as the statistics report it.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct CommandCounts {
+    pub accepted: u64,
+    pub rejected: u64,
+    pub superseded: u64,
+}
+
 pub struct TelemetryPublisher {
     state: Channel<StateSample>,
     snapshot: Channel<ControllerSnapshot>,
@@ -44,6 +52,8 @@ pub struct TelemetryPublisher {
     events: Channel<ModeEvent>,
     /// The newest statistics handed over by the loop.
     pub latest_stats: Option<StatsSample>,
+    /// The command server's counters, written into each statistics sample.
+    pub command_counts: CommandCounts,
     /// Mode and fault of the last sample, to log every transition once.
     last_mode_fault: Option<(u32, u32)>,
     _node: Node<ipc::Service>,
@@ -83,6 +93,7 @@ impl TelemetryPublisher {
             doctor,
             events,
             latest_stats: None,
+            command_counts: CommandCounts::default(),
             last_mode_fault: None,
             _node: node,
             send_failures: 0,
@@ -149,7 +160,10 @@ impl TelemetryPublisher {
                 self.send_failures += 1;
             }
         }
-        while let Ok(stats) = queue.stats.pop() {
+        while let Ok(mut stats) = queue.stats.pop() {
+            stats.commands_accepted = self.command_counts.accepted;
+            stats.commands_rejected = self.command_counts.rejected;
+            stats.commands_superseded = self.command_counts.superseded;
             if !self.stats.send(stats) {
                 self.send_failures += 1;
             }

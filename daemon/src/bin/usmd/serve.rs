@@ -198,6 +198,11 @@ fn serve<B: Backend + Send + 'static>(
     let mut failure = None;
     while !stop.load(Ordering::Relaxed) {
         publisher.publish_pending(&mut from_loop);
+        publisher.command_counts = usmd::ipc::CommandCounts {
+            accepted: server.counters.accepted,
+            rejected: server.counters.rejected,
+            superseded: server.counters.superseded,
+        };
         if let Err(error) = server.serve_pending() {
             failure = Some(anyhow::Error::from(error));
             break;
@@ -237,13 +242,14 @@ fn serve<B: Backend + Send + 'static>(
         })
         .unwrap_or_default();
     tracing::info!(
-        "usmd stopped: drive off, {} ticks, {} overruns{timing}, {} samples dropped, {} publish failures, commands accepted {} rejected {}",
+        "usmd stopped: drive off, {} ticks, {} overruns{timing}, {} samples dropped, {} publish failures, commands accepted {} rejected {} superseded {}",
         ended.ticks,
         ended.overruns,
         ended.samples_dropped,
         publisher.send_failures,
         counters.accepted,
         counters.rejected,
+        counters.superseded,
     );
     match failure {
         Some(error) => Err(error),

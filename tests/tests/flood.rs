@@ -1,0 +1,136 @@
+//! A client that floods setpoints as fast as it can: the loop keeps
+//! ticking and loses no sample, other clients are still answered, the
+//! newest setpoint is the one applied, and the superseded ones are counted.
+
+use std::collections::VecDeque;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+use iceoryx2::prelude::{NodeBuilder, SignalHandlingMode, ipc};
+use usm_shm_schema::{
+    CommandKind, CommandReply, CommandRequest, InstanceName, PositionUnit, ServiceNames,
+};
+use usm_tests::{Daemon, status_json, stderr, stdout, usmctl};
+
+const LAST_TARGET: i64 = 777;
+
+/// Sends setpoints without waiting for replies until `stop`; the last one is
+/// LAST_TARGET. Returns how many went out.
+fn flood(instance: &str, stop: &AtomicBool, sent: &AtomicU64) {
+    let instance = InstanceName::new(instance).unwrap();
+    let node = NodeBuilder::new()
+        .config(&instance.iceoryx2_config())
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .unwrap();
+    let name = ServiceNames::service_name(&instance.services().command).unwrap();
+    let service = node
+        .service_builder(&name)
+        .request_response::<CommandRequest, CommandReply>()
+        .open()
+        .unwrap();
+    let client = service.client_builder().create().unwrap();
+    let mut in_flight = VecDeque::new();
+    let mut target = 0i64;
+    let send = |target: i64, in_flight: &mut VecDeque<_>| {
+        let request = CommandRequest::new(
+            CommandKind::SetpointAbsolute,
+            target as f64,
+            PositionUnit::Counts,
+        );
+        // The daemon allows a few requests in flight per client; the flooder
+        // forgets the oldest rather than wait for it.
+        if in_flight.len() >= 3 {
+            in_flight.pop_front();
+        }
+        if let Ok(pending) = client.send_copy(request) {
+            in_flight.push_back(pending);
+            sent.fetch_add(1, Ordering::Relaxed);
+        }
+    };
+    while !stop.load(Ordering::Relaxed) {
+        target = (target + 137) % 2000 - 1000;
+        send(target, &mut in_flight);
+    }
+    // The last word: wait until it is answered.
+    in_flight.clear();
+    let request = CommandRequest::new(
+        CommandKind::SetpointAbsolute,
+        LAST_TARGET as f64,
+        PositionUnit::Counts,
+    );
+    let pending = client.send_copy(request).unwrap();
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while Instant::now() < deadline {
+        if let Ok(Some(reply)) = pending.receive() {
+            assert!(reply.payload().is_accepted());
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    panic!("the last setpoint got no reply");
+}
+
+#[test]
+fn a_setpoint_flood_leaves_the_loop_and_other_clients_alone() {
+    let daemon = Daemon::start("flood", &[]);
+    let before = status_json(&daemon.instance);
+    let stop = Arc::new(AtomicBool::new(false));
+    let sent = Arc::new(AtomicU64::new(0));
+    let flooder = {
+        let (instance, stop, sent) = (
+            daemon.instance.clone(),
+            Arc::clone(&stop),
+            Arc::clone(&sent),
+        );
+        std::thread::spawn(move || flood(&instance, &stop, &sent))
+    };
+
+    // Other clients during the flood: answered, and their commands taken.
+    let started = Instant::now();
+    let mut answered = 0;
+    while started.elapsed() < Duration::from_secs(2) {
+        let status = usmctl(&daemon.instance, &["status", "--json"]);
+        assert!(status.status.success(), "{}", stderr(&status));
+        answered += 1;
+    }
+    let other = usmctl(&daemon.instance, &["stats", "--json"]);
+    assert!(other.status.success(), "{}", stderr(&other));
+    stop.store(true, Ordering::Relaxed);
+    flooder.join().unwrap();
+    let sent = sent.load(Ordering::Relaxed);
+    assert!(sent > 1000, "the flooder sent only {sent}");
+    assert!(answered >= 2, "{answered}");
+
+    // The newest setpoint won, and the axis goes there.
+    let deadline = Instant::now() + Duration::from_secs(5);
+    let after = loop {
+        let status = status_json(&daemon.instance);
+        if status["setpoint_counts"] == LAST_TARGET
+            && (status["position_counts"].as_i64().unwrap() - LAST_TARGET).abs() <= 1
+        {
+            break status;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "never settled at {LAST_TARGET}: {status}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert_eq!(after["mode"], "enabled");
+    assert_eq!(after["samples_dropped"], 0, "{after}");
+    assert!(after["tick"].as_u64() > before["tick"].as_u64());
+
+    // Counted: most of the flood was merged away before reaching the loop.
+    std::thread::sleep(Duration::from_millis(1100));
+    let stats: serde_json::Value =
+        serde_json::from_str(&stdout(&usmctl(&daemon.instance, &["stats", "--json"]))).unwrap();
+    let superseded = stats["commands"]["superseded"].as_u64().unwrap();
+    let accepted = stats["commands"]["accepted"].as_u64().unwrap();
+    assert!(accepted > 1000, "{stats}");
+    assert!(superseded > 0, "{stats}");
+    eprintln!(
+        "flood: {sent} sent, {accepted} accepted, {superseded} superseded, {answered} status calls answered"
+    );
+}
