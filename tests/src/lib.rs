@@ -367,6 +367,13 @@ impl Daemon {
         panic!("usmd {pid} has no thread named usmd-loop");
     }
 
+    /// Starts usmd on a given instance (e.g. after a crash on it) and waits until it serves.
+    pub fn start_on(instance: &str, extra: &[&str]) -> Daemon {
+        let daemon = Daemon::spawn(instance, extra);
+        daemon.wait_until_serving();
+        daemon
+    }
+
     /// Starts usmd without waiting (for tests of start-up failures).
     pub fn spawn(instance: &str, extra: &[&str]) -> Daemon {
         Daemon::spawn_command(instance, Command::new(usmd_path()), extra)

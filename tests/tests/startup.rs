@@ -14,11 +14,13 @@ fn a_second_daemon_on_the_same_instance_is_refused() {
     let log = second.log();
     assert!(
         log.contains(&format!(
-            "instance '{}' is already served by another running usmd",
-            first.instance
+            "instance '{}' is already served by a running usmd (pid {})",
+            first.instance,
+            first.pid().unwrap()
         )),
         "{log}"
     );
+    assert_eq!(log.trim().lines().count(), 1, "{log}");
     // The first one is unharmed.
     assert_eq!(usm_tests::status_json(&first.instance)["mode"], "enabled");
 }

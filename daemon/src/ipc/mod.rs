@@ -5,9 +5,11 @@
 
 mod channel;
 mod command_server;
+mod takeover;
 mod telemetry;
 
 pub use command_server::{CommandServer, CommandServerError};
+pub use takeover::{DeadProcess, Takeover, TakeoverError, take_over};
 pub use telemetry::{CommandCounts, TelemetryError, TelemetryPublisher};
 
 use iceoryx2::node::{Node, NodeBuilder, NodeCreationFailure};

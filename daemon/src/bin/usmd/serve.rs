@@ -133,7 +133,21 @@ fn serve<B: Backend + Send + 'static>(
     let period_ns = config.loop_.period_ns;
     let counts_per_rev = body.backend().counts_per_rev();
 
-    // IPC first: a second daemon on this instance is refused before it drives anything.
+    // IPC first: a second daemon on this instance is refused before it
+    // drives anything, and what dead processes left is removed.
+    let takeover = usmd::ipc::take_over(instance)?;
+    for dead in &takeover.removed {
+        tracing::warn!(
+            "removed what a dead process left on instance '{instance}': {} (pid {})",
+            dead.role,
+            dead.pid
+        );
+    }
+    for stuck in &takeover.not_removed {
+        tracing::warn!(
+            "could not remove what a dead process left on instance '{instance}': {stuck}"
+        );
+    }
     let mut publisher = TelemetryPublisher::create(instance)?;
     match InfoSample::new(
         env!("CARGO_PKG_VERSION"),

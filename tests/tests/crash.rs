@@ -1,0 +1,69 @@
+//! Crashes without hand cleaning: after `kill -9` of usmd in the middle of
+//! a move, or of a recorder, the next usmd on the same instance removes what
+//! the dead process left (and says whose it was), starts in the usual way,
+//! and in the end the instance leaves no file behind.
+
+use std::time::Duration;
+
+use nix::sys::signal::Signal;
+use usm_tests::{Background, Daemon, leftover_files, status_json, stderr, usmctl};
+
+#[test]
+fn kill_9_during_a_move_then_a_new_usmd_starts_cleanly() {
+    let mut first = Daemon::start("crash", &[]);
+    let instance = first.instance.clone();
+    let pid = first.pid().unwrap();
+    let moving = usmctl(&instance, &["setpoint", "3rev"]);
+    assert!(moving.status.success(), "{}", stderr(&moving));
+    std::thread::sleep(Duration::from_millis(200));
+    first.check_leftovers = false;
+    first.stop_with(Signal::SIGKILL);
+    assert!(
+        !leftover_files(&instance).is_empty(),
+        "a killed usmd leaves files"
+    );
+
+    let second = Daemon::start_on(&instance, &[]);
+    let log = second.log();
+    assert!(
+        log.contains(&format!(
+            "dead process left on instance '{instance}': usmd-telemetry (pid {pid})"
+        )),
+        "{log}"
+    );
+    let status = status_json(&instance);
+    assert_eq!(status["mode"], "enabled");
+    let back = usmctl(&instance, &["setpoint", "10deg", "--wait"]);
+    assert!(back.status.success(), "{}", stderr(&back));
+    // Dropped: stopped with SIGTERM and checked that nothing is left.
+}
+
+#[test]
+fn a_killed_recorder_is_cleaned_up_by_the_next_daemon() {
+    let mut daemon = Daemon::start("crash-rec", &[]);
+    let instance = daemon.instance.clone();
+    let path = std::env::temp_dir().join(format!("{instance}.mcap"));
+    let mut recorder = Background::start(&instance, &["record", path.to_str().unwrap()]);
+    recorder.wait_for("recording");
+    let recorder_pid = recorder.pid();
+    recorder.finish(Some(Signal::SIGKILL));
+    // The daemon notices the dead subscriber (iceoryx2 removes its port) or
+    // leaves its node for the next one; either way it stops cleanly.
+    daemon.check_leftovers = false;
+    assert!(daemon.stop_with(Signal::SIGTERM).success());
+    let left_by_recorder = !leftover_files(&instance).is_empty();
+    drop(daemon);
+
+    let next = Daemon::start_on(&instance, &[]);
+    let log = next.log();
+    if left_by_recorder {
+        assert!(
+            log.contains(&format!("usmctl (pid {recorder_pid})")),
+            "{log}"
+        );
+    }
+    assert!(usmctl(&instance, &["status"]).status.success());
+    drop(next);
+    assert_eq!(leftover_files(&instance), Vec::<String>::new());
+    let _ = std::fs::remove_file(path);
+}
