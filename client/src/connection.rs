@@ -32,6 +32,10 @@ pub enum ConnectError {
     SchemaMismatch(String),
     #[error("permission denied for instance '{0}': its shared memory belongs to another user")]
     PermissionDenied(String),
+    #[error(
+        "permission denied for instance '{instance}' (owned by user '{owner}'): run usmctl as that user, e.g. `sudo -u {owner} usmctl …` (docs/security.md)"
+    )]
+    OwnedByOther { instance: String, owner: String },
     #[error("cannot open instance '{instance}': {cause}")]
     Other { instance: String, cause: String },
 }
@@ -55,6 +59,15 @@ pub struct Connection {
 
 impl Connection {
     pub fn open(instance: &InstanceName) -> Result<Connection, ConnectError> {
+        // Before iceoryx2 is touched: with another user's instance it fails
+        // without saying why, or (as root) waits for answers that never come.
+        let own_uid = nix::unistd::Uid::effective().as_raw();
+        if let Some(owner) = usm_shm_schema::owner::foreign_owner(instance, own_uid) {
+            return Err(ConnectError::OwnedByOther {
+                instance: instance.to_string(),
+                owner: owner.name,
+            });
+        }
         let mut builder = NodeBuilder::new()
             .config(&instance.iceoryx2_config())
             .signal_handling_mode(SignalHandlingMode::Disabled);

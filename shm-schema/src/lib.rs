@@ -11,6 +11,7 @@ pub mod command;
 pub mod doctor;
 pub mod domain;
 pub mod events;
+pub mod owner;
 pub mod position;
 pub mod services;
 pub mod snapshot;

@@ -19,6 +19,10 @@ pub enum TakeoverError {
         "instance '{instance}' is already served by a running usmd (pid {pid}); stop it first, or use another --instance"
     )]
     AlreadyRunning { instance: String, pid: u32 },
+    #[error(
+        "permission denied for instance '{instance}' (owned by user '{owner}'): run usmd as that user, or use another --instance (docs/security.md)"
+    )]
+    OwnedByOther { instance: String, owner: String },
     #[error("cannot list the iceoryx2 nodes of instance '{instance}': {cause}")]
     List { instance: String, cause: String },
 }
@@ -43,6 +47,13 @@ pub struct Takeover {
 
 /// Surveys the instance: refuses if a live usmd owns it, cleans the dead.
 pub fn take_over(instance: &InstanceName) -> Result<Takeover, TakeoverError> {
+    let own_uid = nix::unistd::Uid::effective().as_raw();
+    if let Some(owner) = usm_shm_schema::owner::foreign_owner(instance, own_uid) {
+        return Err(TakeoverError::OwnedByOther {
+            instance: instance.to_string(),
+            owner: owner.name,
+        });
+    }
     let config = instance.iceoryx2_config();
     let own_pid = std::process::id();
     let mut takeover = Takeover::default();
