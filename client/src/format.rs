@@ -24,6 +24,7 @@ pub fn law_name(sample: &StateSample) -> &'static str {
         0 => "eq3",
         1 => "strict",
         2 => "pid",
+        3 => "fixed-gain fallback",
         _ => "unknown",
     }
 }

@@ -7,8 +7,8 @@ use usm_shm_schema::position::POSITION_LIMIT_COUNTS;
 use usm_shm_schema::{FaultCode, Mode, StateSample, THETA_CAPACITY};
 
 use crate::backend::{Backend, DriveCommand};
-use crate::control::{PositionController, SelfTuningController};
-use crate::supervisor::{Supervisor, SupervisorConfig, TickFacts};
+use crate::control::{LAW_CODE_FALLBACK, PositionController, SelfTuningController};
+use crate::supervisor::{EstimatorFault, Supervisor, SupervisorConfig, TickFacts};
 
 /// A validated command on its way to the loop. Plain `Copy` data, so it
 /// crosses the lock-free hand-off without allocating.
@@ -83,6 +83,11 @@ pub struct LoopBody<B: Backend, C: PositionController = SelfTuningController> {
     phase_limit_deg: f64,
     /// The phase written on the previous tick.
     last_phase_deg: f64,
+    /// The estimator failed: a fixed-gain law drives until the next enable.
+    fallback: bool,
+    /// The controller's re-initialisation count as last seen (none before
+    /// the first look: a restored controller may start above zero).
+    estimator_resets_seen: Option<u64>,
 }
 
 impl<B: Backend, C: PositionController> LoopBody<B, C> {
@@ -107,7 +112,14 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             supervisor: Supervisor::new(SupervisorConfig::default(), period_ns),
             phase_limit_deg: 90.0,
             last_phase_deg: 0.0,
+            fallback: false,
+            estimator_resets_seen: None,
         }
+    }
+
+    /// True while the fixed-gain fallback drives (after an estimator failure).
+    pub fn in_fallback(&self) -> bool {
+        self.fallback
     }
 
     /// The supervisor's checks as configured; `phase_limit_deg` is the
@@ -169,6 +181,7 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
                 // Hold where the rotor is; never jump to a stale target.
                 self.setpoint_counts = self.position_counts;
                 self.supervisor.rearm();
+                self.fallback = false;
             }
             LoopCommand::Disable { .. } if self.mode == Mode::Enabled => {
                 self.mode = Mode::Disabled;
@@ -253,10 +266,23 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
     fn update(&mut self) -> DriveCommand {
         let position = self.position_counts as f64;
         match self.mode {
+            Mode::Enabled if self.fallback => {
+                self.controller.observe_without_drive(position);
+                self.fixed_gain()
+            }
             Mode::Enabled => {
                 let output = self
                     .controller
                     .next_control_output(position, self.setpoint_counts as f64);
+                if !self.estimator_healthy() {
+                    return match self.supervisor.config().estimator_fault {
+                        EstimatorFault::Trip => self.trip(FaultCode::Estimator),
+                        EstimatorFault::FixedGain => {
+                            self.fallback = true;
+                            self.fixed_gain()
+                        }
+                    };
+                }
                 self.last_u0 = output.u0;
                 self.last_innovation = output.innovation;
                 DriveCommand {
@@ -270,6 +296,31 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
                 self.last_innovation = 0.0;
                 DriveCommand::OFF
             }
+        }
+    }
+
+    /// False when the controller had to re-initialise its estimator since
+    /// the last look, or θ or P are not finite now.
+    fn estimator_healthy(&mut self) -> bool {
+        let resets = self.controller.estimator_resets();
+        let reinitialised = self
+            .estimator_resets_seen
+            .replace(resets)
+            .is_some_and(|seen| seen != resets);
+        let finite = self.controller.theta().iter().all(|v| v.is_finite())
+            && self.controller.p_trace().is_finite();
+        finite && !reinitialised
+    }
+
+    /// The fallback: phase proportional to the error, within the limit.
+    fn fixed_gain(&mut self) -> DriveCommand {
+        let error = self.setpoint_counts.saturating_sub(self.position_counts) as f64;
+        let gain = self.supervisor.config().fallback_kp_deg_per_count;
+        self.last_u0 = error;
+        self.last_innovation = 0.0;
+        DriveCommand {
+            enabled: true,
+            phase_deg: (gain * error).clamp(-self.phase_limit_deg, self.phase_limit_deg),
         }
     }
 
@@ -315,7 +366,11 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             model_n,
             model_m,
             model_d,
-            law: self.controller.law_code(),
+            law: if self.fallback {
+                LAW_CODE_FALLBACK
+            } else {
+                self.controller.law_code()
+            },
         };
     }
 }

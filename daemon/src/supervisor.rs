@@ -9,6 +9,18 @@ use thiserror::Error;
 use usm_shm_schema::FaultCode;
 use usm_shm_schema::position::POSITION_LIMIT_COUNTS;
 
+/// What the loop does when the estimator fails (θ or P not finite, so the
+/// controller had to re-initialise it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EstimatorFault {
+    /// Trip into Fault: drive off until `usmctl reset`.
+    Trip,
+    /// Go on with a fixed proportional law (`fallback_kp_deg_per_count`)
+    /// until the drive is next disabled and enabled.
+    FixedGain,
+}
+
 /// The supervisor's settings (`[supervisor]` in the configuration).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
@@ -29,6 +41,9 @@ pub struct SupervisorConfig {
     /// Trip when this many consecutive periods are missed in one stall
     /// of the loop (0 = off).
     pub max_missed_periods: u32,
+    pub estimator_fault: EstimatorFault,
+    /// Gain of the fixed-gain fallback, degrees of phase per count of error.
+    pub fallback_kp_deg_per_count: f64,
 }
 
 impl Default for SupervisorConfig {
@@ -45,6 +60,10 @@ impl Default for SupervisorConfig {
             // A shared VM stalls for tens of ms now and then; hardware has
             // its own 10 ms watchdog, which acts long before this.
             max_missed_periods: 100,
+            // Keep the axis holding rather than drop it: a P law with the
+            // controller's own default gain positions to within the dead-zone.
+            estimator_fault: EstimatorFault::FixedGain,
+            fallback_kp_deg_per_count: 3.0,
         }
     }
 }
@@ -80,6 +99,16 @@ impl SupervisorConfig {
                 key: "stall_phase_deg",
                 value: self.stall_phase_deg,
                 accepted: "1 to 90 degrees",
+            });
+        }
+        if !(self.fallback_kp_deg_per_count.is_finite()
+            && self.fallback_kp_deg_per_count > 0.0
+            && self.fallback_kp_deg_per_count <= 90.0)
+        {
+            return Err(SupervisorConfigError::Value {
+                key: "fallback_kp_deg_per_count",
+                value: self.fallback_kp_deg_per_count,
+                accepted: "a number above 0 and at most 90",
             });
         }
         if !(1..=1_000_000_000).contains(&self.max_step_counts) {

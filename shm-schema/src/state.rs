@@ -66,6 +66,8 @@ pub enum FaultCode {
     EncoderJump = 9,
     /// The loop missed too many consecutive deadlines.
     Overruns = 10,
+    /// The estimator failed (θ or P not finite) with `estimator_fault = "trip"`.
+    Estimator = 11,
 }
 
 impl FaultCode {
@@ -86,6 +88,7 @@ impl FaultCode {
             8 => Some(FaultCode::EncoderStalled),
             9 => Some(FaultCode::EncoderJump),
             10 => Some(FaultCode::Overruns),
+            11 => Some(FaultCode::Estimator),
             _ => None,
         }
     }
@@ -114,6 +117,9 @@ impl FaultCode {
             }
             FaultCode::Overruns => {
                 "the control loop missed too many consecutive deadlines ([supervisor] max_missed_periods)"
+            }
+            FaultCode::Estimator => {
+                "the estimator failed (θ or P not finite) and [supervisor] estimator_fault = \"trip\""
             }
         }
     }

@@ -7,6 +7,9 @@ use super::controller::ControlOutput;
 /// and strict laws of the self-tuning controller).
 pub const LAW_CODE_PID: u32 = 2;
 
+/// Code of the loop's fixed-gain fallback after an estimator failure.
+pub const LAW_CODE_FALLBACK: u32 = 3;
+
 pub trait PositionController {
     /// One closed-loop tick: the phase command for this measurement.
     fn next_control_output(&mut self, position_counts: f64, setpoint_counts: f64) -> ControlOutput;

@@ -56,6 +56,8 @@ pub struct TelemetryPublisher {
     pub command_counts: CommandCounts,
     /// Mode and fault of the last sample, to log every transition once.
     last_mode_fault: Option<(u32, u32)>,
+    /// Law of the last sample: a switch to the fallback is logged.
+    last_law: Option<u32>,
     _node: Node<ipc::Service>,
     /// Samples that could not be loaned or sent.
     pub send_failures: u64,
@@ -95,6 +97,7 @@ impl TelemetryPublisher {
             latest_stats: None,
             command_counts: CommandCounts::default(),
             last_mode_fault: None,
+            last_law: None,
             _node: node,
             send_failures: 0,
             sent: 0,
@@ -110,6 +113,17 @@ impl TelemetryPublisher {
 
     /// Logs and publishes a change of mode or fault, with the fault's words.
     fn log_transition(&mut self, sample: &StateSample) {
+        if self
+            .last_law
+            .replace(sample.law)
+            .is_some_and(|law| law != sample.law)
+            && sample.law == crate::control::LAW_CODE_FALLBACK
+        {
+            tracing::error!(
+                "the estimator failed (θ or P not finite) at tick {}: a fixed-gain law drives until the next `usmctl disable` / `enable`",
+                sample.tick
+            );
+        }
         let now = (sample.mode, sample.fault_code);
         let Some(before) = self.last_mode_fault.replace(now) else {
             return;

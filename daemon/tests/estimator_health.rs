@@ -1,0 +1,120 @@
+//! When the estimator fails (the controller had to re-initialise it, or θ
+//! or P are not finite), the loop either drives on with the fixed-gain
+//! fallback or trips, as configured; the fallback still positions the motor.
+
+use usm_shm_schema::{FaultCode, Mode, StateSample};
+use usmd::backend::SimBackend;
+use usmd::control::{
+    ControlOutput, ControllerConfig, LAW_CODE_FALLBACK, PositionController, SelfTuningController,
+};
+use usmd::loop_body::{LoopBody, LoopCommand, TickTiming};
+use usmd::motor::{MotorParams, SimulatedMotor};
+use usmd::supervisor::{EstimatorFault, SupervisorConfig};
+
+const PERIOD_NS: u32 = 1_024_000;
+
+/// The real controller, but from tick `fails_at` on its θ reads NaN, as
+/// after a numerical blow-up.
+struct FailingEstimator {
+    inner: SelfTuningController,
+    ticks: u64,
+    fails_at: u64,
+    broken: [f64; 4],
+}
+
+impl PositionController for FailingEstimator {
+    fn next_control_output(&mut self, position: f64, setpoint: f64) -> ControlOutput {
+        self.ticks += 1;
+        self.inner.next_control_output(position, setpoint)
+    }
+    fn observe_without_drive(&mut self, position: f64) {
+        self.inner.observe_without_drive(position)
+    }
+    fn theta(&self) -> &[f64] {
+        if self.ticks >= self.fails_at {
+            &self.broken
+        } else {
+            self.inner.theta()
+        }
+    }
+    fn law_code(&self) -> u32 {
+        PositionController::law_code(&self.inner)
+    }
+}
+
+fn axis(action: EstimatorFault) -> LoopBody<SimBackend, FailingEstimator> {
+    let config = ControllerConfig::default();
+    let controller = FailingEstimator {
+        inner: SelfTuningController::new(config).unwrap(),
+        ticks: 0,
+        fails_at: 300,
+        broken: [f64::NAN; 4],
+    };
+    let motor = SimulatedMotor::new(MotorParams::default()).unwrap();
+    let backend = SimBackend::new(motor, f64::from(PERIOD_NS) * 1e-9);
+    let supervisor = SupervisorConfig {
+        estimator_fault: action,
+        ..SupervisorConfig::default()
+    };
+    LoopBody::new(backend, controller, PERIOD_NS, true)
+        .with_supervisor(supervisor, config.phase_limit_deg)
+}
+
+fn run(body: &mut LoopBody<SimBackend, FailingEstimator>, from: u64, ticks: u64) -> StateSample {
+    let mut sample = StateSample::default();
+    for tick in from..from + ticks {
+        let timing = TickTiming {
+            tick,
+            timestamp_ns: tick * u64::from(PERIOD_NS),
+            elapsed_periods: u32::from(tick > 0),
+            wakeup_latency_ns: 0,
+            overruns: 0,
+        };
+        body.tick(&timing, &mut sample);
+    }
+    sample
+}
+
+#[test]
+fn the_fallback_drives_on_and_still_positions() {
+    let mut body = axis(EstimatorFault::FixedGain);
+    run(&mut body, 0, 1);
+    body.apply(LoopCommand::SetpointAbsolute {
+        id: 1,
+        counts: 1000,
+    });
+    let before = run(&mut body, 1, 298);
+    assert_ne!(before.law, LAW_CODE_FALLBACK);
+    let after = run(&mut body, 299, 3000);
+    assert!(body.in_fallback());
+    assert_eq!(after.law, LAW_CODE_FALLBACK);
+    assert_eq!(body.mode(), Mode::Enabled);
+    assert!(
+        (after.position_counts - 1000).abs() <= 30,
+        "the fallback left the axis at {}",
+        after.position_counts
+    );
+    // A new move under the fallback.
+    body.apply(LoopCommand::SetpointAbsolute { id: 2, counts: 0 });
+    let back = run(&mut body, 3299, 3000);
+    assert!(back.position_counts.abs() <= 30, "{}", back.position_counts);
+    // Disable and enable leave the fallback.
+    body.apply(LoopCommand::Disable { id: 3 });
+    body.apply(LoopCommand::Enable { id: 4 });
+    assert!(!body.in_fallback());
+}
+
+#[test]
+fn configured_to_trip_it_trips() {
+    let mut body = axis(EstimatorFault::Trip);
+    run(&mut body, 0, 1);
+    body.apply(LoopCommand::SetpointAbsolute {
+        id: 1,
+        counts: 1000,
+    });
+    let sample = run(&mut body, 1, 400);
+    assert_eq!(body.mode(), Mode::Fault);
+    assert_eq!(body.fault(), FaultCode::Estimator);
+    assert_eq!(sample.phase_deg, 0.0);
+    assert!(FaultCode::Estimator.describe().contains("estimator"));
+}
