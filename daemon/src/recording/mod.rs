@@ -14,6 +14,7 @@
 //! since the run's start for simulated ones.
 
 mod reader;
+mod records;
 mod recover;
 mod verify;
 mod writer;

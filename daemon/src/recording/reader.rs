@@ -5,12 +5,11 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use enumset::enum_set;
-use mcap::read::{LinearReader, MessageStream, Options};
 use mcap::records::Record;
 use thiserror::Error;
 use usm_shm_schema::{CommandLogEntry, ControllerSnapshot, StateSample};
 
+use super::records::BoundedRecords;
 use super::{COMMAND_TOPIC, END_METADATA, SNAPSHOT_TOPIC, START_METADATA, STATE_TOPIC};
 
 #[derive(Debug, Error)]
@@ -64,14 +63,23 @@ impl Recording {
             path: shown.clone(),
             cause: e.to_string(),
         })?;
+        Recording::from_bytes(&bytes, &shown)
+    }
+
+    /// A whole recording from its bytes; `shown` names it in errors.
+    pub fn from_bytes(bytes: &[u8], shown: &str) -> Result<Recording, RecordingError> {
         if !bytes.starts_with(mcap::MAGIC) {
-            return Err(RecordingError::NotMcap(shown));
+            return Err(RecordingError::NotMcap(shown.to_string()));
         }
-        if !bytes.ends_with(mcap::MAGIC) || mcap::read::footer(&bytes).is_err() {
-            return Err(RecordingError::Truncated(shown));
+        if !bytes.ends_with(mcap::MAGIC) || mcap::read::footer(bytes).is_err() {
+            return Err(RecordingError::Truncated(shown.to_string()));
         }
-        let recording = Recording::parse(&bytes, &shown, false)?;
-        Ok(recording)
+        Recording::parse(bytes, shown, false)
+    }
+
+    /// What can be read of a recording that may be cut off (as `recover` reads it).
+    pub fn from_bytes_lenient(bytes: &[u8], shown: &str) -> Result<Recording, RecordingError> {
+        Recording::parse(bytes, shown, true)
     }
 
     /// Reads records until the file ends or a record is cut off; with
@@ -81,18 +89,14 @@ impl Recording {
         shown: &str,
         lenient: bool,
     ) -> Result<Recording, RecordingError> {
-        let options = if lenient {
-            enum_set!(Options::IgnoreEndMagic)
-        } else {
-            enum_set!()
-        };
         let mut recording = Recording {
             path: shown.to_string(),
             ..Recording::default()
         };
-        let reader = LinearReader::new_with_options(bytes, options)
-            .map_err(|_| RecordingError::NotMcap(shown.to_string()))?;
-        for record in reader {
+        let truncated = || RecordingError::Truncated(shown.to_string());
+        // The metadata first: a file that is not a usm recording of a
+        // schema this build reads is refused before any message is parsed.
+        for record in BoundedRecords::new(bytes, lenient) {
             match record {
                 Ok(Record::Metadata(metadata)) if metadata.name == START_METADATA => {
                     recording.start = metadata.metadata
@@ -102,39 +106,50 @@ impl Recording {
                 }
                 Ok(_) => {}
                 Err(_) if lenient => break,
-                Err(_) => return Err(RecordingError::Truncated(shown.to_string())),
+                Err(_) => return Err(truncated()),
             }
         }
         check_start(&recording.start, shown)?;
-        let stream = MessageStream::new_with_options(bytes, options)
-            .map_err(|_| RecordingError::NotMcap(shown.to_string()))?;
-        for message in stream {
-            let message = match message {
-                Ok(message) => message,
+        let mut topics: BTreeMap<u16, String> = BTreeMap::new();
+        for record in BoundedRecords::new(bytes, lenient) {
+            let (header, data) = match record {
+                Ok(Record::Channel(channel)) => {
+                    topics.insert(channel.id, channel.topic);
+                    continue;
+                }
+                Ok(Record::Message { header, data }) => (header, data),
+                Ok(_) => continue,
                 Err(_) if lenient => break,
-                Err(_) => return Err(RecordingError::Truncated(shown.to_string())),
+                Err(_) => return Err(truncated()),
+            };
+            let Some(topic) = topics.get(&header.channel_id) else {
+                // A message before its channel: the file is not as written.
+                if lenient {
+                    break;
+                }
+                return Err(truncated());
             };
             let damaged = |cause: String| RecordingError::Damaged {
                 path: shown.to_string(),
-                topic: message.channel.topic.clone(),
-                sequence: message.sequence,
+                topic: topic.clone(),
+                sequence: header.sequence,
                 cause,
             };
-            let times = (message.log_time, message.publish_time);
-            match message.channel.topic.as_str() {
+            let times = (header.log_time, header.publish_time);
+            match topic.as_str() {
                 STATE_TOPIC => {
-                    let sample: StateSample = serde_json::from_slice(&message.data)
-                        .map_err(|e| damaged(e.to_string()))?;
+                    let sample: StateSample =
+                        serde_json::from_slice(&data).map_err(|e| damaged(e.to_string()))?;
                     recording.states.push((times.0, times.1, sample));
                 }
                 SNAPSHOT_TOPIC => {
-                    let snapshot: ControllerSnapshot = serde_json::from_slice(&message.data)
-                        .map_err(|e| damaged(e.to_string()))?;
+                    let snapshot: ControllerSnapshot =
+                        serde_json::from_slice(&data).map_err(|e| damaged(e.to_string()))?;
                     recording.snapshots.push((times.0, times.1, snapshot));
                 }
                 COMMAND_TOPIC => {
-                    let entry: CommandLogEntry = serde_json::from_slice(&message.data)
-                        .map_err(|e| damaged(e.to_string()))?;
+                    let entry: CommandLogEntry =
+                        serde_json::from_slice(&data).map_err(|e| damaged(e.to_string()))?;
                     recording.commands.push((times.0, times.1, entry));
                 }
                 // Channels added by later versions are skipped, not refused.
@@ -182,4 +197,29 @@ fn check_start(start: &BTreeMap<String, String>, shown: &str) -> Result<(), Reco
         });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Found by `cargo fuzz run recording`: a chunk header claiming
+    /// 0x7473757165722235 bytes made mcap reserve them and the process abort.
+    /// And a metadata string claiming 2 GiB, which mcap's parser reserved.
+    #[test]
+    fn absurd_lengths_inside_a_file_are_refused_in_words() {
+        for bytes in [
+            &include_bytes!("../../tests/data/fuzz-huge-chunk.bin")[..],
+            &include_bytes!("../../tests/data/fuzz-huge-string.bin")[..],
+        ] {
+            let strict = Recording::from_bytes(bytes, "huge.mcap");
+            let error = strict.err().map(|e| e.to_string()).unwrap_or_default();
+            assert!(error.contains("huge.mcap"), "{error}");
+            assert_eq!(error.lines().count(), 1);
+            // Lenient reading keeps what comes before the damage, or says why not.
+            if let Err(error) = Recording::from_bytes_lenient(bytes, "huge.mcap") {
+                assert_eq!(error.to_string().lines().count(), 1);
+            }
+        }
+    }
 }

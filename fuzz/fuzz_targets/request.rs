@@ -1,0 +1,70 @@
+//! Command requests as they arrive over IPC, any bytes: validation refuses
+//! or accepts them without panicking, an accepted target is within the soft
+//! limits, and the loop applies any accepted command and ticks on.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use usm_shm_schema::{CommandRequest, Mode};
+use usmd::commands::CommandRules;
+use usmd::control::ControllerConfig;
+use usmd::loop_body::{LoopBody, LoopCommand, TickTiming};
+use usmd::motor::MotorParams;
+use usmd::supervisor::SupervisorConfig;
+
+fn u32_at(data: &[u8], at: usize) -> u32 {
+    let mut bytes = [0u8; 4];
+    for (i, byte) in bytes.iter_mut().enumerate() {
+        *byte = data.get(at + i).copied().unwrap_or(0);
+    }
+    u32::from_le_bytes(bytes)
+}
+
+fuzz_target!(|data: &[u8]| {
+    let mut value = [0u8; 8];
+    for (i, byte) in value.iter_mut().enumerate() {
+        *byte = data.get(i).copied().unwrap_or(0);
+    }
+    let request = CommandRequest {
+        value: f64::from_le_bytes(value),
+        schema_version: u32_at(data, 8),
+        kind: u32_at(data, 12),
+        unit: u32_at(data, 16),
+        reserved: u32_at(data, 20),
+    };
+    let mode = match data.get(24).copied().unwrap_or(0) % 3 {
+        0 => Mode::Enabled,
+        1 => Mode::Disabled,
+        _ => Mode::Fault,
+    };
+    let setpoint = i64::from(u32_at(data, 25) as i32);
+    let limits = SupervisorConfig {
+        min_position_counts: -100_000,
+        max_position_counts: 100_000,
+        ..SupervisorConfig::default()
+    };
+    let rules = CommandRules::new(10_000, &limits);
+    let Ok(command) = rules.validate(&request, mode, setpoint, 1) else {
+        return;
+    };
+    if let LoopCommand::SetpointAbsolute { counts, .. } = command {
+        assert!(limits.allows(counts));
+    }
+    let config = ControllerConfig::default();
+    let Ok(body) = LoopBody::simulated(MotorParams::default(), config, 1_024_000, true) else {
+        return;
+    };
+    let mut body = body.with_supervisor(limits, config.phase_limit_deg);
+    let mut sample = usm_shm_schema::StateSample::default();
+    for tick in 0..3u64 {
+        body.apply(command);
+        let timing = TickTiming {
+            tick,
+            timestamp_ns: tick * 1_024_000,
+            elapsed_periods: u32::from(tick > 0),
+            wakeup_latency_ns: 0,
+            overruns: 0,
+        };
+        body.tick(&timing, &mut sample);
+    }
+    assert!(limits.allows(sample.setpoint_counts));
+});
