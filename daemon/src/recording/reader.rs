@@ -9,7 +9,7 @@ use mcap::records::Record;
 use thiserror::Error;
 use usm_shm_schema::{CommandLogEntry, ControllerSnapshot, StateSample};
 
-use super::records::BoundedRecords;
+use super::records::{BoundedRecords, valid_prefix};
 use super::{COMMAND_TOPIC, END_METADATA, SNAPSHOT_TOPIC, START_METADATA, STATE_TOPIC};
 
 #[derive(Debug, Error)]
@@ -94,6 +94,12 @@ impl Recording {
             ..Recording::default()
         };
         let truncated = || RecordingError::Truncated(shown.to_string());
+        // Only the part whose every length was checked reaches mcap.
+        let prefix = valid_prefix(bytes);
+        if !prefix.complete && !lenient {
+            return Err(truncated());
+        }
+        let bytes = &bytes[..prefix.len];
         // The metadata first: a file that is not a usm recording of a
         // schema this build reads is refused before any message is parsed.
         for record in BoundedRecords::new(bytes, lenient) {
@@ -205,12 +211,14 @@ mod tests {
 
     /// Found by `cargo fuzz run recording`: a chunk header claiming
     /// 0x7473757165722235 bytes made mcap reserve them and the process abort.
-    /// And a metadata string claiming 2 GiB, which mcap's parser reserved.
+    /// And a metadata string claiming 2 GiB, which mcap's parser reserved,
+    /// and an uncompressed chunk whose records overrun it (mcap panicked).
     #[test]
     fn absurd_lengths_inside_a_file_are_refused_in_words() {
         for bytes in [
             &include_bytes!("../../tests/data/fuzz-huge-chunk.bin")[..],
             &include_bytes!("../../tests/data/fuzz-huge-string.bin")[..],
+            &include_bytes!("../../tests/data/fuzz-chunk-overrun.bin")[..],
         ] {
             let strict = Recording::from_bytes(bytes, "huge.mcap");
             let error = strict.err().map(|e| e.to_string()).unwrap_or_default();
