@@ -240,12 +240,7 @@ impl CommandServer {
                     return CommandReply::rejected(RejectReason::Busy);
                 }
                 self.next_id += 1;
-                let target = match command {
-                    LoopCommand::SetpointAbsolute { counts, .. } => counts,
-                    LoopCommand::SetpointRelative { delta_counts, .. } => delta_counts,
-                    _ => 0,
-                };
-                CommandReply::accepted(id, target)
+                CommandReply::accepted(id, 0)
             }
             Err(refusal) => refusal.reply(),
         }
