@@ -3,7 +3,6 @@
 //! drive → fill the state sample. Nothing here knows about clocks, threads
 //! or IPC; the runner passes the timing in and publishes what comes out.
 
-use usm_shm_schema::position::POSITION_LIMIT_COUNTS;
 use usm_shm_schema::{FaultCode, Mode, StateSample, THETA_CAPACITY};
 
 use crate::backend::{Backend, DriveCommand};
@@ -164,11 +163,9 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         let config = *self.supervisor.config();
         // The command server refuses targets outside the soft limits; this
         // keeps one that raced a limit change (or a relative sum) inside.
-        let limit = |counts: i64| {
-            counts
-                .clamp(-POSITION_LIMIT_COUNTS, POSITION_LIMIT_COUNTS)
-                .clamp(config.min_position_counts, config.max_position_counts)
-        };
+        // The soft limits lie within ±POSITION_LIMIT_COUNTS (validated).
+        let limit =
+            |counts: i64| counts.clamp(config.min_position_counts, config.max_position_counts);
         match command {
             LoopCommand::SetpointAbsolute { counts, .. } if self.mode == Mode::Enabled => {
                 self.setpoint_counts = limit(counts);

@@ -19,6 +19,13 @@ use nix::unistd::Pid;
 /// Generous: it guards against hangs, it does not measure speed.
 pub const HANG_LIMIT: Duration = Duration::from_secs(30);
 
+/// A configuration file with `text`, under a unique name in the temp dir.
+pub fn config_file(tag: &str, text: &str) -> PathBuf {
+    let path = std::env::temp_dir().join(format!("{}.toml", unique_instance(tag)));
+    std::fs::write(&path, text).expect("config file");
+    path
+}
+
 /// Root with `setpriv` (util-linux): a test can run usmd as another user
 /// or without capabilities. Says why when not, for the skip message.
 pub fn can_switch_users() -> bool {
@@ -329,8 +336,7 @@ impl Daemon {
     /// hardware watchdog of 200 ms: generous for a shared VM, where a tick
     /// can stall for several ms.
     pub fn start_on_emulator(tag: &str, emulator: &Emulator) -> Daemon {
-        let config = std::env::temp_dir().join(format!("{}.toml", unique_instance(tag)));
-        std::fs::write(&config, "[mmap]\nwatchdog_timeout_us = 200000\n").expect("config file");
+        let config = config_file(tag, "[mmap]\nwatchdog_timeout_us = 200000\n");
         let args = [
             "--backend",
             "mmap",

@@ -6,17 +6,11 @@
 use std::time::Duration;
 
 use nix::sys::signal::Signal;
-use usm_tests::{Daemon, status_json, stderr, stdout, unique_instance, usmctl};
-
-fn config(tag: &str, text: &str) -> std::path::PathBuf {
-    let path = std::env::temp_dir().join(format!("{}.toml", unique_instance(tag)));
-    std::fs::write(&path, text).unwrap();
-    path
-}
+use usm_tests::{Daemon, config_file, status_json, stderr, stdout, usmctl};
 
 #[test]
 fn setpoints_outside_the_soft_limits_are_refused_naming_the_limit() {
-    let path = config(
+    let path = config_file(
         "limits",
         "[supervisor]\nmin_position_counts = -1000\nmax_position_counts = 1000\n",
     );

@@ -8,9 +8,9 @@ mod command_server;
 mod takeover;
 mod telemetry;
 
-pub use command_server::{CommandServer, CommandServerError};
+pub use command_server::{CommandCounters, CommandServer, CommandServerError};
 pub use takeover::{DeadProcess, Takeover, TakeoverError, take_over};
-pub use telemetry::{CommandCounts, TelemetryError, TelemetryPublisher};
+pub use telemetry::{TelemetryError, TelemetryPublisher};
 
 use iceoryx2::node::{Node, NodeBuilder, NodeCreationFailure};
 use iceoryx2::prelude::{NodeName, SignalHandlingMode, ipc};

@@ -17,6 +17,7 @@ use usm_shm_schema::{
 };
 
 use super::channel::Channel;
+use super::command_server::CommandCounters;
 
 use crate::runner::StateQueueReceiver;
 
@@ -35,14 +36,6 @@ pub enum TelemetryError {
     Publisher { service: String, cause: String },
 }
 
-/// What the command server has done, as the statistics report it.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct CommandCounts {
-    pub accepted: u64,
-    pub rejected: u64,
-    pub superseded: u64,
-}
-
 pub struct TelemetryPublisher {
     state: Channel<StateSample>,
     snapshot: Channel<ControllerSnapshot>,
@@ -53,7 +46,7 @@ pub struct TelemetryPublisher {
     /// The newest statistics handed over by the loop.
     pub latest_stats: Option<StatsSample>,
     /// The command server's counters, written into each statistics sample.
-    pub command_counts: CommandCounts,
+    pub command_counts: CommandCounters,
     /// Mode and fault of the last sample, to log every transition once.
     last_mode_fault: Option<(u32, u32)>,
     /// Law of the last sample: a switch to the fallback is logged.
@@ -95,7 +88,7 @@ impl TelemetryPublisher {
             doctor,
             events,
             latest_stats: None,
-            command_counts: CommandCounts::default(),
+            command_counts: CommandCounters::default(),
             last_mode_fault: None,
             last_law: None,
             _node: node,

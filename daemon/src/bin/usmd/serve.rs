@@ -212,11 +212,7 @@ fn serve<B: Backend + Send + 'static>(
     let mut failure = None;
     while !stop.load(Ordering::Relaxed) {
         publisher.publish_pending(&mut from_loop);
-        publisher.command_counts = usmd::ipc::CommandCounts {
-            accepted: server.counters.accepted,
-            rejected: server.counters.rejected,
-            superseded: server.counters.superseded,
-        };
+        publisher.command_counts = server.counters;
         if let Err(error) = server.serve_pending() {
             failure = Some(anyhow::Error::from(error));
             break;

@@ -16,8 +16,6 @@ const FIRST_TICK_WAIT: Duration = Duration::from_secs(2);
 pub struct Supervision {
     notifier: Notifier,
     watchdog: Option<ProgressWatchdog>,
-    /// The last look found the loop stalled.
-    stalled: bool,
 }
 
 impl Supervision {
@@ -26,7 +24,6 @@ impl Supervision {
         Ok(Supervision {
             notifier,
             watchdog: None,
-            stalled: false,
         })
     }
 
@@ -63,10 +60,11 @@ impl Supervision {
             return;
         };
         let ticks = status.ticks.load(Ordering::Relaxed);
+        let was_stalled = watchdog.stalled_checks > 0;
         match watchdog.check(ticks, Instant::now()) {
             Progress::NotDue => {}
             Progress::Ticking => {
-                if std::mem::take(&mut self.stalled) {
+                if was_stalled {
                     tracing::warn!("the control loop ticks again; watchdog pings resumed");
                 }
                 if self.notifier.send("WATCHDOG=1").is_err() {
@@ -74,7 +72,7 @@ impl Supervision {
                 }
             }
             Progress::Stalled => {
-                if !std::mem::replace(&mut self.stalled, true) {
+                if !was_stalled {
                     tracing::error!(
                         "the control loop has not ticked for {} ms: watchdog pings withheld",
                         watchdog.interval().as_millis()
