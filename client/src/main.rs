@@ -60,16 +60,9 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    // `usmctl stats | head` ends quietly, as other Unix tools do, instead of
-    // panicking on the closed pipe; what the process leaves behind is cleaned
+    // What the process leaves behind when a closed pipe ends it is cleaned
     // by the next client, as after any crash.
-    // SAFETY: no other thread exists yet, and SIG_DFL installs no handler code.
-    unsafe {
-        let _ = nix::sys::signal::signal(
-            nix::sys::signal::Signal::SIGPIPE,
-            nix::sys::signal::SigHandler::SigDfl,
-        );
-    }
+    usmd::closed_pipe::end_quietly_on_closed_pipe();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(error) if error.use_stderr() => {

@@ -4,6 +4,7 @@
 //! same code as the daemon.
 
 pub mod backend;
+pub mod closed_pipe;
 pub mod commands;
 pub mod config;
 pub mod control;

@@ -1,9 +1,10 @@
 //! Housekeeping of an instance's iceoryx2 domain (its file prefix).
 //!
 //! iceoryx2 keeps one persistent management segment per domain in
-//! `/dev/shm` (a node counter) and never removes it. Because every instance
-//! has its own domain, the last process of an instance to leave removes it,
-//! so a stopped instance leaves no shared-memory files behind.
+//! `/dev/shm` (a node counter) and never removes it, and the files of a
+//! node killed while it was being created are invisible to its clean-up.
+//! Because every instance has its own domain, the last process of an
+//! instance to leave removes both, so a stopped instance leaves no files.
 
 use iceoryx2::node::{Node, NodeState};
 use iceoryx2::prelude::{CallbackProgression, ipc};
@@ -23,12 +24,88 @@ pub fn remove_if_unused(instance: &InstanceName) -> bool {
     if listed.is_err() || nodes > 0 {
         return false;
     }
+    remove_orphan_node_files(instance);
     // SAFETY: the segment only holds the counter that seeds new node ids of
     // this instance, and no node of the instance exists. A process that
     // creates a node at this very moment re-creates the segment; its node id
     // stays unique because it also holds the process id and creation time.
     unsafe { iceoryx2::testing::remove_global_mgmt_segment::<ipc::Service>(&config) }
         .unwrap_or(false)
+}
+
+/// Removes the node files of the instance that belong to no listed node: a
+/// monitor context without its monitor, a node directory holding only
+/// `node.details`, left by a process killed halfway through creating its
+/// node. Called only when no node of the instance exists.
+fn remove_orphan_node_files(instance: &InstanceName) {
+    let config = instance.iceoryx2_config();
+    let node_dir = std::path::PathBuf::from(config.global.node_dir().to_string());
+    let prefix = instance.file_prefix();
+    // Instance names may hold '_': "usm_x_" also begins the files of
+    // instance "x_y" ("usm_x_y_…"). Ours continue with a stem (node id,
+    // hash or "node") that has no '_' before its first '.'.
+    let ours = |name: &std::ffi::OsStr| {
+        name.to_str()
+            .and_then(|name| name.strip_prefix(&prefix))
+            .and_then(|rest| rest.split_once('.'))
+            .is_some_and(|(stem, _)| {
+                !stem.is_empty() && stem.bytes().all(|b| b.is_ascii_alphanumeric())
+            })
+    };
+    let Ok(entries) = std::fs::read_dir(&node_dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        if path.is_dir() {
+            // One directory per node id; a node's files all carry its prefix.
+            let Ok(files) = std::fs::read_dir(&path) else {
+                continue;
+            };
+            let mut removed_ours = false;
+            for file in files.flatten() {
+                if ours(&file.file_name()) {
+                    removed_ours |= std::fs::remove_file(file.path()).is_ok();
+                }
+            }
+            // The directory was our node's; if another's, it is not empty.
+            if removed_ours {
+                let _ = std::fs::remove_dir(&path);
+            }
+        } else if ours(&entry.file_name()) {
+            let _ = std::fs::remove_file(&path);
+        }
+    }
+}
+
+/// Removes the files of one dead node of the instance by hand: its
+/// directory's files and its monitor. For a node that iceoryx2 lists as
+/// dead but cannot clean (one killed while it was being created or cleaned
+/// has no details, and the clean-up then stops at its non-empty directory).
+/// Returns true if a file was removed.
+pub fn remove_dead_node_files(instance: &InstanceName, node_id: u128) -> bool {
+    let config = instance.iceoryx2_config();
+    let node_dir = std::path::PathBuf::from(config.global.node_dir().to_string());
+    let prefix = instance.file_prefix();
+    let mut removed = false;
+    let own_dir = node_dir.join(node_id.to_string());
+    if let Ok(files) = std::fs::read_dir(&own_dir) {
+        for file in files.flatten() {
+            if file.file_name().to_string_lossy().starts_with(&prefix) {
+                removed |= std::fs::remove_file(file.path()).is_ok();
+            }
+        }
+        let _ = std::fs::remove_dir(&own_dir);
+    }
+    let monitor = format!("{prefix}{node_id}.");
+    if let Ok(entries) = std::fs::read_dir(&node_dir) {
+        for entry in entries.flatten() {
+            if entry.file_name().to_string_lossy().starts_with(&monitor) {
+                removed |= std::fs::remove_file(entry.path()).is_ok();
+            }
+        }
+    }
+    removed
 }
 
 /// Calls [`remove_if_unused`] when dropped: create it before any node of the

@@ -37,9 +37,9 @@ pub struct Args {
 }
 
 pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
-    if !(args.rate.is_finite() && args.rate > 0.0 && args.rate <= 1000.0) {
+    if !(args.rate.is_finite() && (0.001..=1000.0).contains(&args.rate)) {
         bail!(
-            "--rate {} is not accepted: use a speed factor above 0 and up to 1000",
+            "--rate {} is not accepted: use a speed factor from 0.001 to 1000",
             args.rate
         );
     }
@@ -141,7 +141,12 @@ fn publish(
     }
     let samples: Vec<StateSample> = recording.states.iter().map(|(_, _, s)| *s).collect();
     let (first, last) = (samples[0], samples[samples.len() - 1]);
-    let span_ns = last.timestamp_ns - first.timestamp_ns + u64::from(first.period_ns.max(1));
+    // A damaged or edited file may hold times and numbers out of order:
+    // those samples are published at once rather than overflowing.
+    let span_ns = last
+        .timestamp_ns
+        .saturating_sub(first.timestamp_ns)
+        .saturating_add(u64::from(first.period_ns.max(1)));
     eprintln!(
         "replaying {} samples ({:.1} s) onto instance '{instance}' at {rate}× (Ctrl-C to stop)",
         samples.len(),
@@ -157,14 +162,21 @@ fn publish(
             }
             // Each round continues the sequence, ticks and times of the last.
             let shifted = StateSample {
-                seq: sample.seq + round * (last.seq - first.seq + 1),
-                tick: sample.tick + round * (last.tick - first.tick + 1),
-                timestamp_ns: sample.timestamp_ns + round * span_ns,
+                seq: sample.seq.wrapping_add(
+                    round.wrapping_mul(last.seq.wrapping_sub(first.seq).wrapping_add(1)),
+                ),
+                tick: sample.tick.wrapping_add(
+                    round.wrapping_mul(last.tick.wrapping_sub(first.tick).wrapping_add(1)),
+                ),
+                timestamp_ns: sample
+                    .timestamp_ns
+                    .saturating_add(round.saturating_mul(span_ns)),
                 ..*sample
             };
-            let due = Duration::from_secs_f64(
-                (shifted.timestamp_ns - first.timestamp_ns) as f64 * 1e-9 / rate,
-            );
+            let due = Duration::try_from_secs_f64(
+                shifted.timestamp_ns.saturating_sub(first.timestamp_ns) as f64 * 1e-9 / rate,
+            )
+            .unwrap_or(Duration::ZERO);
             if let Some(wait) = due.checked_sub(begun.elapsed())
                 && wait > Duration::from_micros(200)
             {

@@ -9,7 +9,9 @@ mod takeover;
 mod telemetry;
 
 pub use command_server::{CommandCounters, CommandServer, CommandServerError};
-pub use takeover::{DeadProcess, Takeover, TakeoverError, take_over};
+pub use takeover::{
+    DeadNodeSweep, DeadProcess, Takeover, TakeoverError, sweep_dead_nodes, take_over,
+};
 pub use telemetry::{TelemetryError, TelemetryPublisher};
 
 use iceoryx2::node::{Node, NodeBuilder, NodeCreationFailure};

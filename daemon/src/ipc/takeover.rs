@@ -5,7 +5,7 @@
 
 use std::time::Duration;
 
-use iceoryx2::node::{Node, NodeState, NodeView};
+use iceoryx2::node::{DeadNodeView, Node, NodeCleanupFailure, NodeDetails, NodeState, NodeView};
 use iceoryx2::prelude::{CallbackProgression, ipc};
 use thiserror::Error;
 use usm_shm_schema::InstanceName;
@@ -85,6 +85,61 @@ pub fn take_over(instance: &InstanceName) -> Result<Takeover, TakeoverError> {
             pid,
         });
     }
+    let (removed, not_removed) = remove_dead(instance, dead, |view| {
+        view.blocking_remove_stale_resources(CLEANUP_WAIT)
+            .map(|()| true)
+    });
+    takeover.removed = removed;
+    takeover.not_removed = not_removed;
+    Ok(takeover)
+}
+
+/// What one sweep of a running daemon removed.
+#[derive(Debug, Default)]
+pub struct DeadNodeSweep {
+    pub removed: Vec<DeadProcess>,
+    pub not_removed: Vec<String>,
+}
+
+/// Removes what processes that died while the daemon runs (a `kill -9`ed
+/// usmctl) left on the instance, so their ports do not hold the services'
+/// client and subscriber slots and no file outlives them. Does not wait
+/// for a node another process is cleaning: the next sweep sees it again.
+pub fn sweep_dead_nodes(instance: &InstanceName) -> Result<DeadNodeSweep, TakeoverError> {
+    let config = instance.iceoryx2_config();
+    let mut dead = Vec::new();
+    Node::<ipc::Service>::list(&config, |state| {
+        if let NodeState::Dead(view) = state {
+            dead.push(view);
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|cause| TakeoverError::List {
+        instance: instance.to_string(),
+        cause: format!("{cause:?}"),
+    })?;
+    let (removed, not_removed) = remove_dead(instance, dead, |view| {
+        match view.try_remove_stale_resources() {
+            Ok(()) => Ok(true),
+            Err(NodeCleanupFailure::AnotherInstanceIsCleaningUpTheNode) => Ok(false),
+            Err(other) => Err(other),
+        }
+    });
+    Ok(DeadNodeSweep {
+        removed,
+        not_removed,
+    })
+}
+
+/// Removes each dead node's resources with `remove` (false: left for
+/// another process that is removing them), saying whose they were.
+fn remove_dead(
+    instance: &InstanceName,
+    dead: Vec<DeadNodeView<ipc::Service>>,
+    remove: impl Fn(DeadNodeView<ipc::Service>) -> Result<bool, NodeCleanupFailure>,
+) -> (Vec<DeadProcess>, Vec<String>) {
+    let mut removed = Vec::new();
+    let mut not_removed = Vec::new();
     for view in dead {
         let (role, pid) = match view.details() {
             Some(details) => (
@@ -93,12 +148,41 @@ pub fn take_over(instance: &InstanceName) -> Result<Takeover, TakeoverError> {
             ),
             None => ("unknown".to_string(), 0),
         };
-        match view.blocking_remove_stale_resources(CLEANUP_WAIT) {
-            Ok(()) => takeover.removed.push(DeadProcess { role, pid }),
-            Err(cause) => takeover
-                .not_removed
-                .push(format!("{role} (pid {pid}): {cause:?}")),
+        let result = if view.details().is_some() {
+            remove(view)
+        } else {
+            remove_without_details(instance, &view)
+        };
+        match result {
+            Ok(true) => removed.push(DeadProcess { role, pid }),
+            Ok(false) => {}
+            Err(cause) => not_removed.push(format!("{role} (pid {pid}): {cause:?}")),
         }
     }
-    Ok(takeover)
+    (removed, not_removed)
+}
+
+/// A node killed while it was being created (or cleaned) has a monitor but
+/// no details, and iceoryx2 0.10 then cleans it with its global
+/// configuration, whose file prefix is not the instance's: it finds nothing
+/// and the files stay forever. Cleaned with details that carry the
+/// instance's configuration (hidden iceoryx2 API; Cargo.lock pins 0.10.0),
+/// it loses its service and port entries but may stop at its directory
+/// still holding files: those are then removed by hand.
+fn remove_without_details(
+    instance: &InstanceName,
+    view: &DeadNodeView<ipc::Service>,
+) -> Result<bool, NodeCleanupFailure> {
+    let details = NodeDetails::__internal_new(&None, &instance.iceoryx2_config());
+    match DeadNodeView::<ipc::Service>::__internal_try_remove_stale_resources(*view.id(), details) {
+        Ok(()) => Ok(true),
+        Err(NodeCleanupFailure::AnotherInstanceIsCleaningUpTheNode) => Ok(false),
+        Err(NodeCleanupFailure::InternalError | NodeCleanupFailure::ResourcesAlreadyCleanedUp) => {
+            Ok(usm_shm_schema::domain::remove_dead_node_files(
+                instance,
+                view.id().value(),
+            ))
+        }
+        Err(other) => Err(other),
+    }
 }

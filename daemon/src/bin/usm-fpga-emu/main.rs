@@ -42,6 +42,8 @@ struct Cli {
 }
 
 fn main() -> ExitCode {
+    // Only `--status | …` prints; a stopped emulator leaves its file as is.
+    usmd::closed_pipe::end_quietly_on_closed_pipe();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(error) if error.use_stderr() => {

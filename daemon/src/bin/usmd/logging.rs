@@ -1,13 +1,28 @@
 //! Where the daemon's log goes: the journal when systemd connected stderr
 //! to it (JOURNAL_STREAM names stderr's device and inode), stderr otherwise.
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 
 use tracing_subscriber::EnvFilter;
 use tracing_subscriber::prelude::*;
 
 pub fn init_logging() {
-    let filter = EnvFilter::try_from_env("USMD_LOG").unwrap_or_else(|_| EnvFilter::new("info"));
+    let (filter, bad_filter) = match std::env::var("USMD_LOG") {
+        Ok(text) => match EnvFilter::try_new(&text) {
+            Ok(filter) => (filter, None),
+            Err(error) => (EnvFilter::new("info"), Some((text, error))),
+        },
+        Err(_) => (EnvFilter::new("info"), None),
+    };
+    init_subscriber(filter);
+    if let Some((text, error)) = bad_filter {
+        tracing::warn!(
+            "USMD_LOG={text:?} is not a log filter ({error}); logging at info — use a level (error, warn, info, debug, trace) or directives such as usmd=debug"
+        );
+    }
+}
+
+fn init_subscriber(filter: EnvFilter) {
     if stderr_is_journal() {
         match tracing_journald::layer() {
             Ok(journal) => {
@@ -17,7 +32,12 @@ pub fn init_logging() {
                     .init();
                 return;
             }
-            Err(error) => eprintln!("usmd: cannot reach the journal ({error}); logging to stderr"),
+            Err(error) => {
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "usmd: cannot reach the journal ({error}); logging to stderr"
+                );
+            }
         }
     }
     tracing_subscriber::fmt()
@@ -25,6 +45,10 @@ pub fn init_logging() {
         .with_writer(std::io::stderr)
         .with_ansi(std::io::stderr().is_terminal())
         .with_target(false)
+        // A log that can no longer be written (stderr a closed pipe) is lost,
+        // not a reason to stop: tracing would otherwise eprintln! the write
+        // error, and eprintln! panics on that same closed stderr.
+        .log_internal_errors(false)
         .init();
 }
 

@@ -36,6 +36,7 @@ fn main() -> ExitCode {
             }
         }
         Some(command) => {
+            usmd::closed_pipe::end_quietly_on_closed_pipe();
             let result = match command {
                 cli::Command::Simulate(args) => simulate::run(*args),
                 cli::Command::Reproduce(args) => reproduce::run(args),

@@ -3,7 +3,7 @@
 use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use usm_shm_schema::domain::DomainGuard;
@@ -28,6 +28,9 @@ const COMMAND_QUEUE: usize = 64;
 /// Samples waiting to be published: 4 s of ticks, so a main thread starved
 /// for seconds on a loaded machine still loses nothing.
 const STATE_QUEUE: usize = 4096;
+
+/// How often the main thread removes what dead clients left on the instance.
+const DEAD_NODE_SWEEP_INTERVAL: Duration = Duration::from_secs(2);
 
 /// Read when no --config is given and the file exists.
 pub const DEFAULT_CONFIG: &str = "/etc/usmd/usmd.toml";
@@ -210,6 +213,7 @@ fn serve<B: Backend + Send + 'static>(
     tracing::info!("usmd ready: {summary}");
 
     let mut failure = None;
+    let mut last_sweep = Instant::now();
     while !stop.load(Ordering::Relaxed) {
         publisher.publish_pending(&mut from_loop);
         publisher.command_counts = server.counters;
@@ -222,6 +226,10 @@ fn serve<B: Backend + Send + 'static>(
             break;
         }
         supervision.poll(&status);
+        if last_sweep.elapsed() >= DEAD_NODE_SWEEP_INTERVAL {
+            sweep_dead_nodes(instance);
+            last_sweep = Instant::now();
+        }
         std::thread::sleep(SERVE_INTERVAL);
     }
 
@@ -232,6 +240,8 @@ fn serve<B: Backend + Send + 'static>(
     publisher.publish_pending(&mut from_loop);
     let counters = server.counters;
     drop(server);
+    // Clients killed since the last sweep: their files go with the daemon.
+    sweep_dead_nodes(instance);
     if let Some((handle, lines_stop)) = lines {
         lines_stop.store(true, Ordering::Relaxed);
         if let Ok(Some(error)) = handle.join() {
@@ -264,6 +274,28 @@ fn serve<B: Backend + Send + 'static>(
     match failure {
         Some(error) => Err(error),
         None => Ok(()),
+    }
+}
+
+/// Removes and names what dead clients left; a failure is only logged (the
+/// next sweep, or the next daemon's start, tries again).
+fn sweep_dead_nodes(instance: &InstanceName) {
+    match usmd::ipc::sweep_dead_nodes(instance) {
+        Ok(sweep) => {
+            for dead in &sweep.removed {
+                tracing::info!(
+                    "removed what a dead {} (pid {}) left on instance '{instance}'",
+                    dead.role,
+                    dead.pid
+                );
+            }
+            for stuck in &sweep.not_removed {
+                tracing::warn!(
+                    "could not remove what a dead process left on instance '{instance}': {stuck}"
+                );
+            }
+        }
+        Err(error) => tracing::warn!("{error}"),
     }
 }
 
