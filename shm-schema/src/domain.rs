@@ -40,19 +40,22 @@ pub fn remove_if_unused(instance: &InstanceName) -> bool {
 fn remove_orphan_node_files(instance: &InstanceName) {
     let config = instance.iceoryx2_config();
     let node_dir = std::path::PathBuf::from(config.global.node_dir().to_string());
-    let prefix = instance.file_prefix();
+    remove_orphan_node_files_in(&node_dir, &instance.file_prefix());
+}
+
+fn remove_orphan_node_files_in(node_dir: &std::path::Path, prefix: &str) {
     // Instance names may hold '_': "usm_x_" also begins the files of
     // instance "x_y" ("usm_x_y_…"). Ours continue with a stem (node id,
     // hash or "node") that has no '_' before its first '.'.
     let ours = |name: &std::ffi::OsStr| {
         name.to_str()
-            .and_then(|name| name.strip_prefix(&prefix))
+            .and_then(|name| name.strip_prefix(prefix))
             .and_then(|rest| rest.split_once('.'))
             .is_some_and(|(stem, _)| {
                 !stem.is_empty() && stem.bytes().all(|b| b.is_ascii_alphanumeric())
             })
     };
-    let Ok(entries) = std::fs::read_dir(&node_dir) else {
+    let Ok(entries) = std::fs::read_dir(node_dir) else {
         return;
     };
     for entry in entries.flatten() {
@@ -125,5 +128,45 @@ impl DomainGuard {
 impl Drop for DomainGuard {
     fn drop(&mut self) {
         remove_if_unused(&self.instance);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn orphans_of_one_instance_are_removed_and_not_those_of_a_longer_name() {
+        let dir = std::env::temp_dir().join(format!("usm-orphans-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("111")).unwrap();
+        std::fs::create_dir_all(dir.join("222")).unwrap();
+        let ours = [
+            "usm_x_333.node_monitor_context",
+            "111/usm_x_node.details",
+            "111/usm_x_4bb7eb85.service_tag",
+        ];
+        // Instance "x_y" shares the prefix "usm_x_"; its node 222 is alive.
+        let theirs = [
+            "usm_x_y_222.node_monitor",
+            "usm_x_y_222.node_monitor_context",
+            "222/usm_x_y_node.details",
+            "usm_other_5.node_monitor",
+        ];
+        for name in ours.iter().chain(&theirs) {
+            std::fs::write(dir.join(name), b"").unwrap();
+        }
+        remove_orphan_node_files_in(&dir, "usm_x_");
+        for name in ours {
+            assert!(!dir.join(name).exists(), "{name} was left");
+        }
+        assert!(
+            !dir.join("111").exists(),
+            "the emptied node directory stays"
+        );
+        for name in theirs {
+            assert!(dir.join(name).exists(), "{name} was removed");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
