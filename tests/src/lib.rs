@@ -336,7 +336,12 @@ impl Daemon {
     /// hardware watchdog of 200 ms: generous for a shared VM, where a tick
     /// can stall for several ms.
     pub fn start_on_emulator(tag: &str, emulator: &Emulator) -> Daemon {
-        let config = config_file(tag, "[mmap]\nwatchdog_timeout_us = 200000\n");
+        Daemon::start_on_emulator_with(tag, emulator, "[mmap]\nwatchdog_timeout_us = 200000\n")
+    }
+
+    /// As [`Daemon::start_on_emulator`], with this configuration file.
+    pub fn start_on_emulator_with(tag: &str, emulator: &Emulator, toml: &str) -> Daemon {
+        let config = config_file(tag, toml);
         let args = [
             "--backend",
             "mmap",

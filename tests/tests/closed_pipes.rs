@@ -57,21 +57,21 @@ fn usmd_goes_on_when_its_log_pipe_is_closed() {
     assert_eq!(leftover_files(&instance), Vec::<String>::new());
 }
 
-/// Runs `program args | head -c 1` and returns the program's exit status
-/// and stderr.
+/// Runs `program args` with stdout a pipe whose read end is closed before
+/// it starts (as `| head` that has already exited), and returns its exit
+/// status and stderr. Closed first, so no other process can hold it open.
 fn into_closed_pipe(
     program: &std::path::Path,
     args: &[&str],
 ) -> (std::process::ExitStatus, String) {
-    let mut child = Command::new(program)
+    let (read_end, write_end) = nix::unistd::pipe2(nix::fcntl::OFlag::O_CLOEXEC).unwrap();
+    drop(read_end);
+    let output = Command::new(program)
         .args(args)
-        .stdout(Stdio::piped())
+        .stdout(Stdio::from(write_end))
         .stderr(Stdio::piped())
-        .spawn()
+        .output()
         .unwrap();
-    // Read nothing, close at once: the first write finds no reader.
-    drop(child.stdout.take());
-    let output = child.wait_with_output().unwrap();
     (
         output.status,
         String::from_utf8_lossy(&output.stderr).into_owned(),

@@ -8,7 +8,16 @@ use std::time::Duration;
 
 use nix::sys::signal::{Signal, kill};
 use nix::unistd::Pid;
-use usm_tests::{Daemon, stderr, usmctl};
+use usm_tests::{Daemon, config_file, stderr, usmctl};
+
+/// Every sleep of a traced thread is a stop that strace, an ordinary
+/// process, must answer. On a loaded machine that stalls the loop for long:
+/// past the overrun limit, and (the drive held at full through a stall)
+/// into overshoot that the following-error check sees; and the emulator,
+/// an ordinary process too, catches up after its own stalls in one step
+/// that looks like an encoder jump. Faults this test is not about.
+const NO_STALL_FAULTS: &str =
+    "[supervisor]\nmax_missed_periods = 0\nfollowing_error_ms = 0\nmax_step_counts = 1000000\n";
 
 fn strace_missing() -> bool {
     let missing = Command::new("strace").arg("-V").output().is_err();
@@ -23,7 +32,9 @@ fn the_loop_thread_only_sleeps() {
     if strace_missing() {
         return;
     }
-    let daemon = Daemon::start("strace", &[]);
+    let config = config_file("strace", NO_STALL_FAULTS);
+    let daemon = Daemon::start("strace", &["--config", config.to_str().unwrap()]);
+    let _ = std::fs::remove_file(&config);
     assert_the_loop_only_sleeps(&daemon, &[]);
 }
 
@@ -35,7 +46,9 @@ fn the_loop_thread_only_sleeps_on_the_fpga_backend() {
         return;
     }
     let emulator = usm_tests::Emulator::start("strace-emu", &[]);
-    let daemon = Daemon::start_on_emulator("strace-hw", &emulator);
+    // The emulator's watchdog too: it runs at normal priority.
+    let config = format!("[mmap]\nwatchdog_timeout_us = 1000000\n{NO_STALL_FAULTS}");
+    let daemon = Daemon::start_on_emulator_with("strace-hw", &emulator, &config);
     assert_the_loop_only_sleeps(&daemon, &[vec!["enable"]]);
 }
 
