@@ -13,7 +13,7 @@ use usmd::backend::{Backend, MmapBackend};
 use usmd::commands::CommandRules;
 use usmd::config::{BackendKind, Config};
 use usmd::control::SelfTuningController;
-use usmd::ipc::{CommandServer, TelemetryPublisher};
+use usmd::ipc::{CommandServer, DeadProcess, TelemetryPublisher};
 use usmd::loop_body::{LoopBody, LoopCommand};
 use usmd::rt::{CpuLatencyGuard, spawn_loop_thread};
 use usmd::runner::{LoopStatus, StateQueue};
@@ -139,18 +139,7 @@ fn serve<B: Backend + Send + 'static>(
     // IPC first: a second daemon on this instance is refused before it
     // drives anything, and what dead processes left is removed.
     let takeover = usmd::ipc::take_over(instance)?;
-    for dead in &takeover.removed {
-        tracing::warn!(
-            "removed what a dead process left on instance '{instance}': {} (pid {})",
-            dead.role,
-            dead.pid
-        );
-    }
-    for stuck in &takeover.not_removed {
-        tracing::warn!(
-            "could not remove what a dead process left on instance '{instance}': {stuck}"
-        );
-    }
+    log_removed(instance, &takeover.removed, &takeover.not_removed);
     let mut publisher = TelemetryPublisher::create(instance)?;
     match InfoSample::new(
         env!("CARGO_PKG_VERSION"),
@@ -281,21 +270,23 @@ fn serve<B: Backend + Send + 'static>(
 /// next sweep, or the next daemon's start, tries again).
 fn sweep_dead_nodes(instance: &InstanceName) {
     match usmd::ipc::sweep_dead_nodes(instance) {
-        Ok(sweep) => {
-            for dead in &sweep.removed {
-                tracing::info!(
-                    "removed what a dead {} (pid {}) left on instance '{instance}'",
-                    dead.role,
-                    dead.pid
-                );
-            }
-            for stuck in &sweep.not_removed {
-                tracing::warn!(
-                    "could not remove what a dead process left on instance '{instance}': {stuck}"
-                );
-            }
-        }
+        Ok(sweep) => log_removed(instance, &sweep.removed, &sweep.not_removed),
         Err(error) => tracing::warn!("{error}"),
+    }
+}
+
+fn log_removed(instance: &InstanceName, removed: &[DeadProcess], not_removed: &[String]) {
+    for dead in removed {
+        tracing::warn!(
+            "removed what a dead process left on instance '{instance}': {} (pid {})",
+            dead.role,
+            dead.pid
+        );
+    }
+    for stuck in not_removed {
+        tracing::warn!(
+            "could not remove what a dead process left on instance '{instance}': {stuck}"
+        );
     }
 }
 
