@@ -297,16 +297,25 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
     }
 
     /// False when the controller had to re-initialise its estimator since
-    /// the last look, or θ or P are not finite now.
+    /// the last look, or θ or P are not finite now, or trace(P) is past its
+    /// bound, or b0 has lost its sign (below `b0_min`).
     fn estimator_healthy(&mut self) -> bool {
         let resets = self.controller.estimator_resets();
         let reinitialised = self
             .estimator_resets_seen
             .replace(resets)
             .is_some_and(|seen| seen != resets);
-        let finite = self.controller.theta().iter().all(|v| v.is_finite())
-            && self.controller.p_trace().is_finite();
-        finite && !reinitialised
+        let theta = self.controller.theta();
+        let p_trace = self.controller.p_trace();
+        let finite = theta.iter().all(|v| v.is_finite()) && p_trace.is_finite();
+        // The guard scales P to the bound: allow its rounding, no more.
+        let within_bounds = self.controller.estimator_bounds().is_none_or(|bounds| {
+            p_trace <= bounds.p_trace_max * (1.0 + 1e-9)
+                && theta
+                    .get(bounds.b0_index)
+                    .is_some_and(|&b0| b0 >= bounds.b0_min)
+        });
+        finite && within_bounds && !reinitialised
     }
 
     /// The fallback: phase proportional to the error, within the limit.

@@ -10,7 +10,7 @@ use usm_shm_schema::FaultCode;
 use usm_shm_schema::position::POSITION_LIMIT_COUNTS;
 
 /// What the loop does when the estimator fails (θ or P not finite, so the
-/// controller had to re-initialise it).
+/// controller had to re-initialise it; trace(P) past its bound; b0's sign lost).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum EstimatorFault {

@@ -1,11 +1,13 @@
-//! When the estimator fails (the controller had to re-initialise it, or θ
-//! or P are not finite), the loop either drives on with the fixed-gain
-//! fallback or trips, as configured; the fallback still positions the motor.
+//! When the estimator fails (the controller had to re-initialise it, θ or P
+//! are not finite, trace(P) is past its bound, or b0 lost its sign), the
+//! loop either drives on with the fixed-gain fallback or trips, as
+//! configured; the fallback still positions the motor.
 
 use usm_shm_schema::{FaultCode, Mode, StateSample};
 use usmd::backend::SimBackend;
 use usmd::control::{
-    ControlOutput, ControllerConfig, LAW_CODE_FALLBACK, PositionController, SelfTuningController,
+    ControlOutput, ControllerConfig, EstimatorBounds, LAW_CODE_FALLBACK, PositionController,
+    SelfTuningController,
 };
 use usmd::loop_body::{LoopBody, LoopCommand, TickTiming};
 use usmd::motor::{MotorParams, SimulatedMotor};
@@ -13,13 +15,30 @@ use usmd::supervisor::{EstimatorFault, SupervisorConfig};
 
 const PERIOD_NS: u32 = 1_024_000;
 
-/// The real controller, but from tick `fails_at` on its θ reads NaN, as
-/// after a numerical blow-up.
+/// How the estimator goes wrong from tick `fails_at` on.
+#[derive(Clone, Copy)]
+enum Failure {
+    /// θ reads NaN, as after a numerical blow-up.
+    NotFinite,
+    /// trace(P) reads twice its bound, as if the wind-up guard had failed.
+    TraceOverBound,
+    /// b0 reads negative: the motor would seem to run backwards.
+    B0SignLost,
+}
+
+/// The real controller, whose estimate goes bad from tick `fails_at` on.
 struct FailingEstimator {
     inner: SelfTuningController,
     ticks: u64,
     fails_at: u64,
+    failure: Failure,
     broken: [f64; 4],
+}
+
+impl FailingEstimator {
+    fn failed(&self) -> bool {
+        self.ticks >= self.fails_at
+    }
 }
 
 impl PositionController for FailingEstimator {
@@ -31,11 +50,20 @@ impl PositionController for FailingEstimator {
         self.inner.observe_without_drive(position)
     }
     fn theta(&self) -> &[f64] {
-        if self.ticks >= self.fails_at {
-            &self.broken
-        } else {
-            self.inner.theta()
+        match self.failure {
+            Failure::NotFinite | Failure::B0SignLost if self.failed() => &self.broken,
+            _ => self.inner.theta(),
         }
+    }
+    fn p_trace(&self) -> f64 {
+        let bound = ControllerConfig::default().p_trace_max;
+        match self.failure {
+            Failure::TraceOverBound if self.failed() => 2.0 * bound,
+            _ => self.inner.p_trace(),
+        }
+    }
+    fn estimator_bounds(&self) -> Option<EstimatorBounds> {
+        self.inner.estimator_bounds()
     }
     fn law_code(&self) -> u32 {
         PositionController::law_code(&self.inner)
@@ -43,12 +71,25 @@ impl PositionController for FailingEstimator {
 }
 
 fn axis(action: EstimatorFault) -> LoopBody<SimBackend, FailingEstimator> {
+    axis_failing(action, Failure::NotFinite)
+}
+
+fn axis_failing(
+    action: EstimatorFault,
+    failure: Failure,
+) -> LoopBody<SimBackend, FailingEstimator> {
     let config = ControllerConfig::default();
+    // θ = [-a1, -a2, b0] for the default n=2 m=1 (plus one unused entry).
+    let broken = match failure {
+        Failure::B0SignLost => [1.0, 0.0, -0.5, 0.0],
+        _ => [f64::NAN; 4],
+    };
     let controller = FailingEstimator {
         inner: SelfTuningController::new(config).unwrap(),
         ticks: 0,
         fails_at: 300,
-        broken: [f64::NAN; 4],
+        failure,
+        broken,
     };
     let motor = SimulatedMotor::new(MotorParams::default()).unwrap();
     let backend = SimBackend::new(motor, f64::from(PERIOD_NS) * 1e-9);
@@ -117,4 +158,38 @@ fn configured_to_trip_it_trips() {
     assert_eq!(body.fault(), FaultCode::Estimator);
     assert_eq!(sample.phase_deg, 0.0);
     assert!(FaultCode::Estimator.describe().contains("estimator"));
+}
+
+#[test]
+fn trace_past_its_bound_and_b0_without_its_sign_are_failures_too() {
+    for failure in [Failure::TraceOverBound, Failure::B0SignLost] {
+        let mut body = axis_failing(EstimatorFault::Trip, failure);
+        run(&mut body, 0, 1);
+        body.apply(LoopCommand::SetpointAbsolute {
+            id: 1,
+            counts: 1000,
+        });
+        let healthy = run(&mut body, 1, 298);
+        assert_eq!(body.mode(), Mode::Enabled, "tripped before the failure");
+        assert!(healthy.position_counts > 0);
+        let sample = run(&mut body, 299, 100);
+        assert_eq!(body.mode(), Mode::Fault);
+        assert_eq!(body.fault(), FaultCode::Estimator);
+        assert_eq!(sample.phase_deg, 0.0);
+
+        let mut body = axis_failing(EstimatorFault::FixedGain, failure);
+        run(&mut body, 0, 1);
+        body.apply(LoopCommand::SetpointAbsolute {
+            id: 1,
+            counts: 1000,
+        });
+        let after = run(&mut body, 1, 3300);
+        assert!(body.in_fallback());
+        assert_eq!(body.mode(), Mode::Enabled);
+        assert!(
+            (after.position_counts - 1000).abs() <= 30,
+            "{}",
+            after.position_counts
+        );
+    }
 }

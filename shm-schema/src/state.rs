@@ -66,7 +66,8 @@ pub enum FaultCode {
     EncoderJump = 9,
     /// The loop missed too many consecutive deadlines.
     Overruns = 10,
-    /// The estimator failed (θ or P not finite) with `estimator_fault = "trip"`.
+    /// The estimator failed (θ or P not finite, trace(P) past its bound, b0's
+    /// sign lost) with `estimator_fault = "trip"`.
     Estimator = 11,
 }
 
@@ -119,7 +120,7 @@ impl FaultCode {
                 "the control loop missed too many consecutive deadlines ([supervisor] max_missed_periods)"
             }
             FaultCode::Estimator => {
-                "the estimator failed (θ or P not finite) and [supervisor] estimator_fault = \"trip\""
+                "the estimator failed (θ or P not finite, trace(P) past its bound, or b0's sign lost) and [supervisor] estimator_fault = \"trip\""
             }
         }
     }

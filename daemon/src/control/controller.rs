@@ -13,7 +13,7 @@ use usm_shm_schema::ControllerSnapshot;
 use super::dead_zone::DeadZoneLearner;
 use super::law::{LawInputs, control_input};
 use super::orders::{MAX_D, MAX_M, MAX_N};
-use super::position_controller::PositionController;
+use super::position_controller::{EstimatorBounds, PositionController};
 use super::rls::{Rls, RlsConfig, Vector};
 
 const HISTORY: usize = MAX_D + MAX_M + 1;
@@ -258,6 +258,14 @@ impl PositionController for SelfTuningController {
 
     fn estimator_resets(&self) -> u64 {
         SelfTuningController::estimator_resets(self)
+    }
+
+    fn estimator_bounds(&self) -> Option<EstimatorBounds> {
+        Some(EstimatorBounds {
+            p_trace_max: self.config.p_trace_max,
+            b0_index: self.config.orders.n(),
+            b0_min: self.config.b0_min,
+        })
     }
 
     fn model_orders(&self) -> (u32, u32, u32) {

@@ -20,5 +20,7 @@ pub use diophantine::{Diophantine, multiply};
 pub use law::{Law, LawInputs, control_input};
 pub use orders::{MAX_D, MAX_M, MAX_N, ModelOrders, ModelOrdersError};
 pub use pid::{PidConfig, PidConfigError, PidController};
-pub use position_controller::{LAW_CODE_FALLBACK, LAW_CODE_PID, PositionController};
+pub use position_controller::{
+    EstimatorBounds, LAW_CODE_FALLBACK, LAW_CODE_PID, PositionController,
+};
 pub use rls::{Rls, RlsConfig, RlsUpdate, Vector};

@@ -10,6 +10,17 @@ pub const LAW_CODE_PID: u32 = 2;
 /// Code of the loop's fixed-gain fallback after an estimator failure.
 pub const LAW_CODE_FALLBACK: u32 = 3;
 
+/// What a healthy estimator keeps to, checked by the loop every tick: its
+/// own guards hold trace(P) at `p_trace_max` and project b0 (the input
+/// gain, θ[`b0_index`]) up to `b0_min` > 0, the sign the law divides by.
+/// Past them, the guards did not work and the estimate is not to be used.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorBounds {
+    pub p_trace_max: f64,
+    pub b0_index: usize,
+    pub b0_min: f64,
+}
+
 pub trait PositionController {
     /// One closed-loop tick: the phase command for this measurement.
     fn next_control_output(&mut self, position_counts: f64, setpoint_counts: f64) -> ControlOutput;
@@ -28,6 +39,11 @@ pub trait PositionController {
 
     fn estimator_resets(&self) -> u64 {
         0
+    }
+
+    /// The bounds its estimator keeps; none without an estimator.
+    fn estimator_bounds(&self) -> Option<EstimatorBounds> {
+        None
     }
 
     /// (n, m, d) of the identified model; zeros without one.
