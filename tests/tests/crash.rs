@@ -1,7 +1,8 @@
 //! Crashes without hand cleaning: after `kill -9` of usmd in the middle of
 //! a move, or of a recorder, the next usmd on the same instance removes what
-//! the dead process left (and says whose it was), starts in the usual way,
-//! and in the end the instance leaves no file behind.
+//! the dead process left (and says whose it was) and starts: after a dead
+//! usmd in safe mode, the drive off until `usmctl enable`; after a dead
+//! client as usual. In the end the instance leaves no file behind.
 
 use std::time::Duration;
 
@@ -31,8 +32,17 @@ fn kill_9_during_a_move_then_a_new_usmd_starts_cleanly() {
         )),
         "{log}"
     );
+    assert!(
+        log.contains(&format!("the previous usmd on instance '{instance}' (pid {pid}) died without stopping: starting with the drive off (safe mode)")),
+        "{log}"
+    );
     let status = status_json(&instance);
-    assert_eq!(status["mode"], "enabled");
+    assert_eq!(status["mode"], "disabled", "{status}");
+    assert_eq!(status["phase_deg"], 0.0, "{status}");
+    let refused = usmctl(&instance, &["setpoint", "10deg", "--wait"]);
+    assert!(!refused.status.success(), "moved with the drive off");
+    let enabled = usmctl(&instance, &["enable"]);
+    assert!(enabled.status.success(), "{}", stderr(&enabled));
     let back = usmctl(&instance, &["setpoint", "10deg", "--wait"]);
     assert!(back.status.success(), "{}", stderr(&back));
     // Dropped: stopped with SIGTERM and checked that nothing is left.
@@ -56,6 +66,8 @@ fn a_killed_recorder_is_cleaned_up_by_the_next_daemon() {
 
     let next = Daemon::start_on(&instance, &[]);
     let log = next.log();
+    assert!(!log.contains("safe mode"), "{log}");
+    assert_eq!(status_json(&instance)["mode"], "enabled");
     if left_by_recorder {
         assert!(
             log.contains(&format!("usmctl (pid {recorder_pid})")),

@@ -45,6 +45,17 @@ pub struct Takeover {
     pub inaccessible: usize,
 }
 
+impl Takeover {
+    /// The pid of a usmd that died on this instance without stopping (its
+    /// nodes were among the dead): the next one starts with the drive off.
+    pub fn crashed_daemon(&self) -> Option<u32> {
+        self.removed
+            .iter()
+            .find(|dead| dead.role.starts_with("usmd-"))
+            .map(|dead| dead.pid)
+    }
+}
+
 /// Surveys the instance: refuses if a live usmd owns it, cleans the dead.
 pub fn take_over(instance: &InstanceName) -> Result<Takeover, TakeoverError> {
     let own_uid = nix::unistd::Uid::effective().as_raw();

@@ -54,10 +54,25 @@ pub fn run(cli: RunArgs) -> Result<()> {
             .context("cannot install signal handlers")?;
     }
 
+    // IPC first: a second daemon on this instance is refused before it
+    // opens or drives anything, and what dead processes left is removed.
+    let takeover = usmd::ipc::take_over(&instance)?;
+    log_removed(&instance, &takeover.removed, &takeover.not_removed);
+    // After a crash the axis may be anywhere, with nobody watching it:
+    // safe mode, whatever start_enabled says, until an operator enables.
+    let start_enabled = match takeover.crashed_daemon() {
+        Some(pid) => {
+            tracing::warn!(
+                "the previous usmd on instance '{instance}' (pid {pid}) died without stopping: starting with the drive off (safe mode); `usmctl enable` when the axis is safe to move"
+            );
+            false
+        }
+        None => config.starts_enabled(),
+    };
+
     let controller_config = config.controller.to_controller_config()?;
     // validate() bounds the period to 100 ms, far inside u32 nanoseconds.
     let period_ns = config.loop_.period_ns as u32;
-    let start_enabled = config.starts_enabled();
     match config.backend {
         BackendKind::Sim => {
             let phase_limit_deg = controller_config.phase_limit_deg;
@@ -136,10 +151,6 @@ fn serve<B: Backend + Send + 'static>(
     let period_ns = config.loop_.period_ns;
     let counts_per_rev = body.backend().counts_per_rev();
 
-    // IPC first: a second daemon on this instance is refused before it
-    // drives anything, and what dead processes left is removed.
-    let takeover = usmd::ipc::take_over(instance)?;
-    log_removed(instance, &takeover.removed, &takeover.not_removed);
     let mut publisher = TelemetryPublisher::create(instance)?;
     match InfoSample::new(
         env!("CARGO_PKG_VERSION"),
