@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Soak: usmd on the simulated motor for DURATION seconds (default 3600)
 # with a random setpoint every 0.5–3 s while stress-ng loads every CPU.
-# Every 60 s it samples the daemon's RSS, mode, fault, ticks and overruns;
+# Every 60 s it samples the daemon's RSS, mode, fault, law (a fixed-gain
+# fallback would show), estimator resets, ticks and overruns;
 # a fault found there is written down, reset and the drive enabled again,
 # so one fault does not hide the rest of the hour. At the end it prints
 # the faults seen, the RSS trend, the loop's statistics (overruns, wake-up
@@ -21,7 +22,7 @@ sleep 2
 EVENTS=$!
 stress-ng --cpu "$(nproc)" --io 1 --vm 1 --vm-bytes 256M --timeout "$((DURATION + 30))s" > /dev/null 2>&1 &
 STRESS=$!
-echo "elapsed_s rss_kb mode fault ticks overruns" > "$OUT/samples.txt"
+echo "elapsed_s rss_kb mode fault law estimator_resets ticks overruns" > "$OUT/samples.txt"
 start=$(date +%s)
 next_sample=$start
 moves=0
@@ -33,7 +34,7 @@ while [ $(( $(date +%s) - start )) -lt "$DURATION" ]; do
   now=$(date +%s)
   if [ "$now" -ge "$next_sample" ]; then
     rss=$(awk '/VmRSS/ {print $2}' "/proc/$DAEMON/status")
-    state=$("$BIN/usmctl" --instance "$INSTANCE" status --json | python3 -c 'import json,sys; d=json.load(sys.stdin); print(d["mode"], d["fault_code"])')
+    state=$("$BIN/usmctl" --instance "$INSTANCE" status --json | python3 -c 'import json,sys; d=json.load(sys.stdin); print(d["mode"], d["fault_code"], d["law"].replace(" ", "-"), d["estimator_resets"])')
     counts=$("$BIN/usmctl" --instance "$INSTANCE" stats --json | python3 -c 'import json,sys; d=json.load(sys.stdin); print(d["ticks"], d["overruns"])')
     echo "$((now - start)) $rss $state $counts" >> "$OUT/samples.txt"
     if [ "${state%% *}" = fault ]; then
@@ -60,7 +61,8 @@ print(f"{moves} setpoints over {rows[-1][0] if rows else 0} s; samples every 60 
 print(f"RSS first/last/max: {rss[0] if rss else 0} / {rss[-1] if rss else 0} / {max(rss) if rss else 0} KiB")
 print(f"faults: {len(faults)} {[f['fault'] for f in faults]}")
 if rows:
-    print(f"ticks/overruns at each sample: {[(int(r[4]), int(r[5])) for r in rows]}")
+    print(f"laws seen: {sorted(set(r[4] for r in rows))}; estimator resets at the end: {rows[-1][5]}")
+    print(f"ticks/overruns at each sample: {[(int(r[6]), int(r[7])) for r in rows]}")
 w, e = stats["wakeup_latency_us"], stats["exec_time_us"]
 print(f"ticks {stats['ticks']}, overruns {stats['overruns']}, samples dropped {stats['samples_dropped']}")
 print(f"wake-up p50/p99/p99.9/max {w['p50']}/{w['p99']}/{w['p999']}/{w['max']} µs; exec {e['p50']}/{e['p99']}/{e['p999']}/{e['max']} µs")
