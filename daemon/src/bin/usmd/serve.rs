@@ -54,27 +54,12 @@ pub fn run(cli: RunArgs) -> Result<()> {
             .context("cannot install signal handlers")?;
     }
 
-    // IPC first: a second daemon on this instance is refused before it
-    // opens or drives anything, and what dead processes left is removed.
-    let takeover = usmd::ipc::take_over(&instance)?;
-    log_removed(&instance, &takeover.removed, &takeover.not_removed);
-    // After a crash the axis may be anywhere, with nobody watching it:
-    // safe mode, whatever start_enabled says, until an operator enables.
-    let start_enabled = match takeover.crashed_daemon() {
-        Some(pid) => {
-            tracing::warn!(
-                "the previous usmd on instance '{instance}' (pid {pid}) died without stopping: starting with the drive off (safe mode); `usmctl enable` when the axis is safe to move"
-            );
-            false
-        }
-        None => config.starts_enabled(),
-    };
-
     let controller_config = config.controller.to_controller_config()?;
     // validate() bounds the period to 100 ms, far inside u32 nanoseconds.
     let period_ns = config.loop_.period_ns as u32;
     match config.backend {
         BackendKind::Sim => {
+            let start_enabled = survey_instance(&instance, &config)?;
             let phase_limit_deg = controller_config.phase_limit_deg;
             let body =
                 LoopBody::simulated(config.motor, controller_config, period_ns, start_enabled)?
@@ -90,7 +75,10 @@ pub fn run(cli: RunArgs) -> Result<()> {
         }
         BackendKind::Mmap => {
             let mmap = config.mmap_config()?;
+            // The device first: its refusal is what a user without access
+            // to it needs to hear.
             let mut backend = MmapBackend::open(&mmap)?;
+            let start_enabled = survey_instance(&instance, &config)?;
             let lines = match config.safety_lines()? {
                 Some((enable, fault)) => {
                     let requested = GpiocdevLines::request(enable.as_ref(), fault.as_ref())?;
@@ -275,6 +263,24 @@ fn serve<B: Backend + Send + 'static>(
         Some(error) => Err(error),
         None => Ok(()),
     }
+}
+
+/// IPC first, before the loop drives anything: a second daemon on this
+/// instance is refused, and what dead processes left is removed. Returns
+/// whether to start enabled: after a crash the axis may be anywhere, with
+/// nobody watching it, so safe mode, whatever start_enabled says.
+fn survey_instance(instance: &InstanceName, config: &Config) -> Result<bool> {
+    let takeover = usmd::ipc::take_over(instance)?;
+    log_removed(instance, &takeover.removed, &takeover.not_removed);
+    Ok(match takeover.crashed_daemon() {
+        Some(pid) => {
+            tracing::warn!(
+                "the previous usmd on instance '{instance}' (pid {pid}) died without stopping: starting with the drive off (safe mode); `usmctl enable` when the axis is safe to move"
+            );
+            false
+        }
+        None => config.starts_enabled(),
+    })
 }
 
 /// Removes and names what dead clients left; a failure is only logged (the
