@@ -79,7 +79,7 @@ fn axis_failing(
     failure: Failure,
 ) -> LoopBody<SimBackend, FailingEstimator> {
     let config = ControllerConfig::default();
-    // θ = [-a1, -a2, b0] for the default n=2 m=1 (plus one unused entry).
+    // θ = [-a1, -a2, b0, b1] for the default n=2 m=1.
     let broken = match failure {
         Failure::B0SignLost => [1.0, 0.0, -0.5, 0.0],
         _ => [f64::NAN; 4],
@@ -101,6 +101,15 @@ fn axis_failing(
         .with_supervisor(supervisor, config.phase_limit_deg)
 }
 
+/// The first tick, then a setpoint of 1000 counts; the next tick is 1.
+fn move_to_1000(body: &mut LoopBody<SimBackend, FailingEstimator>) {
+    run(body, 0, 1);
+    body.apply(LoopCommand::SetpointAbsolute {
+        id: 1,
+        counts: 1000,
+    });
+}
+
 fn run(body: &mut LoopBody<SimBackend, FailingEstimator>, from: u64, ticks: u64) -> StateSample {
     let mut sample = StateSample::default();
     for tick in from..from + ticks {
@@ -119,11 +128,7 @@ fn run(body: &mut LoopBody<SimBackend, FailingEstimator>, from: u64, ticks: u64)
 #[test]
 fn the_fallback_drives_on_and_still_positions() {
     let mut body = axis(EstimatorFault::FixedGain);
-    run(&mut body, 0, 1);
-    body.apply(LoopCommand::SetpointAbsolute {
-        id: 1,
-        counts: 1000,
-    });
+    move_to_1000(&mut body);
     let before = run(&mut body, 1, 298);
     assert_ne!(before.law, LAW_CODE_FALLBACK);
     let after = run(&mut body, 299, 3000);
@@ -148,11 +153,7 @@ fn the_fallback_drives_on_and_still_positions() {
 #[test]
 fn configured_to_trip_it_trips() {
     let mut body = axis(EstimatorFault::Trip);
-    run(&mut body, 0, 1);
-    body.apply(LoopCommand::SetpointAbsolute {
-        id: 1,
-        counts: 1000,
-    });
+    move_to_1000(&mut body);
     let sample = run(&mut body, 1, 400);
     assert_eq!(body.mode(), Mode::Fault);
     assert_eq!(body.fault(), FaultCode::Estimator);
@@ -164,11 +165,7 @@ fn configured_to_trip_it_trips() {
 fn trace_past_its_bound_and_b0_without_its_sign_are_failures_too() {
     for failure in [Failure::TraceOverBound, Failure::B0SignLost] {
         let mut body = axis_failing(EstimatorFault::Trip, failure);
-        run(&mut body, 0, 1);
-        body.apply(LoopCommand::SetpointAbsolute {
-            id: 1,
-            counts: 1000,
-        });
+        move_to_1000(&mut body);
         let healthy = run(&mut body, 1, 298);
         assert_eq!(body.mode(), Mode::Enabled, "tripped before the failure");
         assert!(healthy.position_counts > 0);
@@ -178,11 +175,7 @@ fn trace_past_its_bound_and_b0_without_its_sign_are_failures_too() {
         assert_eq!(sample.phase_deg, 0.0);
 
         let mut body = axis_failing(EstimatorFault::FixedGain, failure);
-        run(&mut body, 0, 1);
-        body.apply(LoopCommand::SetpointAbsolute {
-            id: 1,
-            counts: 1000,
-        });
+        move_to_1000(&mut body);
         let after = run(&mut body, 1, 3300);
         assert!(body.in_fallback());
         assert_eq!(body.mode(), Mode::Enabled);

@@ -6,6 +6,9 @@
 //! Because every instance has its own domain, the last process of an
 //! instance to leave removes both, so a stopped instance leaves no files.
 
+use std::ffi::OsStr;
+use std::path::{Path, PathBuf};
+
 use iceoryx2::node::{Node, NodeState};
 use iceoryx2::prelude::{CallbackProgression, ipc};
 
@@ -38,16 +41,34 @@ pub fn remove_if_unused(instance: &InstanceName) -> bool {
 /// `node.details`, left by a process killed halfway through creating its
 /// node. Called only when no node of the instance exists.
 fn remove_orphan_node_files(instance: &InstanceName) {
-    let config = instance.iceoryx2_config();
-    let node_dir = std::path::PathBuf::from(config.global.node_dir().to_string());
-    remove_orphan_node_files_in(&node_dir, &instance.file_prefix());
+    remove_orphan_node_files_in(&node_dir(instance), &instance.file_prefix());
 }
 
-fn remove_orphan_node_files_in(node_dir: &std::path::Path, prefix: &str) {
+/// Where iceoryx2 keeps the instance's node files (monitors, and one
+/// directory per node id).
+fn node_dir(instance: &InstanceName) -> PathBuf {
+    PathBuf::from(instance.iceoryx2_config().global.node_dir().to_string())
+}
+
+/// Removes the files in `dir` whose names `wanted` picks; true if any.
+fn remove_files_in(dir: &Path, wanted: impl Fn(&OsStr) -> bool) -> bool {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return false;
+    };
+    let mut removed = false;
+    for entry in entries.flatten() {
+        if entry.path().is_file() && wanted(&entry.file_name()) {
+            removed |= std::fs::remove_file(entry.path()).is_ok();
+        }
+    }
+    removed
+}
+
+fn remove_orphan_node_files_in(node_dir: &Path, prefix: &str) {
     // Instance names may hold '_': "usm_x_" also begins the files of
     // instance "x_y" ("usm_x_y_…"). Ours continue with a stem (node id,
     // hash or "node") that has no '_' before its first '.'.
-    let ours = |name: &std::ffi::OsStr| {
+    let ours = |name: &OsStr| {
         name.to_str()
             .and_then(|name| name.strip_prefix(prefix))
             .and_then(|rest| rest.split_once('.'))
@@ -55,28 +76,16 @@ fn remove_orphan_node_files_in(node_dir: &std::path::Path, prefix: &str) {
                 !stem.is_empty() && stem.bytes().all(|b| b.is_ascii_alphanumeric())
             })
     };
+    remove_files_in(node_dir, ours);
     let Ok(entries) = std::fs::read_dir(node_dir) else {
         return;
     };
+    // One directory per node id; a node's files all carry its prefix. The
+    // directory was our node's if it held ours; if another's, it is not empty.
     for entry in entries.flatten() {
         let path = entry.path();
-        if path.is_dir() {
-            // One directory per node id; a node's files all carry its prefix.
-            let Ok(files) = std::fs::read_dir(&path) else {
-                continue;
-            };
-            let mut removed_ours = false;
-            for file in files.flatten() {
-                if ours(&file.file_name()) {
-                    removed_ours |= std::fs::remove_file(file.path()).is_ok();
-                }
-            }
-            // The directory was our node's; if another's, it is not empty.
-            if removed_ours {
-                let _ = std::fs::remove_dir(&path);
-            }
-        } else if ours(&entry.file_name()) {
-            let _ = std::fs::remove_file(&path);
+        if path.is_dir() && remove_files_in(&path, ours) {
+            let _ = std::fs::remove_dir(&path);
         }
     }
 }
@@ -87,28 +96,16 @@ fn remove_orphan_node_files_in(node_dir: &std::path::Path, prefix: &str) {
 /// has no details, and the clean-up then stops at its non-empty directory).
 /// Returns true if a file was removed.
 pub fn remove_dead_node_files(instance: &InstanceName, node_id: u128) -> bool {
-    let config = instance.iceoryx2_config();
-    let node_dir = std::path::PathBuf::from(config.global.node_dir().to_string());
+    let node_dir = node_dir(instance);
     let prefix = instance.file_prefix();
-    let mut removed = false;
     let own_dir = node_dir.join(node_id.to_string());
-    if let Ok(files) = std::fs::read_dir(&own_dir) {
-        for file in files.flatten() {
-            if file.file_name().to_string_lossy().starts_with(&prefix) {
-                removed |= std::fs::remove_file(file.path()).is_ok();
-            }
-        }
-        let _ = std::fs::remove_dir(&own_dir);
-    }
+    let in_dir = remove_files_in(&own_dir, |name| name.to_string_lossy().starts_with(&prefix));
+    let _ = std::fs::remove_dir(&own_dir);
     let monitor = format!("{prefix}{node_id}.");
-    if let Ok(entries) = std::fs::read_dir(&node_dir) {
-        for entry in entries.flatten() {
-            if entry.file_name().to_string_lossy().starts_with(&monitor) {
-                removed |= std::fs::remove_file(entry.path()).is_ok();
-            }
-        }
-    }
-    removed
+    let monitors = remove_files_in(&node_dir, |name| {
+        name.to_string_lossy().starts_with(&monitor)
+    });
+    in_dir || monitors
 }
 
 /// Calls [`remove_if_unused`] when dropped: create it before any node of the

@@ -18,6 +18,10 @@ use iceoryx2::node::{Node, NodeBuilder, NodeCreationFailure};
 use iceoryx2::prelude::{NodeName, SignalHandlingMode, ipc};
 use usm_shm_schema::InstanceName;
 
+/// Names of the daemon's own nodes begin with this (`usmd-telemetry`, …):
+/// how a survey tells a daemon's node from a client's.
+pub(crate) const DAEMON_NODE_PREFIX: &str = "usmd-";
+
 /// A node of this instance. The daemon handles SIGINT/SIGTERM itself, so
 /// iceoryx2 installs no handlers.
 pub(crate) fn create_node(
@@ -27,7 +31,7 @@ pub(crate) fn create_node(
     let mut builder = NodeBuilder::new()
         .config(&instance.iceoryx2_config())
         .signal_handling_mode(SignalHandlingMode::Disabled);
-    if let Ok(name) = NodeName::new(&format!("usmd-{role}")) {
+    if let Ok(name) = NodeName::new(&format!("{DAEMON_NODE_PREFIX}{role}")) {
         builder = builder.name(&name);
     }
     builder.create::<ipc::Service>()

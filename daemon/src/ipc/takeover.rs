@@ -10,6 +10,8 @@ use iceoryx2::prelude::{CallbackProgression, ipc};
 use thiserror::Error;
 use usm_shm_schema::InstanceName;
 
+use super::DAEMON_NODE_PREFIX;
+
 /// Longest wait for another process that is cleaning the same dead node.
 const CLEANUP_WAIT: Duration = Duration::from_secs(2);
 
@@ -38,9 +40,8 @@ pub struct DeadProcess {
 /// What the survey found and did.
 #[derive(Debug, Default)]
 pub struct Takeover {
-    pub removed: Vec<DeadProcess>,
-    /// Dead nodes whose resources could not be removed (e.g. another user's).
-    pub not_removed: Vec<String>,
+    /// What dead processes left, removed or not.
+    pub swept: DeadNodeSweep,
     /// Nodes this process may not inspect (another user's, most likely).
     pub inaccessible: usize,
 }
@@ -49,9 +50,10 @@ impl Takeover {
     /// The pid of a usmd that died on this instance without stopping (its
     /// nodes were among the dead): the next one starts with the drive off.
     pub fn crashed_daemon(&self) -> Option<u32> {
-        self.removed
+        self.swept
+            .removed
             .iter()
-            .find(|dead| dead.role.starts_with("usmd-"))
+            .find(|dead| dead.role.starts_with(DAEMON_NODE_PREFIX))
             .map(|dead| dead.pid)
     }
 }
@@ -65,30 +67,22 @@ pub fn take_over(instance: &InstanceName) -> Result<Takeover, TakeoverError> {
             owner: owner.name,
         });
     }
-    let config = instance.iceoryx2_config();
     let own_pid = std::process::id();
     let mut takeover = Takeover::default();
     let mut live_daemon = None;
     let mut dead = Vec::new();
-    Node::<ipc::Service>::list(&config, |state| {
-        match state {
-            NodeState::Alive(view) => {
-                if let Some(details) = view.details() {
-                    let pid = details.process_id().value().unsigned_abs();
-                    if details.name().as_str().starts_with("usmd-") && pid != own_pid {
-                        live_daemon = Some(pid);
-                    }
+    list_nodes(instance, |state| match state {
+        NodeState::Alive(view) => {
+            if let Some(details) = view.details() {
+                let pid = details.process_id().value().unsigned_abs();
+                if details.name().as_str().starts_with(DAEMON_NODE_PREFIX) && pid != own_pid {
+                    live_daemon = Some(pid);
                 }
             }
-            NodeState::Dead(view) => dead.push(view),
-            NodeState::Inaccessible(_) => takeover.inaccessible += 1,
-            NodeState::Undefined(_) => {}
         }
-        CallbackProgression::Continue
-    })
-    .map_err(|cause| TakeoverError::List {
-        instance: instance.to_string(),
-        cause: format!("{cause:?}"),
+        NodeState::Dead(view) => dead.push(view),
+        NodeState::Inaccessible(_) => takeover.inaccessible += 1,
+        NodeState::Undefined(_) => {}
     })?;
     if let Some(pid) = live_daemon {
         return Err(TakeoverError::AlreadyRunning {
@@ -96,19 +90,18 @@ pub fn take_over(instance: &InstanceName) -> Result<Takeover, TakeoverError> {
             pid,
         });
     }
-    let (removed, not_removed) = remove_dead(instance, dead, |view| {
+    takeover.swept = remove_dead(instance, dead, |view| {
         view.blocking_remove_stale_resources(CLEANUP_WAIT)
             .map(|()| true)
     });
-    takeover.removed = removed;
-    takeover.not_removed = not_removed;
     Ok(takeover)
 }
 
-/// What one sweep of a running daemon removed.
+/// What a sweep of the dead nodes of an instance removed, and what not.
 #[derive(Debug, Default)]
 pub struct DeadNodeSweep {
     pub removed: Vec<DeadProcess>,
+    /// Dead nodes whose resources could not be removed (e.g. another user's).
     pub not_removed: Vec<String>,
 }
 
@@ -117,28 +110,33 @@ pub struct DeadNodeSweep {
 /// client and subscriber slots and no file outlives them. Does not wait
 /// for a node another process is cleaning: the next sweep sees it again.
 pub fn sweep_dead_nodes(instance: &InstanceName) -> Result<DeadNodeSweep, TakeoverError> {
-    let config = instance.iceoryx2_config();
     let mut dead = Vec::new();
-    Node::<ipc::Service>::list(&config, |state| {
+    list_nodes(instance, |state| {
         if let NodeState::Dead(view) = state {
             dead.push(view);
         }
-        CallbackProgression::Continue
-    })
-    .map_err(|cause| TakeoverError::List {
-        instance: instance.to_string(),
-        cause: format!("{cause:?}"),
     })?;
-    let (removed, not_removed) = remove_dead(instance, dead, |view| {
+    Ok(remove_dead(instance, dead, |view| {
         match view.try_remove_stale_resources() {
             Ok(()) => Ok(true),
             Err(NodeCleanupFailure::AnotherInstanceIsCleaningUpTheNode) => Ok(false),
             Err(other) => Err(other),
         }
-    });
-    Ok(DeadNodeSweep {
-        removed,
-        not_removed,
+    }))
+}
+
+/// Every node of the instance, alive, dead or unreadable, to `visit`.
+fn list_nodes(
+    instance: &InstanceName,
+    mut visit: impl FnMut(NodeState<ipc::Service>),
+) -> Result<(), TakeoverError> {
+    Node::<ipc::Service>::list(&instance.iceoryx2_config(), |state| {
+        visit(state);
+        CallbackProgression::Continue
+    })
+    .map_err(|cause| TakeoverError::List {
+        instance: instance.to_string(),
+        cause: format!("{cause:?}"),
     })
 }
 
@@ -148,9 +146,8 @@ fn remove_dead(
     instance: &InstanceName,
     dead: Vec<DeadNodeView<ipc::Service>>,
     remove: impl Fn(DeadNodeView<ipc::Service>) -> Result<bool, NodeCleanupFailure>,
-) -> (Vec<DeadProcess>, Vec<String>) {
-    let mut removed = Vec::new();
-    let mut not_removed = Vec::new();
+) -> DeadNodeSweep {
+    let mut sweep = DeadNodeSweep::default();
     for view in dead {
         let (role, pid) = match view.details() {
             Some(details) => (
@@ -159,18 +156,21 @@ fn remove_dead(
             ),
             None => ("unknown".to_string(), 0),
         };
+        // No details: killed while its node was created or cleaned.
         let result = if view.details().is_some() {
             remove(view)
         } else {
             remove_without_details(instance, &view)
         };
         match result {
-            Ok(true) => removed.push(DeadProcess { role, pid }),
+            Ok(true) => sweep.removed.push(DeadProcess { role, pid }),
             Ok(false) => {}
-            Err(cause) => not_removed.push(format!("{role} (pid {pid}): {cause:?}")),
+            Err(cause) => sweep
+                .not_removed
+                .push(format!("{role} (pid {pid}): {cause:?}")),
         }
     }
-    (removed, not_removed)
+    sweep
 }
 
 /// A node killed while it was being created (or cleaned) has a monitor but

@@ -13,7 +13,7 @@ use usmd::backend::{Backend, MmapBackend};
 use usmd::commands::CommandRules;
 use usmd::config::{BackendKind, Config};
 use usmd::control::SelfTuningController;
-use usmd::ipc::{CommandServer, DeadProcess, TelemetryPublisher};
+use usmd::ipc::{CommandServer, DeadNodeSweep, TelemetryPublisher};
 use usmd::loop_body::{LoopBody, LoopCommand};
 use usmd::rt::{CpuLatencyGuard, spawn_loop_thread};
 use usmd::runner::{LoopStatus, StateQueue};
@@ -271,7 +271,7 @@ fn serve<B: Backend + Send + 'static>(
 /// nobody watching it, so safe mode, whatever start_enabled says.
 fn survey_instance(instance: &InstanceName, config: &Config) -> Result<bool> {
     let takeover = usmd::ipc::take_over(instance)?;
-    log_removed(instance, &takeover.removed, &takeover.not_removed);
+    log_removed(instance, &takeover.swept);
     Ok(match takeover.crashed_daemon() {
         Some(pid) => {
             tracing::warn!(
@@ -287,20 +287,20 @@ fn survey_instance(instance: &InstanceName, config: &Config) -> Result<bool> {
 /// next sweep, or the next daemon's start, tries again).
 fn sweep_dead_nodes(instance: &InstanceName) {
     match usmd::ipc::sweep_dead_nodes(instance) {
-        Ok(sweep) => log_removed(instance, &sweep.removed, &sweep.not_removed),
+        Ok(sweep) => log_removed(instance, &sweep),
         Err(error) => tracing::warn!("{error}"),
     }
 }
 
-fn log_removed(instance: &InstanceName, removed: &[DeadProcess], not_removed: &[String]) {
-    for dead in removed {
+fn log_removed(instance: &InstanceName, sweep: &DeadNodeSweep) {
+    for dead in &sweep.removed {
         tracing::warn!(
             "removed what a dead process left on instance '{instance}': {} (pid {})",
             dead.role,
             dead.pid
         );
     }
-    for stuck in not_removed {
+    for stuck in &sweep.not_removed {
         tracing::warn!(
             "could not remove what a dead process left on instance '{instance}': {stuck}"
         );
