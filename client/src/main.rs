@@ -1,8 +1,6 @@
 //! `usmctl`: the operator's command line for `usmd`.
 
 mod cmd;
-mod connection;
-mod format;
 #[cfg(test)]
 mod generated;
 
@@ -62,7 +60,7 @@ enum Command {
 fn main() -> ExitCode {
     // What the process leaves behind when a closed pipe ends it is cleaned
     // by the next client, as after any crash.
-    usmd::closed_pipe::end_quietly_on_closed_pipe();
+    usm_shm_schema::closed_pipe::end_quietly_on_closed_pipe();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(error) if error.use_stderr() => {
@@ -80,7 +78,10 @@ fn main() -> ExitCode {
     // Needs no daemon: shells may run it at every start.
     if let Command::Completions(args) = &cli.command {
         return cmd::completions::run(args).unwrap_or_else(|error| {
-            eprintln!("usmctl: {error:#}");
+            eprintln!(
+                "usmctl: {}",
+                usm_shm_schema::cli::error_line(error.as_ref())
+            );
             ExitCode::FAILURE
         });
     }
@@ -116,7 +117,10 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(error) => {
-            eprintln!("usmctl: {error:#}");
+            eprintln!(
+                "usmctl: {}",
+                usm_shm_schema::cli::error_line(error.as_ref())
+            );
             ExitCode::FAILURE
         }
     }

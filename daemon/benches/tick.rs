@@ -8,11 +8,12 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use iceoryx2::prelude::{NodeBuilder, ServiceName, ipc};
+use usm_control::motor::MotorParams;
+use usm_control::{ControllerConfig, SelfTuningController};
 use usm_shm_schema::{InstanceName, StateSample};
-use usmd::control::{ControllerConfig, SelfTuningController};
 use usmd::ipc::TelemetryPublisher;
-use usmd::loop_body::{LoopBody, LoopCommand};
-use usmd::motor::MotorParams;
+use usmd::loop_body::LoopCommand;
+use usmd::offline::simulated_loop;
 use usmd::runner::{LoopStatus, Runner, StateQueue, VirtualClock};
 
 const PERIOD_NS: u32 = 1_024_000;
@@ -34,7 +35,7 @@ fn controller_tick(c: &mut Criterion) {
 }
 
 fn loop_tick(c: &mut Criterion) {
-    let body = LoopBody::simulated(
+    let body = simulated_loop(
         MotorParams::default(),
         ControllerConfig::default(),
         PERIOD_NS,

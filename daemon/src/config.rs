@@ -9,12 +9,10 @@ use thiserror::Error;
 
 use crate::backend::MmapConfig;
 use crate::backend::fpga::{GpioError, LineSpec};
-use crate::control::{
-    ControllerConfig, ControllerConfigError, Law, ModelOrders, ModelOrdersError, U0History,
-};
-use crate::motor::{MotorParams, MotorParamsError};
 use crate::rt::{RtOptions, RtSetupError};
 use crate::supervisor::{SupervisorConfig, SupervisorConfigError};
+use usm_control::ControllerConfig;
+use usm_control::motor::{MotorParams, MotorParamsError};
 
 /// 1.024 ms, the paper's sample period.
 pub const DEFAULT_PERIOD_NS: u64 = 1_024_000;
@@ -83,7 +81,9 @@ pub struct Config {
     pub start_enabled: Option<bool>,
     #[serde(rename = "loop")]
     pub loop_: LoopSection,
-    pub controller: ControllerSection,
+    /// Parsed straight into the validated type: a value outside what is
+    /// accepted is a parse error naming the file and line.
+    pub controller: ControllerConfig,
     pub motor: MotorParams,
     pub mmap: MmapSection,
     pub supervisor: SupervisorConfig,
@@ -95,7 +95,7 @@ impl Default for Config {
             backend: BackendKind::Sim,
             start_enabled: None,
             loop_: LoopSection::default(),
-            controller: ControllerSection::default(),
+            controller: ControllerConfig::default(),
             motor: MotorParams::default(),
             mmap: MmapSection::default(),
             supervisor: SupervisorConfig::default(),
@@ -133,100 +133,39 @@ impl Default for LoopSection {
     }
 }
 
-/// The controller's keys as written in the file; see `ControllerConfig`.
-#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ControllerSection {
-    pub n: usize,
-    pub m: usize,
-    pub d: usize,
-    pub law: Law,
-    pub u0_history: U0History,
-    pub kp: f64,
-    pub lambda: f64,
-    pub rho: f64,
-    pub phase_bias_deg: f64,
-    pub phase_limit_deg: f64,
-    pub p0: f64,
-    pub p_trace_max: f64,
-    pub theta0_pole: f64,
-    pub theta0_b0: f64,
-    pub b0_min: f64,
-    pub dead_zone_learning: bool,
-}
-
-impl Default for ControllerSection {
-    fn default() -> Self {
-        ControllerSection::from_config(&ControllerConfig::default())
-    }
-}
-
-impl ControllerSection {
-    /// The keys that describe `c`.
-    pub fn from_config(c: &ControllerConfig) -> ControllerSection {
-        ControllerSection {
-            n: c.orders.n(),
-            m: c.orders.m(),
-            d: c.orders.d(),
-            law: c.law,
-            u0_history: c.u0_history,
-            kp: c.kp,
-            lambda: c.lambda,
-            rho: c.forgetting,
-            phase_bias_deg: c.phase_bias_deg,
-            phase_limit_deg: c.phase_limit_deg,
-            p0: c.p0,
-            p_trace_max: c.p_trace_max,
-            theta0_pole: c.theta0_pole,
-            theta0_b0: c.theta0_b0,
-            b0_min: c.b0_min,
-            dead_zone_learning: c.dead_zone_learning,
-        }
-    }
-
-    pub fn to_controller_config(&self) -> Result<ControllerConfig, ConfigError> {
-        let config = ControllerConfig {
-            orders: ModelOrders::new(self.n, self.m, self.d)?,
-            law: self.law,
-            u0_history: self.u0_history,
-            kp: self.kp,
-            lambda: self.lambda,
-            forgetting: self.rho,
-            phase_bias_deg: self.phase_bias_deg,
-            phase_limit_deg: self.phase_limit_deg,
-            p0: self.p0,
-            p_trace_max: self.p_trace_max,
-            theta0_pole: self.theta0_pole,
-            theta0_b0: self.theta0_b0,
-            b0_min: self.b0_min,
-            dead_zone_learning: self.dead_zone_learning,
-        };
-        config.validate()?;
-        Ok(config)
-    }
-}
-
+/// A configuration file that cannot be used: the words name the file.
 #[derive(Debug, Error)]
 pub enum ConfigError {
     #[error("cannot read config file {path}: {cause}")]
-    Read { path: String, cause: std::io::Error },
+    Read {
+        path: String,
+        #[source]
+        cause: std::io::Error,
+    },
     #[error("config file {path}, line {line}: {message}")]
     Parse {
         path: String,
         line: usize,
         message: String,
     },
+    #[error("config file {path}: {cause}")]
+    Invalid {
+        path: String,
+        #[source]
+        cause: ConfigValueError,
+    },
+}
+
+/// A value that is not accepted, with what is.
+#[derive(Debug, Error)]
+pub enum ConfigValueError {
     #[error("loop.period_ns = {0} is not accepted: use 100000 to 100000000 (0.1 ms to 100 ms)")]
     Period(u64),
-    #[error("{0}")]
-    Orders(#[from] ModelOrdersError),
-    #[error("{0}")]
-    Controller(#[from] ControllerConfigError),
-    #[error("{0}")]
+    #[error(transparent)]
     Motor(#[from] MotorParamsError),
-    #[error("{0}")]
+    #[error(transparent)]
     RealTime(#[from] RtSetupError),
-    #[error("{0}")]
+    #[error(transparent)]
     Supervisor(#[from] SupervisorConfigError),
     #[error("backend = \"mmap\" needs the FPGA device: set [mmap] device or give --device PATH")]
     NoDevice,
@@ -253,6 +192,16 @@ impl Config {
 
     /// Parses and checks config text; `origin` names it in errors.
     pub fn parse(text: &str, origin: &str) -> Result<Config, ConfigError> {
+        Config::parse_unchecked(text, origin)?
+            .validate()
+            .map_err(|cause| ConfigError::Invalid {
+                path: origin.to_string(),
+                cause,
+            })
+    }
+
+    /// Parses config text; the sections' own types check their values.
+    fn parse_unchecked(text: &str, origin: &str) -> Result<Config, ConfigError> {
         let config: Config = toml::from_str(text).map_err(|error| {
             let line = error.span().map_or(1, |span| {
                 text[..span.start.min(text.len())].lines().count().max(1)
@@ -264,15 +213,15 @@ impl Config {
                 message: error.message().replace('\n', " ").trim().to_string(),
             }
         })?;
-        config.validate()?;
         Ok(config)
     }
 
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    /// Checks what the sections' types do not check themselves; gives the
+    /// configuration back, valid.
+    pub fn validate(self) -> Result<Config, ConfigValueError> {
         if !(100_000..=100_000_000).contains(&self.loop_.period_ns) {
-            return Err(ConfigError::Period(self.loop_.period_ns));
+            return Err(ConfigValueError::Period(self.loop_.period_ns));
         }
-        self.controller.to_controller_config()?;
         self.motor.validate()?;
         self.rt_options().validate()?;
         self.supervisor.validate()?;
@@ -298,7 +247,7 @@ impl Config {
             ),
         ] {
             if !range.contains(&value) {
-                return Err(ConfigError::Mmap {
+                return Err(ConfigValueError::Mmap {
                     key,
                     value: value.into(),
                     accepted,
@@ -307,9 +256,9 @@ impl Config {
         }
         self.safety_lines()?;
         if self.backend == BackendKind::Mmap && mmap.device.is_none() {
-            return Err(ConfigError::NoDevice);
+            return Err(ConfigValueError::NoDevice);
         }
-        Ok(())
+        Ok(self)
     }
 
     /// Whether the loop starts in closed loop.
@@ -319,9 +268,9 @@ impl Config {
     }
 
     /// The mmap backend's settings (checked by `validate`).
-    pub fn mmap_config(&self) -> Result<MmapConfig, ConfigError> {
+    pub fn mmap_config(&self) -> Result<MmapConfig, ConfigValueError> {
         Ok(MmapConfig {
-            device: self.mmap.device.clone().ok_or(ConfigError::NoDevice)?,
+            device: self.mmap.device.clone().ok_or(ConfigValueError::NoDevice)?,
             address: self.mmap.address,
             counts_per_rev: self.mmap.counts_per_rev,
             watchdog_timeout_us: self.mmap.watchdog_timeout_us,
@@ -330,12 +279,12 @@ impl Config {
     }
 
     /// The GPIO lines, if any is configured: (enable, fault).
-    pub fn safety_lines(&self) -> Result<Option<SafetyLineSpecs>, ConfigError> {
+    pub fn safety_lines(&self) -> Result<Option<SafetyLineSpecs>, ConfigValueError> {
         let parse = |key: &'static str, text: &Option<String>| {
             text.as_deref()
                 .map(LineSpec::parse)
                 .transpose()
-                .map_err(|cause| ConfigError::Line { key, cause })
+                .map_err(|cause| ConfigValueError::Line { key, cause })
         };
         let enable = parse("enable_line", &self.mmap.enable_line)?;
         let fault = parse("fault_line", &self.mmap.fault_line)?;
@@ -350,13 +299,16 @@ impl Config {
 
     /// Parses what [`Config::to_json`] wrote, and checks it.
     pub fn from_json(text: &str) -> Result<Config, ConfigError> {
+        let origin = "recorded configuration";
         let config: Config = serde_json::from_str(text).map_err(|error| ConfigError::Parse {
-            path: "recorded configuration".to_string(),
+            path: origin.to_string(),
             line: error.line(),
             message: error.to_string(),
         })?;
-        config.validate()?;
-        Ok(config)
+        config.validate().map_err(|cause| ConfigError::Invalid {
+            path: origin.to_string(),
+            cause,
+        })
     }
 
     pub fn rt_options(&self) -> RtOptions {
@@ -412,8 +364,8 @@ mod tests {
         .unwrap();
         assert!(!config.starts_enabled());
         assert_eq!(config.loop_.cpu, Some(1));
-        assert_eq!(config.controller.n, 3);
-        assert_eq!(config.controller.law, Law::Strict);
+        assert_eq!(config.controller.orders.n(), 3);
+        assert_eq!(config.controller.law, usm_control::Law::Strict);
         assert_eq!(config.motor.dead_zone_deg, 4.0);
     }
 

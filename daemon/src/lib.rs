@@ -4,18 +4,13 @@
 //! same code as the daemon.
 
 pub mod backend;
-pub mod closed_pipe;
 pub mod commands;
 pub mod config;
-pub mod control;
-pub mod doctor;
 pub mod ipc;
 pub mod loop_body;
-pub mod motor;
 pub mod notify;
 pub mod offline;
-pub mod plot;
-pub mod recording;
+pub mod published;
 pub mod reproduce;
 pub mod rt;
 pub mod runner;

@@ -3,10 +3,15 @@
 //! drive → fill the state sample. Nothing here knows about clocks, threads
 //! or IPC; the runner passes the timing in and publishes what comes out.
 
-use usm_shm_schema::{FaultCode, Mode, StateSample, THETA_CAPACITY};
+use usm_shm_schema::{FaultCode, Mode, StateSample};
+
+use usm_control::{
+    ControllerConfigError, FixedGainLaw, Health, PositionController, SelfTuningController,
+};
 
 use crate::backend::{Backend, DriveCommand};
-use crate::control::{LAW_CODE_FALLBACK, PositionController, SelfTuningController};
+use crate::config::Config;
+use crate::published::law_code;
 use crate::supervisor::{EstimatorFault, Supervisor, SupervisorConfig, TickFacts};
 
 /// A validated command on its way to the loop. Plain `Copy` data, so it
@@ -82,20 +87,70 @@ pub struct LoopBody<B: Backend, C: PositionController = SelfTuningController> {
     phase_limit_deg: f64,
     /// The phase written on the previous tick.
     last_phase_deg: f64,
-    /// The estimator failed: a fixed-gain law drives until the next enable.
+    /// What drives after an estimator failure.
+    fallback_law: FixedGainLaw,
+    /// The estimator failed: the fixed-gain law drives until the next enable.
     fallback: bool,
-    /// The controller's re-initialisation count as last seen (none before
-    /// the first look: a restored controller may start above zero).
-    estimator_resets_seen: Option<u64>,
+}
+
+/// How a loop body runs, besides its backend and controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopSettings {
+    pub period_ns: u32,
+    pub start_enabled: bool,
+    pub supervisor: SupervisorConfig,
+    /// The controller's |phase| limit, at which the drive counts as
+    /// saturated, degrees.
+    pub phase_limit_deg: f64,
+}
+
+impl LoopSettings {
+    /// The settings a configuration gives (the period is validated to at
+    /// most 100 ms, far inside u32 nanoseconds).
+    pub fn from_config(config: &Config, start_enabled: bool) -> LoopSettings {
+        LoopSettings {
+            period_ns: config.loop_.period_ns as u32,
+            start_enabled,
+            supervisor: config.supervisor,
+            phase_limit_deg: config.controller.phase_limit_deg,
+        }
+    }
+
+    /// Default supervision at the given period.
+    pub fn new(period_ns: u32, start_enabled: bool) -> LoopSettings {
+        LoopSettings {
+            period_ns,
+            start_enabled,
+            supervisor: SupervisorConfig::default(),
+            phase_limit_deg: usm_control::ControllerConfig::default().phase_limit_deg,
+        }
+    }
+}
+
+impl<B: Backend> LoopBody<B> {
+    /// The loop the daemon runs on any backend: the self-tuning controller
+    /// and the supervisor as configured.
+    pub fn from_config(
+        backend: B,
+        config: &Config,
+        start_enabled: bool,
+    ) -> Result<LoopBody<B>, ControllerConfigError> {
+        let controller = SelfTuningController::new(config.controller)?;
+        Ok(LoopBody::new(
+            backend,
+            controller,
+            LoopSettings::from_config(config, start_enabled),
+        ))
+    }
 }
 
 impl<B: Backend, C: PositionController> LoopBody<B, C> {
-    pub fn new(backend: B, controller: C, period_ns: u32, start_enabled: bool) -> Self {
+    pub fn new(backend: B, controller: C, settings: LoopSettings) -> Self {
         LoopBody {
             backend,
             controller,
-            period_ns,
-            mode: if start_enabled {
+            period_ns: settings.period_ns,
+            mode: if settings.start_enabled {
                 Mode::Enabled
             } else {
                 Mode::Disabled
@@ -108,25 +163,20 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             last_u0: 0.0,
             last_innovation: 0.0,
             last_timing: TickTiming::default(),
-            supervisor: Supervisor::new(SupervisorConfig::default(), period_ns),
-            phase_limit_deg: 90.0,
+            supervisor: Supervisor::new(settings.supervisor, settings.period_ns),
+            phase_limit_deg: settings.phase_limit_deg,
             last_phase_deg: 0.0,
+            fallback_law: FixedGainLaw {
+                gain_deg_per_count: settings.supervisor.fallback_kp_deg_per_count,
+                phase_limit_deg: settings.phase_limit_deg,
+            },
             fallback: false,
-            estimator_resets_seen: None,
         }
     }
 
     /// True while the fixed-gain fallback drives (after an estimator failure).
     pub fn in_fallback(&self) -> bool {
         self.fallback
-    }
-
-    /// The supervisor's checks as configured; `phase_limit_deg` is the
-    /// controller's, at which the drive counts as saturated.
-    pub fn with_supervisor(mut self, config: SupervisorConfig, phase_limit_deg: f64) -> Self {
-        self.supervisor = Supervisor::new(config, self.period_ns);
-        self.phase_limit_deg = phase_limit_deg;
-        self
     }
 
     /// The latched fault, `None` unless in Fault.
@@ -264,14 +314,12 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         let position = self.position_counts as f64;
         match self.mode {
             Mode::Enabled if self.fallback => {
-                self.controller.observe_without_drive(position);
+                self.controller.observe(position);
                 self.fixed_gain()
             }
             Mode::Enabled => {
-                let output = self
-                    .controller
-                    .next_control_output(position, self.setpoint_counts as f64);
-                if !self.estimator_healthy() {
+                let output = self.controller.step(position, self.setpoint_counts as f64);
+                if self.controller.health() != Health::Healthy {
                     return match self.supervisor.config().estimator_fault {
                         EstimatorFault::Trip => self.trip(FaultCode::Estimator),
                         EstimatorFault::FixedGain => {
@@ -288,7 +336,7 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
                 }
             }
             Mode::Disabled | Mode::Fault => {
-                self.controller.observe_without_drive(position);
+                self.controller.observe(position);
                 self.last_u0 = 0.0;
                 self.last_innovation = 0.0;
                 DriveCommand::OFF
@@ -296,37 +344,14 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         }
     }
 
-    /// False when the controller had to re-initialise its estimator since
-    /// the last look, or θ or P are not finite now, or trace(P) is past its
-    /// bound, or b0 has lost its sign (below `b0_min`).
-    fn estimator_healthy(&mut self) -> bool {
-        let resets = self.controller.estimator_resets();
-        let reinitialised = self
-            .estimator_resets_seen
-            .replace(resets)
-            .is_some_and(|seen| seen != resets);
-        let theta = self.controller.theta();
-        let p_trace = self.controller.p_trace();
-        let finite = theta.iter().all(|v| v.is_finite()) && p_trace.is_finite();
-        // The guard scales P to the bound: allow its rounding, no more.
-        let within_bounds = self.controller.estimator_bounds().is_none_or(|bounds| {
-            p_trace <= bounds.p_trace_max * (1.0 + 1e-9)
-                && theta
-                    .get(bounds.b0_index)
-                    .is_some_and(|&b0| b0 >= bounds.b0_min)
-        });
-        finite && within_bounds && !reinitialised
-    }
-
     /// The fallback: phase proportional to the error, within the limit.
     fn fixed_gain(&mut self) -> DriveCommand {
         let error = self.setpoint_counts.saturating_sub(self.position_counts) as f64;
-        let gain = self.supervisor.config().fallback_kp_deg_per_count;
         self.last_u0 = error;
         self.last_innovation = 0.0;
         DriveCommand {
             enabled: true,
-            phase_deg: (gain * error).clamp(-self.phase_limit_deg, self.phase_limit_deg),
+            phase_deg: self.fallback_law.phase_deg(error),
         }
     }
 
@@ -340,10 +365,10 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
     }
 
     fn describe(&self, timing: &TickTiming, drive: DriveCommand, out: &mut StateSample) {
-        let (model_n, model_m, model_d) = self.controller.model_orders();
-        let theta = self.controller.theta();
-        let mut theta_out = [0.0; THETA_CAPACITY];
-        theta_out[..theta.len()].copy_from_slice(theta);
+        let telemetry = self.controller.telemetry();
+        let (model_n, model_m, model_d) = telemetry.orders.map_or((0, 0, 0), |orders| {
+            (orders.n() as u32, orders.m() as u32, orders.d() as u32)
+        });
         *out = StateSample {
             seq: out.seq,
             tick: timing.tick,
@@ -353,13 +378,13 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             error_counts: self.setpoint_counts.saturating_sub(self.position_counts),
             u0: self.last_u0,
             phase_deg: drive.phase_deg,
-            theta: theta_out,
-            p_trace: self.controller.p_trace(),
+            theta: telemetry.theta,
+            p_trace: telemetry.p_trace,
             innovation: self.last_innovation,
             overruns: timing.overruns,
             last_command_id: self.last_command_id,
-            estimator_resets: self.controller.estimator_resets(),
-            dead_zone_estimate_deg: self.controller.dead_zone_estimate_deg(),
+            estimator_resets: telemetry.estimator_resets,
+            dead_zone_estimate_deg: telemetry.dead_zone_estimate_deg,
             samples_dropped: out.samples_dropped,
             wakeup_latency_ns: timing.wakeup_latency_ns,
             exec_time_ns: 0,
@@ -368,15 +393,11 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             schema_version: usm_shm_schema::SCHEMA_VERSION,
             mode: self.mode.code(),
             fault_code: self.fault.code(),
-            theta_len: theta.len() as u32,
+            theta_len: telemetry.theta_len as u32,
             model_n,
             model_m,
             model_d,
-            law: if self.fallback {
-                LAW_CODE_FALLBACK
-            } else {
-                self.controller.law_code()
-            },
+            law: law_code(telemetry.law, self.fallback).code(),
         };
     }
 }

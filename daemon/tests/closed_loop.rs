@@ -1,10 +1,11 @@
 //! The controller closing the loop on the simulated motor, on the virtual
 //! clock: the paper's step must end exactly on target without overshoot.
 
+use usm_control::ControllerConfig;
+use usm_control::motor::MotorParams;
 use usm_shm_schema::StateSample;
-use usmd::control::ControllerConfig;
-use usmd::loop_body::{LoopBody, LoopCommand};
-use usmd::motor::MotorParams;
+use usmd::loop_body::LoopCommand;
+use usmd::offline::simulated_loop;
 use usmd::runner::{LoopStatus, RecordingSink, Runner, ScriptedCommands, VirtualClock};
 
 const PERIOD_NS: u32 = 1_024_000;
@@ -14,7 +15,7 @@ fn run_step(config: ControllerConfig, from: i64, to: i64, ticks: usize) -> Vec<S
         initial_position_counts: from,
         ..MotorParams::default()
     };
-    let body = LoopBody::simulated(motor, config, PERIOD_NS, true).unwrap();
+    let body = simulated_loop(motor, config, PERIOD_NS, true).unwrap();
     let script = ScriptedCommands::new(vec![(
         1,
         LoopCommand::SetpointAbsolute { id: 1, counts: to },
@@ -95,7 +96,7 @@ fn every_move_of_a_sequence_ends_exactly_on_target() {
             )
         })
         .collect();
-    let body = LoopBody::simulated(
+    let body = simulated_loop(
         MotorParams::default(),
         ControllerConfig::default(),
         PERIOD_NS,

@@ -1,17 +1,21 @@
 //! When the estimator fails (the controller had to re-initialise it, θ or P
 //! are not finite, trace(P) is past its bound, or b0 lost its sign), the
 //! loop either drives on with the fixed-gain fallback or trips, as
-//! configured; the fallback still positions the motor.
+//! configured; the fallback still positions the motor. The controller
+//! judges its own health (its unit tests check the judgement); here a
+//! controller reports each failure and the loop must react.
 
-use usm_shm_schema::{FaultCode, Mode, StateSample};
-use usmd::backend::SimBackend;
-use usmd::control::{
-    ControlOutput, ControllerConfig, EstimatorBounds, LAW_CODE_FALLBACK, PositionController,
-    SelfTuningController,
+use usm_control::motor::{MotorParams, SimulatedMotor};
+use usm_control::{
+    ControlOutput, ControllerConfig, ControllerState, Health, PositionController,
+    SelfTuningController, Telemetry,
 };
-use usmd::loop_body::{LoopBody, LoopCommand, TickTiming};
-use usmd::motor::{MotorParams, SimulatedMotor};
+use usm_shm_schema::{FaultCode, LawCode, Mode, StateSample};
+use usmd::backend::SimBackend;
+use usmd::loop_body::{LoopBody, LoopCommand, LoopSettings, TickTiming};
 use usmd::supervisor::{EstimatorFault, SupervisorConfig};
+
+const LAW_CODE_FALLBACK: u32 = LawCode::Fallback as u32;
 
 const PERIOD_NS: u32 = 1_024_000;
 
@@ -32,7 +36,6 @@ struct FailingEstimator {
     ticks: u64,
     fails_at: u64,
     failure: Failure,
-    broken: [f64; 4],
 }
 
 impl FailingEstimator {
@@ -42,31 +45,25 @@ impl FailingEstimator {
 }
 
 impl PositionController for FailingEstimator {
-    fn next_control_output(&mut self, position: f64, setpoint: f64) -> ControlOutput {
+    fn step(&mut self, position: f64, setpoint: f64) -> ControlOutput {
         self.ticks += 1;
-        self.inner.next_control_output(position, setpoint)
+        self.inner.step(position, setpoint)
     }
-    fn observe_without_drive(&mut self, position: f64) {
-        self.inner.observe_without_drive(position)
+    fn observe(&mut self, position: f64) {
+        self.inner.observe(position)
     }
-    fn theta(&self) -> &[f64] {
+    fn health(&self) -> Health {
         match self.failure {
-            Failure::NotFinite | Failure::B0SignLost if self.failed() => &self.broken,
-            _ => self.inner.theta(),
+            _ if !self.failed() => self.inner.health(),
+            Failure::NotFinite => Health::NotFinite,
+            Failure::TraceOverBound | Failure::B0SignLost => Health::PastBounds,
         }
     }
-    fn p_trace(&self) -> f64 {
-        let bound = ControllerConfig::default().p_trace_max;
-        match self.failure {
-            Failure::TraceOverBound if self.failed() => 2.0 * bound,
-            _ => self.inner.p_trace(),
-        }
+    fn telemetry(&self) -> Telemetry {
+        self.inner.telemetry()
     }
-    fn estimator_bounds(&self) -> Option<EstimatorBounds> {
-        self.inner.estimator_bounds()
-    }
-    fn law_code(&self) -> u32 {
-        PositionController::law_code(&self.inner)
+    fn state(&self) -> Option<ControllerState> {
+        Some(self.inner.state())
     }
 }
 
@@ -79,17 +76,11 @@ fn axis_failing(
     failure: Failure,
 ) -> LoopBody<SimBackend, FailingEstimator> {
     let config = ControllerConfig::default();
-    // θ = [-a1, -a2, b0, b1] for the default n=2 m=1.
-    let broken = match failure {
-        Failure::B0SignLost => [1.0, 0.0, -0.5, 0.0],
-        _ => [f64::NAN; 4],
-    };
     let controller = FailingEstimator {
         inner: SelfTuningController::new(config).unwrap(),
         ticks: 0,
         fails_at: 300,
         failure,
-        broken,
     };
     let motor = SimulatedMotor::new(MotorParams::default()).unwrap();
     let backend = SimBackend::new(motor, f64::from(PERIOD_NS) * 1e-9);
@@ -97,8 +88,11 @@ fn axis_failing(
         estimator_fault: action,
         ..SupervisorConfig::default()
     };
-    LoopBody::new(backend, controller, PERIOD_NS, true)
-        .with_supervisor(supervisor, config.phase_limit_deg)
+    let settings = LoopSettings {
+        supervisor,
+        ..LoopSettings::new(PERIOD_NS, true)
+    };
+    LoopBody::new(backend, controller, settings)
 }
 
 /// The first tick, then a setpoint of 1000 counts; the next tick is 1.

@@ -3,13 +3,13 @@
 
 use std::path::{Path, PathBuf};
 
-use usmd::config::{Config, ControllerSection};
-use usmd::control::{ControllerConfig, SelfTuningController};
-use usmd::motor::MotorParams;
-use usmd::offline::run_step_into;
-use usmd::recording::{
+use usm_control::motor::MotorParams;
+use usm_control::{ControllerConfig, SelfTuningController};
+use usm_recording::{
     Recording, RecordingSink, RecordingStart, RecordingWriter, recover, verify, what_if,
 };
+use usmd::config::Config;
+use usmd::offline::run_step_into;
 
 const PERIOD_NS: u32 = 1_024_000;
 
@@ -20,11 +20,14 @@ fn temp(name: &str) -> PathBuf {
 /// A simulated 20 → 1000 step of `ticks` ticks, recorded to `path`.
 fn record(path: &Path, config: ControllerConfig, ticks: u64) {
     let motor = MotorParams::default();
-    let start = RecordingStart::simulation(&Config {
-        motor,
-        controller: ControllerSection::from_config(&config),
-        ..Config::default()
-    });
+    let start = RecordingStart::simulation(
+        Config {
+            motor,
+            controller: config,
+            ..Config::default()
+        }
+        .to_json(),
+    );
     let sink = RecordingSink::new(RecordingWriter::create(path, &start).unwrap());
     let controller = SelfTuningController::new(config).unwrap();
     let (_, sink) =

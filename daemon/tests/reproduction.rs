@@ -1,11 +1,11 @@
 //! The paper's results and the runs past it, as the reproduction documents
 //! them (docs/reproduction.md), on the same loop code the daemon runs.
 
+use usm_control::motor::MotorParams;
+use usm_control::{ControllerConfig, SelfTuningController};
 use usm_shm_schema::StateSample;
-use usmd::control::{ControllerConfig, SelfTuningController};
-use usmd::loop_body::{LoopBody, LoopCommand};
-use usmd::motor::MotorParams;
-use usmd::offline::run_step;
+use usmd::loop_body::LoopCommand;
+use usmd::offline::{run_step, simulated_loop};
 use usmd::reproduce::{PERIOD_NS, dead_zone, kp, standstill, table2, thermal};
 use usmd::rt::MonotonicClock;
 use usmd::runner::{LoopStatus, RecordingSink, ReplayClock, Runner, ScriptedCommands};
@@ -118,7 +118,7 @@ fn offline_and_real_time_paths_produce_the_same_ticks() {
             },
         ),
     ];
-    let body = || LoopBody::simulated(MotorParams::default(), base(), PERIOD_NS, true).unwrap();
+    let body = || simulated_loop(MotorParams::default(), base(), PERIOD_NS, true).unwrap();
     let status = LoopStatus::default();
     let mut live = Runner::new(
         body(),

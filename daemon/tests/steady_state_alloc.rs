@@ -10,11 +10,12 @@ use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use iceoryx2::prelude::{NodeBuilder, ServiceName, ipc};
+use usm_control::ControllerConfig;
+use usm_control::motor::MotorParams;
 use usm_shm_schema::{InstanceName, StateSample};
-use usmd::control::ControllerConfig;
 use usmd::ipc::TelemetryPublisher;
-use usmd::loop_body::{LoopBody, LoopCommand};
-use usmd::motor::MotorParams;
+use usmd::loop_body::LoopCommand;
+use usmd::offline::simulated_loop;
 use usmd::rt::MonotonicClock;
 use usmd::runner::{LoopStatus, Runner, StateQueue, StateSink};
 
@@ -80,7 +81,7 @@ fn a_steady_state_tick_allocates_nothing() {
             .create()
             .unwrap();
 
-        let body = LoopBody::simulated(
+        let body = simulated_loop(
             MotorParams::default(),
             ControllerConfig::default(),
             PERIOD_NS,

@@ -3,11 +3,11 @@
 //! with the right code, the drive goes off, a reset leaves Fault for
 //! Disabled, and enabling again holds the position.
 
+use usm_control::motor::{MotorParams, SimulatedMotor};
+use usm_control::{ControllerConfig, SelfTuningController};
 use usm_shm_schema::{FaultCode, Mode, StateSample};
 use usmd::backend::{Backend, BackendError, DriveCommand, Reading, SimBackend};
-use usmd::control::{ControllerConfig, SelfTuningController};
-use usmd::loop_body::{LoopBody, LoopCommand, TickTiming};
-use usmd::motor::{MotorParams, SimulatedMotor};
+use usmd::loop_body::{LoopBody, LoopCommand, LoopSettings, TickTiming};
 use usmd::supervisor::SupervisorConfig;
 
 const PERIOD_NS: u32 = 1_024_000;
@@ -74,10 +74,12 @@ impl Axis {
             reads: 0,
             last_drive: DriveCommand::OFF,
         };
-        let config = ControllerConfig::default();
-        let controller = SelfTuningController::new(config).unwrap();
-        let body = LoopBody::new(backend, controller, PERIOD_NS, true)
-            .with_supervisor(supervisor, config.phase_limit_deg);
+        let controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+        let settings = LoopSettings {
+            supervisor,
+            ..LoopSettings::new(PERIOD_NS, true)
+        };
+        let body = LoopBody::new(backend, controller, settings);
         let mut axis = Axis {
             body,
             tick: 0,

@@ -11,7 +11,7 @@ fuzz_target!(|data: &[u8]| {
     };
     match Config::parse(text, "fuzz.toml") {
         Ok(config) => {
-            assert!(config.controller.to_controller_config().is_ok());
+            assert!(usm_control::SelfTuningController::new(config.controller).is_ok());
             let _ = Config::from_json(&config.to_json());
         }
         Err(error) => assert!(!error.to_string().contains('\n'), "{error}"),

@@ -3,7 +3,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use usmd::recording::Recording;
+use usm_recording::Recording;
 
 fuzz_target!(|data: &[u8]| {
     for result in [

@@ -6,9 +6,10 @@
 use libfuzzer_sys::fuzz_target;
 use usm_shm_schema::{CommandRequest, Mode};
 use usmd::commands::CommandRules;
-use usmd::control::ControllerConfig;
-use usmd::loop_body::{LoopBody, LoopCommand, TickTiming};
-use usmd::motor::MotorParams;
+use usm_control::{ControllerConfig, SelfTuningController};
+use usmd::backend::SimBackend;
+use usmd::loop_body::{LoopBody, LoopCommand, LoopSettings, TickTiming};
+use usm_control::motor::MotorParams;
 use usmd::supervisor::SupervisorConfig;
 
 fn u32_at(data: &[u8], at: usize) -> u32 {
@@ -49,11 +50,17 @@ fuzz_target!(|data: &[u8]| {
     if let LoopCommand::SetpointAbsolute { counts, .. } = command {
         assert!(limits.allows(counts));
     }
-    let config = ControllerConfig::default();
-    let Ok(body) = LoopBody::simulated(MotorParams::default(), config, 1_024_000, true) else {
+    let Ok(backend) = SimBackend::from_params(MotorParams::default(), 1_024_000) else {
         return;
     };
-    let mut body = body.with_supervisor(limits, config.phase_limit_deg);
+    let Ok(controller) = SelfTuningController::new(ControllerConfig::default()) else {
+        return;
+    };
+    let settings = LoopSettings {
+        supervisor: limits,
+        ..LoopSettings::new(1_024_000, true)
+    };
+    let mut body = LoopBody::new(backend, controller, settings);
     let mut sample = usm_shm_schema::StateSample::default();
     for tick in 0..3u64 {
         body.apply(command);

@@ -69,3 +69,46 @@ mod tests {
         );
     }
 }
+
+/// An error and its causes as one line, outermost first, each cause's words
+/// once: a layer whose words already stand in the line (a wrapper that
+/// repeats its cause) adds nothing. What every usm binary prints.
+pub fn error_line(error: &(dyn std::error::Error + 'static)) -> String {
+    let mut line = error.to_string();
+    let mut cause = error.source();
+    while let Some(error) = cause {
+        let words = error.to_string();
+        if !line.contains(&words) {
+            line.push_str(": ");
+            line.push_str(&words);
+        }
+        cause = error.source();
+    }
+    one_line_error(&line)
+}
+
+#[cfg(test)]
+mod error_line_tests {
+    use super::error_line;
+
+    #[derive(Debug, thiserror::Error)]
+    enum Outer {
+        #[error("cannot write run.mcap: {0}")]
+        Repeats(#[source] std::io::Error),
+        #[error("cannot write run.mcap")]
+        Hides(#[source] std::io::Error),
+    }
+
+    #[test]
+    fn each_cause_is_said_once() {
+        let full = || std::io::Error::other("No space left on device");
+        assert_eq!(
+            error_line(&Outer::Repeats(full())),
+            "cannot write run.mcap: No space left on device"
+        );
+        assert_eq!(
+            error_line(&Outer::Hides(full())),
+            "cannot write run.mcap: No space left on device"
+        );
+    }
+}

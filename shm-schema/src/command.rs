@@ -4,44 +4,27 @@
 //! either "accepted" (with the id the loop will report once it applies the
 //! command) or "rejected" with a [`RejectReason`] a person can read.
 
+use crate::wire::wire_enum;
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::position::PositionUnit;
 
-/// What a [`CommandRequest`] asks for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum CommandKind {
-    /// Move to `value` `unit`.
-    SetpointAbsolute = 1,
-    /// Move by `value` `unit` from the current setpoint.
-    SetpointRelative = 2,
-    /// Drive on, closed-loop control holding the present position.
-    Enable = 3,
-    /// Drive off, phase 0.
-    Disable = 4,
-    /// Publish a controller snapshot after the next tick (a recorder asks,
-    /// so its recording can be re-executed from its first second).
-    Snapshot = 5,
-    /// Leave a latched fault for Disabled (the drive stays off).
-    Reset = 6,
-}
-
-impl CommandKind {
-    pub fn code(self) -> u32 {
-        self as u32
-    }
-
-    pub fn from_code(code: u32) -> Option<CommandKind> {
-        match code {
-            1 => Some(CommandKind::SetpointAbsolute),
-            2 => Some(CommandKind::SetpointRelative),
-            3 => Some(CommandKind::Enable),
-            4 => Some(CommandKind::Disable),
-            5 => Some(CommandKind::Snapshot),
-            6 => Some(CommandKind::Reset),
-            _ => None,
-        }
+wire_enum! {
+    /// What a [`CommandRequest`] asks for.
+    pub enum CommandKind {
+        /// Move to `value` `unit`.
+        SetpointAbsolute = 1,
+        /// Move by `value` `unit` from the current setpoint.
+        SetpointRelative = 2,
+        /// Drive on, closed-loop control holding the present position.
+        Enable = 3,
+        /// Drive off, phase 0.
+        Disable = 4,
+        /// Publish a controller snapshot after the next tick (a recorder asks,
+        /// so its recording can be re-executed from its first second).
+        Snapshot = 5,
+        /// Leave a latched fault for Disabled (the drive stays off).
+        Reset = 6,
     }
 }
 
@@ -95,60 +78,36 @@ impl CommandRequest {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum ReplyStatus {
-    Accepted = 0,
-    Rejected = 1,
+wire_enum! {
+    pub enum ReplyStatus {
+        Accepted = 0,
+        Rejected = 1,
+    }
 }
 
-/// Why the daemon refused a request.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum RejectReason {
-    None = 0,
-    SchemaMismatch = 1,
-    UnknownCommand = 2,
-    UnknownUnit = 3,
-    NotFinite = 4,
-    OutOfRange = 5,
-    NotWholeCounts = 6,
-    DriveDisabled = 7,
-    InFault = 8,
-    /// The loop has not taken the previous commands yet.
-    Busy = 9,
-    /// The target lies outside the soft limits; the reply's
-    /// `target_counts` is the limit it crosses.
-    OutsideLimits = 10,
-    /// A reset while no fault is latched.
-    NoFault = 11,
+wire_enum! {
+    /// Why the daemon refused a request.
+    pub enum RejectReason {
+        None = 0,
+        SchemaMismatch = 1,
+        UnknownCommand = 2,
+        UnknownUnit = 3,
+        NotFinite = 4,
+        OutOfRange = 5,
+        NotWholeCounts = 6,
+        DriveDisabled = 7,
+        InFault = 8,
+        /// The loop has not taken the previous commands yet.
+        Busy = 9,
+        /// The target lies outside the soft limits; the reply's
+        /// `target_counts` is the limit it crosses.
+        OutsideLimits = 10,
+        /// A reset while no fault is latched.
+        NoFault = 11,
+    }
 }
 
 impl RejectReason {
-    pub fn code(self) -> u32 {
-        self as u32
-    }
-
-    pub fn from_code(code: u32) -> Option<RejectReason> {
-        use RejectReason::*;
-        [
-            None,
-            SchemaMismatch,
-            UnknownCommand,
-            UnknownUnit,
-            NotFinite,
-            OutOfRange,
-            NotWholeCounts,
-            DriveDisabled,
-            InFault,
-            Busy,
-            OutsideLimits,
-            NoFault,
-        ]
-        .into_iter()
-        .find(|reason| reason.code() == code)
-    }
-
     /// The words an operator sees.
     pub fn describe(self) -> &'static str {
         use RejectReason::*;

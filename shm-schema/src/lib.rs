@@ -6,7 +6,9 @@
 //! arrays) so that other languages' iceoryx2 bindings can read them; enums
 //! travel as `u32` codes with `from_code` conversions here.
 
+pub mod channel;
 pub mod cli;
+pub mod closed_pipe;
 pub mod command;
 pub mod doctor;
 pub mod domain;
@@ -17,6 +19,7 @@ pub mod services;
 pub mod snapshot;
 pub mod state;
 pub mod stats;
+mod wire;
 
 pub use command::{CommandKind, CommandReply, CommandRequest, RejectReason, ReplyStatus};
 pub use doctor::{Check, DoctorReport, DoctorSample, Verdict};
@@ -24,7 +27,7 @@ pub use events::ModeEvent;
 pub use position::{Position, PositionError, PositionUnit};
 pub use services::{InstanceName, InstanceNameError, ServiceNames};
 pub use snapshot::{CommandLogEntry, ControllerSnapshot, InfoSample};
-pub use state::{FaultCode, Mode, StateSample, THETA_CAPACITY};
+pub use state::{FaultCode, LawCode, Mode, StateSample, THETA_CAPACITY};
 pub use stats::{LatencyHistogram, StatsSample};
 
 /// Version of the payload layouts in this crate. It is stored in every

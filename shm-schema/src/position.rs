@@ -1,6 +1,7 @@
 //! Positions with units, as an operator types them (`36deg`, `-0.5rev`,
 //! `1000counts`), and their conversion to encoder counts.
 
+use crate::wire::wire_enum;
 use thiserror::Error;
 
 /// Largest setpoint magnitude the daemon accepts, counts (100 000 revolutions
@@ -12,30 +13,16 @@ pub const POSITION_LIMIT_COUNTS: i64 = 1_000_000_000;
 pub const ACCEPTED_FORMS: &str =
     "a number with a unit: 36deg, 36°, 0.628rad, 0.1rev, 1000counts or 1000cnt";
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum PositionUnit {
-    Counts = 0,
-    Degrees = 1,
-    Radians = 2,
-    Revolutions = 3,
+wire_enum! {
+    pub enum PositionUnit {
+        Counts = 0,
+        Degrees = 1,
+        Radians = 2,
+        Revolutions = 3,
+    }
 }
 
 impl PositionUnit {
-    pub fn code(self) -> u32 {
-        self as u32
-    }
-
-    pub fn from_code(code: u32) -> Option<PositionUnit> {
-        match code {
-            0 => Some(PositionUnit::Counts),
-            1 => Some(PositionUnit::Degrees),
-            2 => Some(PositionUnit::Radians),
-            3 => Some(PositionUnit::Revolutions),
-            _ => None,
-        }
-    }
-
     pub fn symbol(self) -> &'static str {
         match self {
             PositionUnit::Counts => "counts",

@@ -1,36 +1,24 @@
 //! The state sample `usmd` publishes once per control tick.
 
+use crate::wire::wire_enum;
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Room for θ = [-a1 … -an, b0 … bm] with n ≤ 4 and m ≤ 3.
 pub const THETA_CAPACITY: usize = 8;
 
-/// Operating mode of the loop, as published in [`StateSample::mode`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum Mode {
-    /// Drive off, phase 0; setpoints are refused.
-    Disabled = 0,
-    /// Closed-loop position control.
-    Enabled = 1,
-    /// Drive off after a fault; see [`StateSample::fault_code`].
-    Fault = 2,
+wire_enum! {
+    /// Operating mode of the loop, as published in [`StateSample::mode`].
+    pub enum Mode {
+        /// Drive off, phase 0; setpoints are refused.
+        Disabled = 0,
+        /// Closed-loop position control.
+        Enabled = 1,
+        /// Drive off after a fault; see [`StateSample::fault_code`].
+        Fault = 2,
+    }
 }
 
 impl Mode {
-    pub fn code(self) -> u32 {
-        self as u32
-    }
-
-    pub fn from_code(code: u32) -> Option<Mode> {
-        match code {
-            0 => Some(Mode::Disabled),
-            1 => Some(Mode::Enabled),
-            2 => Some(Mode::Fault),
-            _ => None,
-        }
-    }
-
     pub fn name(self) -> &'static str {
         match self {
             Mode::Disabled => "disabled",
@@ -40,60 +28,63 @@ impl Mode {
     }
 }
 
-/// Why the loop left closed-loop control, as published in
-/// [`StateSample::fault_code`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum FaultCode {
-    None = 0,
-    /// The backend failed to read the encoder or write the drive.
-    Backend = 1,
-    /// The hardware watchdog tripped: the loop stopped kicking it.
-    Watchdog = 2,
-    /// The encoder interface reported a fault.
-    Encoder = 3,
-    /// The power stage reported a fault.
-    Drive = 4,
-    /// The fault / emergency-stop line is asserted.
-    EmergencyStop = 5,
-    /// The position left the soft limits while enabled.
-    SoftLimit = 6,
-    /// At full drive, the position error did not shrink for the configured time.
-    FollowingError = 7,
-    /// Driven hard, the encoder did not count for the configured time.
-    EncoderStalled = 8,
-    /// The encoder count changed by more than the motor can move in the time.
-    EncoderJump = 9,
-    /// The loop missed too many consecutive deadlines.
-    Overruns = 10,
-    /// The estimator failed (θ or P not finite, trace(P) past its bound, b0's
-    /// sign lost) with `estimator_fault = "trip"`.
-    Estimator = 11,
+wire_enum! {
+    /// The law that computed a tick's phase, as published in [`StateSample::law`].
+    pub enum LawCode {
+        /// The self-tuning controller with the paper's eq. (3).
+        Eq3 = 0,
+        /// The self-tuning controller with the strict minimiser of J.
+        Strict = 1,
+        /// A fixed-gain PID (the baseline the reproduction compares with).
+        Pid = 2,
+        /// The loop's fixed-gain fallback after an estimator failure.
+        Fallback = 3,
+    }
+}
+
+impl LawCode {
+    pub fn name(self) -> &'static str {
+        match self {
+            LawCode::Eq3 => "eq3",
+            LawCode::Strict => "strict",
+            LawCode::Pid => "pid",
+            LawCode::Fallback => "fixed-gain fallback",
+        }
+    }
+}
+
+wire_enum! {
+    /// Why the loop left closed-loop control, as published in
+    /// [`StateSample::fault_code`].
+    pub enum FaultCode {
+        None = 0,
+        /// The backend failed to read the encoder or write the drive.
+        Backend = 1,
+        /// The hardware watchdog tripped: the loop stopped kicking it.
+        Watchdog = 2,
+        /// The encoder interface reported a fault.
+        Encoder = 3,
+        /// The power stage reported a fault.
+        Drive = 4,
+        /// The fault / emergency-stop line is asserted.
+        EmergencyStop = 5,
+        /// The position left the soft limits while enabled.
+        SoftLimit = 6,
+        /// At full drive, the position error did not shrink for the configured time.
+        FollowingError = 7,
+        /// Driven hard, the encoder did not count for the configured time.
+        EncoderStalled = 8,
+        /// The encoder count changed by more than the motor can move in the time.
+        EncoderJump = 9,
+        /// The loop missed too many consecutive deadlines.
+        Overruns = 10,
+        /// The estimator failed (θ or P not finite, trace(P) past its bound, b0's
+        /// sign lost) with `estimator_fault = "trip"`.
+        Estimator = 11,
+    }
 }
 
 impl FaultCode {
-    pub fn code(self) -> u32 {
-        self as u32
-    }
-
-    pub fn from_code(code: u32) -> Option<FaultCode> {
-        match code {
-            0 => Some(FaultCode::None),
-            1 => Some(FaultCode::Backend),
-            2 => Some(FaultCode::Watchdog),
-            3 => Some(FaultCode::Encoder),
-            4 => Some(FaultCode::Drive),
-            5 => Some(FaultCode::EmergencyStop),
-            6 => Some(FaultCode::SoftLimit),
-            7 => Some(FaultCode::FollowingError),
-            8 => Some(FaultCode::EncoderStalled),
-            9 => Some(FaultCode::EncoderJump),
-            10 => Some(FaultCode::Overruns),
-            11 => Some(FaultCode::Estimator),
-            _ => None,
-        }
-    }
-
     pub fn describe(self) -> &'static str {
         match self {
             FaultCode::None => "no fault",

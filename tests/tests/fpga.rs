@@ -106,7 +106,7 @@ fn a_move_across_the_32_bit_wrap_has_no_jump() {
     assert!(recorder.finish(None).success(), "{}", recorder.stderr());
     assert_eq!(status_json(&daemon.instance)["position_counts"], 0);
     assert_eq!(emulator.status()["encoder_count"], 0);
-    let recording = usmd::recording::Recording::open(&file).unwrap();
+    let recording = usm_recording::Recording::open(&file).unwrap();
     let positions: Vec<i64> = recording
         .states
         .iter()

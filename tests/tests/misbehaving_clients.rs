@@ -109,7 +109,7 @@ fn a_subscriber_that_never_reads_does_not_block_the_publisher() {
         &["record", record_path.to_str().unwrap(), "--duration", "1s"],
     );
     assert!(recorded.status.success(), "{}", stderr(&recorded));
-    let recording = usmd::recording::Recording::open(&record_path).unwrap();
+    let recording = usm_recording::Recording::open(&record_path).unwrap();
     // Sequence numbers count published samples (ticks skip after overruns).
     let seqs: Vec<u64> = recording.states.iter().map(|(_, _, s)| s.seq).collect();
     assert!(seqs.len() > 100, "{} samples in 1 s", seqs.len());

@@ -3,10 +3,11 @@
 use std::process::ExitCode;
 
 use anyhow::Result;
-use usm_shm_schema::{CommandRequest, InstanceName};
+use usm_client::Axis;
+use usm_shm_schema::InstanceName;
 
 pub fn run(instance: &InstanceName) -> Result<ExitCode> {
-    super::send(instance, CommandRequest::disable())?;
+    Axis::open_instance(instance)?.disable()?;
     println!("instance {instance}: drive disabled");
     Ok(ExitCode::SUCCESS)
 }

@@ -2,15 +2,13 @@
 //! running it shows what the daemon found for its loop thread at start-up;
 //! without one it checks this host alone. Exit 1 when a line says FAIL.
 
-use std::path::Path;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use usm_shm_schema::{Check, DoctorReport, DoctorSample, InstanceName, Verdict};
-use usmd::config::Config;
-use usmd::doctor::{SysRoot, host_checks};
+use usm_doctor::{SysRoot, host_checks};
+use usm_shm_schema::{Check, DoctorReport, InstanceName, Verdict};
 
-use crate::connection::{ConnectError, Connection, RESPONSE_TIMEOUT};
+use usm_client::{Axis, ConnectError, DoctorError, TransportError};
 
 /// Where the daemon's configuration is when it runs as a service.
 const SERVICE_CONFIG: &str = "/etc/usmd/usmd.toml";
@@ -28,7 +26,9 @@ pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
             report,
             format!("usmd (pid {pid}) on instance '{instance}', checked when its loop started"),
         ),
-        Err(error @ ConnectError::NoDaemon(_)) => (host_only(instance), error.to_string()),
+        Err(DoctorError::Transport(TransportError::Connect(error @ ConnectError::NoDaemon(_)))) => {
+            (host_only(instance), error.to_string())
+        }
         Err(error) => return Err(error.into()),
     };
     if args.json {
@@ -49,29 +49,30 @@ pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
     })
 }
 
-fn from_daemon(instance: &InstanceName) -> Result<(DoctorReport, u32), ConnectError> {
-    let connection = Connection::open(instance)?;
-    let subscriber = connection.subscriber::<DoctorSample>(&instance.services().doctor, 1)?;
-    let sample = connection
-        .newest(&subscriber, RESPONSE_TIMEOUT)
-        .map_err(|error| ConnectError::Other {
-            instance: instance.to_string(),
-            cause: error.to_string(),
-        })?;
-    let report = sample.report().ok_or_else(|| ConnectError::Other {
-        instance: instance.to_string(),
-        cause: "the daemon's self-check is not readable JSON".to_string(),
-    })?;
-    Ok((report, sample.daemon_pid))
+fn from_daemon(instance: &InstanceName) -> Result<(DoctorReport, u32), DoctorError> {
+    let axis = Axis::open_instance(instance).map_err(TransportError::from)?;
+    axis.doctor()
+}
+
+/// The loop's CPU as the service's configuration pins it (`[loop] cpu`);
+/// the rest of the file is the daemon's to check.
+fn service_cpu() -> Option<usize> {
+    #[derive(serde::Deserialize)]
+    struct File {
+        #[serde(rename = "loop", default)]
+        loop_: LoopKeys,
+    }
+    #[derive(serde::Deserialize, Default)]
+    struct LoopKeys {
+        cpu: Option<usize>,
+    }
+    let text = std::fs::read_to_string(SERVICE_CONFIG).ok()?;
+    toml::from_str::<File>(&text).ok()?.loop_.cpu
 }
 
 /// The host's half of the self-check, for the CPU the service would pin.
 fn host_only(instance: &InstanceName) -> DoctorReport {
-    let cpu = Path::new(SERVICE_CONFIG)
-        .exists()
-        .then(|| Config::load(Path::new(SERVICE_CONFIG)).ok())
-        .flatten()
-        .and_then(|config| config.loop_.cpu);
+    let cpu = service_cpu();
     let mut checks = host_checks(&SysRoot::default(), cpu, std::process::id());
     checks.insert(
         1,

@@ -3,10 +3,11 @@
 use std::process::ExitCode;
 
 use anyhow::Result;
-use usm_shm_schema::{CommandRequest, InstanceName};
+use usm_client::Axis;
+use usm_shm_schema::InstanceName;
 
 pub fn run(instance: &InstanceName) -> Result<ExitCode> {
-    super::send(instance, CommandRequest::enable())?;
+    Axis::open_instance(instance)?.enable()?;
     println!("instance {instance}: drive enabled, holding the present position");
     Ok(ExitCode::SUCCESS)
 }

@@ -10,7 +10,7 @@ use anyhow::Result;
 use usm_shm_schema::events::EVENT_HISTORY;
 use usm_shm_schema::{FaultCode, InstanceName, Mode, ModeEvent};
 
-use crate::connection::{Connection, POLL_INTERVAL};
+use usm_client::connection::{Connection, POLL_INTERVAL};
 
 /// How long to wait for the kept events to arrive.
 const HISTORY_WAIT: Duration = Duration::from_millis(200);

@@ -18,24 +18,7 @@ pub mod watch;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-use anyhow::{Context, Result, bail};
-use usm_shm_schema::{CommandReply, CommandRequest, InstanceName};
-
-use crate::connection::Connection;
-
-/// Sends one command; a rejection becomes an error with the daemon's reason.
-pub(crate) fn send(instance: &InstanceName, request: CommandRequest) -> Result<CommandReply> {
-    let mut connection = Connection::open(instance)?;
-    connection.open_commands()?;
-    let reply = connection.command(request)?;
-    if !reply.is_accepted() {
-        bail!(
-            "rejected by usmd on instance '{instance}': {}",
-            reply.reason_words()
-        );
-    }
-    Ok(reply)
-}
+use anyhow::{Context, Result};
 
 /// A flag that SIGINT or SIGTERM sets, for commands that run until stopped.
 pub(crate) fn stop_flag() -> Result<Arc<AtomicBool>> {

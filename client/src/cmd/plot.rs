@@ -4,9 +4,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Result, bail};
+use usm_plot::{draw, run_figure};
+use usm_recording::Recording;
 use usm_shm_schema::StateSample;
-use usmd::plot::{draw, run_figure};
-use usmd::recording::Recording;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {

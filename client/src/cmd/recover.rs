@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use usmd::recording::recover;
+use usm_recording::recover;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {

@@ -10,9 +10,9 @@ use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
+use usm_client::replay::ReplayPublisher;
+use usm_recording::{Recording, verify, what_if};
 use usm_shm_schema::{InfoSample, InstanceName, StateSample};
-use usmd::ipc::TelemetryPublisher;
-use usmd::recording::{Recording, verify, what_if};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -125,7 +125,7 @@ fn publish(
     repeat: bool,
 ) -> Result<ExitCode> {
     let stop = super::stop_flag()?;
-    let mut publisher = TelemetryPublisher::create(instance)
+    let publisher = ReplayPublisher::create(instance)
         .with_context(|| format!("cannot replay onto instance '{instance}'"))?;
     let version = recording
         .start

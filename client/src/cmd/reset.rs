@@ -4,15 +4,12 @@
 use std::process::ExitCode;
 
 use anyhow::{Result, bail};
-use usm_shm_schema::{CommandRequest, InstanceName, Mode};
-
-use crate::connection::Connection;
-use crate::format;
+use usm_client::{Axis, format};
+use usm_shm_schema::{InstanceName, Mode};
 
 pub fn run(instance: &InstanceName) -> Result<ExitCode> {
-    let mut connection = Connection::open(instance)?;
-    connection.subscribe_state()?;
-    let sample = connection.latest_state()?;
+    let mut axis = Axis::open_instance(instance)?;
+    let sample = axis.state()?;
     if sample.mode() != Some(Mode::Fault) {
         bail!(
             "instance {instance} is not in fault (mode {}): there is nothing to reset",
@@ -24,7 +21,7 @@ pub fn run(instance: &InstanceName) -> Result<ExitCode> {
         sample.position_counts,
         format::fault_words(&sample)
     );
-    super::send(instance, CommandRequest::reset())?;
+    axis.reset()?;
     println!(
         "instance {instance}: fault reset; drive off (disabled), run `usmctl enable` to hold the present position"
     );

@@ -10,7 +10,7 @@ use serde_json::{Value, json};
 use usm_shm_schema::stats::bucket_bounds;
 use usm_shm_schema::{InstanceName, LatencyHistogram, StatsSample};
 
-use crate::connection::{Connection, RESPONSE_TIMEOUT};
+use usm_client::connection::{Connection, RESPONSE_TIMEOUT};
 
 /// Width of the longest histogram bar, characters.
 const BAR_WIDTH: u64 = 40;

@@ -5,8 +5,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 use usm_shm_schema::InstanceName;
 
-use crate::connection::Connection;
-use crate::format;
+use usm_client::{Axis, format};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -16,9 +15,7 @@ pub struct Args {
 }
 
 pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
-    let mut connection = Connection::open(instance)?;
-    connection.subscribe_state()?;
-    let sample = connection.latest_state()?;
+    let sample = Axis::open_instance(instance)?.state()?;
     if args.json {
         println!("{}", format::to_json(instance.as_str(), &sample));
     } else {

@@ -9,8 +9,8 @@ use std::time::{Duration, Instant};
 use anyhow::Result;
 use usm_shm_schema::{InstanceName, StateSample};
 
-use crate::connection::{Connection, ExchangeError, POLL_INTERVAL, RESPONSE_TIMEOUT};
-use crate::format;
+use usm_client::connection::{Connection, ExchangeError, POLL_INTERVAL, RESPONSE_TIMEOUT};
+use usm_client::format;
 use usm_shm_schema::cli::parse_duration;
 
 #[derive(Debug, clap::Args)]

@@ -1,12 +1,14 @@
 //! The one interface between the loop and a motor: read the encoder, write
-//! the drive. The simulated motor implements it now; the memory-mapped FPGA
-//! block will implement the same trait, and the loop never knows which.
+//! the drive. The simulated motor and the memory-mapped FPGA block
+//! implement it, and the loop never knows which.
 
 pub mod fpga;
 mod sim;
 
 pub use fpga::{MmapBackend, MmapConfig};
-pub use sim::{SimBackend, SimulatedLoopError};
+pub use sim::SimBackend;
+/// Defined with the controller, below both it and the backends.
+pub use usm_control::DriveCommand;
 
 use thiserror::Error;
 
@@ -15,21 +17,6 @@ use thiserror::Error;
 pub struct Reading {
     /// Unwrapped position, encoder counts.
     pub position_counts: i64,
-}
-
-/// What the drive is told on one tick.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DriveCommand {
-    pub enabled: bool,
-    /// Phase difference between the two drive phases, degrees.
-    pub phase_deg: f64,
-}
-
-impl DriveCommand {
-    pub const OFF: DriveCommand = DriveCommand {
-        enabled: false,
-        phase_deg: 0.0,
-    };
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]

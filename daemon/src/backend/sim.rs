@@ -1,48 +1,7 @@
-//! The simulated motor as a backend, and the loop body built around it.
-
-use thiserror::Error;
+//! The simulated motor as a backend.
 
 use super::{Backend, BackendError, DriveCommand, Reading};
-use crate::control::{
-    ControllerConfig, ControllerConfigError, PositionController, SelfTuningController,
-};
-use crate::loop_body::LoopBody;
-use crate::motor::{MotorParams, MotorParamsError, SimulatedMotor};
-
-#[derive(Debug, Error)]
-pub enum SimulatedLoopError {
-    #[error(transparent)]
-    Motor(#[from] MotorParamsError),
-    #[error(transparent)]
-    Controller(#[from] ControllerConfigError),
-}
-
-impl LoopBody<SimBackend> {
-    /// The loop body on a simulated motor: what the daemon runs with
-    /// `--backend sim`, and what tests, benchmarks and offline runs use.
-    pub fn simulated(
-        motor: MotorParams,
-        controller: ControllerConfig,
-        period_ns: u32,
-        start_enabled: bool,
-    ) -> Result<LoopBody<SimBackend>, SimulatedLoopError> {
-        let controller = SelfTuningController::new(controller)?;
-        LoopBody::simulated_with(motor, controller, period_ns, start_enabled)
-    }
-}
-
-impl<C: PositionController> LoopBody<SimBackend, C> {
-    /// The simulated motor under any position controller (e.g. the PID baseline).
-    pub fn simulated_with(
-        motor: MotorParams,
-        controller: C,
-        period_ns: u32,
-        start_enabled: bool,
-    ) -> Result<LoopBody<SimBackend, C>, SimulatedLoopError> {
-        let backend = SimBackend::new(SimulatedMotor::new(motor)?, f64::from(period_ns) * 1e-9);
-        Ok(LoopBody::new(backend, controller, period_ns, start_enabled))
-    }
-}
+use usm_control::motor::{MotorParams, MotorParamsError, SimulatedMotor};
 
 pub struct SimBackend {
     motor: SimulatedMotor,
@@ -57,6 +16,14 @@ impl SimBackend {
             period_s,
             drive: DriveCommand::OFF,
         }
+    }
+
+    /// A motor with these parameters, integrated over `period_ns` per tick.
+    pub fn from_params(motor: MotorParams, period_ns: u32) -> Result<SimBackend, MotorParamsError> {
+        Ok(SimBackend::new(
+            SimulatedMotor::new(motor)?,
+            f64::from(period_ns) * 1e-9,
+        ))
     }
 
     pub fn motor(&self) -> &SimulatedMotor {

@@ -22,11 +22,11 @@ use usm_shm_schema::{
     CommandLogEntry, CommandReply, CommandRequest, InstanceName, Mode, RejectReason, ServiceNames,
 };
 
-use super::channel::Channel;
 use crate::commands::CommandRules;
 use crate::loop_body::LoopCommand;
 use crate::rt::MonotonicClock;
 use crate::runner::LoopStatus;
+use usm_shm_schema::channel::Channel;
 
 #[derive(Debug, Error)]
 pub enum CommandServerError {

@@ -3,7 +3,6 @@
 //! requests and hands them to the loop.
 //! Each operation has its own error enum; the binary turns them into words.
 
-mod channel;
 mod command_server;
 mod takeover;
 mod telemetry;

@@ -6,7 +6,6 @@
 //! subscribers' buffers overwrite their oldest entry when full.
 
 use iceoryx2::node::Node;
-use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::ipc;
 use thiserror::Error;
 use usm_shm_schema::events::EVENT_HISTORY;
@@ -16,7 +15,8 @@ use usm_shm_schema::{
     StatsSample,
 };
 
-use super::channel::Channel;
+use usm_shm_schema::channel::{Channel, ChannelCreateError};
+
 use super::command_server::CommandCounters;
 
 use crate::runner::StateQueueReceiver;
@@ -28,12 +28,8 @@ pub enum TelemetryError {
         instance: String,
         cause: iceoryx2::node::NodeCreationFailure,
     },
-    #[error("instance '{0}' is already served by another running usmd")]
-    AlreadyRunning(String),
-    #[error("cannot create the service '{service}': {cause}")]
-    Service { service: String, cause: String },
-    #[error("cannot create a publisher on '{service}': {cause}")]
-    Publisher { service: String, cause: String },
+    #[error(transparent)]
+    Channel(#[from] ChannelCreateError),
 }
 
 pub struct TelemetryPublisher {
@@ -110,7 +106,7 @@ impl TelemetryPublisher {
             .last_law
             .replace(sample.law)
             .is_some_and(|law| law != sample.law)
-            && sample.law == crate::control::LAW_CODE_FALLBACK
+            && sample.law == usm_shm_schema::LawCode::Fallback.code()
         {
             tracing::error!(
                 "the estimator failed (θ or P not finite) at tick {}: a fixed-gain law drives until the next `usmctl disable` / `enable`",
@@ -177,11 +173,11 @@ impl TelemetryPublisher {
             self.latest_stats = Some(stats);
         }
         // Hands the kept samples to subscribers that joined since.
-        let _ = self.info.publisher.update_connections();
-        let _ = self.snapshot.publisher.update_connections();
-        let _ = self.stats.publisher.update_connections();
-        let _ = self.doctor.publisher.update_connections();
-        let _ = self.events.publisher.update_connections();
+        self.info.update_connections();
+        self.snapshot.update_connections();
+        self.stats.update_connections();
+        self.doctor.update_connections();
+        self.events.update_connections();
         count
     }
 

@@ -5,8 +5,10 @@
 
 pub mod metrics;
 pub mod scenario;
+pub mod simulated;
 
 pub use metrics::{SETTLE_BAND_COUNTS, StepMetrics, StepObserver, StepSeries};
 pub use scenario::{
     ScenarioError, StepRun, VirtualRunner, run_script, run_step, run_step_into, virtual_runner,
 };
+pub use simulated::{SimulatedLoopError, simulated_loop, simulated_loop_with};

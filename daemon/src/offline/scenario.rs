@@ -6,16 +6,15 @@ use thiserror::Error;
 use usm_shm_schema::StateSample;
 
 use super::metrics::{StepMetrics, StepObserver};
-use crate::backend::{SimBackend, SimulatedLoopError};
-use crate::control::PositionController;
-use crate::loop_body::{LoopBody, LoopCommand};
-use crate::motor::{MotorParams, MotorParamsError};
+use super::simulated::simulated_loop_with;
+use crate::backend::SimBackend;
+use crate::loop_body::LoopCommand;
 use crate::runner::{LoopStatus, NullSink, Runner, ScriptedCommands, StateSink, Tee, VirtualClock};
+use usm_control::PositionController;
+use usm_control::motor::{MotorParams, MotorParamsError};
 
 #[derive(Debug, Error)]
 pub enum ScenarioError {
-    #[error(transparent)]
-    Loop(#[from] SimulatedLoopError),
     #[error(transparent)]
     Motor(#[from] MotorParamsError),
 }
@@ -31,7 +30,7 @@ pub fn virtual_runner<C: PositionController, S: StateSink>(
     script: Vec<(u64, LoopCommand)>,
     sink: S,
 ) -> Result<VirtualRunner<C, S>, ScenarioError> {
-    let body = LoopBody::simulated_with(motor, controller, period_ns, true)?;
+    let body = simulated_loop_with(motor, controller, period_ns, true)?;
     Ok(Runner::new(
         body,
         VirtualClock::new(period_ns.into()),

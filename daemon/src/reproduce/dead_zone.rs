@@ -7,8 +7,8 @@ use serde::Serialize;
 use super::series::SeriesSummary;
 use super::table2::ReproduceError;
 use super::thermal::run_profile;
-use crate::control::{ControllerConfig, SelfTuningController};
-use crate::motor::MotorParams;
+use usm_control::motor::MotorParams;
+use usm_control::{ControllerConfig, SelfTuningController};
 
 /// The wide dead-zone is this many times the calibrated one.
 pub const WIDENING: f64 = 4.0;

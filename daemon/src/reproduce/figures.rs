@@ -9,7 +9,7 @@ use super::dead_zone::{DeadZoneReport, DeadZoneRun};
 use super::standstill::StandstillReport;
 use super::thermal::{ControllerRun, ThermalReport};
 use crate::offline::StepRun;
-use crate::plot::{Figure, Panel, Series};
+use usm_plot::{Figure, Panel, Series};
 
 const TIME: &str = "time since the step command (s)";
 

@@ -5,9 +5,9 @@ use serde::Serialize;
 
 use super::table2::ReproduceError;
 use super::{paper_controller, paper_step};
-use crate::control::{ControllerConfig, SelfTuningController};
-use crate::motor::MotorParams;
 use crate::offline::StepRun;
+use usm_control::motor::MotorParams;
+use usm_control::{ControllerConfig, SelfTuningController};
 
 #[derive(Debug, Clone, Serialize)]
 pub struct KpCase {

@@ -16,11 +16,9 @@ pub mod table2;
 pub mod thermal;
 
 use crate::config::DEFAULT_PERIOD_NS;
-use crate::control::{
-    ControllerConfig, ModelOrders, ModelOrdersError, PositionController, U0History,
-};
-use crate::motor::MotorParams;
 use crate::offline::{ScenarioError, StepRun, run_step};
+use usm_control::motor::MotorParams;
+use usm_control::{ControllerConfig, ModelOrders, ModelOrdersError, PositionController, U0History};
 
 /// The paper's experiment: 0.72° → 36°.
 pub const PAPER_FROM_COUNTS: i64 = 20;

@@ -6,9 +6,9 @@ use serde::Serialize;
 
 use super::table2::ReproduceError;
 use super::{PAPER_FROM_COUNTS, PAPER_TO_COUNTS, PERIOD_NS, STEP_TICKS};
-use crate::control::{PidConfig, PidController};
-use crate::motor::MotorParams;
 use crate::offline::run_step;
+use usm_control::motor::MotorParams;
+use usm_control::{PidConfig, PidController};
 
 const KP: [f64; 8] = [1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0];
 const KI: [f64; 7] = [0.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0];

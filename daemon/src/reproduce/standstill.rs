@@ -8,11 +8,11 @@ use serde::Serialize;
 
 use super::table2::ReproduceError;
 use super::{PAPER_FROM_COUNTS, PAPER_TO_COUNTS, PERIOD_NS};
-use crate::control::{ControllerConfig, SelfTuningController};
 use crate::loop_body::LoopCommand;
-use crate::motor::MotorParams;
 use crate::offline::{StepMetrics, StepSeries, virtual_runner};
 use crate::runner::LoopStatus;
+use usm_control::motor::MotorParams;
+use usm_control::{ControllerConfig, SelfTuningController};
 
 /// Ticks given to each step before the rest starts (1.5 s).
 pub const STEP_TICKS: u64 = 1465;

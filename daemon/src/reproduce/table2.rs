@@ -5,11 +5,11 @@ use serde::Serialize;
 use thiserror::Error;
 
 use super::{paper_controller, paper_step};
-use crate::control::{
+use crate::offline::{ScenarioError, StepMetrics};
+use usm_control::motor::MotorParams;
+use usm_control::{
     ControllerConfig, ControllerConfigError, ModelOrdersError, PidConfigError, SelfTuningController,
 };
-use crate::motor::MotorParams;
-use crate::offline::{ScenarioError, StepMetrics};
 
 /// (n, m, d, response time in s) as printed in the paper, in its order.
 pub const PAPER_TABLE2: [(usize, usize, usize, f64); 11] = [

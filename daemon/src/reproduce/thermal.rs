@@ -7,13 +7,13 @@ use super::pid_tuning::{TunedPid, tune_on_cold_motor};
 use super::series::SeriesSummary;
 use super::table2::ReproduceError;
 use super::{PAPER_FROM_COUNTS, PAPER_TO_COUNTS, PERIOD_NS};
-use crate::control::{
-    ControllerConfig, PidController, PositionController, SelfTuningController, U0History,
-};
 use crate::loop_body::LoopCommand;
-use crate::motor::MotorParams;
 use crate::offline::{StepMetrics, StepSeries, virtual_runner};
 use crate::runner::LoopStatus;
+use usm_control::motor::MotorParams;
+use usm_control::{
+    ControllerConfig, PidController, PositionController, SelfTuningController, U0History,
+};
 
 /// Ticks between step commands (0.512 s): a busy axis, moving 40 % of the time.
 pub const STEP_EVERY_TICKS: u64 = 500;

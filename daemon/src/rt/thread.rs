@@ -11,9 +11,9 @@ use thiserror::Error;
 use super::clock::MonotonicClock;
 use super::setup::{RtOptions, RtReport, RtSetupError, prepare_current_thread};
 use crate::backend::Backend;
-use crate::control::PositionController;
 use crate::loop_body::{LoopBody, LoopCommand};
 use crate::runner::{LoopStatus, Runner, StateQueue, StateSink};
+use usm_control::PositionController;
 
 /// Stack of the loop thread; part of it is prefaulted by the setup.
 const LOOP_STACK_BYTES: usize = 1024 * 1024;

@@ -25,8 +25,10 @@ pub use clocks::{ReplayClock, VirtualClock};
 pub use queues::{StateQueue, StateQueueReceiver};
 pub use scripted::{NullSink, RecordingSink, ScriptedCommands, Tee};
 
+use usm_control::PositionController;
+use usm_recording::snapshot::to_snapshot;
+
 use crate::backend::Backend;
-use crate::control::PositionController;
 use crate::loop_body::{LoopBody, LoopCommand, TickTiming};
 
 /// Source of tick deadlines.
@@ -141,9 +143,8 @@ impl<B: Backend, K: PositionController, C: TickClock, Q: CommandSource, S: State
             self.sink.publish_stats(&self.stats);
         }
         if self.ticks_until_snapshot == 0 {
-            if let Some(mut snapshot) = self.body.controller().snapshot() {
-                snapshot.tick = sample.tick;
-                snapshot.seq = sample.seq;
+            if let Some(state) = self.body.controller().state() {
+                let snapshot = to_snapshot(&state, sample.tick, sample.seq);
                 self.sink.publish_snapshot(&snapshot);
             }
             self.ticks_until_snapshot = SNAPSHOT_EVERY_TICKS;

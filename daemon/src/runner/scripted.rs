@@ -87,3 +87,14 @@ pub struct NullSink;
 impl StateSink for NullSink {
     fn publish(&mut self, _sample: &StateSample) {}
 }
+
+/// An offline run straight into an MCAP file (`usmd simulate --record`).
+impl StateSink for usm_recording::RecordingSink {
+    fn publish(&mut self, sample: &StateSample) {
+        self.record_state(sample);
+    }
+
+    fn publish_snapshot(&mut self, snapshot: &ControllerSnapshot) {
+        self.record_snapshot(snapshot);
+    }
+}

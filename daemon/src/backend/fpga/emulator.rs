@@ -11,7 +11,7 @@ use serde::Serialize;
 use super::map::{MapError, RegisterMap};
 use super::regs::*;
 use crate::backend::DriveCommand;
-use crate::motor::{MotorParams, MotorParamsError, SimulatedMotor};
+use usm_control::motor::{MotorParams, MotorParamsError, SimulatedMotor};
 
 pub struct FpgaEmulator {
     registers: Registers,

@@ -10,9 +10,9 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use clap::Parser;
+use usm_control::motor::MotorParams;
 use usmd::backend::fpga::RegisterMap;
 use usmd::backend::fpga::emulator::{FpgaEmulator, RegisterState};
-use usmd::motor::MotorParams;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -43,7 +43,7 @@ struct Cli {
 
 fn main() -> ExitCode {
     // Only `--status | …` prints; a stopped emulator leaves its file as is.
-    usmd::closed_pipe::end_quietly_on_closed_pipe();
+    usm_shm_schema::closed_pipe::end_quietly_on_closed_pipe();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(error) if error.use_stderr() => {
@@ -62,7 +62,10 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
-            eprintln!("usm-fpga-emu: {error:#}");
+            eprintln!(
+                "usm-fpga-emu: {}",
+                usm_shm_schema::cli::error_line(error.as_ref())
+            );
             ExitCode::FAILURE
         }
     }

@@ -5,18 +5,18 @@ use usmd::reproduce::{PERIOD_NS, dead_zone, kp, standstill, thermal};
 
 /// Writes the PNG figures into `out`.
 pub fn write_all(
-    motor: usmd::motor::MotorParams,
-    base: &usmd::control::ControllerConfig,
+    motor: usm_control::motor::MotorParams,
+    base: &usm_control::ControllerConfig,
     out: &std::path::Path,
 ) -> Result<()> {
-    use usmd::control::{ControllerConfig, SelfTuningController};
-    use usmd::plot::draw;
+    use usm_control::{ControllerConfig, SelfTuningController};
+    use usm_plot::draw;
     use usmd::reproduce::{figures, paper_step};
 
     std::fs::create_dir_all(out)
         .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
     let mut written = Vec::new();
-    let mut save = |name: &str, figure: &usmd::plot::Figure| -> Result<()> {
+    let mut save = |name: &str, figure: &usm_plot::Figure| -> Result<()> {
         let path = out.join(name);
         draw(figure, &path)?;
         written.push(path);

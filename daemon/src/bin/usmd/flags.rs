@@ -4,9 +4,9 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
+use usm_control::motor::MotorParams;
+use usm_control::{ControllerConfig, ControllerKeys, Law, ModelOrders, U0History};
 use usmd::config::Config;
-use usmd::control::{ControllerConfig, Law, ModelOrders, U0History};
-use usmd::motor::MotorParams;
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct ControllerFlags {
@@ -119,7 +119,7 @@ pub fn resolve(
     }
     motor.validate()?;
 
-    let mut section = config.controller;
+    let mut section = ControllerKeys::from(config.controller);
     if let Some(n) = controller.n {
         section.n = n;
     }
@@ -153,7 +153,7 @@ pub fn resolve(
     if controller.dead_zone_learning {
         section.dead_zone_learning = true;
     }
-    let controller = section.to_controller_config()?;
+    let controller = ControllerConfig::try_from(section)?;
     Ok((motor, controller))
 }
 

@@ -30,13 +30,13 @@ fn main() -> ExitCode {
             match serve::run(cli.run) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(error) => {
-                    tracing::error!("{error:#}");
+                    tracing::error!("{}", usm_shm_schema::cli::error_line(error.as_ref()));
                     ExitCode::FAILURE
                 }
             }
         }
         Some(command) => {
-            usmd::closed_pipe::end_quietly_on_closed_pipe();
+            usm_shm_schema::closed_pipe::end_quietly_on_closed_pipe();
             let result = match command {
                 cli::Command::Simulate(args) => simulate::run(*args),
                 cli::Command::Reproduce(args) => reproduce::run(args),
@@ -44,7 +44,7 @@ fn main() -> ExitCode {
             match result {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(error) => {
-                    eprintln!("usmd: {error:#}");
+                    eprintln!("usmd: {}", usm_shm_schema::cli::error_line(error.as_ref()));
                     ExitCode::FAILURE
                 }
             }

@@ -65,7 +65,7 @@ pub fn run(args: Args) -> Result<()> {
         None => Config::default(),
     };
     let motor = config.motor;
-    let base = config.controller.to_controller_config()?;
+    let base = config.controller;
     match args.what {
         What::Table2 { json } => print_table2(&table2::reproduce(motor, &base)?, json),
         What::Kp { json } => {

@@ -2,8 +2,8 @@
 //! verdict of the set-up itself, then the full self-check as one block,
 //! which is also published for `usmctl doctor`.
 
+use usm_doctor::{LoopThreadFacts, SysRoot, full_report};
 use usm_shm_schema::{DoctorReport, DoctorSample, Verdict};
-use usmd::doctor::{LoopThreadFacts, SysRoot, full_report};
 use usmd::ipc::TelemetryPublisher;
 use usmd::rt::RtReport;
 

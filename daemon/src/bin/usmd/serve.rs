@@ -9,10 +9,9 @@ use anyhow::{Context, Result};
 use usm_shm_schema::domain::DomainGuard;
 use usm_shm_schema::{InfoSample, InstanceName};
 use usmd::backend::fpga::{GpiocdevLines, spawn_line_supervisor};
-use usmd::backend::{Backend, MmapBackend};
+use usmd::backend::{Backend, MmapBackend, SimBackend};
 use usmd::commands::CommandRules;
 use usmd::config::{BackendKind, Config};
-use usmd::control::SelfTuningController;
 use usmd::ipc::{CommandServer, DeadNodeSweep, TelemetryPublisher};
 use usmd::loop_body::{LoopBody, LoopCommand};
 use usmd::rt::{CpuLatencyGuard, spawn_loop_thread};
@@ -54,16 +53,13 @@ pub fn run(cli: RunArgs) -> Result<()> {
             .context("cannot install signal handlers")?;
     }
 
-    let controller_config = config.controller.to_controller_config()?;
     // validate() bounds the period to 100 ms, far inside u32 nanoseconds.
     let period_ns = config.loop_.period_ns as u32;
     match config.backend {
         BackendKind::Sim => {
             let start_enabled = survey_instance(&instance, &config)?;
-            let phase_limit_deg = controller_config.phase_limit_deg;
-            let body =
-                LoopBody::simulated(config.motor, controller_config, period_ns, start_enabled)?
-                    .with_supervisor(config.supervisor, phase_limit_deg);
+            let backend = SimBackend::from_params(config.motor, period_ns)?;
+            let body = LoopBody::from_config(backend, &config, start_enabled)?;
             serve(
                 &instance,
                 (&config, &config_source),
@@ -103,10 +99,7 @@ pub fn run(cli: RunArgs) -> Result<()> {
                 "FPGA block at {} checked (ID USM1, version 1.x)",
                 backend.device().display()
             );
-            let phase_limit_deg = controller_config.phase_limit_deg;
-            let controller = SelfTuningController::new(controller_config)?;
-            let body = LoopBody::new(backend, controller, period_ns, start_enabled)
-                .with_supervisor(config.supervisor, phase_limit_deg);
+            let body = LoopBody::from_config(backend, &config, start_enabled)?;
             serve(
                 &instance,
                 (&config, &config_source),
@@ -134,7 +127,7 @@ fn serve<B: Backend + Send + 'static>(
     stop: &AtomicBool,
     mut supervision: Supervision,
 ) -> Result<()> {
-    let controller_config = config.controller.to_controller_config()?;
+    let controller_config = config.controller;
     let rt = config.rt_options();
     let period_ns = config.loop_.period_ns;
     let counts_per_rev = body.backend().counts_per_rev();
@@ -345,8 +338,7 @@ fn effective_config(cli: &RunArgs) -> Result<(Config, String)> {
     if cli.start_disabled {
         config.start_enabled = Some(false);
     }
-    config.validate()?;
-    Ok((config, source))
+    Ok((config.validate()?, source))
 }
 
 /// CLOCK_MONOTONIC − CLOCK_REALTIME now, ns: how tick times map to wall time.

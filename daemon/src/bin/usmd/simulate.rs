@@ -6,11 +6,11 @@ use std::time::Duration;
 
 use anyhow::{Context, Result};
 use serde_json::json;
+use usm_control::SelfTuningController;
+use usm_recording::{RecordingSink, RecordingStart, RecordingWriter};
 use usm_shm_schema::{Position, StateSample};
-use usmd::config::{Config, ControllerSection, DEFAULT_PERIOD_NS};
-use usmd::control::SelfTuningController;
+use usmd::config::{Config, DEFAULT_PERIOD_NS};
 use usmd::offline::{SETTLE_BAND_COUNTS, run_step, run_step_into};
-use usmd::recording::{RecordingSink, RecordingStart, RecordingWriter};
 
 use crate::flags::{ControllerFlags, PlantFlags, describe, resolve};
 
@@ -55,11 +55,14 @@ pub fn run(args: Args) -> Result<()> {
     let keep = args.csv.is_some();
     let (run, recorded) = match &args.record {
         Some(path) => {
-            let start = RecordingStart::simulation(&Config {
-                motor,
-                controller: ControllerSection::from_config(&config),
-                ..Config::default()
-            });
+            let start = RecordingStart::simulation(
+                Config {
+                    motor,
+                    controller: config,
+                    ..Config::default()
+                }
+                .to_json(),
+            );
             let sink = RecordingSink::new(RecordingWriter::create(path, &start)?);
             let (run, sink) =
                 run_step_into(motor, controller, period_ns, (from, to), ticks, keep, sink)?;

@@ -1,0 +1,255 @@
+//! One axis (one `usmd` instance) as a program sees it: open, command,
+//! read, stream. Each operation has its own error enum; the ports it needs
+//! are opened on first use and kept.
+
+use std::time::{Duration, Instant};
+
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::ipc;
+use thiserror::Error;
+use usm_shm_schema::events::EVENT_HISTORY;
+use usm_shm_schema::{
+    CommandKind, CommandReply, CommandRequest, DoctorReport, DoctorSample, InstanceName,
+    InstanceNameError, ModeEvent, Position, RejectReason, StateSample, StatsSample,
+};
+
+use crate::connection::{ConnectError, Connection, ExchangeError, POLL_INTERVAL, RESPONSE_TIMEOUT};
+use crate::stream::StateStream;
+
+/// Opening an axis failed.
+#[derive(Debug, Error)]
+pub enum OpenError {
+    #[error(transparent)]
+    Name(#[from] InstanceNameError),
+    #[error(transparent)]
+    Connect(#[from] ConnectError),
+}
+
+/// Reaching the daemon failed: a port could not be opened, or the
+/// exchange timed out or broke. Reading the state, the statistics, or
+/// sending a request fail this way.
+#[derive(Debug, Error)]
+pub enum TransportError {
+    #[error(transparent)]
+    Connect(#[from] ConnectError),
+    #[error(transparent)]
+    Exchange(#[from] ExchangeError),
+}
+
+/// Enable, disable, reset or snapshot failed.
+#[derive(Debug, Error)]
+pub enum CommandError {
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    #[error("rejected by usmd on instance '{instance}': {words}")]
+    Rejected {
+        instance: String,
+        /// None for a reason code this build does not know.
+        reason: Option<RejectReason>,
+        words: String,
+    },
+}
+
+/// A move was not accepted.
+#[derive(Debug, Error)]
+pub enum MoveError {
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    #[error("setpoint {position} rejected by usmd on instance '{instance}': {words}")]
+    Rejected {
+        instance: String,
+        position: Position,
+        reason: Option<RejectReason>,
+        words: String,
+    },
+}
+
+/// The daemon's self-check could not be read.
+#[derive(Debug, Error)]
+pub enum DoctorError {
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    #[error("the self-check of usmd on instance '{0}' is not readable JSON")]
+    Unreadable(String),
+}
+
+/// An accepted move: what [`Axis::wait_settled`] follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MoveTicket {
+    pub command_id: u64,
+    /// Where the axis goes, counts (for a relative move, the resulting target).
+    pub target_counts: i64,
+}
+
+/// One `usmd` instance.
+pub struct Axis {
+    connection: Connection,
+    state_open: bool,
+    commands_open: bool,
+}
+
+impl Axis {
+    /// Opens instance `name` (as `usmctl --instance` takes it).
+    pub fn open(name: &str) -> Result<Axis, OpenError> {
+        let instance = InstanceName::new(name)?;
+        Ok(Axis::open_instance(&instance)?)
+    }
+
+    pub fn open_instance(instance: &InstanceName) -> Result<Axis, ConnectError> {
+        Ok(Axis {
+            connection: Connection::open(instance)?,
+            state_open: false,
+            commands_open: false,
+        })
+    }
+
+    pub fn instance(&self) -> &InstanceName {
+        self.connection.instance()
+    }
+
+    /// The connection underneath, for services this handle does not wrap.
+    pub fn connection(&mut self) -> &mut Connection {
+        &mut self.connection
+    }
+
+    /// Subscribes to the state now, so a later wait sees every tick from here.
+    pub fn follow_state(&mut self) -> Result<(), ConnectError> {
+        if !self.state_open {
+            self.connection.subscribe_state()?;
+            self.state_open = true;
+        }
+        Ok(())
+    }
+
+    /// The newest state sample (waits up to [`RESPONSE_TIMEOUT`] for one).
+    pub fn state(&mut self) -> Result<StateSample, TransportError> {
+        self.follow_state()?;
+        Ok(self.connection.latest_state()?)
+    }
+
+    /// Every state sample from now on, in order, with gaps counted.
+    pub fn stream(&self) -> Result<StateStream, ConnectError> {
+        StateStream::open(&self.connection)
+    }
+
+    /// Sends one command and returns the daemon's reply, accepted or not.
+    pub fn request(&mut self, request: CommandRequest) -> Result<CommandReply, TransportError> {
+        if !self.commands_open {
+            self.connection.open_commands()?;
+            self.commands_open = true;
+        }
+        Ok(self.connection.command(request)?)
+    }
+
+    fn accepted(&mut self, request: CommandRequest) -> Result<CommandReply, CommandError> {
+        let reply = self.request(request)?;
+        if !reply.is_accepted() {
+            return Err(CommandError::Rejected {
+                instance: self.instance().to_string(),
+                reason: RejectReason::from_code(reply.reason),
+                words: reply.reason_words(),
+            });
+        }
+        Ok(reply)
+    }
+
+    /// Drive on, holding the present position.
+    pub fn enable(&mut self) -> Result<CommandReply, CommandError> {
+        self.accepted(CommandRequest::enable())
+    }
+
+    /// Drive off, phase 0.
+    pub fn disable(&mut self) -> Result<CommandReply, CommandError> {
+        self.accepted(CommandRequest::disable())
+    }
+
+    /// Leave a latched fault for Disabled (the drive stays off).
+    pub fn reset(&mut self) -> Result<CommandReply, CommandError> {
+        self.accepted(CommandRequest::reset())
+    }
+
+    /// Asks for a controller snapshot after the next tick.
+    pub fn snapshot(&mut self) -> Result<CommandReply, CommandError> {
+        self.accepted(CommandRequest::snapshot())
+    }
+
+    /// The paper's step to `position`.
+    pub fn move_to(&mut self, position: Position) -> Result<MoveTicket, MoveError> {
+        self.setpoint(CommandKind::SetpointAbsolute, position)
+    }
+
+    /// A step by `delta` from the present setpoint.
+    pub fn move_by(&mut self, delta: Position) -> Result<MoveTicket, MoveError> {
+        self.setpoint(CommandKind::SetpointRelative, delta)
+    }
+
+    fn setpoint(&mut self, kind: CommandKind, position: Position) -> Result<MoveTicket, MoveError> {
+        let request = CommandRequest::new(kind, position.value, position.unit);
+        let reply = self.request(request)?;
+        if !reply.is_accepted() {
+            return Err(MoveError::Rejected {
+                instance: self.instance().to_string(),
+                position,
+                reason: RejectReason::from_code(reply.reason),
+                words: reply.reason_words(),
+            });
+        }
+        Ok(MoveTicket {
+            command_id: reply.command_id,
+            target_counts: reply.target_counts,
+        })
+    }
+
+    /// The supervisor's changes of mode: the ones the daemon kept, and what
+    /// comes within `wait`.
+    pub fn events(&self, wait: Duration) -> Result<Vec<ModeEvent>, ConnectError> {
+        let instance = self.instance();
+        let subscriber = self
+            .connection
+            .subscriber::<ModeEvent>(&instance.services().events, EVENT_HISTORY)?;
+        Ok(collect_for(&subscriber, wait))
+    }
+
+    /// The loop's timing statistics since start (sent once a second).
+    pub fn stats(&self) -> Result<StatsSample, TransportError> {
+        let subscriber = self
+            .connection
+            .subscriber::<StatsSample>(&self.instance().services().stats, 2)?;
+        Ok(self.connection.newest(&subscriber, RESPONSE_TIMEOUT)?)
+    }
+
+    /// The real-time self-check the daemon ran at start, and its pid.
+    pub fn doctor(&self) -> Result<(DoctorReport, u32), DoctorError> {
+        let instance = self.instance();
+        let subscriber = self
+            .connection
+            .subscriber::<DoctorSample>(&instance.services().doctor, 1)
+            .map_err(TransportError::from)?;
+        let sample = self
+            .connection
+            .newest(&subscriber, RESPONSE_TIMEOUT)
+            .map_err(TransportError::from)?;
+        let report = sample
+            .report()
+            .ok_or_else(|| DoctorError::Unreadable(instance.to_string()))?;
+        Ok((report, sample.daemon_pid))
+    }
+}
+
+/// What a subscriber receives within `wait` (history first).
+fn collect_for<T: core::fmt::Debug + Copy + iceoryx2::prelude::ZeroCopySend + 'static>(
+    subscriber: &Subscriber<ipc::Service, T, ()>,
+    wait: Duration,
+) -> Vec<T> {
+    let deadline = Instant::now() + wait;
+    let mut received = Vec::new();
+    loop {
+        while let Ok(Some(sample)) = subscriber.receive() {
+            received.push(*sample.payload());
+        }
+        if Instant::now() >= deadline {
+            return received;
+        }
+        std::thread::sleep(POLL_INTERVAL);
+    }
+}

@@ -1,0 +1,307 @@
+//! The client's side of iceoryx2: open an instance's services, read the
+//! newest sample, send a command and wait for its reply. Every failure is a
+//! typed error whose words tell the operator what is wrong and which keeps
+//! iceoryx2's own error as its source; nothing here waits without a timeout.
+
+use std::time::{Duration, Instant};
+
+use iceoryx2::node::Node;
+use iceoryx2::port::client::Client;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ZeroCopySend, ipc};
+use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError;
+use iceoryx2::service::builder::request_response::RequestResponseOpenError;
+use thiserror::Error;
+use usm_shm_schema::services::STATE_CLIENT_BUFFER;
+use usm_shm_schema::{CommandReply, CommandRequest, InstanceName, ServiceNames, StateSample};
+
+/// How long a client waits for a first state sample or a reply.
+pub const RESPONSE_TIMEOUT: Duration = Duration::from_secs(2);
+
+/// How often a client polls its buffers.
+pub const POLL_INTERVAL: Duration = Duration::from_millis(1);
+
+#[derive(Debug, Error)]
+pub enum ConnectError {
+    #[error("no usmd is running on instance '{0}' (start one with `usmd --instance {0}`)")]
+    NoDaemon(String),
+    #[error(
+        "usmd on instance '{0}' speaks another usm schema than this usmctl (schema v{v}); use matching versions",
+        v = usm_shm_schema::SCHEMA_VERSION
+    )]
+    SchemaMismatch(String),
+    #[error("permission denied for instance '{0}': its shared memory belongs to another user")]
+    PermissionDenied(String),
+    #[error(
+        "permission denied for instance '{instance}' (owned by user '{owner}'): run usmctl as that user, e.g. `sudo -u {owner} usmctl …` (docs/security.md)"
+    )]
+    OwnedByOther { instance: String, owner: String },
+    #[error("cannot open instance '{instance}': {what}")]
+    Iceoryx2 {
+        instance: String,
+        /// What was being opened.
+        what: String,
+        #[source]
+        cause: Cause,
+    },
+    #[error("'{0}' is not a valid iceoryx2 service name")]
+    BadServiceName(String),
+}
+
+/// iceoryx2's own error, kept for programs that look into it.
+pub type Cause = Box<dyn std::error::Error + Send + Sync + 'static>;
+
+#[derive(Debug, Error)]
+pub enum ExchangeError {
+    #[error("usmd on instance '{0}' is not responding (nothing received for {secs} s)", secs = RESPONSE_TIMEOUT.as_secs())]
+    Timeout(String),
+    #[error("lost the connection to usmd on instance '{instance}'")]
+    Lost {
+        instance: String,
+        #[source]
+        cause: Cause,
+    },
+    #[error("the command service of instance '{0}' is not open (call open_commands first)")]
+    CommandsNotOpen(String),
+}
+
+/// A node of the instance with whichever ports the command needs.
+pub struct Connection {
+    instance: InstanceName,
+    state: Option<Subscriber<ipc::Service, StateSample, ()>>,
+    commands: Option<Client<ipc::Service, CommandRequest, (), CommandReply, ()>>,
+    // Dropped last: ports first.
+    node: Node<ipc::Service>,
+}
+
+impl Connection {
+    pub fn open(instance: &InstanceName) -> Result<Connection, ConnectError> {
+        // Before iceoryx2 is touched: with another user's instance it fails
+        // without saying why, or (as root) waits for answers that never come.
+        let own_uid = nix::unistd::Uid::effective().as_raw();
+        if let Some(owner) = usm_shm_schema::owner::foreign_owner(instance, own_uid) {
+            return Err(ConnectError::OwnedByOther {
+                instance: instance.to_string(),
+                owner: owner.name,
+            });
+        }
+        let mut builder = NodeBuilder::new()
+            .config(&instance.iceoryx2_config())
+            .signal_handling_mode(SignalHandlingMode::Disabled);
+        if let Ok(name) = NodeName::new("usmctl") {
+            builder = builder.name(&name);
+        }
+        let node = builder
+            .create::<ipc::Service>()
+            .map_err(|cause| match cause {
+                iceoryx2::node::NodeCreationFailure::InsufficientPermissions => {
+                    ConnectError::PermissionDenied(instance.to_string())
+                }
+                other => ConnectError::Iceoryx2 {
+                    instance: instance.to_string(),
+                    what: "node".to_string(),
+                    cause: Box::new(other),
+                },
+            })?;
+        Ok(Connection {
+            instance: instance.clone(),
+            state: None,
+            commands: None,
+            node,
+        })
+    }
+
+    pub fn instance(&self) -> &InstanceName {
+        &self.instance
+    }
+
+    /// Subscribes to the state with a one-second buffer, newest sample first.
+    pub fn subscribe_state(&mut self) -> Result<(), ConnectError> {
+        self.subscribe_state_buffered(STATE_CLIENT_BUFFER)
+    }
+
+    /// Subscribes to the state with a buffer of `buffer` samples.
+    pub fn subscribe_state_buffered(&mut self, buffer: usize) -> Result<(), ConnectError> {
+        let subscriber = self.subscriber::<StateSample>(&self.instance.services().state, buffer)?;
+        self.state = Some(subscriber);
+        Ok(())
+    }
+
+    /// A subscriber to one of the instance's publish-subscribe services.
+    pub fn subscriber<T: core::fmt::Debug + ZeroCopySend + 'static>(
+        &self,
+        service: &str,
+        buffer: usize,
+    ) -> Result<Subscriber<ipc::Service, T, ()>, ConnectError> {
+        let instance = self.instance.to_string();
+        let name = service_name(service)?;
+        let service = self
+            .node
+            .service_builder(&name)
+            .publish_subscribe::<T>()
+            .open()
+            .map_err(|cause| match cause {
+                PublishSubscribeOpenError::DoesNotExist => ConnectError::NoDaemon(instance.clone()),
+                PublishSubscribeOpenError::IncompatibleTypes => {
+                    ConnectError::SchemaMismatch(instance.clone())
+                }
+                PublishSubscribeOpenError::InsufficientPermissions => {
+                    ConnectError::PermissionDenied(instance.clone())
+                }
+                other => ConnectError::Iceoryx2 {
+                    instance: instance.clone(),
+                    what: format!("service {service}"),
+                    cause: Box::new(other),
+                },
+            })?;
+        service
+            .subscriber_builder()
+            .buffer_size(buffer)
+            .create()
+            .map_err(|cause| ConnectError::Iceoryx2 {
+                instance: instance.clone(),
+                what: format!("subscriber of {name}"),
+                cause: Box::new(cause),
+            })
+    }
+
+    pub fn open_commands(&mut self) -> Result<(), ConnectError> {
+        let instance = self.instance.to_string();
+        let name = service_name(&self.instance.services().command)?;
+        let service = self
+            .node
+            .service_builder(&name)
+            .request_response::<CommandRequest, CommandReply>()
+            .open()
+            .map_err(|cause| match cause {
+                RequestResponseOpenError::DoesNotExist => ConnectError::NoDaemon(instance.clone()),
+                RequestResponseOpenError::IncompatibleRequestOrResponseType => {
+                    ConnectError::SchemaMismatch(instance.clone())
+                }
+                RequestResponseOpenError::InsufficientPermissions => {
+                    ConnectError::PermissionDenied(instance.clone())
+                }
+                other => ConnectError::Iceoryx2 {
+                    instance: instance.clone(),
+                    what: "command service".to_string(),
+                    cause: Box::new(other),
+                },
+            })?;
+        let client = service
+            .client_builder()
+            .create()
+            .map_err(|cause| ConnectError::Iceoryx2 {
+                instance: instance.clone(),
+                what: "command client".to_string(),
+                cause: Box::new(cause),
+            })?;
+        self.commands = Some(client);
+        Ok(())
+    }
+
+    /// Every sample waiting now, oldest first, into `out`; returns how many.
+    pub fn drain_state(&mut self, out: &mut Vec<StateSample>) -> Result<usize, ExchangeError> {
+        let Some(subscriber) = &self.state else {
+            return Ok(0);
+        };
+        let mut count = 0;
+        loop {
+            match subscriber.receive() {
+                Ok(Some(sample)) => {
+                    out.push(*sample.payload());
+                    count += 1;
+                }
+                Ok(None) => return Ok(count),
+                Err(cause) => {
+                    return Err(ExchangeError::Lost {
+                        instance: self.instance.to_string(),
+                        cause: Box::new(cause),
+                    });
+                }
+            }
+        }
+    }
+
+    /// The newest state sample, waiting up to [`RESPONSE_TIMEOUT`] for one.
+    pub fn latest_state(&mut self) -> Result<StateSample, ExchangeError> {
+        let deadline = Instant::now() + RESPONSE_TIMEOUT;
+        let mut samples = Vec::new();
+        loop {
+            samples.clear();
+            self.drain_state(&mut samples)?;
+            if let Some(latest) = samples.last() {
+                return Ok(*latest);
+            }
+            if Instant::now() >= deadline {
+                return Err(ExchangeError::Timeout(self.instance.to_string()));
+            }
+            std::thread::sleep(POLL_INTERVAL);
+        }
+    }
+
+    /// The newest sample of `subscriber`, waiting up to `timeout` for one.
+    pub fn newest<T: core::fmt::Debug + ZeroCopySend + Copy + 'static>(
+        &self,
+        subscriber: &Subscriber<ipc::Service, T, ()>,
+        timeout: Duration,
+    ) -> Result<T, ExchangeError> {
+        let deadline = Instant::now() + timeout;
+        let mut newest = None;
+        loop {
+            loop {
+                match subscriber.receive() {
+                    Ok(Some(sample)) => newest = Some(*sample.payload()),
+                    Ok(None) => break,
+                    Err(cause) => {
+                        return Err(ExchangeError::Lost {
+                            instance: self.instance.to_string(),
+                            cause: Box::new(cause),
+                        });
+                    }
+                }
+            }
+            if let Some(sample) = newest {
+                return Ok(sample);
+            }
+            if Instant::now() >= deadline {
+                return Err(ExchangeError::Timeout(self.instance.to_string()));
+            }
+            std::thread::sleep(POLL_INTERVAL);
+        }
+    }
+
+    /// Sends one request and waits up to [`RESPONSE_TIMEOUT`] for the reply.
+    pub fn command(&mut self, request: CommandRequest) -> Result<CommandReply, ExchangeError> {
+        let instance = self.instance.to_string();
+        let Some(client) = &self.commands else {
+            return Err(ExchangeError::CommandsNotOpen(instance));
+        };
+        let pending = client
+            .send_copy(request)
+            .map_err(|cause| ExchangeError::Lost {
+                instance: instance.clone(),
+                cause: Box::new(cause),
+            })?;
+        let deadline = Instant::now() + RESPONSE_TIMEOUT;
+        loop {
+            match pending.receive() {
+                Ok(Some(reply)) => return Ok(*reply.payload()),
+                Ok(None) => {}
+                Err(cause) => {
+                    return Err(ExchangeError::Lost {
+                        instance,
+                        cause: Box::new(cause),
+                    });
+                }
+            }
+            if Instant::now() >= deadline {
+                return Err(ExchangeError::Timeout(instance));
+            }
+            std::thread::sleep(POLL_INTERVAL);
+        }
+    }
+}
+
+fn service_name(name: &str) -> Result<iceoryx2::prelude::ServiceName, ConnectError> {
+    ServiceNames::service_name(name).ok_or_else(|| ConnectError::BadServiceName(name.to_string()))
+}

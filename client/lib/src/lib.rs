@@ -1,0 +1,60 @@
+//! `usm-client`: what every client of `usmd` builds on (`usmctl`, the
+//! Python package, bridges). It opens an instance's iceoryx2 services and
+//! speaks the daemon's protocol; it links no daemon code, no real-time code,
+//! no backend and no plotting.
+//!
+//! [`Axis`] is the handle a program holds; each operation has its own error
+//! enum whose words say what went wrong and whose `source()` keeps the
+//! typed cause. Nothing blocks without a timeout.
+//!
+//! ```no_run
+//! use std::time::Duration;
+//! use usm_client::{Axis, Position, WaitOptions};
+//!
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let mut axis = Axis::open("default")?;
+//! axis.enable()?;
+//! let ticket = axis.move_to(Position::parse("36deg")?)?;
+//! let settled = axis.wait_settled(ticket, &WaitOptions::default())?;
+//! println!("at {} counts after {:.3} s", settled.sample.position_counts, settled.seconds);
+//!
+//! let state = axis.state()?;
+//! println!("mode {:?}, error {} counts", state.mode(), state.error_counts);
+//!
+//! // Every sample, in order, with gaps counted.
+//! let mut stream = axis.stream()?;
+//! let mut batch = Vec::new();
+//! stream.next_batch(&mut batch, Duration::from_millis(100))?;
+//! println!("{} samples, {} missed", batch.len(), stream.missed());
+//!
+//! for event in axis.events(Duration::from_millis(200))? {
+//!     println!("{}", event.describe());
+//! }
+//! let stats = axis.stats()?;
+//! println!("{} ticks, {} overruns", stats.ticks, stats.overruns);
+//! let (report, _pid) = axis.doctor()?;
+//! println!("{}", report.to_text());
+//! axis.disable()?;
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! `examples/move_and_watch.rs` is the same as a program:
+//! `cargo run -p usm-client --example move_and_watch -- default 36deg`.
+
+mod axis;
+pub mod connection;
+pub mod format;
+pub mod replay;
+mod stream;
+mod wait;
+
+pub use axis::{Axis, CommandError, DoctorError, MoveError, MoveTicket, OpenError, TransportError};
+pub use connection::{ConnectError, Connection, ExchangeError, POLL_INTERVAL, RESPONSE_TIMEOUT};
+pub use stream::StateStream;
+pub use wait::{Settled, WaitError, WaitOptions};
+
+pub use usm_shm_schema::{
+    DoctorReport, FaultCode, InstanceName, Mode, ModeEvent, Position, PositionUnit, RejectReason,
+    StateSample, StatsSample,
+};

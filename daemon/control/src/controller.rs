@@ -1,0 +1,421 @@
+//! The self-tuning controller as one plain struct: each tick takes the
+//! measured position and the setpoint, identifies, computes u0 and returns
+//! the phase command u = φ* + Kp·u0 limited to ±90°.
+//!
+//! Which u0 the estimator's regressor and the law's input history hold is a
+//! named choice ([`U0History`]): the u0 the applied (limited) phase stands
+//! for, the default; or u0 as the law computed it before the ±90° limit,
+//! which is the paper taken literally and what reproduces its Table 2.
+
+use crate::config::{ControllerConfig, ControllerConfigError, U0History};
+use crate::dead_zone::DeadZoneLearner;
+use crate::law::{LawInputs, control_input};
+use crate::orders::MAX_N;
+use crate::position_controller::{ActiveLaw, ControlOutput, Health, PositionController, Telemetry};
+use crate::rls::{Rls, RlsConfig, THETA_CAPACITY, Vector};
+use crate::state::{ControllerState, HISTORY_LEN as HISTORY};
+
+/// The motor counts as resting after this many ticks without an encoder
+/// count (about 50 ms); only then may the estimator's covariance be reset.
+const REST_TICKS: u32 = 50;
+
+#[derive(Debug, Clone)]
+pub struct SelfTuningController {
+    config: ControllerConfig,
+    rls: Rls,
+    /// y(k−1), y(k−2), …
+    y_past: [f64; HISTORY],
+    /// u0(k−1), u0(k−2), … as [`U0History`] says.
+    u0_past: [f64; HISTORY],
+    primed: bool,
+    resets: u64,
+    /// The last step re-initialised the estimator.
+    reinitialised: bool,
+    dead_zone: DeadZoneLearner,
+    /// Ticks since the encoder last changed.
+    ticks_at_rest: u32,
+}
+
+impl SelfTuningController {
+    pub fn new(config: ControllerConfig) -> Result<SelfTuningController, ControllerConfigError> {
+        config.validate()?;
+        let rls_config = RlsConfig {
+            forgetting: config.forgetting,
+            p0: config.p0,
+            p_trace_max: config.p_trace_max,
+        };
+        let rls = Rls::new(
+            rls_config,
+            config.theta_initial(),
+            config.orders.theta_len(),
+        );
+        Ok(SelfTuningController {
+            config,
+            rls,
+            y_past: [0.0; HISTORY],
+            u0_past: [0.0; HISTORY],
+            primed: false,
+            resets: 0,
+            reinitialised: false,
+            dead_zone: DeadZoneLearner::default(),
+            ticks_at_rest: 0,
+        })
+    }
+
+    pub fn config(&self) -> &ControllerConfig {
+        &self.config
+    }
+
+    /// One closed-loop tick: identify with y(k), then u0(k) and u(k).
+    pub fn next_control_output(
+        &mut self,
+        position_counts: f64,
+        setpoint_counts: f64,
+    ) -> ControlOutput {
+        self.prime(position_counts);
+        let orders = self.config.orders;
+        let (n, m, d) = (orders.n(), orders.m(), orders.d());
+        let mut phi = Vector::zeros();
+        phi.rows_mut(0, n).copy_from_slice(&self.y_past[..n]);
+        phi.rows_mut(n, m + 1)
+            .copy_from_slice(&self.u0_past[d - 1..d + m]);
+        if position_counts == self.y_past[0] {
+            self.ticks_at_rest = self.ticks_at_rest.saturating_add(1);
+        } else {
+            self.ticks_at_rest = 0;
+        }
+        let at_rest = self.ticks_at_rest >= REST_TICKS;
+        let update = self.rls.update(&phi, position_counts, at_rest);
+        self.reinitialised = update.reset;
+        if update.reset {
+            self.resets += 1;
+        }
+        let innovation = update.innovation;
+        if self.rls.theta()[n] < self.config.b0_min {
+            self.rls.set_theta(n, self.config.b0_min);
+        }
+
+        let theta = self.rls.theta();
+        let mut a = [0.0; MAX_N];
+        for (a_i, minus_a_i) in a.iter_mut().zip(theta.iter()).take(n) {
+            *a_i = -minus_a_i;
+        }
+        let mut y_recent = [0.0; MAX_N];
+        y_recent[0] = position_counts;
+        y_recent[1..n].copy_from_slice(&self.y_past[..n - 1]);
+        let b = &theta.as_slice()[n..n + m + 1];
+        let inputs = LawInputs {
+            a: &a[..n],
+            b,
+            delay: d,
+            lambda: self.config.lambda,
+            setpoint: setpoint_counts,
+            y_recent: &y_recent[..n],
+            u0_past: &self.u0_past[..m + d - 1],
+        };
+        let u0 = control_input(self.config.law, &inputs);
+        // A non-finite u0 (only from a non-finite setpoint, which callers
+        // refuse) must not poison the history.
+        let u0 = if u0.is_finite() { u0 } else { 0.0 };
+        let phase_deg = self.phase(u0);
+        let remembered = match self.config.u0_history {
+            U0History::Applied => (phase_deg - self.config.phase_bias_deg) / self.config.kp,
+            U0History::Commanded => u0,
+        };
+        self.push_history(position_counts, remembered);
+        // The inverse dead-zone linearises the motor, so the estimator keeps
+        // seeing the law's own (uncompensated) input.
+        let phase_deg = if self.config.dead_zone_learning {
+            let error = setpoint_counts - position_counts;
+            let limit = self.config.phase_limit_deg;
+            self.dead_zone
+                .compensate(position_counts, error, phase_deg)
+                .clamp(-limit, limit)
+        } else {
+            phase_deg
+        };
+        ControlOutput {
+            u0,
+            phase_deg,
+            innovation,
+        }
+    }
+
+    /// A tick with the drive off: the histories follow the motor (u0 = 0),
+    /// the estimator learns nothing, so enabling later starts from the truth.
+    pub fn observe_without_drive(&mut self, position_counts: f64) {
+        self.prime(position_counts);
+        self.push_history(position_counts, 0.0);
+        self.dead_zone.observe_without_drive(position_counts);
+    }
+
+    /// Learned dead-zone compensation, degrees.
+    pub fn dead_zone_estimate_deg(&self) -> f64 {
+        self.dead_zone.estimate_deg()
+    }
+
+    /// Identified θ = [-a1 … -an, b0 … bm].
+    pub fn theta(&self) -> &[f64] {
+        &self.rls.theta().as_slice()[..self.rls.len()]
+    }
+
+    pub fn p_trace(&self) -> f64 {
+        self.rls.p_trace()
+    }
+
+    /// Times the estimator went non-finite and was re-initialised.
+    pub fn estimator_resets(&self) -> u64 {
+        self.resets
+    }
+
+    /// Times P was reset to P0 against wind-up (trace past `p_trace_max`).
+    pub fn covariance_resets(&self) -> u64 {
+        self.rls.covariance_resets()
+    }
+
+    /// The whole state, to continue from later.
+    pub fn state(&self) -> ControllerState {
+        let (theta, covariance) = self.rls.state();
+        let mut theta_out = [0.0; THETA_CAPACITY];
+        theta_out.copy_from_slice(theta.as_slice());
+        ControllerState {
+            theta: theta_out,
+            covariance,
+            y_past: self.y_past,
+            u0_past: self.u0_past,
+            estimator_resets: self.resets,
+            covariance_resets: self.rls.covariance_resets(),
+            ticks_at_rest: self.ticks_at_rest,
+            primed: self.primed,
+            dead_zone: self.dead_zone.save(),
+        }
+    }
+
+    /// Continues from the state of a controller with the same configuration.
+    pub fn restore(&mut self, state: &ControllerState) {
+        self.rls.restore(
+            &Vector::from_row_slice(&state.theta),
+            &state.covariance,
+            state.covariance_resets,
+        );
+        self.resets = state.estimator_resets;
+        self.reinitialised = false;
+        self.ticks_at_rest = state.ticks_at_rest;
+        self.primed = state.primed;
+        self.y_past = state.y_past;
+        self.u0_past = state.u0_past;
+        self.dead_zone.load(&state.dead_zone);
+    }
+
+    /// The first measurement fills the past as if the motor had been at rest.
+    fn prime(&mut self, position_counts: f64) {
+        if !self.primed {
+            self.y_past = [position_counts; HISTORY];
+            self.u0_past = [0.0; HISTORY];
+            self.primed = true;
+        }
+    }
+
+    fn push_history(&mut self, position_counts: f64, u0: f64) {
+        self.y_past.copy_within(0..HISTORY - 1, 1);
+        self.y_past[0] = position_counts;
+        self.u0_past.copy_within(0..HISTORY - 1, 1);
+        self.u0_past[0] = u0;
+    }
+
+    /// u = φ* + Kp·u0 within ±limit (eq. 6).
+    fn phase(&self, u0: f64) -> f64 {
+        let limit = self.config.phase_limit_deg;
+        (self.config.phase_bias_deg + self.config.kp * u0).clamp(-limit, limit)
+    }
+}
+
+impl PositionController for SelfTuningController {
+    fn step(&mut self, position_counts: f64, setpoint_counts: f64) -> ControlOutput {
+        self.next_control_output(position_counts, setpoint_counts)
+    }
+
+    fn observe(&mut self, position_counts: f64) {
+        self.observe_without_drive(position_counts);
+    }
+
+    fn health(&self) -> Health {
+        let theta = self.theta();
+        let p_trace = self.p_trace();
+        if self.reinitialised {
+            return Health::Reinitialised;
+        }
+        if !(theta.iter().all(|v| v.is_finite()) && p_trace.is_finite()) {
+            return Health::NotFinite;
+        }
+        // The guard scales P to the bound: allow its rounding, no more.
+        let b0 = theta[self.config.orders.n()];
+        if p_trace > self.config.p_trace_max * (1.0 + 1e-9) || b0 < self.config.b0_min {
+            return Health::PastBounds;
+        }
+        Health::Healthy
+    }
+
+    fn telemetry(&self) -> Telemetry {
+        let theta = self.theta();
+        let mut theta_out = [0.0; THETA_CAPACITY];
+        theta_out[..theta.len()].copy_from_slice(theta);
+        Telemetry {
+            theta: theta_out,
+            theta_len: theta.len(),
+            p_trace: self.p_trace(),
+            estimator_resets: self.resets,
+            orders: Some(self.config.orders),
+            law: ActiveLaw::SelfTuning(self.config.law),
+            dead_zone_estimate_deg: self.dead_zone_estimate_deg(),
+        }
+    }
+
+    fn state(&self) -> Option<ControllerState> {
+        Some(SelfTuningController::state(self))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::orders::ModelOrders;
+
+    #[test]
+    fn bad_configs_are_refused_with_the_accepted_range() {
+        type Change = fn(&mut ControllerConfig);
+        let cases: [(Change, &str); 5] = [
+            (|c| c.kp = 0.0, "kp = 0"),
+            (|c| c.lambda = f64::NAN, "lambda = NaN"),
+            (|c| c.forgetting = 1.5, "(0, 1]"),
+            (|c| c.phase_limit_deg = 120.0, "(0, 90]"),
+            (|c| c.theta0_b0 = 0.0, "≥ b0_min"),
+        ];
+        for (change, words) in cases {
+            let mut config = ControllerConfig::default();
+            change(&mut config);
+            let error = SelfTuningController::new(config)
+                .expect_err(words)
+                .to_string();
+            assert!(error.contains(words), "{error}");
+        }
+    }
+
+    #[test]
+    fn phase_is_limited_but_u0_is_not() {
+        let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+        let output = controller.next_control_output(0.0, 1000.0);
+        assert_eq!(output.phase_deg, 90.0);
+        // θ0 has b0 = 0.1: (0.1 + 1)·u0 = 1000 at rest on 0.
+        assert!((output.u0 - 1000.0 / 1.1).abs() < 1e-9, "{}", output.u0);
+        let output = controller.next_control_output(0.0, -1000.0);
+        assert_eq!(output.phase_deg, -90.0);
+    }
+
+    /// A controller restored from a snapshot continues bit for bit.
+    #[test]
+    fn a_restored_controller_continues_exactly() {
+        let config = ControllerConfig {
+            dead_zone_learning: true,
+            ..ControllerConfig::default()
+        };
+        let mut original = SelfTuningController::new(config).unwrap();
+        let mut position = 20.0;
+        let drive = |controller: &mut SelfTuningController, position: &mut f64| {
+            let output = controller.next_control_output(*position, 1000.0);
+            *position += (output.phase_deg / 20.0).round();
+            output
+        };
+        for _ in 0..150 {
+            drive(&mut original, &mut position);
+        }
+        let mut copy = SelfTuningController::new(config).unwrap();
+        copy.restore(&original.state());
+        let mut position_copy = position;
+        for tick in 0..300 {
+            let a = drive(&mut original, &mut position);
+            let b = drive(&mut copy, &mut position_copy);
+            assert_eq!(a, b, "tick {tick} after the restore");
+        }
+        assert_eq!(original.theta(), copy.theta());
+        assert_eq!(original.state(), copy.state());
+    }
+
+    /// The second tick's prediction error shows which u0 was remembered:
+    /// at rest on 0 the model predicts y = b0·u0(k−1) with θ0's b0 = 0.1.
+    #[test]
+    fn history_holds_the_applied_or_the_commanded_u0() {
+        let second_innovation = |u0_history| {
+            let config = ControllerConfig {
+                u0_history,
+                ..ControllerConfig::default()
+            };
+            let mut controller = SelfTuningController::new(config).unwrap();
+            controller.next_control_output(0.0, 1000.0);
+            controller.next_control_output(0.0, 1000.0).innovation
+        };
+        // First tick: u0 = 1000/1.1, the phase is limited to 90° = Kp·30.
+        assert!((second_innovation(U0History::Applied) + 0.1 * 30.0).abs() < 1e-9);
+        assert!((second_innovation(U0History::Commanded) + 0.1 * 1000.0 / 1.1).abs() < 1e-9);
+    }
+
+    #[test]
+    fn at_rest_on_target_the_phase_is_zero() {
+        let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+        for _ in 0..10 {
+            let output = controller.next_control_output(500.0, 500.0);
+            assert!(output.phase_deg.abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn theta_has_the_configured_length_and_a_positive_b0() {
+        for (n, m) in [(1, 0), (2, 1), (4, 3)] {
+            let config = ControllerConfig {
+                orders: ModelOrders::new(n, m, 1).unwrap(),
+                ..ControllerConfig::default()
+            };
+            let mut controller = SelfTuningController::new(config).unwrap();
+            // A motor that runs backwards would push b0 negative; projection keeps it positive.
+            let mut y = 0.0;
+            for _ in 0..200 {
+                let output = controller.next_control_output(y, 1000.0);
+                y -= output.u0 * 0.1;
+            }
+            assert_eq!(controller.theta().len(), n + m + 1);
+            assert!(controller.theta()[n] >= config.b0_min);
+        }
+    }
+
+    /// The controller judges its own estimate: a state past the guards
+    /// (as if they had failed) is refused, each failure by name.
+    #[test]
+    fn health_names_each_failure() {
+        let healthy = || {
+            let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+            controller.next_control_output(0.0, 100.0);
+            controller
+        };
+        assert_eq!(healthy().health(), Health::Healthy);
+        let with_state = |change: fn(&mut ControllerState)| {
+            let mut controller = healthy();
+            let mut state = controller.state();
+            change(&mut state);
+            controller.restore(&state);
+            controller.health()
+        };
+        // θ = [-a1, -a2, b0, b1] for the default n = 2, m = 1.
+        assert_eq!(with_state(|s| s.theta[0] = f64::NAN), Health::NotFinite);
+        assert_eq!(with_state(|s| s.theta[2] = -0.5), Health::PastBounds);
+        assert_eq!(with_state(|s| s.covariance[0][0] = 1e9), Health::PastBounds);
+        // A non-finite θ makes the next step re-initialise the estimator.
+        let mut controller = healthy();
+        let mut state = controller.state();
+        state.covariance[1][1] = f64::INFINITY;
+        controller.restore(&state);
+        controller.next_control_output(0.0, 100.0);
+        assert_eq!(controller.health(), Health::Reinitialised);
+        controller.next_control_output(0.0, 100.0);
+        assert_eq!(controller.health(), Health::Healthy);
+    }
+}

@@ -1,0 +1,33 @@
+//! The paper's self-tuning position controller as pure code: RLS
+//! identification of A(q⁻¹)y = q⁻ᵈB(q⁻¹)u0, the Diophantine split, the
+//! eq. (3) law and the dead-zone gain, beside the fixed-gain laws it is
+//! compared with and falls back to, and the simulated motor. No I/O, no
+//! clock, no allocation after construction: the real-time loop and the
+//! offline simulator drive it alike, and this crate cannot name an I/O crate.
+
+mod config;
+mod controller;
+mod dead_zone;
+mod diophantine;
+mod drive;
+mod fallback;
+mod law;
+pub mod motor;
+mod orders;
+mod pid;
+mod position_controller;
+mod rls;
+mod state;
+
+pub use config::{ControllerConfig, ControllerConfigError, ControllerKeys, U0History};
+pub use controller::SelfTuningController;
+pub use dead_zone::DeadZoneLearner;
+pub use diophantine::{Diophantine, multiply};
+pub use drive::DriveCommand;
+pub use fallback::FixedGainLaw;
+pub use law::{Law, LawInputs, control_input};
+pub use orders::{MAX_D, MAX_M, MAX_N, ModelOrders, ModelOrdersError};
+pub use pid::{PidConfig, PidConfigError, PidController};
+pub use position_controller::{ActiveLaw, ControlOutput, Health, PositionController, Telemetry};
+pub use rls::{Rls, RlsConfig, RlsUpdate, THETA_CAPACITY, Vector};
+pub use state::{ControllerState, DeadZoneState, HISTORY_LEN};

@@ -1,0 +1,35 @@
+//! The self-tuning controller's whole internal state, as plain data: saved
+//! once a second so that a recording can be re-executed from it bit for bit.
+//! The daemon converts it to the published `ControllerSnapshot` at its edge.
+
+use crate::orders::{MAX_D, MAX_M};
+use crate::rls::THETA_CAPACITY;
+
+/// Entries of the controller's input histories.
+pub const HISTORY_LEN: usize = MAX_D + MAX_M + 1;
+
+/// The dead-zone learner's state.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DeadZoneState {
+    pub estimate_deg: f64,
+    pub last_position: Option<f64>,
+    pub last_error_sign: f64,
+    pub ticks_without_motion: u32,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerState {
+    pub theta: [f64; THETA_CAPACITY],
+    /// P, column-major: `covariance[col][row]`; zero past θ's length.
+    pub covariance: [[f64; THETA_CAPACITY]; THETA_CAPACITY],
+    /// y(k), y(k−1), … as the next tick will see them.
+    pub y_past: [f64; HISTORY_LEN],
+    /// u0(k), u0(k−1), … as remembered.
+    pub u0_past: [f64; HISTORY_LEN],
+    pub estimator_resets: u64,
+    pub covariance_resets: u64,
+    pub ticks_at_rest: u32,
+    /// The first measurement has filled the histories.
+    pub primed: bool,
+    pub dead_zone: DeadZoneState,
+}

@@ -1,0 +1,82 @@
+//! The controller's state as the daemon publishes it: conversions between
+//! the pure `usm_control::ControllerState` and the wire's
+//! `ControllerSnapshot`, used where the daemon emits a snapshot and where a
+//! recording is re-executed from one.
+
+use usm_control::{ControllerState, DeadZoneState, HISTORY_LEN};
+use usm_shm_schema::ControllerSnapshot;
+use usm_shm_schema::snapshot::HISTORY_CAPACITY;
+
+// The wire's histories hold the controller's.
+const _: () = assert!(HISTORY_LEN <= HISTORY_CAPACITY);
+
+/// The snapshot of `state` taken after tick `tick` (state sample `seq`).
+pub fn to_snapshot(state: &ControllerState, tick: u64, seq: u64) -> ControllerSnapshot {
+    let dead_zone = &state.dead_zone;
+    let mut snapshot = ControllerSnapshot {
+        tick,
+        seq,
+        theta: state.theta,
+        covariance: state.covariance,
+        estimator_resets: state.estimator_resets,
+        covariance_resets: state.covariance_resets,
+        ticks_at_rest: state.ticks_at_rest,
+        primed: u32::from(state.primed),
+        dead_zone_estimate_deg: dead_zone.estimate_deg,
+        dead_zone_ticks_without_motion: dead_zone.ticks_without_motion,
+        dead_zone_has_last_position: u32::from(dead_zone.last_position.is_some()),
+        dead_zone_last_position: dead_zone.last_position.unwrap_or(0.0),
+        dead_zone_last_error_sign: dead_zone.last_error_sign,
+        ..ControllerSnapshot::default()
+    };
+    snapshot.y_past[..HISTORY_LEN].copy_from_slice(&state.y_past);
+    snapshot.u0_past[..HISTORY_LEN].copy_from_slice(&state.u0_past);
+    snapshot
+}
+
+/// The state a snapshot holds.
+pub fn to_state(snapshot: &ControllerSnapshot) -> ControllerState {
+    let mut y_past = [0.0; HISTORY_LEN];
+    let mut u0_past = [0.0; HISTORY_LEN];
+    y_past.copy_from_slice(&snapshot.y_past[..HISTORY_LEN]);
+    u0_past.copy_from_slice(&snapshot.u0_past[..HISTORY_LEN]);
+    ControllerState {
+        theta: snapshot.theta,
+        covariance: snapshot.covariance,
+        y_past,
+        u0_past,
+        estimator_resets: snapshot.estimator_resets,
+        covariance_resets: snapshot.covariance_resets,
+        ticks_at_rest: snapshot.ticks_at_rest,
+        primed: snapshot.primed != 0,
+        dead_zone: DeadZoneState {
+            estimate_deg: snapshot.dead_zone_estimate_deg,
+            last_position: (snapshot.dead_zone_has_last_position != 0)
+                .then_some(snapshot.dead_zone_last_position),
+            last_error_sign: snapshot.dead_zone_last_error_sign,
+            ticks_without_motion: snapshot.dead_zone_ticks_without_motion,
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use usm_control::{ControllerConfig, SelfTuningController};
+
+    #[test]
+    fn a_state_survives_the_round_trip_through_a_snapshot() {
+        let config = ControllerConfig {
+            dead_zone_learning: true,
+            ..ControllerConfig::default()
+        };
+        let mut controller = SelfTuningController::new(config).unwrap();
+        for tick in 0..200 {
+            controller.next_control_output(f64::from(tick % 37), 500.0);
+        }
+        let state = controller.state();
+        let snapshot = to_snapshot(&state, 7, 9);
+        assert_eq!((snapshot.tick, snapshot.seq), (7, 9));
+        assert_eq!(to_state(&snapshot), state);
+    }
+}

@@ -1,0 +1,105 @@
+//! One publish-subscribe service of an instance and its only publisher,
+//! created the same way for every channel a daemon publishes (and for a
+//! replay that stands in for one): the buffer sizes are part of the contract.
+
+use core::fmt::Debug;
+
+use iceoryx2::node::Node;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::{ZeroCopySend, ipc};
+use iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+use thiserror::Error;
+
+use crate::services::STATE_MAX_SUBSCRIBERS;
+use crate::{InstanceName, ServiceNames};
+
+#[derive(Debug, Error)]
+pub enum ChannelCreateError {
+    #[error("instance '{0}' is already served by another running usmd")]
+    AlreadyRunning(String),
+    #[error("'{0}' is not a valid iceoryx2 service name")]
+    BadName(String),
+    #[error("cannot create the service '{service}': {cause:?}")]
+    Service {
+        service: String,
+        #[source]
+        cause: PublishSubscribeCreateError,
+    },
+    #[error("cannot create a publisher on '{service}': {cause:?}")]
+    Publisher {
+        service: String,
+        #[source]
+        cause: iceoryx2::port::publisher::PublisherCreateError,
+    },
+}
+
+/// One publish-subscribe service and its only publisher.
+pub struct Channel<T: Debug + ZeroCopySend + 'static> {
+    // Field order is drop order: the port before its service.
+    publisher: Publisher<ipc::Service, T, ()>,
+    _service: PortFactory<ipc::Service, T, ()>,
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static> Channel<T> {
+    /// Creates the service (it must not exist yet) and its publisher.
+    pub fn create(
+        node: &Node<ipc::Service>,
+        instance: &InstanceName,
+        service_name: &str,
+        buffer: usize,
+        history: usize,
+    ) -> Result<Channel<T>, ChannelCreateError> {
+        let name = ServiceNames::service_name(service_name)
+            .ok_or_else(|| ChannelCreateError::BadName(service_name.to_string()))?;
+        let service = node
+            .service_builder(&name)
+            .publish_subscribe::<T>()
+            .enable_safe_overflow(true)
+            .history_size(history)
+            .subscriber_max_buffer_size(buffer)
+            .subscriber_max_borrowed_samples(4)
+            .max_subscribers(STATE_MAX_SUBSCRIBERS)
+            .max_publishers(1)
+            .create()
+            .map_err(|cause| match cause {
+                PublishSubscribeCreateError::AlreadyExists => {
+                    ChannelCreateError::AlreadyRunning(instance.to_string())
+                }
+                cause => ChannelCreateError::Service {
+                    service: service_name.to_string(),
+                    cause,
+                },
+            })?;
+        let publisher = service
+            .publisher_builder()
+            .max_loaned_samples(1)
+            .create()
+            .map_err(|cause| ChannelCreateError::Publisher {
+                service: service_name.to_string(),
+                cause,
+            })?;
+        Ok(Channel {
+            publisher,
+            _service: service,
+        })
+    }
+
+    /// True when the value went out.
+    pub fn send(&self, value: T) -> bool {
+        matches!(
+            self.publisher
+                .loan_uninit()
+                .map(|slot| slot.write_payload(value).send()),
+            Ok(Ok(_))
+        )
+    }
+
+    /// Connects subscribers that came since the last call (history for late
+    /// subscribers is delivered here).
+    pub fn update_connections(&self) {
+        // A failed update only delays a late subscriber's history.
+        let _ = self.publisher.update_connections();
+    }
+}
