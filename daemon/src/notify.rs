@@ -1,20 +1,23 @@
-//! The systemd notification protocol (sd_notify(3)), written out because it
-//! is one datagram: `READY=1` once the loop ticks, `WATCHDOG=1` while it
-//! makes progress, `STOPPING=1` on the way out. Without `NOTIFY_SOCKET`
-//! (not under systemd) every call does nothing.
+//! The systemd notification protocol (sd_notify(3)): `READY=1` once the loop
+//! ticks, `WATCHDOG=1` while it makes progress, `STOPPING=1` on the way out.
+//! The `sd-notify` crate spells the messages; the address is resolved here,
+//! as the crate knows no @abstract names. Without `NOTIFY_SOCKET` (not under
+//! systemd) every call does nothing.
 
+use std::io;
 use std::os::linux::net::SocketAddrExt;
 use std::os::unix::net::{SocketAddr, UnixDatagram};
 use std::time::{Duration, Instant};
 
+use sd_notify::NotifyState;
 use thiserror::Error;
 
 #[derive(Debug, Error)]
 pub enum NotifyError {
     #[error("NOTIFY_SOCKET='{0}' is not usable: use an absolute socket path or an @abstract name")]
     BadAddress(String),
-    #[error("cannot create the notification socket: {0}")]
-    Socket(std::io::Error),
+    #[error("cannot create the notification socket")]
+    Socket(#[source] io::Error),
 }
 
 /// The service manager's notification socket, if there is one.
@@ -37,6 +40,9 @@ impl Notifier {
         )
     }
 
+    /// Parsed here, not by the crate's `watchdog_enabled`: it reads only the
+    /// process environment, and takes `WATCHDOG_USEC=0` or an unreadable
+    /// `WATCHDOG_PID` as a watchdog that is on.
     pub fn new(
         socket: Option<&str>,
         watchdog_usec: Option<&str>,
@@ -46,12 +52,7 @@ impl Notifier {
         let target = match socket.filter(|path| !path.is_empty()) {
             None => None,
             Some(path) => {
-                let address = match path.strip_prefix('@') {
-                    Some(name) => SocketAddr::from_abstract_name(name.as_bytes()),
-                    None if path.starts_with('/') => SocketAddr::from_pathname(path),
-                    None => return Err(NotifyError::BadAddress(path.to_string())),
-                }
-                .map_err(|_| NotifyError::BadAddress(path.to_string()))?;
+                let address = notify_address(path)?;
                 let socket = UnixDatagram::unbound().map_err(NotifyError::Socket)?;
                 Some((socket, address))
             }
@@ -79,24 +80,46 @@ impl Notifier {
         self.target.as_ref().and(self.watchdog_timeout)
     }
 
-    /// Sends one message of `KEY=value` lines; errors are returned, not logged.
-    pub fn send(&self, message: &str) -> std::io::Result<()> {
-        match &self.target {
-            Some((socket, address)) => socket.send_to_addr(message.as_bytes(), address).map(|_| ()),
-            None => Ok(()),
-        }
+    pub fn ready(&self, status: &str) -> io::Result<()> {
+        self.send(&[
+            NotifyState::Ready,
+            NotifyState::Status(status),
+            NotifyState::MainPid(std::process::id()),
+        ])
     }
 
-    pub fn ready(&self, status: &str) -> std::io::Result<()> {
-        self.send(&format!(
-            "READY=1\nSTATUS={status}\nMAINPID={}",
-            std::process::id()
-        ))
+    pub fn watchdog(&self) -> io::Result<()> {
+        self.send(&[NotifyState::Watchdog])
     }
 
-    pub fn stopping(&self) -> std::io::Result<()> {
-        self.send("STOPPING=1\nSTATUS=stopping: drive off")
+    pub fn stopping(&self) -> io::Result<()> {
+        self.send(&[
+            NotifyState::Stopping,
+            NotifyState::Status("stopping: drive off"),
+        ])
     }
+
+    /// Sends one datagram of `KEY=value` lines; errors are returned, not logged.
+    fn send(&self, states: &[NotifyState]) -> io::Result<()> {
+        let Some((socket, address)) = &self.target else {
+            return Ok(());
+        };
+        let lines: Vec<String> = states.iter().map(NotifyState::to_string).collect();
+        socket
+            .send_to_addr(lines.join("\n").as_bytes(), address)
+            .map(drop)
+    }
+}
+
+/// `NOTIFY_SOCKET` as sd_notify(3) reads it: a socket path, or `@name` in
+/// the abstract namespace.
+fn notify_address(path: &str) -> Result<SocketAddr, NotifyError> {
+    match path.strip_prefix('@') {
+        Some(name) => SocketAddr::from_abstract_name(name),
+        None if path.starts_with('/') => SocketAddr::from_pathname(path),
+        None => Err(io::ErrorKind::InvalidInput.into()),
+    }
+    .map_err(|_| NotifyError::BadAddress(path.to_string()))
 }
 
 /// Decides when to send `WATCHDOG=1`: at half the timeout, and only if the

@@ -67,7 +67,7 @@ impl Supervision {
                 if was_stalled {
                     tracing::warn!("the control loop ticks again; watchdog pings resumed");
                 }
-                if self.notifier.send("WATCHDOG=1").is_err() {
+                if self.notifier.watchdog().is_err() {
                     tracing::warn!("cannot send the watchdog ping to systemd");
                 }
             }
