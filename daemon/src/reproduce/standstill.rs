@@ -46,91 +46,151 @@ pub fn reproduce(
     config: ControllerConfig,
     rest_ticks: u64,
 ) -> Result<StandstillReport, ReproduceError> {
-    let second_target = PAPER_TO_COUNTS + (PAPER_TO_COUNTS - PAPER_FROM_COUNTS);
-    let second_at = 1 + STEP_TICKS + rest_ticks;
-    let script = vec![
-        (
-            1,
-            LoopCommand::SetpointAbsolute {
-                id: 1,
-                counts: PAPER_TO_COUNTS,
-            },
-        ),
-        (
-            second_at,
-            LoopCommand::SetpointAbsolute {
-                id: 2,
-                counts: second_target,
-            },
-        ),
-    ];
-    let series = StepSeries::new(
-        PAPER_FROM_COUNTS,
-        &[(1, PAPER_TO_COUNTS), (2, second_target)],
-        f64::from(PERIOD_NS) * 1e-9,
-    );
+    let steps = TwoSteps::around_rest(rest_ticks);
     let motor = MotorParams {
         initial_position_counts: PAPER_FROM_COUNTS,
         ..motor
     };
     let controller = SelfTuningController::new(config)?;
-    let mut runner = virtual_runner(motor, controller, PERIOD_NS, script, series)?;
+    let mut runner = virtual_runner(motor, controller, PERIOD_NS, steps.script(), steps.series())?;
     let status = LoopStatus::default();
-    let mut p_trace_max_during_rest: f64 = 0.0;
-    let mut p_trace_at_end_of_rest = 0.0;
-    let mut theta_before_rest = Vec::new();
-    let mut theta_after_rest = Vec::new();
-    let mut p_trace_per_second = Vec::new();
-    let ticks_per_second = (1e9 / f64::from(PERIOD_NS)).round() as u64;
-    let period_s = f64::from(PERIOD_NS) * 1e-9;
-    let mut first_error = Vec::new();
-    let mut after_rest_error = Vec::new();
-    for tick in 0..second_at + STEP_TICKS {
+    let mut watch = RestWatch::new(steps);
+    for tick in 0..steps.end() {
         runner.step(&status);
-        let position = runner.body.position_counts();
+        watch.observe(
+            tick,
+            runner.body.position_counts(),
+            runner.body.controller(),
+        );
+    }
+    let estimator_resets = runner.body.controller().estimator_resets();
+    let covariance_resets = runner.body.controller().covariance_resets();
+    let metrics = runner.sink.finish();
+    Ok(StandstillReport {
+        rest_s: rest_ticks as f64 * f64::from(PERIOD_NS) * 1e-9,
+        first: metrics[0],
+        after_rest: metrics[1],
+        p_trace_max_during_rest: watch.p_trace_max_during_rest,
+        p_trace_at_end_of_rest: watch.p_trace_at_end_of_rest,
+        p_trace_bound: config.p_trace_max,
+        theta_before_rest: watch.theta_before_rest,
+        theta_after_rest: watch.theta_after_rest,
+        estimator_resets,
+        covariance_resets,
+        p_trace_per_second: watch.p_trace_per_second,
+        first_error: watch.first_error,
+        after_rest_error: watch.after_rest_error,
+    })
+}
+
+/// The paper's step at tick 1, the rest, then a second step as far again.
+#[derive(Debug, Clone, Copy)]
+struct TwoSteps {
+    second_at: u64,
+    second_target: i64,
+}
+
+impl TwoSteps {
+    fn around_rest(rest_ticks: u64) -> TwoSteps {
+        TwoSteps {
+            second_at: 1 + STEP_TICKS + rest_ticks,
+            second_target: PAPER_TO_COUNTS + (PAPER_TO_COUNTS - PAPER_FROM_COUNTS),
+        }
+    }
+
+    /// Ticks of the whole run: the second step gets as long as the first.
+    fn end(self) -> u64 {
+        self.second_at + STEP_TICKS
+    }
+
+    fn script(self) -> Vec<(u64, LoopCommand)> {
+        vec![
+            (
+                1,
+                LoopCommand::SetpointAbsolute {
+                    id: 1,
+                    counts: PAPER_TO_COUNTS,
+                },
+            ),
+            (
+                self.second_at,
+                LoopCommand::SetpointAbsolute {
+                    id: 2,
+                    counts: self.second_target,
+                },
+            ),
+        ]
+    }
+
+    fn series(self) -> StepSeries {
+        StepSeries::new(
+            PAPER_FROM_COUNTS,
+            &[(1, PAPER_TO_COUNTS), (2, self.second_target)],
+            f64::from(PERIOD_NS) * 1e-9,
+        )
+    }
+}
+
+/// What the run shows tick by tick: each step's error, trace(P) through the
+/// rest, and θ either side of it.
+struct RestWatch {
+    steps: TwoSteps,
+    ticks_per_second: u64,
+    period_s: f64,
+    p_trace_max_during_rest: f64,
+    p_trace_at_end_of_rest: f64,
+    theta_before_rest: Vec<f64>,
+    theta_after_rest: Vec<f64>,
+    p_trace_per_second: Vec<f64>,
+    first_error: Vec<(f64, f64)>,
+    after_rest_error: Vec<(f64, f64)>,
+}
+
+impl RestWatch {
+    fn new(steps: TwoSteps) -> RestWatch {
+        RestWatch {
+            steps,
+            ticks_per_second: (1e9 / f64::from(PERIOD_NS)).round() as u64,
+            period_s: f64::from(PERIOD_NS) * 1e-9,
+            p_trace_max_during_rest: 0.0,
+            p_trace_at_end_of_rest: 0.0,
+            theta_before_rest: Vec::new(),
+            theta_after_rest: Vec::new(),
+            p_trace_per_second: Vec::new(),
+            first_error: Vec::new(),
+            after_rest_error: Vec::new(),
+        }
+    }
+
+    fn observe(&mut self, tick: u64, position: i64, controller: &SelfTuningController) {
+        let TwoSteps {
+            second_at,
+            second_target,
+        } = self.steps;
         if (1..=STEP_TICKS).contains(&tick) {
-            first_error.push((
-                (tick - 1) as f64 * period_s,
+            self.first_error.push((
+                (tick - 1) as f64 * self.period_s,
                 (position - PAPER_TO_COUNTS) as f64,
             ));
         }
         if tick >= second_at {
-            after_rest_error.push((
-                (tick - second_at) as f64 * period_s,
+            self.after_rest_error.push((
+                (tick - second_at) as f64 * self.period_s,
                 (position - second_target) as f64,
             ));
         }
-        let controller = runner.body.controller();
         if tick == STEP_TICKS {
-            theta_before_rest = controller.theta().to_vec();
+            self.theta_before_rest = controller.theta().to_vec();
         }
         if tick > STEP_TICKS && tick < second_at {
-            p_trace_max_during_rest = p_trace_max_during_rest.max(controller.p_trace());
+            self.p_trace_max_during_rest = self.p_trace_max_during_rest.max(controller.p_trace());
         }
         if tick + 1 == second_at {
-            p_trace_at_end_of_rest = controller.p_trace();
-            theta_after_rest = controller.theta().to_vec();
+            self.p_trace_at_end_of_rest = controller.p_trace();
+            self.theta_after_rest = controller.theta().to_vec();
         }
-        if tick % ticks_per_second == 0 {
-            p_trace_per_second.push(controller.p_trace());
+        if tick % self.ticks_per_second == 0 {
+            self.p_trace_per_second.push(controller.p_trace());
         }
     }
-    let estimator_resets = runner.body.controller().estimator_resets();
-    let covariance_resets = runner.body.controller().covariance_resets();
-    let steps = runner.sink.finish();
-    Ok(StandstillReport {
-        rest_s: rest_ticks as f64 * f64::from(PERIOD_NS) * 1e-9,
-        first: steps[0],
-        after_rest: steps[1],
-        p_trace_max_during_rest,
-        p_trace_at_end_of_rest,
-        p_trace_bound: config.p_trace_max,
-        theta_before_rest,
-        theta_after_rest,
-        estimator_resets,
-        covariance_resets,
-        p_trace_per_second,
-        first_error,
-        after_rest_error,
-    })
 }

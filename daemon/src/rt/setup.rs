@@ -93,7 +93,21 @@ pub fn prepare_current_thread(options: &RtOptions) -> Result<RtReport, RtSetupEr
         thread_id: nix::unistd::gettid().as_raw().unsigned_abs(),
         ..RtReport::default()
     };
+    lock_memory(&mut report);
+    if let Some(cpu) = options.cpu {
+        pin_to_cpu(cpu, &mut report);
+    }
+    switch_to_fifo(options.priority, &mut report)?;
+    block_termination_signals(&mut report);
+    prefault_stack();
 
+    if options.require_rt && !report.problems.is_empty() {
+        return Err(RtSetupError::Required(report.problems));
+    }
+    Ok(report)
+}
+
+fn lock_memory(report: &mut RtReport) {
     // Everything the loop touches exists by now (its stack, the body, the
     // queues), so locking the current mappings covers the loop. Future
     // mappings are locked too only where no limit applies: under a finite
@@ -115,27 +129,31 @@ pub fn prepare_current_thread(options: &RtOptions) -> Result<RtReport, RtSetupEr
              run as root, grant CAP_IPC_LOCK, or raise LimitMEMLOCK"
         )),
     }
+}
 
-    if let Some(cpu) = options.cpu {
-        let mut set = CpuSet::new();
-        let pinned = set
-            .set(cpu)
-            .and_then(|()| sched_setaffinity(Pid::from_raw(0), &set));
-        match pinned {
-            Ok(()) => report.pinned_cpu = Some(cpu),
-            Err(errno) => report.problems.push(format!(
-                "not pinned to CPU {cpu} (sched_setaffinity: {errno})"
-            )),
-        }
+fn pin_to_cpu(cpu: usize, report: &mut RtReport) {
+    let mut set = CpuSet::new();
+    let pinned = set
+        .set(cpu)
+        .and_then(|()| sched_setaffinity(Pid::from_raw(0), &set));
+    match pinned {
+        Ok(()) => report.pinned_cpu = Some(cpu),
+        Err(errno) => report.problems.push(format!(
+            "not pinned to CPU {cpu} (sched_setaffinity: {errno})"
+        )),
     }
+}
 
+/// SCHED_FIFO at `priority`; only a priority out of range is an error, a
+/// refusal is a problem in the report.
+fn switch_to_fifo(priority: u8, report: &mut RtReport) -> Result<(), RtSetupError> {
     let policy = ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo);
-    let fifo = ThreadPriorityValue::try_from(options.priority)
-        .map_err(|_| RtSetupError::Priority(options.priority))
+    let fifo = ThreadPriorityValue::try_from(priority)
+        .map_err(|_| RtSetupError::Priority(priority))
         .map(ThreadPriority::Crossplatform)?;
     match set_thread_priority_and_policy(thread_native_id(), fifo, policy) {
         Ok(()) => match achieved_fifo_priority() {
-            Some(priority) => report.fifo_priority = Some(priority),
+            Some(achieved) => report.fifo_priority = Some(achieved),
             None => report
                 .problems
                 .push("SCHED_FIFO was set but the thread does not report it".to_string()),
@@ -146,14 +164,16 @@ pub fn prepare_current_thread(options: &RtOptions) -> Result<RtReport, RtSetupEr
                 other => format!("{other:?}"),
             };
             report.problems.push(format!(
-                "no SCHED_FIFO priority {} ({cause}): the loop runs with normal \
-                 scheduling; run as root, grant CAP_SYS_NICE, or raise LimitRTPRIO",
-                options.priority
+                "no SCHED_FIFO priority {priority} ({cause}): the loop runs with normal \
+                 scheduling; run as root, grant CAP_SYS_NICE, or raise LimitRTPRIO"
             ))
         }
     }
+    Ok(())
+}
 
-    // Termination signals go to the main thread, never into a tick's sleep.
+/// Termination signals go to the main thread, never into a tick's sleep.
+fn block_termination_signals(report: &mut RtReport) {
     let mut signals = SigSet::empty();
     for signal in [
         Signal::SIGINT,
@@ -168,13 +188,6 @@ pub fn prepare_current_thread(options: &RtOptions) -> Result<RtReport, RtSetupEr
             "termination signals not blocked on the loop thread ({errno})"
         ));
     }
-
-    prefault_stack();
-
-    if options.require_rt && !report.problems.is_empty() {
-        return Err(RtSetupError::Required(report.problems));
-    }
-    Ok(report)
 }
 
 /// The FIFO priority the kernel says this thread has, if it is FIFO at all.

@@ -1,6 +1,7 @@
 //! `usmd reproduce …`: the paper's results next to ours.
 
 use anyhow::Result;
+use serde::Serialize;
 use usmd::config::Config;
 use usmd::reproduce::{PERIOD_NS, dead_zone, kp, standstill, table2, thermal};
 
@@ -67,122 +68,122 @@ pub fn run(args: Args) -> Result<()> {
     let motor = config.motor;
     let base = config.controller.to_controller_config()?;
     match args.what {
-        What::Table2 { json } => print_table2(&table2::reproduce(motor, &base)?, json),
+        What::Table2 { json } => {
+            print_report(&table2::reproduce(motor, &base)?, json, print_table2)
+        }
         What::Kp { json } => {
             let cases = [kp::case(motor, &base, 3.0)?, kp::case(motor, &base, 2.0)?];
-            if json {
-                println!("{}", serde_json::json!({ "cases": cases }));
-            } else {
-                println!(
-                    "0.72° → 36° (20 → 1000 counts), n=2 m=1 d=1, dead-zone {}°",
-                    motor.dead_zone_deg
-                );
-                println!(
-                    "{:>4}  {:>14}  {:>9}  {:>11}  {:>14}  {:>11}",
-                    "Kp",
-                    "response (s)",
-                    "overshoot",
-                    "final error",
-                    "final position",
-                    "final phase"
-                );
-                for c in &cases {
-                    println!(
-                        "{:>4}  {:>14}  {:>9}  {:>11}  {:>14}  {:>9.2}°{}",
-                        c.kp,
-                        c.response_time_s
-                            .map_or("never".to_string(), |t| format!("{t:.4}")),
-                        c.overshoot_counts,
-                        c.final_error_counts,
-                        c.final_position_counts,
-                        c.final_phase_deg,
-                        if c.final_phase_in_dead_zone {
-                            " (in the dead-zone)"
-                        } else {
-                            ""
-                        }
-                    );
-                }
-                println!(
-                    "paper: Kp = 3 tracks with zero error (Fig. 5); Kp = 2 stops short, phase ≈ 0 in the dead-zone (Figs. 9–10)"
-                );
-            }
-            Ok(())
+            print_report(&serde_json::json!({ "cases": cases }), json, |_| {
+                print_kp(&cases, motor.dead_zone_deg)
+            })
         }
         What::Thermal { json, duration } => {
-            let ticks = (duration.as_nanos() / u128::from(PERIOD_NS)) as u64;
-            let report = thermal::reproduce(motor, &base, ticks)?;
-            if json {
-                println!("{}", serde_json::to_string(&report)?);
-                return Ok(());
-            }
-            print_thermal(&report);
-            Ok(())
+            let report = thermal::reproduce(motor, &base, ticks_in(duration))?;
+            print_report(&report, json, print_thermal)
         }
         What::Figures { out } => crate::figures::write_all(motor, &base, &out),
         What::Standstill { json, rest } => {
-            let ticks = (rest.as_nanos() / u128::from(PERIOD_NS)) as u64;
-            let report = standstill::reproduce(motor, base, ticks)?;
-            if json {
-                println!("{}", serde_json::to_string(&report)?);
-                return Ok(());
-            }
-            let line = |name: &str, m: &usmd::offline::StepMetrics| {
-                println!(
-                    "{name:<22} {} → {} counts: response {}  overshoot {} counts  final error {} counts",
-                    m.from_counts,
-                    m.to_counts,
-                    m.response_time_s
-                        .map_or("never".to_string(), |t| format!("{t:.4} s")),
-                    m.overshoot_counts,
-                    m.final_error_counts
-                );
-            };
-            println!("{:.0} s at rest between two 980-count steps", report.rest_s);
-            line("before the rest", &report.first);
-            line("after the rest", &report.after_rest);
-            println!(
-                "trace(P): bound {:.0}, max during the rest {:.1}, at its end {:.1}; P reset to P0 {} times; non-finite resets {}",
-                report.p_trace_bound,
-                report.p_trace_max_during_rest,
-                report.p_trace_at_end_of_rest,
-                report.covariance_resets,
-                report.estimator_resets
-            );
-            println!(
-                "θ before the rest {:?}\nθ after the rest  {:?}",
-                report.theta_before_rest, report.theta_after_rest
-            );
-            Ok(())
+            let report = standstill::reproduce(motor, base, ticks_in(rest))?;
+            print_report(&report, json, print_standstill)
         }
         What::DeadZone { json, duration } => {
-            let ticks = (duration.as_nanos() / u128::from(PERIOD_NS)) as u64;
-            let report = dead_zone::reproduce(motor, &base, ticks)?;
-            if json {
-                println!("{}", serde_json::to_string(&report)?);
-                return Ok(());
-            }
-            println!(
-                "dead-zone {:.1}° ({}× the calibrated {:.1}°), steps 20 ↔ 1000 counts every 0.512 s",
-                report.dead_zone_deg,
-                dead_zone::WIDENING,
-                report.calibrated_dead_zone_deg
-            );
-            for run in &report.runs {
-                let s = &run.summary;
-                println!(
-                    "{:<40} steps {:>4}  final error: worst {} counts, {} steps off  overshoot: worst {} counts, {} steps  response median {:.4} s",
-                    run.name,
-                    s.steps,
-                    s.final_error_max_abs_counts,
-                    s.steps_with_final_error,
-                    s.overshoot_max_counts,
-                    s.steps_with_overshoot,
-                    s.response_median_s
-                );
-            }
-            Ok(())
+            let report = dead_zone::reproduce(motor, &base, ticks_in(duration))?;
+            print_report(&report, json, print_dead_zone)
         }
+    }
+}
+
+/// Control periods in `duration`, whole ones.
+fn ticks_in(duration: std::time::Duration) -> u64 {
+    (duration.as_nanos() / u128::from(PERIOD_NS)) as u64
+}
+
+/// `report` as one line of JSON with --json, else as text for a person.
+fn print_report<T: Serialize>(report: &T, json: bool, as_text: impl FnOnce(&T)) -> Result<()> {
+    if json {
+        println!("{}", serde_json::to_string(report)?);
+    } else {
+        as_text(report);
+    }
+    Ok(())
+}
+
+fn print_kp(cases: &[kp::KpCase], dead_zone_deg: f64) {
+    println!("0.72° → 36° (20 → 1000 counts), n=2 m=1 d=1, dead-zone {dead_zone_deg}°");
+    println!(
+        "{:>4}  {:>14}  {:>9}  {:>11}  {:>14}  {:>11}",
+        "Kp", "response (s)", "overshoot", "final error", "final position", "final phase"
+    );
+    for c in cases {
+        println!(
+            "{:>4}  {:>14}  {:>9}  {:>11}  {:>14}  {:>9.2}°{}",
+            c.kp,
+            c.response_time_s
+                .map_or("never".to_string(), |t| format!("{t:.4}")),
+            c.overshoot_counts,
+            c.final_error_counts,
+            c.final_position_counts,
+            c.final_phase_deg,
+            if c.final_phase_in_dead_zone {
+                " (in the dead-zone)"
+            } else {
+                ""
+            }
+        );
+    }
+    println!(
+        "paper: Kp = 3 tracks with zero error (Fig. 5); Kp = 2 stops short, phase ≈ 0 in the dead-zone (Figs. 9–10)"
+    );
+}
+
+fn print_standstill(report: &standstill::StandstillReport) {
+    let line = |name: &str, m: &usmd::offline::StepMetrics| {
+        println!(
+            "{name:<22} {} → {} counts: response {}  overshoot {} counts  final error {} counts",
+            m.from_counts,
+            m.to_counts,
+            m.response_time_s
+                .map_or("never".to_string(), |t| format!("{t:.4} s")),
+            m.overshoot_counts,
+            m.final_error_counts
+        );
+    };
+    println!("{:.0} s at rest between two 980-count steps", report.rest_s);
+    line("before the rest", &report.first);
+    line("after the rest", &report.after_rest);
+    println!(
+        "trace(P): bound {:.0}, max during the rest {:.1}, at its end {:.1}; P reset to P0 {} times; non-finite resets {}",
+        report.p_trace_bound,
+        report.p_trace_max_during_rest,
+        report.p_trace_at_end_of_rest,
+        report.covariance_resets,
+        report.estimator_resets
+    );
+    println!(
+        "θ before the rest {:?}\nθ after the rest  {:?}",
+        report.theta_before_rest, report.theta_after_rest
+    );
+}
+
+fn print_dead_zone(report: &dead_zone::DeadZoneReport) {
+    println!(
+        "dead-zone {:.1}° ({}× the calibrated {:.1}°), steps 20 ↔ 1000 counts every 0.512 s",
+        report.dead_zone_deg,
+        dead_zone::WIDENING,
+        report.calibrated_dead_zone_deg
+    );
+    for run in &report.runs {
+        let s = &run.summary;
+        println!(
+            "{:<40} steps {:>4}  final error: worst {} counts, {} steps off  overshoot: worst {} counts, {} steps  response median {:.4} s",
+            run.name,
+            s.steps,
+            s.final_error_max_abs_counts,
+            s.steps_with_final_error,
+            s.overshoot_max_counts,
+            s.steps_with_overshoot,
+            s.response_median_s
+        );
     }
 }
 
@@ -231,11 +232,7 @@ fn print_thermal(report: &thermal::ThermalReport) {
     );
 }
 
-fn print_table2(table: &table2::Table2, json: bool) -> Result<()> {
-    if json {
-        println!("{}", serde_json::to_string(table)?);
-        return Ok(());
-    }
+fn print_table2(table: &table2::Table2) {
     println!(
         "Table 2, 0.72° → 36°, Kp = 3, λ = 1, ρ = 0.99, eq. (3) as printed (u0-history=commanded)"
     );
@@ -263,5 +260,4 @@ fn print_table2(table: &table2::Table2, json: bool) -> Result<()> {
         table.n1_slowdown_min,
         table.n1_slowdown_max
     );
-    Ok(())
 }

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use usm_shm_schema::domain::DomainGuard;
-use usm_shm_schema::{InfoSample, InstanceName};
+use usm_shm_schema::{InfoSample, InstanceName, LatencyHistogram, StatsSample};
 use usmd::backend::fpga::{GpiocdevLines, spawn_line_supervisor};
 use usmd::backend::{Backend, MmapBackend};
 use usmd::commands::CommandRules;
@@ -15,8 +15,8 @@ use usmd::config::{BackendKind, Config};
 use usmd::control::SelfTuningController;
 use usmd::ipc::{CommandServer, DeadNodeSweep, TelemetryPublisher};
 use usmd::loop_body::{LoopBody, LoopCommand};
-use usmd::rt::{CpuLatencyGuard, spawn_loop_thread};
-use usmd::runner::{LoopStatus, StateQueue};
+use usmd::rt::{CpuLatencyGuard, LoopThread, spawn_loop_thread};
+use usmd::runner::{LoopStatus, StateQueue, StateQueueReceiver};
 
 use crate::cli::{BackendArg, RunArgs};
 use crate::selfcheck::{log_rt_report, run_self_check};
@@ -124,22 +124,168 @@ type LineSupervisor = (
     Arc<AtomicBool>,
 );
 
-/// Everything after the backend is chosen: IPC, the loop thread, serving
-/// commands until a signal, and the orderly stop.
+/// Everything after the backend is chosen: the start-up, serving commands
+/// until a signal or a failure, and the orderly stop.
 fn serve<B: Backend + Send + 'static>(
     instance: &InstanceName,
     (config, config_source): (&Config, &str),
     body: LoopBody<B>,
     lines: Option<LineSupervisor>,
     stop: &AtomicBool,
-    mut supervision: Supervision,
+    supervision: Supervision,
 ) -> Result<()> {
-    let controller_config = config.controller.to_controller_config()?;
-    let rt = config.rt_options();
-    let period_ns = config.loop_.period_ns;
-    let counts_per_rev = body.backend().counts_per_rev();
+    let mut daemon = Running::start(instance, (config, config_source), body, lines, supervision)?;
+    let failure = daemon.serve_until(stop).err();
+    daemon.shut_down()?;
+    failure.map_or(Ok(()), Err)
+}
 
-    let mut publisher = TelemetryPublisher::create(instance)?;
+/// The daemon between start-up and shutdown: what the main thread serves.
+struct Running<'a> {
+    instance: &'a InstanceName,
+    publisher: TelemetryPublisher,
+    server: CommandServer,
+    status: Arc<LoopStatus>,
+    from_loop: StateQueueReceiver,
+    loop_thread: LoopThread,
+    supervision: Supervision,
+    lines: Option<LineSupervisor>,
+    last_sweep: Instant,
+    /// Held while the daemon runs: dropping it releases the request.
+    _idle_guard: Option<CpuLatencyGuard>,
+}
+
+impl<'a> Running<'a> {
+    /// The loud start-up, once: telemetry and the command server, the loop
+    /// thread and what its real-time setup achieved, the self-check, the
+    /// CPU idle-latency request, then READY=1.
+    fn start<B: Backend + Send + 'static>(
+        instance: &'a InstanceName,
+        (config, config_source): (&Config, &str),
+        body: LoopBody<B>,
+        lines: Option<LineSupervisor>,
+        mut supervision: Supervision,
+    ) -> Result<Running<'a>> {
+        let summary = ready_summary(instance, (config, config_source))?;
+        let rt = config.rt_options();
+        let counts_per_rev = body.backend().counts_per_rev();
+
+        let mut publisher = TelemetryPublisher::create(instance)?;
+        publish_info(&mut publisher, config);
+        let status = Arc::new(LoopStatus::default());
+        status.mode.store(body.mode().code(), Ordering::Relaxed);
+        status
+            .setpoint_counts
+            .store(body.position_counts(), Ordering::Relaxed);
+        let (to_loop, from_server) = rtrb::RingBuffer::<LoopCommand>::new(COMMAND_QUEUE);
+        let rules = CommandRules::new(counts_per_rev, &config.supervisor);
+        let server = CommandServer::create(instance, to_loop, Arc::clone(&status), rules)?;
+        let (states, from_loop) = StateQueue::new(STATE_QUEUE);
+        let loop_thread = spawn_loop_thread(
+            body,
+            from_server,
+            states,
+            Arc::clone(&status),
+            rt.clone(),
+            config.loop_.period_ns,
+        )?;
+        log_rt_report(&loop_thread.report, rt.priority);
+        run_self_check(&loop_thread.report, rt.priority, &mut publisher);
+        let idle_guard = hold_cpu_idle_latency(config.loop_.cpu_dma_latency_us);
+        supervision.ready(&status, &summary);
+        tracing::info!("usmd ready: {summary}");
+        Ok(Running {
+            instance,
+            publisher,
+            server,
+            status,
+            from_loop,
+            loop_thread,
+            supervision,
+            lines,
+            last_sweep: Instant::now(),
+            _idle_guard: idle_guard,
+        })
+    }
+
+    /// Serves until a signal sets `stop`, or until serving fails.
+    fn serve_until(&mut self, stop: &AtomicBool) -> Result<()> {
+        while !stop.load(Ordering::Relaxed) {
+            self.serve_once()?;
+            std::thread::sleep(SERVE_INTERVAL);
+        }
+        Ok(())
+    }
+
+    /// One pass of the main thread: publishes what the loop queued, answers
+    /// requests, watches the loop, and now and then sweeps dead clients.
+    fn serve_once(&mut self) -> Result<()> {
+        self.publisher.publish_pending(&mut self.from_loop);
+        self.publisher.command_counts = self.server.counters;
+        self.server.serve_pending()?;
+        if self.loop_thread.is_finished() {
+            anyhow::bail!("the control loop stopped on its own");
+        }
+        self.supervision.poll(&self.status);
+        if self.last_sweep.elapsed() >= DEAD_NODE_SWEEP_INTERVAL {
+            sweep_dead_nodes(self.instance);
+            self.last_sweep = Instant::now();
+        }
+        Ok(())
+    }
+
+    /// The orderly stop: STOPPING=1, the loop ends with the drive off, its
+    /// last samples go out, dead clients' files are removed, and the run's
+    /// numbers are logged.
+    fn shut_down(mut self) -> Result<()> {
+        self.supervision.stopping();
+        self.status.request_stop();
+        let ended = self.loop_thread.join()?;
+        // The loop's last sample says the drive is off; subscribers get it too.
+        self.publisher.publish_pending(&mut self.from_loop);
+        let counters = self.server.counters;
+        drop(self.server);
+        // Clients killed since the last sweep: their files go with the daemon.
+        sweep_dead_nodes(self.instance);
+        stop_line_supervisor(self.lines);
+        let timing = latency_summary(self.publisher.latest_stats.as_ref());
+        tracing::info!(
+            "usmd stopped: drive off, {} ticks, {} overruns{timing}, {} samples dropped, {} publish failures, commands accepted {} rejected {} superseded {}",
+            ended.ticks,
+            ended.overruns,
+            ended.samples_dropped,
+            self.publisher.send_failures,
+            counters.accepted,
+            counters.rejected,
+            counters.superseded,
+        );
+        Ok(())
+    }
+}
+
+/// The ready line: the instance, where the configuration came from, and the
+/// controller it sets.
+fn ready_summary(
+    instance: &InstanceName,
+    (config, config_source): (&Config, &str),
+) -> Result<String> {
+    let controller_config = config.controller.to_controller_config()?;
+    Ok(format!(
+        "instance '{instance}', config {config_source}, backend {}, period {:.3} ms, n={} m={} d={} kp={} lambda={} rho={} law={}",
+        config.backend.name(),
+        config.loop_.period_ns as f64 * 1e-6,
+        controller_config.orders.n(),
+        controller_config.orders.m(),
+        controller_config.orders.d(),
+        controller_config.kp,
+        controller_config.lambda,
+        controller_config.forgetting,
+        controller_config.law.name(),
+    ))
+}
+
+/// The version and the configuration, for recordings and `usmctl info`.
+fn publish_info(publisher: &mut TelemetryPublisher, config: &Config) {
     match InfoSample::new(
         env!("CARGO_PKG_VERSION"),
         &config.to_json(),
@@ -150,119 +296,48 @@ fn serve<B: Backend + Send + 'static>(
             tracing::warn!("configuration too large for the info service; recordings will lack it")
         }
     }
-    let status = Arc::new(LoopStatus::default());
-    status.mode.store(body.mode().code(), Ordering::Relaxed);
-    status
-        .setpoint_counts
-        .store(body.position_counts(), Ordering::Relaxed);
-    let (to_loop, from_server) = rtrb::RingBuffer::<LoopCommand>::new(COMMAND_QUEUE);
-    let rules = CommandRules::new(counts_per_rev, &config.supervisor);
-    let mut server = CommandServer::create(instance, to_loop, Arc::clone(&status), rules)?;
-    let (states, mut from_loop) = StateQueue::new(STATE_QUEUE);
-    let loop_thread = spawn_loop_thread(
-        body,
-        from_server,
-        states,
-        Arc::clone(&status),
-        rt.clone(),
-        period_ns,
-    )?;
-    log_rt_report(&loop_thread.report, rt.priority);
-    run_self_check(&loop_thread.report, rt.priority, &mut publisher);
-    let _idle_guard = match config.loop_.cpu_dma_latency_us {
-        Some(target_us) => match CpuLatencyGuard::request(target_us) {
-            Ok(guard) => {
-                tracing::info!(
-                    "CPU idle-state wake-up latency held at {} µs",
-                    guard.target_us
-                );
-                Some(guard)
-            }
-            Err(problem) => {
-                tracing::warn!("{problem}");
-                None
-            }
-        },
-        None => None,
-    };
-    let summary = format!(
-        "instance '{instance}', config {config_source}, backend {}, period {:.3} ms, n={} m={} d={} kp={} lambda={} rho={} law={}",
-        config.backend.name(),
-        period_ns as f64 * 1e-6,
-        controller_config.orders.n(),
-        controller_config.orders.m(),
-        controller_config.orders.d(),
-        controller_config.kp,
-        controller_config.lambda,
-        controller_config.forgetting,
-        controller_config.law.name(),
-    );
-    supervision.ready(&status, &summary);
-    tracing::info!("usmd ready: {summary}");
+}
 
-    let mut failure = None;
-    let mut last_sweep = Instant::now();
-    while !stop.load(Ordering::Relaxed) {
-        publisher.publish_pending(&mut from_loop);
-        publisher.command_counts = server.counters;
-        if let Err(error) = server.serve_pending() {
-            failure = Some(anyhow::Error::from(error));
-            break;
+/// Keeps the CPUs out of deep idle states if the configuration asks; a
+/// refusal is only a warning.
+fn hold_cpu_idle_latency(target_us: Option<u32>) -> Option<CpuLatencyGuard> {
+    match CpuLatencyGuard::request(target_us?) {
+        Ok(guard) => {
+            tracing::info!(
+                "CPU idle-state wake-up latency held at {} µs",
+                guard.target_us
+            );
+            Some(guard)
         }
-        if loop_thread.is_finished() {
-            failure = Some(anyhow::anyhow!("the control loop stopped on its own"));
-            break;
+        Err(problem) => {
+            tracing::warn!("{problem}");
+            None
         }
-        supervision.poll(&status);
-        if last_sweep.elapsed() >= DEAD_NODE_SWEEP_INTERVAL {
-            sweep_dead_nodes(instance);
-            last_sweep = Instant::now();
-        }
-        std::thread::sleep(SERVE_INTERVAL);
     }
+}
 
-    supervision.stopping();
-    status.request_stop();
-    let ended = loop_thread.join()?;
-    // The loop's last sample says the drive is off; subscribers get it too.
-    publisher.publish_pending(&mut from_loop);
-    let counters = server.counters;
-    drop(server);
-    // Clients killed since the last sweep: their files go with the daemon.
-    sweep_dead_nodes(instance);
+fn stop_line_supervisor(lines: Option<LineSupervisor>) {
     if let Some((handle, lines_stop)) = lines {
         lines_stop.store(true, Ordering::Relaxed);
         if let Ok(Some(error)) = handle.join() {
             tracing::warn!("the GPIO safety lines failed: {error}");
         }
     }
-    let timing = publisher
-        .latest_stats
+}
+
+/// ", wake-up p99 … µs, execution p99 … µs" from the last statistics, if any.
+fn latency_summary(stats: Option<&StatsSample>) -> String {
+    let p99 =
+        |histogram: &LatencyHistogram| histogram.quantile_ns(0.99).unwrap_or(0) as f64 / 1000.0;
+    stats
         .map(|stats| {
-            let p99 = |histogram: &usm_shm_schema::LatencyHistogram| {
-                histogram.quantile_ns(0.99).unwrap_or(0) as f64 / 1000.0
-            };
             format!(
                 ", wake-up p99 {:.1} µs, execution p99 {:.1} µs",
                 p99(&stats.wakeup_latency),
                 p99(&stats.exec_time)
             )
         })
-        .unwrap_or_default();
-    tracing::info!(
-        "usmd stopped: drive off, {} ticks, {} overruns{timing}, {} samples dropped, {} publish failures, commands accepted {} rejected {} superseded {}",
-        ended.ticks,
-        ended.overruns,
-        ended.samples_dropped,
-        publisher.send_failures,
-        counters.accepted,
-        counters.rejected,
-        counters.superseded,
-    );
-    match failure {
-        Some(error) => Err(error),
-        None => Ok(()),
-    }
+        .unwrap_or_default()
 }
 
 /// IPC first, before the loop drives anything: a second daemon on this
