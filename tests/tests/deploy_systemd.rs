@@ -1,0 +1,131 @@
+//! The .deb under a real systemd: `tests/deploy/systemd-nspawn.sh` boots a
+//! minimal Debian tree with systemd-nspawn, installs the package, and drives
+//! usmd.service (READY=1, usmctl as user usmd, a watchdog restart, a stop
+//! that turns the drive off). Skips, saying why, without root, the tools or
+//! the package (`cargo deb -p usmd`, which .ci/run builds first).
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use nix::sys::signal::{Signal, kill};
+use nix::unistd::Pid;
+
+/// The whole script: mmdebstrap (downloads a few hundred packages), boot,
+/// checks, shutdown. Its own steps have deadlines; this one catches a hang.
+const SCRIPT_LIMIT: Duration = Duration::from_secs(25 * 60);
+/// After SIGTERM the script tears the container down (its own limit is 30 s).
+const TEARDOWN_LIMIT: Duration = Duration::from_secs(60);
+/// The script's exit code for "cannot run here" (the automake convention).
+const SKIPPED: i32 = 77;
+
+/// What the script prints once each check has passed.
+const CHECKS: [&str; 6] = [
+    "ok: dpkg -i installed",
+    "ok: usmd.service active through READY=1",
+    "ok: usmctl setpoint 36deg --wait: reached 1000 counts",
+    "ok: watchdog restarted usmd.service after SIGSTOP of usmd-loop",
+    "ok: systemctl stop: inactive, exit 0, journal: usmd stopped: drive off",
+    "ok: all deployment checks passed",
+];
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("the tests crate sits in the workspace")
+        .to_path_buf()
+}
+
+/// The newest `usmd_*.deb` that `cargo deb -p usmd` left in target/debian.
+fn built_package() -> Option<PathBuf> {
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace_root().join("target"));
+    let entries = std::fs::read_dir(target.join("debian")).ok()?;
+    entries
+        .filter_map(Result::ok)
+        .filter(|entry| {
+            let name = entry.file_name();
+            let name = name.to_string_lossy();
+            name.starts_with("usmd_") && name.ends_with(".deb")
+        })
+        .max_by_key(|entry| entry.metadata().and_then(|m| m.modified()).ok())
+        .map(|entry| entry.path())
+}
+
+#[test]
+fn the_package_runs_under_systemd_in_a_container() {
+    if !nix::unistd::Uid::effective().is_root() {
+        eprintln!("skipped: not root (systemd-nspawn needs root)");
+        return;
+    }
+    let Some(deb) = built_package() else {
+        eprintln!("skipped: no target/debian/usmd_*.deb (run `cargo deb -p usmd` first)");
+        return;
+    };
+
+    let log_path =
+        std::env::temp_dir().join(format!("{}.log", usm_tests::unique_instance("deploy")));
+    let log = File::create(&log_path).expect("script log");
+    let mut script = Command::new("bash")
+        .arg(workspace_root().join("tests/deploy/systemd-nspawn.sh"))
+        .arg(&deb)
+        .stdin(Stdio::null())
+        .stdout(log.try_clone().expect("log handle"))
+        .stderr(log)
+        .spawn()
+        .expect("spawn tests/deploy/systemd-nspawn.sh");
+
+    let started = Instant::now();
+    let status = loop {
+        if let Some(status) = script.try_wait().expect("wait for the script") {
+            break Some(status);
+        }
+        if started.elapsed() > SCRIPT_LIMIT {
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    let status = status.or_else(|| {
+        // Its trap ends the container; SIGKILL only if that hangs too.
+        let _ = kill(Pid::from_raw(script.id() as i32), Signal::SIGTERM);
+        let asked = Instant::now();
+        while asked.elapsed() < TEARDOWN_LIMIT {
+            if let Ok(Some(_)) = script.try_wait() {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(200));
+        }
+        let _ = script.kill();
+        let _ = script.wait();
+        None
+    });
+    let output = std::fs::read_to_string(&log_path).unwrap_or_default();
+    let _ = std::fs::remove_file(&log_path);
+    println!("{output}");
+
+    let Some(status) = status else {
+        panic!("the deployment script did not finish within {SCRIPT_LIMIT:?}\n{output}");
+    };
+    if status.code() == Some(SKIPPED) {
+        let reason = output.lines().find(|l| l.starts_with("skipped:"));
+        eprintln!(
+            "{}",
+            reason.unwrap_or("skipped: the script cannot run here")
+        );
+        return;
+    }
+    let failure = output.lines().find(|line| line.starts_with("FAIL:"));
+    assert!(
+        status.success(),
+        "{} ({status})\n{output}",
+        failure.unwrap_or("FAIL: the deployment script failed without saying why")
+    );
+    for check in CHECKS {
+        assert!(
+            output.lines().any(|line| line.starts_with(check)),
+            "the script passed but never printed `{check}…`\n{output}"
+        );
+    }
+}
