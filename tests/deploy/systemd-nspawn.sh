@@ -16,7 +16,7 @@ set -eEuo pipefail
 DEB=${1:?usage: $0 PATH/TO/usmd_VERSION_ARCH.deb}
 # The deb's binaries link against this machine's libc: same release inside.
 SUITE=${USM_DEPLOY_SUITE:-$(. /etc/os-release && echo "${VERSION_CODENAME:-bookworm}")}
-MACHINE="usm-deploy-$$-${RANDOM}"
+MACHINE=${USM_DEPLOY_MACHINE:-usm-deploy-$$-${RANDOM}}
 # Deadlines (seconds); generous, they catch hangs and measure nothing.
 MMDEBSTRAP_LIMIT=900
 BOOT_LIMIT=120
@@ -33,6 +33,17 @@ for tool in mmdebstrap systemd-nspawn nsenter timeout; do
     || skip "$tool not found (apt-get install mmdebstrap systemd-container)"
 done
 [ -f "$DEB" ] || { say "FAIL: no package at $DEB (cargo deb -p usmd builds it)"; exit 1; }
+command -v unshare >/dev/null 2>&1 || skip "unshare not found (util-linux)"
+
+# The rest runs as PID 1 of a PID namespace of its own: nothing it starts
+# (mmdebstrap, systemd-nspawn, the container) outlives it, even if it is
+# killed outright (--kill-child: unshare's death kills it, and the death of
+# a namespace's PID 1 kills everything in the namespace). The container's
+# systemd cannot be left running by a teardown that came too early either.
+if [ -z "${USM_DEPLOY_MACHINE:-}" ]; then
+  USM_DEPLOY_MACHINE=$MACHINE exec unshare --pid --fork --kill-child --mount-proc \
+    bash "$0" "$@"
+fi
 
 WORK=$(mktemp -d "${TMPDIR:-/tmp}/usm-deploy.XXXXXX")
 BOOT_LOG="$WORK/boot.log"
@@ -66,8 +77,9 @@ teardown() {
   exit "$status"
 }
 trap teardown EXIT
-# A step without its own `|| fail` still fails in one line.
-trap 'fail "line $LINENO: \`$BASH_COMMAND\` exited $?"' ERR
+# A step without its own `|| fail` still fails in one line (in a command
+# substitution only the subshell ends; the line that ran it then fails).
+trap 'rc=$?; [ "$BASH_SUBSHELL" -gt 0 ] && exit $rc; fail "line $LINENO: \`$BASH_COMMAND\` exited $rc"' ERR
 trap 'say "FAIL: interrupted (SIGINT)"; exit 130' INT
 trap 'say "FAIL: interrupted (SIGTERM)"; exit 143' TERM
 
@@ -86,6 +98,12 @@ usmctl_as_usmd() {
 }
 
 show() { in_container systemctl show --value -p "$1" usmd.service; }
+
+# What the journal holds for usmd.service (optionally only from one PID),
+# as text: grepping it then cannot break a pipe under pipefail.
+unit_journal() {
+  in_container journalctl --no-pager -o cat -u usmd.service ${1:+"_PID=$1"} 2>&1 || true
+}
 
 diagnose() {
   say "--- systemctl status usmd"
@@ -142,7 +160,7 @@ NSPAWN_PID=$!
 container_init() {
   kill -0 "$NSPAWN_PID" 2>/dev/null || fail "systemd-nspawn exited while booting $MACHINE"
   local child
-  for child in $(pgrep -P "$NSPAWN_PID" || true); do
+  for child in $(cat "/proc/$NSPAWN_PID/task/$NSPAWN_PID/children" 2>/dev/null || true); do
     if [ "$(cat "/proc/$child/comm" 2>/dev/null)" = systemd ]; then
       LEADER=$child
       return 0
@@ -232,23 +250,29 @@ done
 # (No /bin/kill in minbase: the shell's.)
 in_container sh -c 'kill -STOP "$1"' sh "$loop_tid" || fail "kill -STOP $loop_tid did not succeed"
 restarted() {
-  local pid
-  pid=$(show MainPID)
-  [ "$(show NRestarts)" -ge 1 ] && [ "$pid" != 0 ] && [ "$pid" != "$first_pid" ] \
-    && [ "$(in_container systemctl is-active usmd.service)" = active ]
+  local pid restarts
+  pid=$(show MainPID || true)
+  restarts=$(show NRestarts || true)
+  [ "${restarts:-0}" -ge 1 ] && [ -n "$pid" ] && [ "$pid" != 0 ] && [ "$pid" != "$first_pid" ] \
+    && [ "$(in_container systemctl is-active usmd.service || true)" = active ]
 }
 wait_until "$RESTART_LIMIT" restarted \
   || fail "the watchdog did not restart usmd.service within ${RESTART_LIMIT}s after SIGSTOP of thread $loop_tid"
 second_pid=$(show MainPID)
-in_container journalctl --no-pager -o cat -u usmd.service | grep -q 'Watchdog timeout' \
+grep -q 'Watchdog timeout' <<<"$(unit_journal)" \
   || fail "the journal has no 'Watchdog timeout' line for usmd.service"
 say "ok: watchdog restarted usmd.service after SIGSTOP of usmd-loop (tid $loop_tid): MainPID $first_pid -> $second_pid, NRestarts $(show NRestarts)"
 # The new usmd saw that the old one died and starts with the drive off.
 safe_mode() {
-  in_container journalctl --no-pager -o cat -u usmd.service "_PID=$second_pid" | grep -q 'safe mode'
+  grep -q 'safe mode' <<<"$(unit_journal "$second_pid")"
 }
 wait_until 10 safe_mode || fail "the restarted usmd did not say it starts in safe mode"
-mode() { usmctl_as_usmd status --json 2>/dev/null | grep -oE '"mode": ?"[a-z_]+"' | grep -oE '[a-z_]+"$' | tr -d '"'; }
+# The "mode" of `usmctl status --json` (no jq in minbase).
+mode() {
+  local json
+  json=$(usmctl_as_usmd status --json 2>/dev/null || true)
+  grep -oE '"mode": ?"[a-z_]+"' <<<"$json" | grep -oE '[a-z_]+"$' | tr -d '"' || true
+}
 [ "$(mode)" = disabled ] || fail "the restarted usmd is in mode '$(mode)', not disabled (safe mode)"
 usmctl_as_usmd enable >/dev/null 2>&1 || fail "usmctl enable after the restart did not succeed"
 drive_on() { [ "$(mode)" = enabled ]; }
@@ -260,7 +284,7 @@ in_container systemctl stop usmd.service || fail "systemctl stop usmd did not su
 state=$(in_container systemctl is-active usmd.service || true)
 [ "$state" = inactive ] || fail "usmd.service is $state after stop, not inactive"
 [ "$(show Result)" = success ] || fail "usmd.service stopped with result $(show Result), not success (exit 0)"
-drive_off=$(in_container journalctl --no-pager -o cat -u usmd.service "_PID=$second_pid" | grep 'usmd stopped: drive off' || true)
+drive_off=$(grep -m1 'usmd stopped: drive off' <<<"$(unit_journal "$second_pid")" || true)
 [ -n "$drive_off" ] || fail "usmd (pid $second_pid) logged no 'usmd stopped: drive off' line at stop"
 say "ok: systemctl stop: inactive, exit 0, journal: $drive_off"
 say "ok: all deployment checks passed"

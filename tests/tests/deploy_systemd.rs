@@ -5,11 +5,12 @@
 //! the package (`cargo deb -p usmd`, which .ci/run builds first).
 
 use std::fs::File;
+use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use nix::sys::signal::{Signal, kill};
+use nix::sys::signal::{Signal, killpg};
 use nix::unistd::Pid;
 
 /// The whole script: mmdebstrap (downloads a few hundred packages), boot,
@@ -74,6 +75,9 @@ fn the_package_runs_under_systemd_in_a_container() {
         .stdin(Stdio::null())
         .stdout(log.try_clone().expect("log handle"))
         .stderr(log)
+        // Its own process group: a hang is ended for the script and
+        // whatever it runs (mmdebstrap, systemd-nspawn) at once.
+        .process_group(0)
         .spawn()
         .expect("spawn tests/deploy/systemd-nspawn.sh");
 
@@ -87,9 +91,11 @@ fn the_package_runs_under_systemd_in_a_container() {
         }
         std::thread::sleep(Duration::from_millis(200));
     };
+    let group = Pid::from_raw(script.id() as i32);
     let status = status.or_else(|| {
-        // Its trap ends the container; SIGKILL only if that hangs too.
-        let _ = kill(Pid::from_raw(script.id() as i32), Signal::SIGTERM);
+        // The script's trap ends the container; SIGKILL only if that hangs
+        // too (nspawn's container dies with nspawn).
+        let _ = killpg(group, Signal::SIGTERM);
         let asked = Instant::now();
         while asked.elapsed() < TEARDOWN_LIMIT {
             if let Ok(Some(_)) = script.try_wait() {
@@ -97,7 +103,7 @@ fn the_package_runs_under_systemd_in_a_container() {
             }
             std::thread::sleep(Duration::from_millis(200));
         }
-        let _ = script.kill();
+        let _ = killpg(group, Signal::SIGKILL);
         let _ = script.wait();
         None
     });
