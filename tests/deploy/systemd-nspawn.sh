@@ -56,7 +56,7 @@ LEADER=""
 # mounts live in its own mount namespace and go with it.
 teardown() {
   local status=$?
-  trap - EXIT INT TERM
+  trap - EXIT INT TERM ERR
   if [ -n "$NSPAWN_PID" ] && kill -0 "$NSPAWN_PID" 2>/dev/null; then
     kill -TERM "$NSPAWN_PID" 2>/dev/null || true
     local waited=0
