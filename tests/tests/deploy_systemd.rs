@@ -97,7 +97,8 @@ fn the_package_runs_under_systemd_in_a_container() {
     let group = Pid::from_raw(script.id() as i32);
     let status = status.or_else(|| {
         // The script's trap ends the container; SIGKILL only if that hangs
-        // too (nspawn's container dies with nspawn).
+        // too (the script runs as PID 1 of its own PID namespace, so the
+        // container and everything else it started die with it).
         let _ = killpg(group, Signal::SIGTERM);
         let asked = Instant::now();
         while asked.elapsed() < TEARDOWN_LIMIT {
