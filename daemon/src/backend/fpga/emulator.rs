@@ -14,8 +14,8 @@ use crate::backend::DriveCommand;
 use crate::motor::{MotorParams, MotorParamsError, SimulatedMotor};
 
 pub struct FpgaEmulator {
-    registers: Registers,
-    _map: RegisterMap,
+    /// The register file; each access borrows a `Registers` view of it.
+    map: RegisterMap,
     motor: SimulatedMotor,
     initial_count: u32,
     last_kick: u32,
@@ -54,7 +54,7 @@ pub struct RegisterState {
 }
 
 impl RegisterState {
-    pub fn read(registers: &Registers) -> RegisterState {
+    pub fn read(registers: &Registers<'_>) -> RegisterState {
         let control = registers.read(CONTROL);
         let status = registers.read(STATUS);
         let version = registers.read(VERSION);
@@ -92,8 +92,7 @@ impl FpgaEmulator {
             ..motor
         })?;
         Ok(FpgaEmulator {
-            registers,
-            _map: map,
+            map,
             motor,
             initial_count,
             last_kick: 0,
@@ -104,18 +103,19 @@ impl FpgaEmulator {
     }
 
     pub fn state(&self) -> RegisterState {
-        RegisterState::read(&self.registers)
+        RegisterState::read(&self.map.registers())
     }
 
     /// Plays the core for `dt_s` seconds.
     pub fn step(&mut self, dt_s: f64) {
-        let mut control = self.registers.read(CONTROL);
+        let registers = self.map.registers();
+        let mut control = registers.read(CONTROL);
         if control & CONTROL_FAULT_CLEAR != 0 {
             self.latched = 0;
             control &= !CONTROL_FAULT_CLEAR;
-            self.registers.write(CONTROL, control);
+            registers.write(CONTROL, control);
         }
-        let kick = self.registers.read(WATCHDOG_KICK);
+        let kick = registers.read(WATCHDOG_KICK);
         let watchdog = control & CONTROL_WATCHDOG_ENABLE != 0;
         if kick != self.last_kick || !self.watchdog_was_enabled {
             self.last_kick = kick;
@@ -124,21 +124,21 @@ impl FpgaEmulator {
             self.since_kick_s += dt_s;
         }
         self.watchdog_was_enabled = watchdog;
-        let timeout_s = f64::from(self.registers.read(WATCHDOG_TIMEOUT_US)) * 1e-6;
+        let timeout_s = f64::from(registers.read(WATCHDOG_TIMEOUT_US)) * 1e-6;
         if watchdog && self.since_kick_s > timeout_s {
             self.latched |= STATUS_WATCHDOG_TRIPPED;
         }
         let active = control & CONTROL_DRIVE_ENABLE != 0 && self.latched == 0;
         let drive = DriveCommand {
             enabled: active,
-            phase_deg: register_to_phase(self.registers.read(PHASE_COMMAND)),
+            phase_deg: register_to_phase(registers.read(PHASE_COMMAND)),
         };
         self.motor.advance(dt_s, drive);
         let count = self
             .initial_count
             .wrapping_add(self.motor.encoder_counts() as u32);
-        self.registers.write(ENCODER_COUNT, count);
-        self.registers.write(
+        registers.write(ENCODER_COUNT, count);
+        registers.write(
             STATUS,
             self.latched | if active { STATUS_DRIVE_ACTIVE } else { 0 },
         );

@@ -174,10 +174,34 @@ impl RegisterMap {
         Ok(map)
     }
 
-    /// Volatile access to the page.
-    pub fn registers(&self) -> Registers {
-        // SAFETY: the mapping is BLOCK_BYTES long, page-aligned, and lives as
-        // long as self; callers keep the map alive beside the registers.
+    /// Volatile access to the page, for as long as the map is borrowed. The
+    /// view is a pointer copy: keep the map and ask for one per access.
+    ///
+    /// ```no_run
+    /// use usmd::backend::fpga::RegisterMap;
+    /// use usmd::backend::fpga::regs::ID;
+    ///
+    /// let map = RegisterMap::create_file("/tmp/example.regs".as_ref()).unwrap();
+    /// let id = map.registers().read(ID);
+    /// # let _ = id;
+    /// ```
+    ///
+    /// The view cannot outlive the mapping: reading after the map is dropped
+    /// (unmapped) does not compile.
+    ///
+    /// ```compile_fail,E0505
+    /// use usmd::backend::fpga::RegisterMap;
+    /// use usmd::backend::fpga::regs::ID;
+    ///
+    /// let map = RegisterMap::create_file("/tmp/example.regs".as_ref()).unwrap();
+    /// let registers = map.registers();
+    /// drop(map);
+    /// let _ = registers.read(ID);
+    /// ```
+    pub fn registers(&self) -> Registers<'_> {
+        // SAFETY: the mapping is BLOCK_BYTES long and page-aligned, and it is
+        // unmapped only when self drops, which the borrow in '_ rules out
+        // while the view lives.
         unsafe { Registers::new(self.base.as_ptr().cast()) }
     }
 

@@ -30,8 +30,8 @@ pub struct MmapConfig {
 }
 
 pub struct MmapBackend {
-    registers: Registers,
-    // Keeps the mapping `registers` points into alive; dropped after it.
+    /// The mapping; each access borrows a `Registers` view of it (a pointer
+    /// copy), so no view can outlive it.
     map: RegisterMap,
     counts_per_rev: u32,
     /// Last raw count and the unwrapped position it stands for.
@@ -58,7 +58,6 @@ impl MmapBackend {
         registers.write(WATCHDOG_TIMEOUT_US, config.watchdog_timeout_us);
         registers.write(CONTROL, CONTROL_FAULT_CLEAR);
         Ok(MmapBackend {
-            registers,
             map,
             counts_per_rev: config.counts_per_rev,
             last_raw: None,
@@ -107,7 +106,7 @@ impl Backend for MmapBackend {
     }
 
     fn read(&mut self, _elapsed_periods: u32) -> Result<Reading, BackendError> {
-        let status = self.registers.read(STATUS);
+        let status = self.map.registers().read(STATUS);
         if status & STATUS_WATCHDOG_TRIPPED != 0 {
             return Err(BackendError::Hardware(HardwareFault::Watchdog));
         }
@@ -124,7 +123,7 @@ impl Backend for MmapBackend {
         {
             return Err(BackendError::Hardware(HardwareFault::EmergencyStop));
         }
-        let raw = self.registers.read(ENCODER_COUNT);
+        let raw = self.map.registers().read(ENCODER_COUNT);
         Ok(Reading {
             position_counts: self.unwrap(raw),
         })
@@ -136,11 +135,11 @@ impl Backend for MmapBackend {
         } else {
             0.0
         };
-        self.registers
-            .write(PHASE_COMMAND, phase_to_register(phase));
+        let registers = self.map.registers();
+        registers.write(PHASE_COMMAND, phase_to_register(phase));
         // Kick first: when this write arms the watchdog, it starts from a fresh kick.
         self.kick = self.kick.wrapping_add(1);
-        self.registers.write(WATCHDOG_KICK, self.kick);
+        registers.write(WATCHDOG_KICK, self.kick);
         let control = CONTROL_WATCHDOG_ENABLE
             | if command.enabled {
                 CONTROL_DRIVE_ENABLE
@@ -148,7 +147,7 @@ impl Backend for MmapBackend {
                 0
             };
         if control != self.control {
-            self.registers.write(CONTROL, control);
+            registers.write(CONTROL, control);
             self.control = control;
         }
         if let Some(wanted) = &self.drive_wanted {
@@ -161,8 +160,9 @@ impl Backend for MmapBackend {
 impl Drop for MmapBackend {
     /// Leaves the block with the drive off and the watchdog disarmed.
     fn drop(&mut self) {
-        self.registers.write(PHASE_COMMAND, phase_to_register(0.0));
-        self.registers.write(CONTROL, 0);
+        let registers = self.map.registers();
+        registers.write(PHASE_COMMAND, phase_to_register(0.0));
+        registers.write(CONTROL, 0);
         if let Some(wanted) = &self.drive_wanted {
             wanted.store(false, Ordering::Relaxed);
         }

@@ -3,6 +3,8 @@
 //! aligned 32-bit volatile loads and stores. Shared by the mmap backend and
 //! the emulator, so both read the same map.
 
+use std::marker::PhantomData;
+
 /// Size of the register page.
 pub const BLOCK_BYTES: usize = 4096;
 
@@ -67,23 +69,29 @@ pub fn register_to_phase(value: u32) -> f64 {
     f64::from(value as i32) / Q16
 }
 
-/// A mapped register page. The memory stays valid for as long as this value
-/// lives (the mapping it came from owns it).
-#[derive(Debug)]
-pub struct Registers {
+/// A view of a mapped register page, borrowed from what owns the memory
+/// (a [`RegisterMap`](super::RegisterMap)) for `'map`: the borrow checker
+/// keeps the mapping alive for as long as the view can be used. Copying it
+/// is copying a pointer, so owners build one per access.
+#[derive(Debug, Clone, Copy)]
+pub struct Registers<'map> {
     base: *mut u32,
+    _memory: PhantomData<&'map [u32]>,
 }
 
 // The pointer is only used for aligned 32-bit volatile accesses, which the
-// bus performs whole; the value can move to the loop thread.
-unsafe impl Send for Registers {}
+// bus performs whole; the view can go wherever its borrow may.
+unsafe impl Send for Registers<'_> {}
 
-impl Registers {
+impl<'map> Registers<'map> {
     /// # Safety
     /// `base` must point to at least [`BLOCK_BYTES`] of readable and writable
-    /// memory, 4-byte aligned, that outlives the returned value.
-    pub unsafe fn new(base: *mut u8) -> Registers {
-        Registers { base: base.cast() }
+    /// memory, 4-byte aligned, that stays mapped for all of `'map`.
+    pub unsafe fn new(base: *mut u8) -> Registers<'map> {
+        Registers {
+            base: base.cast(),
+            _memory: PhantomData,
+        }
     }
 
     pub fn read(&self, offset: usize) -> u32 {
