@@ -48,10 +48,20 @@ impl CommandRules {
         }
     }
 
+    /// The soft limits applied to a target, as the loop applies them to
+    /// every setpoint it takes (`LoopBody::apply`).
+    pub fn limit_counts(&self, counts: i64) -> i64 {
+        // max/min rather than clamp: never a panic, whatever the limits.
+        counts
+            .max(self.min_position_counts)
+            .min(self.max_position_counts)
+    }
+
     /// Checks one request against the schema, the units, the soft limits
-    /// and the loop's mode. `setpoint_counts` is the loop's present target
-    /// (what a relative move adds to); `id` is what the loop will report
-    /// once it has applied the command.
+    /// and the loop's mode. `setpoint_counts` is the target the loop will
+    /// hold once it has applied what it was handed (what a relative move
+    /// adds to); `id` is what the loop will report once it has applied the
+    /// command.
     pub fn validate(
         &self,
         request: &CommandRequest,

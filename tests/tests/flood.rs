@@ -134,3 +134,74 @@ fn a_setpoint_flood_leaves_the_loop_and_other_clients_alone() {
         "flood: {sent} sent, {accepted} accepted, {superseded} superseded, {answered} status calls answered"
     );
 }
+
+/// Relative moves in batches of three, each batch sent back to back, for
+/// `duration`: every one is answered, the accepted ones' replies carry the
+/// target they lead to, and the loop ends at the sum of the accepted moves.
+#[test]
+fn a_relative_flood_replies_targets_that_add_up() {
+    let daemon = Daemon::start("relflood", &[]);
+    let start = status_json(&daemon.instance)["setpoint_counts"]
+        .as_i64()
+        .unwrap();
+    let instance = InstanceName::new(&daemon.instance).unwrap();
+    let node = NodeBuilder::new()
+        .config(&instance.iceoryx2_config())
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .unwrap();
+    let name = ServiceNames::service_name(&instance.services().command).unwrap();
+    let service = node
+        .service_builder(&name)
+        .request_response::<CommandRequest, CommandReply>()
+        .open()
+        .unwrap();
+    let client = service.client_builder().create().unwrap();
+    let deltas = [5i64, -3, 2, -1, 4, -6, 1];
+    let mut expected = start;
+    let (mut accepted, mut last_id) = (0u64, 0u64);
+    let started = Instant::now();
+    let mut next = 0usize;
+    while started.elapsed() < Duration::from_secs(2) {
+        let batch: Vec<_> = (0..3)
+            .map(|_| {
+                let delta = deltas[next % deltas.len()];
+                next += 1;
+                let request = CommandRequest::new(
+                    CommandKind::SetpointRelative,
+                    delta as f64,
+                    PositionUnit::Counts,
+                );
+                (client.send_copy(request).unwrap(), delta)
+            })
+            .collect();
+        for (pending, delta) in batch {
+            let deadline = Instant::now() + Duration::from_secs(5);
+            let reply = loop {
+                if let Some(reply) = pending.receive().unwrap() {
+                    break *reply.payload();
+                }
+                assert!(Instant::now() < deadline, "a relative move got no reply");
+                std::thread::sleep(Duration::from_micros(50));
+            };
+            if reply.is_accepted() {
+                expected += delta;
+                accepted += 1;
+                assert_eq!(reply.target_counts, expected, "after {accepted} moves");
+                assert!(reply.command_id > last_id);
+                last_id = reply.command_id;
+            }
+        }
+    }
+    assert!(accepted > 100, "only {accepted} relative moves accepted");
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        let status = status_json(&daemon.instance);
+        if status["last_command_id"] == last_id {
+            assert_eq!(status["setpoint_counts"], expected, "{status}");
+            break;
+        }
+        assert!(Instant::now() < deadline, "never applied: {status}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}

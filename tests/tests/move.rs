@@ -1,6 +1,58 @@
 //! Moving the simulated motor with usmctl, as an operator does.
 
+use std::time::{Duration, Instant};
+
+use iceoryx2::prelude::{NodeBuilder, SignalHandlingMode, ipc};
+use usm_shm_schema::{
+    CommandKind, CommandReply, CommandRequest, InstanceName, PositionUnit, ServiceNames,
+};
 use usm_tests::{Daemon, leftover_files, status_json, stderr, stdout, usmctl};
+
+/// Sends each batch of requests back to back, without waiting in between
+/// (at most 4: what the daemon allows in flight per client), then waits for
+/// all of its replies; returns them in order.
+fn exchange_batches(instance: &str, batches: &[Vec<CommandRequest>]) -> Vec<Vec<CommandReply>> {
+    let instance = InstanceName::new(instance).unwrap();
+    let node = NodeBuilder::new()
+        .config(&instance.iceoryx2_config())
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .unwrap();
+    let name = ServiceNames::service_name(&instance.services().command).unwrap();
+    let service = node
+        .service_builder(&name)
+        .request_response::<CommandRequest, CommandReply>()
+        .open()
+        .unwrap();
+    let client = service.client_builder().create().unwrap();
+    batches
+        .iter()
+        .map(|batch| {
+            assert!(batch.len() <= 4, "at most 4 requests in flight");
+            let pending: Vec<_> = batch
+                .iter()
+                .map(|request| client.send_copy(*request).unwrap())
+                .collect();
+            pending
+                .iter()
+                .map(|pending| {
+                    let deadline = Instant::now() + Duration::from_secs(5);
+                    loop {
+                        if let Some(reply) = pending.receive().unwrap() {
+                            return *reply.payload();
+                        }
+                        assert!(Instant::now() < deadline, "no reply");
+                        std::thread::sleep(Duration::from_micros(100));
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn counts(kind: CommandKind, value: i64) -> CommandRequest {
+    CommandRequest::new(kind, value as f64, PositionUnit::Counts)
+}
 
 #[test]
 fn setpoint_36deg_wait_reaches_1000_counts() {
@@ -53,6 +105,56 @@ fn relative_moves_and_units_add_up() {
             .unwrap_or(i64::MAX);
         assert!((position - expected).abs() <= 1, "{args:?}: at {position}");
     }
+}
+
+#[test]
+fn replies_to_relative_moves_carry_the_target_they_lead_to() {
+    let daemon = Daemon::start("reltarget", &[]);
+    let to = |value| counts(CommandKind::SetpointAbsolute, value);
+    let by = |value| counts(CommandKind::SetpointRelative, value);
+    // Sent together (mostly merged in one pass), and then each relative move
+    // right after an absolute one, before the loop has shown it applied.
+    let mut batches = vec![vec![to(500), by(100), by(100), by(-50)]];
+    let mut expected = vec![vec![500, 600, 700, 650]];
+    for round in 0..10 {
+        let start = 40 * round - 200;
+        batches.push(vec![to(start)]);
+        expected.push(vec![start]);
+        batches.push(vec![by(7)]);
+        expected.push(vec![start + 7]);
+        batches.push(vec![by(-3), by(1)]);
+        expected.push(vec![start + 4, start + 5]);
+    }
+    let replies = exchange_batches(&daemon.instance, &batches);
+    let mut last_id = 0;
+    for (replies, expected) in replies.iter().zip(&expected) {
+        for (reply, target) in replies.iter().zip(expected) {
+            assert!(reply.is_accepted(), "{}", reply.reason_words());
+            assert_eq!(reply.target_counts, *target, "{replies:?}");
+            assert!(reply.command_id > last_id, "{replies:?}");
+            last_id = reply.command_id;
+        }
+    }
+    // The last reply's target is where the loop goes.
+    let final_target = 40 * 9 - 200 + 5;
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        let status = status_json(&daemon.instance);
+        if status["last_command_id"] == last_id {
+            assert_eq!(status["setpoint_counts"], final_target, "{status}");
+            break;
+        }
+        assert!(Instant::now() < deadline, "never applied: {status}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // usmctl says the target too.
+    let output = usmctl(&daemon.instance, &["setpoint", "--relative", "10counts"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let text = stdout(&output);
+    assert!(
+        text.contains(&format!("target {} counts", final_target + 10)),
+        "{text}"
+    );
 }
 
 #[test]

@@ -69,8 +69,8 @@ pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
             "setpoint"
         };
         println!(
-            "{what} {} accepted (command {})",
-            args.position, reply.command_id
+            "{what} {} accepted (command {}, target {} counts)",
+            args.position, reply.command_id, reply.target_counts
         );
         return Ok(ExitCode::SUCCESS);
     }

@@ -6,7 +6,8 @@
 //! Setpoints that arrive together are merged before they reach the loop:
 //! the newest absolute target wins and relative moves add up, so a client
 //! that floods setpoints costs the loop one command per pass, never a full
-//! queue; the superseded ones are counted.
+//! queue; the superseded ones are counted. A command is accepted only when
+//! the queue has room for it, so "accepted" means handed to the loop.
 
 use core::sync::atomic::Ordering;
 use std::sync::Arc;
@@ -20,6 +21,7 @@ use thiserror::Error;
 use usm_shm_schema::services::{COMMAND_MAX_CLIENTS, SIDE_CHANNEL_BUFFER};
 use usm_shm_schema::{
     CommandLogEntry, CommandReply, CommandRequest, InstanceName, Mode, RejectReason, ServiceNames,
+    StateSample,
 };
 
 use super::channel::Channel;
@@ -55,18 +57,219 @@ pub struct CommandCounters {
     pub superseded: u64,
 }
 
+/// The loop as one state sample shows it: mode, target and the newest
+/// command applied all come from the same tick, so they agree.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LoopView {
+    pub mode: Mode,
+    pub setpoint_counts: i64,
+    pub last_command_id: u64,
+}
+
+impl LoopView {
+    pub fn from_sample(sample: &StateSample) -> LoopView {
+        LoopView {
+            // A mode this build does not know is not one to move in.
+            mode: sample.mode().unwrap_or(Mode::Fault),
+            setpoint_counts: sample.setpoint_counts,
+            last_command_id: sample.last_command_id,
+        }
+    }
+}
+
+/// A setpoint with the target it leads to once the loop has applied it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Setpoint {
+    command: LoopCommand,
+    target_counts: i64,
+}
+
+/// Decides each request and hands the accepted ones to the loop's queue;
+/// no IPC, so that it can be driven directly in tests.
+///
+/// The target a relative move adds to is the one the loop will hold once
+/// it has applied everything handed to it: the merged setpoint of this
+/// pass, else the last setpoint handed over while no sample shows it
+/// applied yet, else the loop's own setpoint in the newest sample.
+pub struct CommandDispatcher {
+    to_loop: rtrb::Producer<LoopCommand>,
+    rules: CommandRules,
+    next_id: u64,
+    loop_view: LoopView,
+    /// The merged setpoint of this pass, not yet handed to the loop. While
+    /// there is one, one slot of the queue is kept for it: nothing else
+    /// pushes before it does.
+    pending_setpoint: Option<Setpoint>,
+    /// The last setpoint handed to the loop.
+    handed_setpoint: Option<Setpoint>,
+    /// The id of the last enable, disable or reset handed to the loop
+    /// (0: none yet). Until the loop has applied it, neither the mode nor
+    /// the target a setpoint would start from is known here.
+    handed_mode_change_id: u64,
+    pub counters: CommandCounters,
+}
+
+impl CommandDispatcher {
+    /// `loop_view` is the loop as it starts (its first sample replaces it).
+    pub fn new(
+        to_loop: rtrb::Producer<LoopCommand>,
+        rules: CommandRules,
+        loop_view: LoopView,
+    ) -> CommandDispatcher {
+        CommandDispatcher {
+            to_loop,
+            rules,
+            next_id: 1,
+            loop_view,
+            pending_setpoint: None,
+            handed_setpoint: None,
+            handed_mode_change_id: 0,
+            counters: CommandCounters::default(),
+        }
+    }
+
+    /// Takes in the newest state sample the loop handed out.
+    pub fn observe(&mut self, view: LoopView) {
+        self.loop_view = view;
+    }
+
+    /// The target the loop will hold once it has applied all setpoints
+    /// accepted so far.
+    fn target_after_handed_counts(&self) -> i64 {
+        if let Some(pending) = self.pending_setpoint {
+            return pending.target_counts;
+        }
+        match self.handed_setpoint {
+            Some(handed) if handed.command.id() > self.loop_view.last_command_id => {
+                handed.target_counts
+            }
+            _ => self.loop_view.setpoint_counts,
+        }
+    }
+
+    fn mode_change_in_flight(&self) -> bool {
+        self.handed_mode_change_id > self.loop_view.last_command_id
+    }
+
+    /// Decides one request and counts the reply.
+    pub fn answer(&mut self, request: &CommandRequest) -> CommandReply {
+        let reply = self.decide(request);
+        if reply.is_accepted() {
+            self.counters.accepted += 1;
+        } else {
+            self.counters.rejected += 1;
+        }
+        reply
+    }
+
+    fn decide(&mut self, request: &CommandRequest) -> CommandReply {
+        let id = self.next_id;
+        let start_counts = self.target_after_handed_counts();
+        let command = match self
+            .rules
+            .validate(request, self.loop_view.mode, start_counts, id)
+        {
+            Ok(command) => command,
+            Err(refusal) => return refusal.reply(),
+        };
+        match command {
+            LoopCommand::SetpointAbsolute { .. } | LoopCommand::SetpointRelative { .. } => {
+                // The loop may be about to drop setpoints (disable) or to
+                // restart its target from the rotor (enable): wait for it.
+                if self.mode_change_in_flight() {
+                    return CommandReply::rejected(RejectReason::Busy);
+                }
+                // A pending setpoint has its slot kept; a new one needs a
+                // free slot, which stays free: only this thread pushes.
+                if self.pending_setpoint.is_none() && self.to_loop.is_full() {
+                    return CommandReply::rejected(RejectReason::Busy);
+                }
+                // Clamped as the loop clamps (a no-op for a validated target).
+                let target_counts = match command {
+                    LoopCommand::SetpointRelative { delta_counts, .. } => self
+                        .rules
+                        .limit_counts(start_counts.saturating_add(delta_counts)),
+                    LoopCommand::SetpointAbsolute { counts, .. } => self.rules.limit_counts(counts),
+                    _ => start_counts,
+                };
+                self.merge_setpoint(command, target_counts);
+                self.next_id += 1;
+                CommandReply::accepted(id, target_counts)
+            }
+            command => {
+                // Order matters across kinds: a setpoint before a disable goes first.
+                self.flush_setpoint();
+                if self.to_loop.push(command).is_err() {
+                    return CommandReply::rejected(RejectReason::Busy);
+                }
+                if !matches!(command, LoopCommand::Snapshot { .. }) {
+                    self.handed_mode_change_id = id;
+                }
+                self.next_id += 1;
+                CommandReply::accepted(id, 0)
+            }
+        }
+    }
+
+    /// Merges a setpoint into the pending one: an absolute target replaces
+    /// what was pending, a relative move adds to it. The id is the newest,
+    /// which is what the loop then reports as applied.
+    fn merge_setpoint(&mut self, command: LoopCommand, target_counts: i64) {
+        let merged = match (self.pending_setpoint.map(|p| p.command), command) {
+            (None, command) => command,
+            (Some(_), LoopCommand::SetpointAbsolute { id, counts }) => {
+                LoopCommand::SetpointAbsolute { id, counts }
+            }
+            (
+                Some(LoopCommand::SetpointAbsolute { counts, .. }),
+                LoopCommand::SetpointRelative { id, delta_counts },
+            ) => LoopCommand::SetpointAbsolute {
+                id,
+                counts: counts.saturating_add(delta_counts),
+            },
+            (
+                Some(LoopCommand::SetpointRelative {
+                    delta_counts: before,
+                    ..
+                }),
+                LoopCommand::SetpointRelative { id, delta_counts },
+            ) => LoopCommand::SetpointRelative {
+                id,
+                delta_counts: before.saturating_add(delta_counts),
+            },
+            (Some(_), other) => other,
+        };
+        if self.pending_setpoint.is_some() {
+            self.counters.superseded += 1;
+        }
+        self.pending_setpoint = Some(Setpoint {
+            command: merged,
+            target_counts,
+        });
+    }
+
+    /// Hands the merged setpoint to the loop, if there is one: the end of a pass.
+    pub fn flush_setpoint(&mut self) {
+        if let Some(setpoint) = self.pending_setpoint.take() {
+            // Its slot was kept free when it was accepted.
+            if self.to_loop.push(setpoint.command).is_err() {
+                tracing::error!(
+                    "the command queue to the loop refused setpoint {} although a slot was kept for it",
+                    setpoint.command.id()
+                );
+                return;
+            }
+            self.handed_setpoint = Some(setpoint);
+        }
+    }
+}
+
 pub struct CommandServer {
     server: Server<ipc::Service, CommandRequest, (), CommandReply, ()>,
     _service: PortFactory<ipc::Service, CommandRequest, (), CommandReply, ()>,
     _node: Node<ipc::Service>,
     log: Channel<CommandLogEntry>,
-    to_loop: rtrb::Producer<LoopCommand>,
-    status: Arc<LoopStatus>,
-    rules: CommandRules,
-    next_id: u64,
-    /// The merged setpoint of this pass, not yet handed to the loop.
-    pending_setpoint: Option<LoopCommand>,
-    pub counters: CommandCounters,
+    dispatcher: CommandDispatcher,
 }
 
 impl CommandServer {
@@ -119,18 +322,29 @@ impl CommandServer {
             0,
         )
         .map_err(|cause| CommandServerError::Server(cause.to_string()))?;
+        // The loop as it starts, until its first sample comes through.
+        let loop_view = LoopView {
+            mode: Mode::from_code(status.mode.load(Ordering::Relaxed)).unwrap_or(Mode::Fault),
+            setpoint_counts: status.setpoint_counts.load(Ordering::Relaxed),
+            last_command_id: 0,
+        };
         Ok(CommandServer {
             log,
             server,
             _service: service,
             _node: node,
-            to_loop,
-            status,
-            rules,
-            next_id: 1,
-            pending_setpoint: None,
-            counters: CommandCounters::default(),
+            dispatcher: CommandDispatcher::new(to_loop, rules, loop_view),
         })
+    }
+
+    pub fn counters(&self) -> CommandCounters {
+        self.dispatcher.counters
+    }
+
+    /// Takes in the newest state sample the main thread has passed on, so
+    /// that what a client has seen of the loop the server has seen too.
+    pub fn observe_loop(&mut self, sample: &StateSample) {
+        self.dispatcher.observe(LoopView::from_sample(sample));
     }
 
     /// Answers every request waiting now; returns how many there were.
@@ -142,107 +356,213 @@ impl CommandServer {
             .map_err(|cause| CommandServerError::Receive(format!("{cause:?}")))?
         {
             served += 1;
-            let reply = self.decide(request.payload());
+            let reply = self.dispatcher.answer(request.payload());
             // Recorders subscribe to this; nobody listening is not an error.
             let _ = self.log.send(CommandLogEntry {
                 answered_ns: MonotonicClock::now(),
                 request: *request.payload(),
                 reply,
             });
-            if reply.is_accepted() {
-                self.counters.accepted += 1;
-            } else {
-                self.counters.rejected += 1;
-            }
             // A client that died mid-request cannot be answered; that is its loss, not ours.
             if request.send_copy(reply).is_err() {
-                self.counters.reply_failures += 1;
+                self.dispatcher.counters.reply_failures += 1;
             }
         }
-        self.flush_setpoint();
+        self.dispatcher.flush_setpoint();
         Ok(served)
     }
+}
 
-    /// Merges a setpoint into the pending one: an absolute target replaces
-    /// what was pending, a relative move adds to it. The id is the newest,
-    /// which is what the loop then reports as applied.
-    fn merge_setpoint(&mut self, command: LoopCommand) {
-        let merged = match (self.pending_setpoint, command) {
-            (None, command) => command,
-            (Some(_), LoopCommand::SetpointAbsolute { id, counts }) => {
-                LoopCommand::SetpointAbsolute { id, counts }
-            }
-            (
-                Some(LoopCommand::SetpointAbsolute { counts, .. }),
-                LoopCommand::SetpointRelative { id, delta_counts },
-            ) => LoopCommand::SetpointAbsolute {
-                id,
-                counts: counts.saturating_add(delta_counts),
+#[cfg(test)]
+mod tests {
+    use usm_shm_schema::{CommandKind, PositionUnit};
+
+    use super::*;
+    use crate::supervisor::SupervisorConfig;
+
+    const LIMIT_COUNTS: i64 = 1000;
+
+    /// A dispatcher on a queue of `capacity` that nobody empties, the loop
+    /// enabled at `setpoint_counts` with no command applied yet.
+    fn dispatcher(
+        capacity: usize,
+        setpoint_counts: i64,
+    ) -> (CommandDispatcher, rtrb::Consumer<LoopCommand>) {
+        let (to_loop, from_server) = rtrb::RingBuffer::new(capacity);
+        let rules = CommandRules::new(
+            10_000,
+            &SupervisorConfig {
+                min_position_counts: -LIMIT_COUNTS,
+                max_position_counts: LIMIT_COUNTS,
+                ..SupervisorConfig::default()
             },
-            (
-                Some(LoopCommand::SetpointRelative {
-                    delta_counts: before,
-                    ..
-                }),
-                LoopCommand::SetpointRelative { id, delta_counts },
-            ) => LoopCommand::SetpointRelative {
-                id,
-                delta_counts: before.saturating_add(delta_counts),
-            },
-            (Some(_), other) => other,
+        );
+        let view = LoopView {
+            mode: Mode::Enabled,
+            setpoint_counts,
+            last_command_id: 0,
         };
-        if self.pending_setpoint.is_some() {
-            self.counters.superseded += 1;
-        }
-        self.pending_setpoint = Some(merged);
+        (CommandDispatcher::new(to_loop, rules, view), from_server)
     }
 
-    /// Hands the merged setpoint to the loop, if there is one.
-    fn flush_setpoint(&mut self) {
-        if let Some(command) = self.pending_setpoint.take() {
-            // The queue holds 64 commands and the loop empties it every
-            // tick; full means the loop has stopped, which the watchdog reports.
-            if self.to_loop.push(command).is_err() {
-                self.counters.superseded += 1;
-            }
-        }
+    fn to(counts: i64) -> CommandRequest {
+        CommandRequest::new(
+            CommandKind::SetpointAbsolute,
+            counts as f64,
+            PositionUnit::Counts,
+        )
     }
 
-    fn decide(&mut self, request: &CommandRequest) -> CommandReply {
-        let mode = Mode::from_code(self.status.mode.load(Ordering::Relaxed)).unwrap_or(Mode::Fault);
-        let id = self.next_id;
-        let setpoint = self.status.setpoint_counts.load(Ordering::Relaxed);
-        let setpoint = match self.pending_setpoint {
-            Some(LoopCommand::SetpointAbsolute { counts, .. }) => counts,
-            Some(LoopCommand::SetpointRelative { delta_counts, .. }) => {
-                setpoint.saturating_add(delta_counts)
-            }
-            _ => setpoint,
-        };
-        match self.rules.validate(request, mode, setpoint, id) {
-            Ok(
-                command @ (LoopCommand::SetpointAbsolute { .. }
-                | LoopCommand::SetpointRelative { .. }),
-            ) => {
-                self.merge_setpoint(command);
-                self.next_id += 1;
-                let target = match command {
-                    LoopCommand::SetpointAbsolute { counts, .. } => counts,
-                    LoopCommand::SetpointRelative { delta_counts, .. } => delta_counts,
-                    _ => 0,
-                };
-                CommandReply::accepted(id, target)
-            }
-            Ok(command) => {
-                // Order matters across kinds: a setpoint before a disable goes first.
-                self.flush_setpoint();
-                if self.to_loop.push(command).is_err() {
-                    return CommandReply::rejected(RejectReason::Busy);
-                }
-                self.next_id += 1;
-                CommandReply::accepted(id, 0)
-            }
-            Err(refusal) => refusal.reply(),
-        }
+    fn by(counts: i64) -> CommandRequest {
+        CommandRequest::new(
+            CommandKind::SetpointRelative,
+            counts as f64,
+            PositionUnit::Counts,
+        )
+    }
+
+    /// The accepted reply's target; panics, naming the reason, on a refusal.
+    fn target_of(reply: CommandReply) -> i64 {
+        assert!(reply.is_accepted(), "{}", reply.reason_words());
+        reply.target_counts
+    }
+
+    fn drain(queue: &mut rtrb::Consumer<LoopCommand>) -> Vec<LoopCommand> {
+        std::iter::from_fn(|| queue.pop().ok()).collect()
+    }
+
+    #[test]
+    fn relative_moves_reply_the_target_they_lead_to() {
+        let (mut server, mut queue) = dispatcher(64, 100);
+        // Several in one pass add up, on top of the loop's setpoint.
+        assert_eq!(target_of(server.answer(&by(10))), 110);
+        assert_eq!(target_of(server.answer(&by(10))), 120);
+        server.flush_setpoint();
+        assert_eq!(
+            drain(&mut queue),
+            vec![LoopCommand::SetpointRelative {
+                id: 2,
+                delta_counts: 20
+            }]
+        );
+        // The next pass, before any sample shows it applied: from 120, not 100.
+        assert_eq!(target_of(server.answer(&by(5))), 125);
+        server.flush_setpoint();
+        // Right after an absolute move, before the loop has taken it.
+        assert_eq!(target_of(server.answer(&to(500))), 500);
+        server.flush_setpoint();
+        assert_eq!(target_of(server.answer(&by(-50))), 450);
+        server.flush_setpoint();
+        assert_eq!(
+            drain(&mut queue),
+            vec![
+                LoopCommand::SetpointRelative {
+                    id: 3,
+                    delta_counts: 5
+                },
+                LoopCommand::SetpointAbsolute { id: 4, counts: 500 },
+                LoopCommand::SetpointRelative {
+                    id: 5,
+                    delta_counts: -50
+                },
+            ]
+        );
+        // A sample from before the last one was applied changes nothing ...
+        server.observe(LoopView {
+            mode: Mode::Enabled,
+            setpoint_counts: 500,
+            last_command_id: 4,
+        });
+        assert_eq!(target_of(server.answer(&by(1))), 451);
+        server.flush_setpoint();
+        // ... one that shows everything applied is the loop's word.
+        server.observe(LoopView {
+            mode: Mode::Enabled,
+            setpoint_counts: 300,
+            last_command_id: 6,
+        });
+        assert_eq!(target_of(server.answer(&by(1))), 301);
+        assert_eq!(server.counters.superseded, 1);
+        assert_eq!(server.counters.accepted, 7);
+    }
+
+    #[test]
+    fn the_soft_limits_count_from_the_target_in_flight() {
+        let (mut server, _queue) = dispatcher(64, 0);
+        assert_eq!(target_of(server.answer(&to(900))), 900);
+        server.flush_setpoint();
+        // The loop still shows 0, but will be at 900: +200 crosses the limit.
+        assert_eq!(
+            server.answer(&by(200)),
+            CommandReply::outside_limits(LIMIT_COUNTS)
+        );
+        assert_eq!(target_of(server.answer(&by(100))), LIMIT_COUNTS);
+        assert_eq!(
+            server.answer(&by(1)),
+            CommandReply::outside_limits(LIMIT_COUNTS)
+        );
+    }
+
+    #[test]
+    fn a_full_queue_refuses_rather_than_accepts_and_drops() {
+        let (mut server, mut queue) = dispatcher(2, 0);
+        assert!(server.answer(&CommandRequest::snapshot()).is_accepted());
+        assert!(server.answer(&CommandRequest::snapshot()).is_accepted());
+        // No slot left for a setpoint: refused now, in words.
+        let reply = server.answer(&to(10));
+        assert_eq!(reply, CommandReply::rejected(RejectReason::Busy));
+        assert!(reply.reason_words().contains("try again"), "{reply:?}");
+        server.flush_setpoint();
+        assert_eq!(server.counters.superseded, 0);
+        assert_eq!(server.counters.rejected, 1);
+        assert_eq!(drain(&mut queue).len(), 2);
+
+        // One slot: the first setpoint takes it, the next ones merge into
+        // it (superseded), and a snapshot behind them finds no room.
+        assert!(server.answer(&CommandRequest::snapshot()).is_accepted());
+        assert_eq!(target_of(server.answer(&to(10))), 10);
+        assert_eq!(target_of(server.answer(&to(20))), 20);
+        assert_eq!(
+            server.answer(&CommandRequest::snapshot()),
+            CommandReply::rejected(RejectReason::Busy)
+        );
+        server.flush_setpoint();
+        assert_eq!(server.counters.superseded, 1);
+        let handed = drain(&mut queue);
+        assert_eq!(handed.len(), 2, "{handed:?}");
+        assert_eq!(
+            handed[1],
+            LoopCommand::SetpointAbsolute { id: 5, counts: 20 }
+        );
+        // Every accepted command reached the queue.
+        assert_eq!(server.counters.accepted, 5);
+        assert_eq!(server.counters.rejected, 2);
+    }
+
+    #[test]
+    fn setpoints_wait_for_a_mode_change_the_loop_has_not_applied() {
+        let (mut server, _queue) = dispatcher(64, 0);
+        assert!(server.answer(&CommandRequest::disable()).is_accepted());
+        assert_eq!(
+            server.answer(&by(10)),
+            CommandReply::rejected(RejectReason::Busy)
+        );
+        server.observe(LoopView {
+            mode: Mode::Disabled,
+            setpoint_counts: 0,
+            last_command_id: 1,
+        });
+        assert_eq!(
+            server.answer(&by(10)),
+            CommandReply::rejected(RejectReason::DriveDisabled)
+        );
+        assert!(server.answer(&CommandRequest::enable()).is_accepted());
+        // Enabled again, holding where the rotor was: that is the start.
+        server.observe(LoopView {
+            mode: Mode::Enabled,
+            setpoint_counts: -7,
+            last_command_id: 2,
+        });
+        assert_eq!(target_of(server.answer(&by(10))), 3);
     }
 }

@@ -8,7 +8,9 @@ mod command_server;
 mod takeover;
 mod telemetry;
 
-pub use command_server::{CommandCounters, CommandServer, CommandServerError};
+pub use command_server::{
+    CommandCounters, CommandDispatcher, CommandServer, CommandServerError, LoopView,
+};
 pub use takeover::{
     DeadNodeSweep, DeadProcess, Takeover, TakeoverError, sweep_dead_nodes, take_over,
 };

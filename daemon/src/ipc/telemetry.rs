@@ -45,6 +45,8 @@ pub struct TelemetryPublisher {
     events: Channel<ModeEvent>,
     /// The newest statistics handed over by the loop.
     pub latest_stats: Option<StatsSample>,
+    /// The newest state sample published: what clients can have seen.
+    pub latest_state: Option<StateSample>,
     /// The command server's counters, written into each statistics sample.
     pub command_counts: CommandCounters,
     /// Mode and fault of the last sample, to log every transition once.
@@ -88,6 +90,7 @@ impl TelemetryPublisher {
             doctor,
             events,
             latest_stats: None,
+            latest_state: None,
             command_counts: CommandCounters::default(),
             last_mode_fault: None,
             last_law: None,
@@ -187,6 +190,7 @@ impl TelemetryPublisher {
 
     pub fn publish(&mut self, sample: &StateSample) {
         self.log_transition(sample);
+        self.latest_state = Some(*sample);
         if self.state.send(*sample) {
             self.sent += 1;
         } else {

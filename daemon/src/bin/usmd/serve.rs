@@ -204,7 +204,11 @@ fn serve<B: Backend + Send + 'static>(
     let mut last_sweep = Instant::now();
     while !stop.load(Ordering::Relaxed) {
         publisher.publish_pending(&mut from_loop);
-        publisher.command_counts = server.counters;
+        // Before serving: the server judges requests on the loop as clients saw it.
+        if let Some(sample) = &publisher.latest_state {
+            server.observe_loop(sample);
+        }
+        publisher.command_counts = server.counters();
         if let Err(error) = server.serve_pending() {
             failure = Some(anyhow::Error::from(error));
             break;
@@ -226,7 +230,7 @@ fn serve<B: Backend + Send + 'static>(
     let ended = loop_thread.join()?;
     // The loop's last sample says the drive is off; subscribers get it too.
     publisher.publish_pending(&mut from_loop);
-    let counters = server.counters;
+    let counters = server.counters();
     drop(server);
     // Clients killed since the last sweep: their files go with the daemon.
     sweep_dead_nodes(instance);
