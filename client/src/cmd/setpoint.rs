@@ -57,8 +57,8 @@ pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
             "setpoint"
         };
         println!(
-            "{what} {} accepted (command {})",
-            args.position, ticket.command_id
+            "{what} {} accepted (command {}, target {} counts)",
+            args.position, ticket.command_id, ticket.target_counts
         );
         return Ok(ExitCode::SUCCESS);
     }

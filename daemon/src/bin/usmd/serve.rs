@@ -214,7 +214,11 @@ impl<'a> Running<'a> {
     /// requests, watches the loop, and now and then sweeps dead clients.
     fn serve_once(&mut self) -> Result<()> {
         self.publisher.publish_pending(&mut self.from_loop);
-        self.publisher.command_counts = self.server.counters;
+        // Before serving: the server judges requests on the loop as clients saw it.
+        if let Some(sample) = &self.publisher.latest_state {
+            self.server.observe_loop(sample);
+        }
+        self.publisher.command_counts = self.server.counters();
         self.server.serve_pending()?;
         if self.loop_thread.is_finished() {
             anyhow::bail!("the control loop stopped on its own");
@@ -236,7 +240,7 @@ impl<'a> Running<'a> {
         let ended = self.loop_thread.join()?;
         // The loop's last sample says the drive is off; subscribers get it too.
         self.publisher.publish_pending(&mut self.from_loop);
-        let counters = self.server.counters;
+        let counters = self.server.counters();
         drop(self.server);
         // Clients killed since the last sweep: their files go with the daemon.
         sweep_dead_nodes(self.instance);
