@@ -75,7 +75,7 @@ fn loop_tick(c: &mut Criterion) {
 
 fn iceoryx2_publish(c: &mut Criterion) {
     let instance = InstanceName::new(&format!("bench-{}", std::process::id())).unwrap();
-    let _domain = usm_shm_schema::domain::DomainGuard::new(&instance);
+    let _instance_dir = usm_shm_schema::instance_dir::InstanceDir::open(&instance).unwrap();
     let mut publisher = TelemetryPublisher::create(&instance).unwrap();
     let node = NodeBuilder::new()
         .config(&instance.iceoryx2_config())

@@ -62,7 +62,8 @@ const PERIOD_NS: u32 = 1_024_000;
 fn a_steady_state_tick_allocates_nothing() {
     let instance = InstanceName::new(&format!("alloc-{}", std::process::id())).unwrap();
     // Dropped last, also when an assertion fails: no files are left behind.
-    let _domain = usm_shm_schema::domain::DomainGuard::new(&instance);
+    let _instance_dir =
+        usm_shm_schema::instance_dir::InstanceDir::open(&instance).expect("instance directory");
     {
         let mut publisher = TelemetryPublisher::create(&instance).expect("state publisher");
         let node = NodeBuilder::new()

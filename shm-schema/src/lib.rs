@@ -11,6 +11,8 @@ pub mod command;
 pub mod doctor;
 pub mod domain;
 pub mod events;
+pub mod iceoryx2_hidden;
+pub mod instance_dir;
 pub mod owner;
 pub mod position;
 pub mod services;

@@ -1,11 +1,13 @@
 //! Who owns an instance. iceoryx2 0.10 makes its files owner-only, so two
 //! processes of different Unix users cannot talk through them, and it
 //! reports the case only as a bare internal error (or, for root, as a peer
-//! that never answers). The owner of the instance's files in /dev/shm
-//! gives the words: "permission denied for instance X (owned by user Y)".
+//! that never answers). The owner of the instance's files in /dev/shm, or
+//! of its directory (crate::instance_dir), gives the words: "permission
+//! denied for instance X (owned by user Y)", and the path that showed it.
 
+use std::fs::Metadata;
 use std::os::unix::fs::MetadataExt;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::services::InstanceName;
 
@@ -18,6 +20,20 @@ pub struct ForeignOwner {
     pub uid: u32,
     /// The user's name from /etc/passwd, or the uid as text.
     pub name: String,
+    /// The file or directory found to be theirs.
+    pub path: PathBuf,
+}
+
+impl ForeignOwner {
+    /// The owner of `path` (whose `metadata` is given), unless it is `own_uid`.
+    pub fn of(path: &Path, metadata: &Metadata, own_uid: u32) -> Option<ForeignOwner> {
+        let uid = metadata.uid();
+        (uid != own_uid).then(|| ForeignOwner {
+            uid,
+            name: user_name(uid),
+            path: path.to_path_buf(),
+        })
+    }
 }
 
 /// The other user whose files make up `instance`, if any: `None` when the
@@ -29,16 +45,10 @@ pub fn foreign_owner(instance: &InstanceName, own_uid: u32) -> Option<ForeignOwn
 fn foreign_owner_in(dir: &Path, instance: &InstanceName, own_uid: u32) -> Option<ForeignOwner> {
     let prefix = instance.file_prefix();
     let entries = std::fs::read_dir(dir).ok()?;
-    let uid = entries
+    entries
         .flatten()
         .filter(|entry| entry.file_name().to_string_lossy().starts_with(&prefix))
-        .filter_map(|entry| entry.metadata().ok())
-        .map(|meta| meta.uid())
-        .find(|&uid| uid != own_uid)?;
-    Some(ForeignOwner {
-        uid,
-        name: user_name(uid),
-    })
+        .find_map(|entry| ForeignOwner::of(&entry.path(), &entry.metadata().ok()?, own_uid))
 }
 
 /// The name of `uid` in /etc/passwd, or the number when it has none.
@@ -72,6 +82,7 @@ mod tests {
         assert_eq!(foreign_owner_in(&dir, &instance, mine), None);
         let other = foreign_owner_in(&dir, &instance, mine + 1).unwrap();
         assert_eq!(other.uid, mine);
+        assert_eq!(other.path, dir.join("usm_owned_x.data"));
         assert_eq!(
             foreign_owner_in(&dir, &InstanceName::new("none").unwrap(), 12345),
             None

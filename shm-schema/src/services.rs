@@ -1,9 +1,11 @@
 //! Instance names and the iceoryx2 services that live under them.
 //!
 //! Every instance (one axis, or one test) gets its own service names
-//! (`usm/<instance>/…`) and its own iceoryx2 file prefix (`usm_<instance>_`),
-//! so two instances never meet and an instance's shared-memory files can be
-//! told apart on disk.
+//! (`usm/<instance>/…`), its own iceoryx2 file prefix (`usm_<instance>_`, in
+//! /dev/shm) and its own iceoryx2 directory (crate::instance_dir), so two
+//! instances never meet and an instance's files can be told apart on disk.
+
+use std::path::Path;
 
 use iceoryx2::config::Config;
 use iceoryx2::prelude::{FileName, SemanticString, ServiceName};
@@ -15,7 +17,7 @@ pub const DEFAULT_INSTANCE: &str = "default";
 /// Environment variable that names the instance for `usmd` and `usmctl`.
 pub const INSTANCE_ENV: &str = "USM_INSTANCE";
 
-const MAX_INSTANCE_LEN: usize = 32;
+pub(crate) const MAX_INSTANCE_LEN: usize = 32;
 
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 pub enum InstanceNameError {
@@ -54,11 +56,23 @@ impl InstanceName {
 
     /// The iceoryx2 configuration of this instance, built in code so that no
     /// config file is looked up (and no warning about a missing one printed).
+    /// Its root is the instance's directory, which every process of this
+    /// user derives alike ([`crate::instance_dir::instance_root`]).
     pub fn iceoryx2_config(&self) -> Config {
+        self.iceoryx2_config_at(&crate::instance_dir::instance_root(self))
+    }
+
+    /// The configuration with its root at `root`.
+    pub(crate) fn iceoryx2_config_at(&self, root: &Path) -> Config {
         let mut config = Config::default();
         // An instance name is at most 32 safe characters, which FileName always accepts.
         if let Ok(prefix) = FileName::new(self.file_prefix().as_bytes()) {
             config.global.prefix = prefix;
+        }
+        // The roots instance_root() derives are short, absolute and UTF-8
+        // (checked there), which iceoryx2's Path always accepts.
+        if let Some(root) = crate::instance_dir::iceoryx2_path(root) {
+            config.global.set_root_path(&root);
         }
         config
     }

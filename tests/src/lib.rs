@@ -37,7 +37,9 @@ pub fn can_switch_users() -> bool {
     root && setpriv
 }
 
-/// Where the iceoryx2 files of every instance live.
+/// Where files of an instance may be found by its prefix: its shared memory,
+/// and the directory of iceoryx2's default configuration, which usm must
+/// not use (each instance has a directory of its own).
 const SHARED_MEMORY_DIRS: [&str; 2] = ["/dev/shm", "/tmp/iceoryx2"];
 
 static NEXT_INSTANCE: AtomicU32 = AtomicU32::new(0);
@@ -288,12 +290,19 @@ impl Drop for Background {
     }
 }
 
-/// Names of the shared-memory files of an instance that exist now.
+/// Names of the shared-memory files of an instance that exist now, and its
+/// directory (this user's) if it is still there.
 pub fn leftover_files(instance: &str) -> Vec<String> {
     let prefix = format!("usm_{instance}_");
     let mut found = Vec::new();
     for dir in SHARED_MEMORY_DIRS {
         collect_with_prefix(Path::new(dir), &prefix, &mut found);
+    }
+    if let Ok(name) = usm_shm_schema::InstanceName::new(instance) {
+        let root = usm_shm_schema::instance_dir::instance_root(&name);
+        if root.exists() {
+            found.push(root.display().to_string());
+        }
     }
     found
 }

@@ -5,10 +5,11 @@
 
 use std::time::Duration;
 
-use iceoryx2::node::{DeadNodeView, Node, NodeCleanupFailure, NodeDetails, NodeState, NodeView};
+use iceoryx2::node::{DeadNodeView, Node, NodeCleanupFailure, NodeState, NodeView};
 use iceoryx2::prelude::{CallbackProgression, ipc};
 use thiserror::Error;
 use usm_shm_schema::InstanceName;
+use usm_shm_schema::instance_dir::InstanceDir;
 
 use super::DAEMON_NODE_PREFIX;
 
@@ -21,10 +22,6 @@ pub enum TakeoverError {
         "instance '{instance}' is already served by a running usmd (pid {pid}); stop it first, or use another --instance"
     )]
     AlreadyRunning { instance: String, pid: u32 },
-    #[error(
-        "permission denied for instance '{instance}' (owned by user '{owner}'): run usmd as that user, or use another --instance (docs/security.md)"
-    )]
-    OwnedByOther { instance: String, owner: String },
     #[error("cannot list the iceoryx2 nodes of instance '{instance}': {cause}")]
     List { instance: String, cause: String },
 }
@@ -59,14 +56,9 @@ impl Takeover {
 }
 
 /// Surveys the instance: refuses if a live usmd owns it, cleans the dead.
-pub fn take_over(instance: &InstanceName) -> Result<Takeover, TakeoverError> {
-    let own_uid = nix::unistd::Uid::effective().as_raw();
-    if let Some(owner) = usm_shm_schema::owner::foreign_owner(instance, own_uid) {
-        return Err(TakeoverError::OwnedByOther {
-            instance: instance.to_string(),
-            owner: owner.name,
-        });
-    }
+/// Its directory is open, which refused another user's instance in words.
+pub fn take_over(dir: &InstanceDir) -> Result<Takeover, TakeoverError> {
+    let instance = dir.instance();
     let own_pid = std::process::id();
     let mut takeover = Takeover::default();
     let mut live_daemon = None;
@@ -173,19 +165,19 @@ fn remove_dead(
     sweep
 }
 
-/// A node killed while it was being created (or cleaned) has a monitor but
-/// no details, and iceoryx2 0.10 then cleans it with its global
-/// configuration, whose file prefix is not the instance's: it finds nothing
-/// and the files stay forever. Cleaned with details that carry the
-/// instance's configuration (hidden iceoryx2 API; Cargo.lock pins 0.10.0),
-/// it loses its service and port entries but may stop at its directory
-/// still holding files: those are then removed by hand.
+/// A node killed while it was being cleaned has a monitor but no details,
+/// and iceoryx2 0.10 then cleans it with its global configuration, which
+/// is not the instance's: it finds nothing and the files stay forever.
+/// Cleaned with the instance's configuration (hidden iceoryx2 API, see
+/// usm_shm_schema::iceoryx2_hidden), it loses its service and port entries
+/// but may stop at its directory still holding files: those are then
+/// removed by hand.
 fn remove_without_details(
     instance: &InstanceName,
     view: &DeadNodeView<ipc::Service>,
 ) -> Result<bool, NodeCleanupFailure> {
-    let details = NodeDetails::__internal_new(&None, &instance.iceoryx2_config());
-    match DeadNodeView::<ipc::Service>::__internal_try_remove_stale_resources(*view.id(), details) {
+    let config = instance.iceoryx2_config();
+    match usm_shm_schema::iceoryx2_hidden::try_remove_dead_node_without_details(view, &config) {
         Ok(()) => Ok(true),
         Err(NodeCleanupFailure::AnotherInstanceIsCleaningUpTheNode) => Ok(false),
         Err(NodeCleanupFailure::InternalError | NodeCleanupFailure::ResourcesAlreadyCleanedUp) => {

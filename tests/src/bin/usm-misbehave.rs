@@ -16,6 +16,9 @@ fn main() {
         fail("usage: usm-misbehave half-request|stalled-subscriber INSTANCE");
     };
     let instance = InstanceName::new(instance).unwrap_or_else(|e| fail(&e.to_string()));
+    // Held like every client's: killed with it, its lock goes too.
+    let _instance_dir = usm_shm_schema::instance_dir::InstanceDir::open(&instance)
+        .unwrap_or_else(|e| fail(&e.to_string()));
     let node = NodeBuilder::new()
         .config(&instance.iceoryx2_config())
         .signal_handling_mode(SignalHandlingMode::Disabled)

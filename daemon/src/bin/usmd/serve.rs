@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use usm_shm_schema::domain::DomainGuard;
+use usm_shm_schema::instance_dir::InstanceDir;
 use usm_shm_schema::{InfoSample, InstanceName};
 use usmd::backend::fpga::{GpiocdevLines, spawn_line_supervisor};
 use usmd::backend::{Backend, MmapBackend};
@@ -42,8 +42,6 @@ pub fn run(cli: RunArgs) -> Result<()> {
     let instance = InstanceName::new(&cli.instance)?;
     // Before anything that could take long: a bad NOTIFY_SOCKET is a set-up error.
     let supervision = Supervision::from_env()?;
-    // Dropped last, after every node: the instance leaves no files behind.
-    let _domain = DomainGuard::new(&instance);
     let (config, config_source) = effective_config(&cli)?;
     let rt = config.rt_options();
     rt.validate()?;
@@ -59,7 +57,8 @@ pub fn run(cli: RunArgs) -> Result<()> {
     let period_ns = config.loop_.period_ns as u32;
     match config.backend {
         BackendKind::Sim => {
-            let start_enabled = survey_instance(&instance, &config)?;
+            // Dropped last, after every node: the instance leaves no files behind.
+            let (_instance_dir, start_enabled) = survey_instance(&instance, &config)?;
             let phase_limit_deg = controller_config.phase_limit_deg;
             let body =
                 LoopBody::simulated(config.motor, controller_config, period_ns, start_enabled)?
@@ -78,7 +77,7 @@ pub fn run(cli: RunArgs) -> Result<()> {
             // The device first: its refusal is what a user without access
             // to it needs to hear.
             let mut backend = MmapBackend::open(&mmap)?;
-            let start_enabled = survey_instance(&instance, &config)?;
+            let (_instance_dir, start_enabled) = survey_instance(&instance, &config)?;
             let lines = match config.safety_lines()? {
                 Some((enable, fault)) => {
                     let requested = GpiocdevLines::request(enable.as_ref(), fault.as_ref())?;
@@ -265,14 +264,17 @@ fn serve<B: Backend + Send + 'static>(
     }
 }
 
-/// IPC first, before the loop drives anything: a second daemon on this
-/// instance is refused, and what dead processes left is removed. Returns
-/// whether to start enabled: after a crash the axis may be anywhere, with
-/// nobody watching it, so safe mode, whatever start_enabled says.
-fn survey_instance(instance: &InstanceName, config: &Config) -> Result<bool> {
-    let takeover = usmd::ipc::take_over(instance)?;
+/// IPC first, before the loop drives anything: another user's instance and
+/// a second daemon on this one are refused, and what dead processes left is
+/// removed. Returns the instance's directory, held until every node is
+/// gone, and whether to start enabled: after a crash the axis may be
+/// anywhere, with nobody watching it, so safe mode, whatever start_enabled
+/// says.
+fn survey_instance(instance: &InstanceName, config: &Config) -> Result<(InstanceDir, bool)> {
+    let instance_dir = InstanceDir::open(instance)?;
+    let takeover = usmd::ipc::take_over(&instance_dir)?;
     log_removed(instance, &takeover.swept);
-    Ok(match takeover.crashed_daemon() {
+    let start_enabled = match takeover.crashed_daemon() {
         Some(pid) => {
             tracing::warn!(
                 "the previous usmd on instance '{instance}' (pid {pid}) died without stopping: starting with the drive off (safe mode); `usmctl enable` when the axis is safe to move"
@@ -280,7 +282,8 @@ fn survey_instance(instance: &InstanceName, config: &Config) -> Result<bool> {
             false
         }
         None => config.starts_enabled(),
-    })
+    };
+    Ok((instance_dir, start_enabled))
 }
 
 /// Removes and names what dead clients left; a failure is only logged (the
