@@ -46,6 +46,8 @@ pub enum ConnectError {
     },
     #[error("'{0}' is not a valid iceoryx2 service name")]
     BadServiceName(String),
+    #[error(transparent)]
+    Directory(#[from] usm_shm_schema::instance_dir::InstanceDirError),
 }
 
 /// iceoryx2's own error, kept for programs that look into it.
