@@ -181,7 +181,7 @@ say "ok: $MACHINE booted ($(in_container systemctl is-system-running || true))"
 in_container dpkg -i /mnt/usmd.deb >"$WORK/dpkg.log" 2>&1 \
   || { cat "$WORK/dpkg.log"; fail "dpkg -i did not install $(basename "$DEB")"; }
 in_container id usmd >/dev/null || fail "the package did not create the usmd user"
-in_container test -d /tmp/iceoryx2/nodes || fail "the package did not create /tmp/iceoryx2/nodes"
+in_container test -d /run/usm || fail "the package did not create /run/usm (tmpfiles.d)"
 say "ok: dpkg -i installed $(basename "$DEB"), user usmd exists"
 
 # Test-only: this container cannot have what the unit asks for. The hard
