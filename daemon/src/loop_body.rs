@@ -87,8 +87,6 @@ pub struct LoopBody<B: Backend, C: PositionController = SelfTuningController> {
     phase_limit_deg: f64,
     /// The phase written on the previous tick.
     last_phase_deg: f64,
-    /// What drives after an estimator failure.
-    fallback_law: FixedGainLaw,
     /// The estimator failed: the fixed-gain law drives until the next enable.
     fallback: bool,
 }
@@ -166,10 +164,6 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             supervisor: Supervisor::new(settings.supervisor, settings.period_ns),
             phase_limit_deg: settings.phase_limit_deg,
             last_phase_deg: 0.0,
-            fallback_law: FixedGainLaw {
-                gain_deg_per_count: settings.supervisor.fallback_kp_deg_per_count,
-                phase_limit_deg: settings.phase_limit_deg,
-            },
             fallback: false,
         }
     }
@@ -351,7 +345,11 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         self.last_innovation = 0.0;
         DriveCommand {
             enabled: true,
-            phase_deg: self.fallback_law.phase_deg(error),
+            phase_deg: FixedGainLaw {
+                gain_deg_per_count: self.supervisor.config().fallback_kp_deg_per_count,
+                phase_limit_deg: self.phase_limit_deg,
+            }
+            .phase_deg(error),
         }
     }
 

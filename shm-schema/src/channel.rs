@@ -1,19 +1,36 @@
-//! One publish-subscribe service of an instance and its only publisher,
-//! created the same way for every channel a daemon publishes (and for a
-//! replay that stands in for one): the buffer sizes are part of the contract.
+//! The publishing side of an instance: its nodes, and one publish-subscribe
+//! service with its only publisher, created the same way for every channel
+//! a daemon publishes (and for a replay that stands in for one): the buffer
+//! sizes are part of the contract.
 
 use core::fmt::Debug;
 
-use iceoryx2::node::Node;
+use iceoryx2::node::{Node, NodeBuilder, NodeCreationFailure};
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::update_connections::UpdateConnections;
-use iceoryx2::prelude::{ZeroCopySend, ipc};
+use iceoryx2::prelude::{NodeName, SignalHandlingMode, ZeroCopySend, ipc};
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use thiserror::Error;
 
-use crate::services::STATE_MAX_SUBSCRIBERS;
-use crate::{InstanceName, ServiceNames};
+use crate::services::{STATE_HISTORY, STATE_MAX_SUBSCRIBERS, STATE_SUBSCRIBER_BUFFER};
+use crate::{InfoSample, InstanceName, ServiceNames, StateSample};
+
+/// A node of this instance named `name` (what a survey of the instance
+/// shows). usm's processes handle SIGINT/SIGTERM themselves, so iceoryx2
+/// installs no handlers.
+pub fn create_node(
+    instance: &InstanceName,
+    name: &str,
+) -> Result<Node<ipc::Service>, NodeCreationFailure> {
+    let mut builder = NodeBuilder::new()
+        .config(&instance.iceoryx2_config())
+        .signal_handling_mode(SignalHandlingMode::Disabled);
+    if let Ok(name) = NodeName::new(name) {
+        builder = builder.name(&name);
+    }
+    builder.create::<ipc::Service>()
+}
 
 #[derive(Debug, Error)]
 pub enum ChannelCreateError {
@@ -21,13 +38,13 @@ pub enum ChannelCreateError {
     AlreadyRunning(String),
     #[error("'{0}' is not a valid iceoryx2 service name")]
     BadName(String),
-    #[error("cannot create the service '{service}': {cause:?}")]
+    #[error("cannot create the service '{service}'")]
     Service {
         service: String,
         #[source]
         cause: PublishSubscribeCreateError,
     },
-    #[error("cannot create a publisher on '{service}': {cause:?}")]
+    #[error("cannot create a publisher on '{service}'")]
     Publisher {
         service: String,
         #[source]
@@ -101,5 +118,32 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Channel<T> {
     pub fn update_connections(&self) {
         // A failed update only delays a late subscriber's history.
         let _ = self.publisher.update_connections();
+    }
+}
+
+impl Channel<StateSample> {
+    /// The instance's state, every tick: its existence is what says "a
+    /// daemon runs here", so it is created first.
+    pub fn state(
+        node: &Node<ipc::Service>,
+        instance: &InstanceName,
+    ) -> Result<Channel<StateSample>, ChannelCreateError> {
+        Channel::create(
+            node,
+            instance,
+            &instance.services().state,
+            STATE_SUBSCRIBER_BUFFER,
+            STATE_HISTORY,
+        )
+    }
+}
+
+impl Channel<InfoSample> {
+    /// The daemon's description, kept for late subscribers.
+    pub fn info(
+        node: &Node<ipc::Service>,
+        instance: &InstanceName,
+    ) -> Result<Channel<InfoSample>, ChannelCreateError> {
+        Channel::create(node, instance, &instance.services().info, 1, 1)
     }
 }

@@ -72,17 +72,26 @@ mod tests {
 
 /// An error and its causes as one line, outermost first, each cause's words
 /// once: a layer whose words already stand in the line (a wrapper that
-/// repeats its cause) adds nothing. What every usm binary prints.
+/// repeats its cause) adds nothing, and once the root cause is said, the
+/// generic layers between (mcap's "I/O error from writing") are left out.
+/// What every usm binary prints.
 pub fn error_line(error: &(dyn std::error::Error + 'static)) -> String {
-    let mut line = error.to_string();
+    let mut causes = Vec::new();
     let mut cause = error.source();
     while let Some(error) = cause {
-        let words = error.to_string();
-        if !line.contains(&words) {
-            line.push_str(": ");
-            line.push_str(&words);
-        }
+        causes.push(error.to_string());
         cause = error.source();
+    }
+    let root = causes.last();
+    let mut line = error.to_string();
+    for words in &causes {
+        if root.is_some_and(|root| line.contains(root.as_str())) {
+            break;
+        }
+        if !line.contains(words.as_str()) {
+            line.push_str(": ");
+            line.push_str(words);
+        }
     }
     one_line_error(&line)
 }
@@ -97,7 +106,16 @@ mod error_line_tests {
         Repeats(#[source] std::io::Error),
         #[error("cannot write run.mcap")]
         Hides(#[source] std::io::Error),
+        #[error("cannot write run.mcap: {}", .0.0)]
+        NamesTheRoot(#[source] Generic),
+        #[error("cannot write run.mcap")]
+        Layered(#[source] Generic),
     }
+
+    /// A library's layer between: generic words over the real cause.
+    #[derive(Debug, thiserror::Error)]
+    #[error("I/O error from writing, or reading a compression stream")]
+    struct Generic(#[source] std::io::Error);
 
     #[test]
     fn each_cause_is_said_once() {
@@ -109,6 +127,16 @@ mod error_line_tests {
         assert_eq!(
             error_line(&Outer::Hides(full())),
             "cannot write run.mcap: No space left on device"
+        );
+        // The root named on top: the generic layer adds nothing.
+        assert_eq!(
+            error_line(&Outer::NamesTheRoot(Generic(full()))),
+            "cannot write run.mcap: No space left on device"
+        );
+        // Not named: every layer, outermost first.
+        assert_eq!(
+            error_line(&Outer::Layered(Generic(full()))),
+            "cannot write run.mcap: I/O error from writing, or reading a compression stream: No space left on device"
         );
     }
 }

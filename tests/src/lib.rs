@@ -504,3 +504,49 @@ impl Drop for Daemon {
         }
     }
 }
+
+/// A bare iceoryx2 command client of an instance, for tests that send
+/// requests faster, or with more in flight, than usmctl does. The node and
+/// the service live as long as the client (fields drop in order).
+pub struct RawCommandClient {
+    pub client: iceoryx2::port::client::Client<
+        iceoryx2::prelude::ipc::Service,
+        usm_shm_schema::CommandRequest,
+        (),
+        usm_shm_schema::CommandReply,
+        (),
+    >,
+    _service: iceoryx2::service::port_factory::request_response::PortFactory<
+        iceoryx2::prelude::ipc::Service,
+        usm_shm_schema::CommandRequest,
+        (),
+        usm_shm_schema::CommandReply,
+        (),
+    >,
+    _node: iceoryx2::node::Node<iceoryx2::prelude::ipc::Service>,
+}
+
+impl RawCommandClient {
+    pub fn open(instance: &str) -> RawCommandClient {
+        use iceoryx2::prelude::{NodeBuilder, SignalHandlingMode, ipc};
+        use usm_shm_schema::{CommandReply, CommandRequest, InstanceName, ServiceNames};
+        let instance = InstanceName::new(instance).unwrap();
+        let node = NodeBuilder::new()
+            .config(&instance.iceoryx2_config())
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .unwrap();
+        let name = ServiceNames::service_name(&instance.services().command).unwrap();
+        let service = node
+            .service_builder(&name)
+            .request_response::<CommandRequest, CommandReply>()
+            .open()
+            .unwrap();
+        let client = service.client_builder().create().unwrap();
+        RawCommandClient {
+            client,
+            _service: service,
+            _node: node,
+        }
+    }
+}

@@ -7,30 +7,16 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-use iceoryx2::prelude::{NodeBuilder, SignalHandlingMode, ipc};
-use usm_shm_schema::{
-    CommandKind, CommandReply, CommandRequest, InstanceName, PositionUnit, ServiceNames,
-};
-use usm_tests::{Daemon, status_json, stderr, stdout, usmctl};
+use usm_shm_schema::{CommandKind, CommandRequest, PositionUnit};
+use usm_tests::{Daemon, RawCommandClient, status_json, stderr, stdout, usmctl};
 
 const LAST_TARGET: i64 = 777;
 
 /// Sends setpoints without waiting for replies until `stop`; the last one is
 /// LAST_TARGET. Returns how many went out.
 fn flood(instance: &str, stop: &AtomicBool, sent: &AtomicU64) {
-    let instance = InstanceName::new(instance).unwrap();
-    let node = NodeBuilder::new()
-        .config(&instance.iceoryx2_config())
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
-        .unwrap();
-    let name = ServiceNames::service_name(&instance.services().command).unwrap();
-    let service = node
-        .service_builder(&name)
-        .request_response::<CommandRequest, CommandReply>()
-        .open()
-        .unwrap();
-    let client = service.client_builder().create().unwrap();
+    let raw = RawCommandClient::open(instance);
+    let client = &raw.client;
     let mut in_flight = VecDeque::new();
     let mut target = 0i64;
     let send = |target: i64, in_flight: &mut VecDeque<_>| {
@@ -144,19 +130,8 @@ fn a_relative_flood_replies_targets_that_add_up() {
     let start = status_json(&daemon.instance)["setpoint_counts"]
         .as_i64()
         .unwrap();
-    let instance = InstanceName::new(&daemon.instance).unwrap();
-    let node = NodeBuilder::new()
-        .config(&instance.iceoryx2_config())
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
-        .unwrap();
-    let name = ServiceNames::service_name(&instance.services().command).unwrap();
-    let service = node
-        .service_builder(&name)
-        .request_response::<CommandRequest, CommandReply>()
-        .open()
-        .unwrap();
-    let client = service.client_builder().create().unwrap();
+    let raw = RawCommandClient::open(&daemon.instance);
+    let client = &raw.client;
     let deltas = [5i64, -3, 2, -1, 4, -6, 1];
     let mut expected = start;
     let (mut accepted, mut last_id) = (0u64, 0u64);

@@ -2,29 +2,15 @@
 
 use std::time::{Duration, Instant};
 
-use iceoryx2::prelude::{NodeBuilder, SignalHandlingMode, ipc};
-use usm_shm_schema::{
-    CommandKind, CommandReply, CommandRequest, InstanceName, PositionUnit, ServiceNames,
-};
-use usm_tests::{Daemon, leftover_files, status_json, stderr, stdout, usmctl};
+use usm_shm_schema::{CommandKind, CommandReply, CommandRequest, PositionUnit};
+use usm_tests::{Daemon, RawCommandClient, leftover_files, status_json, stderr, stdout, usmctl};
 
 /// Sends each batch of requests back to back, without waiting in between
 /// (at most 4: what the daemon allows in flight per client), then waits for
 /// all of its replies; returns them in order.
 fn exchange_batches(instance: &str, batches: &[Vec<CommandRequest>]) -> Vec<Vec<CommandReply>> {
-    let instance = InstanceName::new(instance).unwrap();
-    let node = NodeBuilder::new()
-        .config(&instance.iceoryx2_config())
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
-        .unwrap();
-    let name = ServiceNames::service_name(&instance.services().command).unwrap();
-    let service = node
-        .service_builder(&name)
-        .request_response::<CommandRequest, CommandReply>()
-        .open()
-        .unwrap();
-    let client = service.client_builder().create().unwrap();
+    let raw = RawCommandClient::open(instance);
+    let client = &raw.client;
     batches
         .iter()
         .map(|batch| {

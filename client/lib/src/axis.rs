@@ -8,7 +8,6 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::ipc;
 use thiserror::Error;
 use usm_shm_schema::events::EVENT_HISTORY;
-use usm_shm_schema::instance_dir::InstanceDir;
 use usm_shm_schema::{
     CommandKind, CommandReply, CommandRequest, DoctorReport, DoctorSample, InstanceName,
     InstanceNameError, ModeEvent, Position, RejectReason, StateSample, StatsSample,
@@ -87,9 +86,6 @@ pub struct Axis {
     connection: Connection,
     state_open: bool,
     commands_open: bool,
-    // Dropped after the connection's node: the last process of the
-    // instance to leave removes its directory.
-    _directory: InstanceDir,
 }
 
 impl Axis {
@@ -100,12 +96,10 @@ impl Axis {
     }
 
     pub fn open_instance(instance: &InstanceName) -> Result<Axis, ConnectError> {
-        let directory = InstanceDir::open(instance)?;
         Ok(Axis {
             connection: Connection::open(instance)?,
             state_open: false,
             commands_open: false,
-            _directory: directory,
         })
     }
 

@@ -8,10 +8,11 @@ use std::time::{Duration, Instant};
 use iceoryx2::node::Node;
 use iceoryx2::port::client::Client;
 use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ZeroCopySend, ipc};
+use iceoryx2::prelude::{ZeroCopySend, ipc};
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError;
 use iceoryx2::service::builder::request_response::RequestResponseOpenError;
 use thiserror::Error;
+use usm_shm_schema::instance_dir::InstanceDir;
 use usm_shm_schema::services::STATE_CLIENT_BUFFER;
 use usm_shm_schema::{CommandReply, CommandRequest, InstanceName, ServiceNames, StateSample};
 
@@ -32,10 +33,6 @@ pub enum ConnectError {
     SchemaMismatch(String),
     #[error("permission denied for instance '{0}': its shared memory belongs to another user")]
     PermissionDenied(String),
-    #[error(
-        "permission denied for instance '{instance}' (owned by user '{owner}'): run usmctl as that user, e.g. `sudo -u {owner} usmctl …` (docs/security.md)"
-    )]
-    OwnedByOther { instance: String, owner: String },
     #[error("cannot open instance '{instance}': {what}")]
     Iceoryx2 {
         instance: String,
@@ -72,44 +69,37 @@ pub struct Connection {
     instance: InstanceName,
     state: Option<Subscriber<ipc::Service, StateSample, ()>>,
     commands: Option<Client<ipc::Service, CommandRequest, (), CommandReply, ()>>,
-    // Dropped last: ports first.
+    // Dropped after the ports.
     node: Node<ipc::Service>,
+    // Dropped last: the last process of the instance to leave removes it.
+    _directory: InstanceDir,
 }
 
 impl Connection {
     pub fn open(instance: &InstanceName) -> Result<Connection, ConnectError> {
         // Before iceoryx2 is touched: with another user's instance it fails
-        // without saying why, or (as root) waits for answers that never come.
-        let own_uid = nix::unistd::Uid::effective().as_raw();
-        if let Some(owner) = usm_shm_schema::owner::foreign_owner(instance, own_uid) {
-            return Err(ConnectError::OwnedByOther {
-                instance: instance.to_string(),
-                owner: owner.name,
-            });
-        }
-        let mut builder = NodeBuilder::new()
-            .config(&instance.iceoryx2_config())
-            .signal_handling_mode(SignalHandlingMode::Disabled);
-        if let Ok(name) = NodeName::new("usmctl") {
-            builder = builder.name(&name);
-        }
-        let node = builder
-            .create::<ipc::Service>()
-            .map_err(|cause| match cause {
-                iceoryx2::node::NodeCreationFailure::InsufficientPermissions => {
-                    ConnectError::PermissionDenied(instance.to_string())
-                }
-                other => ConnectError::Iceoryx2 {
-                    instance: instance.to_string(),
-                    what: "node".to_string(),
-                    cause: Box::new(other),
+        // without saying why, or (as root) waits for answers that never
+        // come; the directory refuses it in words, naming the owner.
+        let directory = InstanceDir::open(instance)?;
+        let node =
+            usm_shm_schema::channel::create_node(instance, "usmctl").map_err(
+                |cause| match cause {
+                    iceoryx2::node::NodeCreationFailure::InsufficientPermissions => {
+                        ConnectError::PermissionDenied(instance.to_string())
+                    }
+                    other => ConnectError::Iceoryx2 {
+                        instance: instance.to_string(),
+                        what: "node".to_string(),
+                        cause: Box::new(other),
+                    },
                 },
-            })?;
+            )?;
         Ok(Connection {
             instance: instance.clone(),
             state: None,
             commands: None,
             node,
+            _directory: directory,
         })
     }
 

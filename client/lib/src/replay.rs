@@ -3,10 +3,9 @@
 //! daemon creates, so every client can watch a replay like a live axis.
 
 use iceoryx2::node::Node;
-use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode, ipc};
+use iceoryx2::prelude::ipc;
 use thiserror::Error;
-use usm_shm_schema::channel::{Channel, ChannelCreateError};
-use usm_shm_schema::services::{STATE_HISTORY, STATE_SUBSCRIBER_BUFFER};
+use usm_shm_schema::channel::{Channel, ChannelCreateError, create_node};
 use usm_shm_schema::{InfoSample, InstanceName, StateSample};
 
 #[derive(Debug, Error)]
@@ -32,28 +31,13 @@ pub struct ReplayPublisher {
 impl ReplayPublisher {
     /// Fails if a daemon (or another replay) already serves the instance.
     pub fn create(instance: &InstanceName) -> Result<ReplayPublisher, ReplayPublisherError> {
-        let mut builder = NodeBuilder::new()
-            .config(&instance.iceoryx2_config())
-            .signal_handling_mode(SignalHandlingMode::Disabled);
-        if let Ok(name) = NodeName::new("usmctl-replay") {
-            builder = builder.name(&name);
-        }
         let node =
-            builder
-                .create::<ipc::Service>()
-                .map_err(|cause| ReplayPublisherError::Node {
-                    instance: instance.to_string(),
-                    cause,
-                })?;
-        let names = instance.services();
-        let state = Channel::create(
-            &node,
-            instance,
-            &names.state,
-            STATE_SUBSCRIBER_BUFFER,
-            STATE_HISTORY,
-        )?;
-        let info = Channel::create(&node, instance, &names.info, 1, 1)?;
+            create_node(instance, "usmctl-replay").map_err(|cause| ReplayPublisherError::Node {
+                instance: instance.to_string(),
+                cause,
+            })?;
+        let state = Channel::state(&node, instance)?;
+        let info = Channel::info(&node, instance)?;
         Ok(ReplayPublisher {
             state,
             info,

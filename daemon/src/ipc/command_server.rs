@@ -28,23 +28,32 @@ use crate::commands::CommandRules;
 use crate::loop_body::LoopCommand;
 use crate::rt::MonotonicClock;
 use crate::runner::LoopStatus;
-use usm_shm_schema::channel::Channel;
+use usm_shm_schema::channel::{Channel, ChannelCreateError};
 
 #[derive(Debug, Error)]
 pub enum CommandServerError {
-    #[error("cannot create the iceoryx2 node for instance '{instance}': {cause:?}")]
+    #[error("cannot create the iceoryx2 node for instance '{instance}'")]
     Node {
         instance: String,
+        #[source]
         cause: iceoryx2::node::NodeCreationFailure,
     },
     #[error("instance '{0}' is already served by another running usmd")]
     AlreadyRunning(String),
-    #[error("cannot create the command service '{service}': {cause}")]
-    Service { service: String, cause: String },
-    #[error("cannot create the command server: {0}")]
-    Server(String),
-    #[error("the command server failed to receive: {0}")]
-    Receive(String),
+    #[error("'{0}' is not a valid iceoryx2 service name")]
+    BadName(String),
+    #[error("cannot create the command service '{service}'")]
+    Service {
+        service: String,
+        #[source]
+        cause: RequestResponseCreateError,
+    },
+    #[error("cannot create the command server")]
+    Server(#[source] iceoryx2::service::port_factory::server::ServerCreateError),
+    #[error(transparent)]
+    Log(#[from] ChannelCreateError),
+    #[error("the command server failed to receive")]
+    Receive(#[source] iceoryx2::port::ReceiveError),
 }
 
 /// Counters of what the server did, for the shutdown log.
@@ -285,12 +294,8 @@ impl CommandServer {
                 cause,
             })?;
         let service_name = instance.services().command;
-        let name = ServiceNames::service_name(&service_name).ok_or_else(|| {
-            CommandServerError::Service {
-                service: service_name.clone(),
-                cause: "not a valid iceoryx2 service name".to_string(),
-            }
-        })?;
+        let name = ServiceNames::service_name(&service_name)
+            .ok_or_else(|| CommandServerError::BadName(service_name.clone()))?;
         let service = node
             .service_builder(&name)
             .request_response::<CommandRequest, CommandReply>()
@@ -305,23 +310,22 @@ impl CommandServer {
                 RequestResponseCreateError::AlreadyExists => {
                     CommandServerError::AlreadyRunning(instance.to_string())
                 }
-                other => CommandServerError::Service {
+                cause => CommandServerError::Service {
                     service: service_name.clone(),
-                    cause: format!("{other:?}"),
+                    cause,
                 },
             })?;
         let server = service
             .server_builder()
             .create()
-            .map_err(|cause| CommandServerError::Server(format!("{cause:?}")))?;
+            .map_err(CommandServerError::Server)?;
         let log = Channel::create(
             &node,
             instance,
             &instance.services().command_log,
             SIDE_CHANNEL_BUFFER,
             0,
-        )
-        .map_err(|cause| CommandServerError::Server(cause.to_string()))?;
+        )?;
         // The loop as it starts, until its first sample comes through.
         let loop_view = LoopView {
             mode: Mode::from_code(status.mode.load(Ordering::Relaxed)).unwrap_or(Mode::Fault),
@@ -350,11 +354,7 @@ impl CommandServer {
     /// Answers every request waiting now; returns how many there were.
     pub fn serve_pending(&mut self) -> Result<usize, CommandServerError> {
         let mut served = 0;
-        while let Some(request) = self
-            .server
-            .receive()
-            .map_err(|cause| CommandServerError::Receive(format!("{cause:?}")))?
-        {
+        while let Some(request) = self.server.receive().map_err(CommandServerError::Receive)? {
             served += 1;
             let reply = self.dispatcher.answer(request.payload());
             // Recorders subscribe to this; nobody listening is not an error.

@@ -15,25 +15,18 @@ pub use takeover::{
 };
 pub use telemetry::{TelemetryError, TelemetryPublisher};
 
-use iceoryx2::node::{Node, NodeBuilder, NodeCreationFailure};
-use iceoryx2::prelude::{NodeName, SignalHandlingMode, ipc};
+use iceoryx2::node::{Node, NodeCreationFailure};
+use iceoryx2::prelude::ipc;
 use usm_shm_schema::InstanceName;
 
 /// Names of the daemon's own nodes begin with this (`usmd-telemetry`, …):
 /// how a survey tells a daemon's node from a client's.
 pub(crate) const DAEMON_NODE_PREFIX: &str = "usmd-";
 
-/// A node of this instance. The daemon handles SIGINT/SIGTERM itself, so
-/// iceoryx2 installs no handlers.
+/// A node of the daemon on this instance, named for its role.
 pub(crate) fn create_node(
     instance: &InstanceName,
     role: &str,
 ) -> Result<Node<ipc::Service>, NodeCreationFailure> {
-    let mut builder = NodeBuilder::new()
-        .config(&instance.iceoryx2_config())
-        .signal_handling_mode(SignalHandlingMode::Disabled);
-    if let Ok(name) = NodeName::new(&format!("{DAEMON_NODE_PREFIX}{role}")) {
-        builder = builder.name(&name);
-    }
-    builder.create::<ipc::Service>()
+    usm_shm_schema::channel::create_node(instance, &format!("{DAEMON_NODE_PREFIX}{role}"))
 }

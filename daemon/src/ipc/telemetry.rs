@@ -9,7 +9,7 @@ use iceoryx2::node::Node;
 use iceoryx2::prelude::ipc;
 use thiserror::Error;
 use usm_shm_schema::events::EVENT_HISTORY;
-use usm_shm_schema::services::{SIDE_CHANNEL_BUFFER, STATE_HISTORY, STATE_SUBSCRIBER_BUFFER};
+use usm_shm_schema::services::SIDE_CHANNEL_BUFFER;
 use usm_shm_schema::{
     ControllerSnapshot, DoctorSample, FaultCode, InfoSample, InstanceName, ModeEvent, StateSample,
     StatsSample,
@@ -23,9 +23,10 @@ use crate::runner::StateQueueReceiver;
 
 #[derive(Debug, Error)]
 pub enum TelemetryError {
-    #[error("cannot create the iceoryx2 node for instance '{instance}': {cause:?}")]
+    #[error("cannot create the iceoryx2 node for instance '{instance}'")]
     Node {
         instance: String,
+        #[source]
         cause: iceoryx2::node::NodeCreationFailure,
     },
     #[error(transparent)]
@@ -64,16 +65,9 @@ impl TelemetryPublisher {
                 cause,
             })?;
         let names = instance.services();
-        // State first: its existence is what says "a daemon runs here".
-        let state = Channel::create(
-            &node,
-            instance,
-            &names.state,
-            STATE_SUBSCRIBER_BUFFER,
-            STATE_HISTORY,
-        )?;
+        let state = Channel::state(&node, instance)?;
         let snapshot = Channel::create(&node, instance, &names.snapshot, SIDE_CHANNEL_BUFFER, 1)?;
-        let info = Channel::create(&node, instance, &names.info, 1, 1)?;
+        let info = Channel::info(&node, instance)?;
         // A reader wants the newest statistics only; each holds all before it.
         let stats = Channel::create(&node, instance, &names.stats, 2, 1)?;
         let doctor = Channel::create(&node, instance, &names.doctor, 1, 1)?;

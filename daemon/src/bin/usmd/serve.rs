@@ -72,29 +72,10 @@ pub fn run(cli: RunArgs) -> Result<()> {
             let mmap = config.mmap_config()?;
             // The device first: its refusal is what a user without access
             // to it needs to hear.
-            let mut backend = MmapBackend::open(&mmap)?;
+            let backend = MmapBackend::open(&mmap)?;
             // Dropped last, after every node: the instance leaves no files behind.
             let (_instance_dir, start_enabled) = survey_instance(&instance, &config)?;
-            let lines = match config.safety_lines()? {
-                Some((enable, fault)) => {
-                    let requested = GpiocdevLines::request(enable.as_ref(), fault.as_ref())?;
-                    let (fault_flag, wanted) = (
-                        Arc::new(AtomicBool::new(false)),
-                        Arc::new(AtomicBool::new(false)),
-                    );
-                    backend =
-                        backend.with_safety_lines(Arc::clone(&fault_flag), Arc::clone(&wanted));
-                    let lines_stop = Arc::new(AtomicBool::new(false));
-                    let handle = spawn_line_supervisor(
-                        Box::new(requested),
-                        wanted,
-                        fault_flag,
-                        Arc::clone(&lines_stop),
-                    )?;
-                    Some((handle, lines_stop))
-                }
-                None => None,
-            };
+            let (backend, lines) = start_safety_lines(backend, &config)?;
             tracing::info!(
                 "FPGA block at {} checked (ID USM1, version 1.x)",
                 backend.device().display()
@@ -116,6 +97,32 @@ type LineSupervisor = (
     std::thread::JoinHandle<Option<usmd::backend::fpga::GpioError>>,
     Arc<AtomicBool>,
 );
+
+/// The GPIO safety lines, if configured: the backend learns of a fault
+/// through a flag a thread of their own keeps, and drives the enable line
+/// through another.
+fn start_safety_lines(
+    backend: MmapBackend,
+    config: &Config,
+) -> Result<(MmapBackend, Option<LineSupervisor>)> {
+    let Some((enable, fault)) = config.safety_lines()? else {
+        return Ok((backend, None));
+    };
+    let requested = GpiocdevLines::request(enable.as_ref(), fault.as_ref())?;
+    let (fault_flag, wanted) = (
+        Arc::new(AtomicBool::new(false)),
+        Arc::new(AtomicBool::new(false)),
+    );
+    let backend = backend.with_safety_lines(Arc::clone(&fault_flag), Arc::clone(&wanted));
+    let lines_stop = Arc::new(AtomicBool::new(false));
+    let handle = spawn_line_supervisor(
+        Box::new(requested),
+        wanted,
+        fault_flag,
+        Arc::clone(&lines_stop),
+    )?;
+    Ok((backend, Some((handle, lines_stop))))
+}
 
 /// Everything after the backend is chosen: the start-up, serving commands
 /// until a signal or a failure, and the orderly stop.
