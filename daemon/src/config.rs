@@ -364,7 +364,7 @@ mod tests {
         .unwrap();
         assert!(!config.starts_enabled());
         assert_eq!(config.loop_.cpu, Some(1));
-        assert_eq!(config.controller.orders.n(), 3);
+        assert_eq!(config.controller.n, 3);
         assert_eq!(config.controller.law, usm_control::Law::Strict);
         assert_eq!(config.motor.dead_zone_deg, 4.0);
     }

@@ -297,30 +297,38 @@ struct DirChecks<'a> {
 impl DirChecks<'_> {
     /// Creates `path` with `mode` unless it exists, then checks it.
     fn create(&self, path: &Path, mode: u32) -> Result<(), InstanceDirError> {
-        match DirBuilder::new().mode(mode).create(path) {
-            Ok(()) => {}
-            Err(error) if error.kind() == io::ErrorKind::AlreadyExists => {}
-            Err(source) => {
-                return Err(InstanceDirError::Create {
-                    instance: self.instance.to_string(),
-                    path: path.to_path_buf(),
-                    source,
-                });
-            }
-        }
+        make_dir(path, mode).map_err(|source| self.create_failed(path, source))?;
         self.check(path).map(drop)
+    }
+
+    fn create_failed(&self, path: &Path, source: io::Error) -> InstanceDirError {
+        InstanceDirError::Create {
+            instance: self.instance.to_string(),
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+
+    /// What the owner can fix, with the owner and mode as far as known.
+    fn inaccessible(
+        &self,
+        path: &Path,
+        metadata: Option<&std::fs::Metadata>,
+        source: io::Error,
+    ) -> InstanceDirError {
+        InstanceDirError::Inaccessible {
+            instance: self.instance.to_string(),
+            path: path.to_path_buf(),
+            owner: metadata.map(|meta| owner::user_name(meta.uid())),
+            mode: metadata.map(|meta| meta.mode() & 0o7777),
+            source,
+        }
     }
 
     /// `path` is a directory (not a link to one) of this user: its metadata.
     fn check(&self, path: &Path) -> Result<std::fs::Metadata, InstanceDirError> {
-        let metadata =
-            std::fs::symlink_metadata(path).map_err(|source| InstanceDirError::Inaccessible {
-                instance: self.instance.to_string(),
-                path: path.to_path_buf(),
-                owner: None,
-                mode: None,
-                source,
-            })?;
+        let metadata = std::fs::symlink_metadata(path)
+            .map_err(|source| self.inaccessible(path, None, source))?;
         if !metadata.is_dir() {
             return Err(InstanceDirError::NotADirectory {
                 instance: self.instance.to_string(),
@@ -339,19 +347,12 @@ impl DirChecks<'_> {
     /// Creates and checks the instance directory (and iceoryx2's
     /// directories in it, if there), and takes the shared lock.
     fn open_locked(&self, path: &Path, private_base: bool) -> Result<Flock<File>, Attempt> {
-        match DirBuilder::new().mode(INSTANCE_DIR_MODE).create(path) {
+        match make_dir(path, INSTANCE_DIR_MODE) {
             Ok(()) => {}
-            Err(error) if error.kind() == io::ErrorKind::AlreadyExists => {}
             Err(error) if error.kind() == io::ErrorKind::NotFound && private_base => {
                 return Err(Attempt::Retry);
             }
-            Err(source) => {
-                return Err(Attempt::Failed(InstanceDirError::Create {
-                    instance: self.instance.to_string(),
-                    path: path.to_path_buf(),
-                    source,
-                }));
-            }
+            Err(source) => return Err(self.create_failed(path, source).into()),
         }
         let metadata = match self.check(path) {
             Err(InstanceDirError::Inaccessible { source, .. })
@@ -371,27 +372,15 @@ impl DirChecks<'_> {
         let file = match File::open(path) {
             Ok(file) => file,
             Err(error) if error.kind() == io::ErrorKind::NotFound => return Err(Attempt::Retry),
-            Err(source) => {
-                return Err(Attempt::Failed(InstanceDirError::Inaccessible {
-                    instance: self.instance.to_string(),
-                    path: path.to_path_buf(),
-                    owner: Some(owner::user_name(metadata.uid())),
-                    mode: Some(metadata.mode() & 0o7777),
-                    source,
-                }));
-            }
+            Err(source) => return Err(self.inaccessible(path, Some(&metadata), source).into()),
         };
         let lock = match Flock::lock(file, FlockArg::LockSharedNonblock) {
             Ok(lock) => lock,
             Err((_, Errno::EWOULDBLOCK)) => return Err(Attempt::Retry),
             Err((_, errno)) => {
-                return Err(Attempt::Failed(InstanceDirError::Inaccessible {
-                    instance: self.instance.to_string(),
-                    path: path.to_path_buf(),
-                    owner: Some(owner::user_name(metadata.uid())),
-                    mode: Some(metadata.mode() & 0o7777),
-                    source: io::Error::from(errno),
-                }));
+                return Err(self
+                    .inaccessible(path, Some(&metadata), errno.into())
+                    .into());
             }
         };
         // Still the directory at `path`, not one the last process of the
@@ -402,6 +391,14 @@ impl DirChecks<'_> {
             (Ok(locked), Ok(present)) if locked == present => Ok(lock),
             _ => Err(Attempt::Retry),
         }
+    }
+}
+
+/// Creates the directory unless it exists.
+fn make_dir(path: &Path, mode: u32) -> io::Result<()> {
+    match DirBuilder::new().mode(mode).create(path) {
+        Err(error) if error.kind() == io::ErrorKind::AlreadyExists => Ok(()),
+        other => other,
     }
 }
 

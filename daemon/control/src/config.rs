@@ -30,13 +30,16 @@ impl U0History {
     }
 }
 
-/// The controller's settings, valid by construction: the `[controller]`
-/// section of a file parses straight into it (through [`ControllerKeys`]),
-/// and a value outside what is accepted is refused there, in words.
+/// The controller's settings, as the `[controller]` section of a file
+/// writes them (every key has a default). Checked as they are read: a value
+/// outside what is accepted is refused there, in words.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize, serde::Serialize)]
-#[serde(try_from = "ControllerKeys", into = "ControllerKeys")]
+#[serde(remote = "Self", deny_unknown_fields, default)]
 pub struct ControllerConfig {
-    pub orders: ModelOrders,
+    /// Model orders deg A, deg B and the delay d in ticks (see [`ModelOrders`]).
+    pub n: usize,
+    pub m: usize,
+    pub d: usize,
     pub law: Law,
     /// Which u0 the estimator and the law's history see.
     pub u0_history: U0History,
@@ -45,6 +48,7 @@ pub struct ControllerConfig {
     /// Control weight λ of J.
     pub lambda: f64,
     /// RLS forgetting factor ρ.
+    #[serde(rename = "rho")]
     pub forgetting: f64,
     /// φ*, degrees.
     pub phase_bias_deg: f64,
@@ -64,10 +68,28 @@ pub struct ControllerConfig {
     pub dead_zone_learning: bool,
 }
 
+// The derive (as `remote = "Self"`) reads the keys; this checks them.
+impl<'de> serde::Deserialize<'de> for ControllerConfig {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let config = ControllerConfig::deserialize(deserializer)?;
+        config.validate().map_err(serde::de::Error::custom)?;
+        Ok(config)
+    }
+}
+
+impl serde::Serialize for ControllerConfig {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        ControllerConfig::serialize(self, serializer)
+    }
+}
+
 impl Default for ControllerConfig {
     fn default() -> Self {
         ControllerConfig {
-            orders: ModelOrders::default(),
+            // The paper's preferred orders.
+            n: 2,
+            m: 1,
+            d: 1,
             law: Law::Eq3,
             u0_history: U0History::Applied,
             kp: 3.0,
@@ -111,86 +133,14 @@ pub enum ControllerConfigError {
     B0Min(f64),
 }
 
-/// The `[controller]` keys as written in a file (`rho` is the forgetting
-/// factor, `n`, `m`, `d` the model orders); every key has a default.
-#[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ControllerKeys {
-    pub n: usize,
-    pub m: usize,
-    pub d: usize,
-    pub law: Law,
-    pub u0_history: U0History,
-    pub kp: f64,
-    pub lambda: f64,
-    pub rho: f64,
-    pub phase_bias_deg: f64,
-    pub phase_limit_deg: f64,
-    pub p0: f64,
-    pub p_trace_max: f64,
-    pub theta0_pole: f64,
-    pub theta0_b0: f64,
-    pub b0_min: f64,
-    pub dead_zone_learning: bool,
-}
-
-impl Default for ControllerKeys {
-    fn default() -> Self {
-        ControllerConfig::default().into()
-    }
-}
-
-impl From<ControllerConfig> for ControllerKeys {
-    fn from(c: ControllerConfig) -> ControllerKeys {
-        ControllerKeys {
-            n: c.orders.n(),
-            m: c.orders.m(),
-            d: c.orders.d(),
-            law: c.law,
-            u0_history: c.u0_history,
-            kp: c.kp,
-            lambda: c.lambda,
-            rho: c.forgetting,
-            phase_bias_deg: c.phase_bias_deg,
-            phase_limit_deg: c.phase_limit_deg,
-            p0: c.p0,
-            p_trace_max: c.p_trace_max,
-            theta0_pole: c.theta0_pole,
-            theta0_b0: c.theta0_b0,
-            b0_min: c.b0_min,
-            dead_zone_learning: c.dead_zone_learning,
-        }
-    }
-}
-
-impl TryFrom<ControllerKeys> for ControllerConfig {
-    type Error = ControllerConfigError;
-
-    fn try_from(keys: ControllerKeys) -> Result<ControllerConfig, ControllerConfigError> {
-        let config = ControllerConfig {
-            orders: ModelOrders::new(keys.n, keys.m, keys.d)?,
-            law: keys.law,
-            u0_history: keys.u0_history,
-            kp: keys.kp,
-            lambda: keys.lambda,
-            forgetting: keys.rho,
-            phase_bias_deg: keys.phase_bias_deg,
-            phase_limit_deg: keys.phase_limit_deg,
-            p0: keys.p0,
-            p_trace_max: keys.p_trace_max,
-            theta0_pole: keys.theta0_pole,
-            theta0_b0: keys.theta0_b0,
-            b0_min: keys.b0_min,
-            dead_zone_learning: keys.dead_zone_learning,
-        };
-        config.validate()?;
-        Ok(config)
-    }
-}
-
 impl ControllerConfig {
+    pub fn orders(&self) -> Result<ModelOrders, ModelOrdersError> {
+        ModelOrders::new(self.n, self.m, self.d)
+    }
+
     pub fn validate(&self) -> Result<(), ControllerConfigError> {
         use ControllerConfigError as E;
+        let orders = self.orders()?;
         let positive = |v: f64| v.is_finite() && v > 0.0;
         if !positive(self.kp) {
             return Err(E::Kp(self.kp));
@@ -210,7 +160,7 @@ impl ControllerConfig {
         if !positive(self.p0) {
             return Err(E::P0(self.p0));
         }
-        let min_trace = self.p0 * self.orders.theta_len() as f64;
+        let min_trace = self.p0 * orders.theta_len() as f64;
         if !(self.p_trace_max.is_finite() && self.p_trace_max >= min_trace) {
             return Err(E::PTraceMax(self.p_trace_max));
         }
@@ -228,7 +178,7 @@ impl ControllerConfig {
 
     /// θ0 = [-a1 … -an, b0, 0 …] of an integrator with one pole.
     pub(crate) fn theta_initial(&self) -> Vector {
-        let n = self.orders.n();
+        let n = self.n;
         let mut theta = Vector::zeros();
         let pole = self.theta0_pole;
         // −a_i of (1 − q⁻¹)(1 − p q⁻¹) = 1 − (1+p) q⁻¹ + p q⁻²; n = 1 keeps the integrator.

@@ -10,7 +10,7 @@
 use crate::config::{ControllerConfig, ControllerConfigError, U0History};
 use crate::dead_zone::DeadZoneLearner;
 use crate::law::{LawInputs, control_input};
-use crate::orders::MAX_N;
+use crate::orders::{MAX_N, ModelOrders};
 use crate::position_controller::{ActiveLaw, ControlOutput, Health, PositionController, Telemetry};
 use crate::rls::{Rls, RlsConfig, THETA_CAPACITY, Vector};
 use crate::state::{ControllerState, HISTORY_LEN as HISTORY};
@@ -22,6 +22,8 @@ const REST_TICKS: u32 = 50;
 #[derive(Debug, Clone)]
 pub struct SelfTuningController {
     config: ControllerConfig,
+    /// The config's orders, checked once.
+    orders: ModelOrders,
     rls: Rls,
     /// y(k−1), y(k−2), …
     y_past: [f64; HISTORY],
@@ -39,18 +41,16 @@ pub struct SelfTuningController {
 impl SelfTuningController {
     pub fn new(config: ControllerConfig) -> Result<SelfTuningController, ControllerConfigError> {
         config.validate()?;
+        let orders = config.orders()?;
         let rls_config = RlsConfig {
             forgetting: config.forgetting,
             p0: config.p0,
             p_trace_max: config.p_trace_max,
         };
-        let rls = Rls::new(
-            rls_config,
-            config.theta_initial(),
-            config.orders.theta_len(),
-        );
+        let rls = Rls::new(rls_config, config.theta_initial(), orders.theta_len());
         Ok(SelfTuningController {
             config,
+            orders,
             rls,
             y_past: [0.0; HISTORY],
             u0_past: [0.0; HISTORY],
@@ -73,7 +73,7 @@ impl SelfTuningController {
         setpoint_counts: f64,
     ) -> ControlOutput {
         self.prime(position_counts);
-        let orders = self.config.orders;
+        let orders = self.orders;
         let (n, m, d) = (orders.n(), orders.m(), orders.d());
         let mut phi = Vector::zeros();
         phi.rows_mut(0, n).copy_from_slice(&self.y_past[..n]);
@@ -249,7 +249,7 @@ impl PositionController for SelfTuningController {
             return Health::NotFinite;
         }
         // The guard scales P to the bound: allow its rounding, no more.
-        let b0 = theta[self.config.orders.n()];
+        let b0 = theta[self.orders.n()];
         if p_trace > self.config.p_trace_max * (1.0 + 1e-9) || b0 < self.config.b0_min {
             return Health::PastBounds;
         }
@@ -265,7 +265,7 @@ impl PositionController for SelfTuningController {
             theta_len: theta.len(),
             p_trace: self.p_trace(),
             estimator_resets: self.resets,
-            orders: Some(self.config.orders),
+            orders: Some(self.orders),
             law: ActiveLaw::SelfTuning(self.config.law),
             dead_zone_estimate_deg: self.dead_zone_estimate_deg(),
         }
@@ -279,7 +279,6 @@ impl PositionController for SelfTuningController {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::orders::ModelOrders;
 
     #[test]
     fn bad_configs_are_refused_with_the_accepted_range() {
@@ -372,7 +371,8 @@ mod tests {
     fn theta_has_the_configured_length_and_a_positive_b0() {
         for (n, m) in [(1, 0), (2, 1), (4, 3)] {
             let config = ControllerConfig {
-                orders: ModelOrders::new(n, m, 1).unwrap(),
+                n,
+                m,
                 ..ControllerConfig::default()
             };
             let mut controller = SelfTuningController::new(config).unwrap();

@@ -19,7 +19,7 @@ mod position_controller;
 mod rls;
 mod state;
 
-pub use config::{ControllerConfig, ControllerConfigError, ControllerKeys, U0History};
+pub use config::{ControllerConfig, ControllerConfigError, U0History};
 pub use controller::SelfTuningController;
 pub use dead_zone::DeadZoneLearner;
 pub use diophantine::{Diophantine, multiply};

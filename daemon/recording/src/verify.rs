@@ -297,7 +297,8 @@ pub fn what_if(recording: &Recording, overrides: &[String]) -> Result<WhatIf, Ve
     let config = changed_config(recording, overrides)?;
     let (snapshot, start) = starting_point(recording)?;
     let mut controller = SelfTuningController::new(config)?;
-    let same_orders = recorded_config(recording)?.orders == config.orders;
+    let recorded = recorded_config(recording)?;
+    let same_orders = (recorded.n, recorded.m, recorded.d) == (config.n, config.m, config.d);
     if same_orders {
         controller.restore(&to_state(&snapshot));
     }

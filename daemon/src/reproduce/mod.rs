@@ -39,8 +39,11 @@ pub fn paper_controller(
     d: usize,
     kp: f64,
 ) -> Result<ControllerConfig, ModelOrdersError> {
+    ModelOrders::new(n, m, d)?;
     Ok(ControllerConfig {
-        orders: ModelOrders::new(n, m, d)?,
+        n,
+        m,
+        d,
         kp,
         u0_history: U0History::Commanded,
         dead_zone_learning: false,

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use usm_control::motor::MotorParams;
-use usm_control::{ControllerConfig, ControllerKeys, Law, ModelOrders, U0History};
+use usm_control::{ControllerConfig, Law, U0History};
 use usmd::config::Config;
 
 #[derive(Debug, Clone, clap::Args)]
@@ -119,20 +119,20 @@ pub fn resolve(
     }
     motor.validate()?;
 
-    let mut section = ControllerKeys::from(config.controller);
-    if let Some(n) = controller.n {
-        section.n = n;
-    }
-    if let Some(m) = controller.m {
-        section.m = m;
-    }
-    if let Some(d) = controller.d {
-        section.d = d;
+    let mut section = config.controller;
+    for (value, slot) in [
+        (controller.n, &mut section.n),
+        (controller.m, &mut section.m),
+        (controller.d, &mut section.d),
+    ] {
+        if let Some(value) = value {
+            *slot = value;
+        }
     }
     for (value, slot) in [
         (controller.kp, &mut section.kp),
         (controller.lambda, &mut section.lambda),
-        (controller.rho, &mut section.rho),
+        (controller.rho, &mut section.forgetting),
     ] {
         if let Some(value) = value {
             *slot = value;
@@ -150,21 +150,18 @@ pub fn resolve(
             U0HistoryArg::Commanded => U0History::Commanded,
         };
     }
-    if controller.dead_zone_learning {
-        section.dead_zone_learning = true;
-    }
-    let controller = ControllerConfig::try_from(section)?;
-    Ok((motor, controller))
+    section.dead_zone_learning |= controller.dead_zone_learning;
+    section.validate()?;
+    Ok((motor, section))
 }
 
 /// "n=2 m=1 d=1 kp=3 λ=1 ρ=0.99 law=eq3 history=applied" for reports.
 pub fn describe(config: &ControllerConfig) -> String {
-    let orders: ModelOrders = config.orders;
     format!(
         "n={} m={} d={} kp={} λ={} ρ={} law={} u0-history={}{}",
-        orders.n(),
-        orders.m(),
-        orders.d(),
+        config.n,
+        config.m,
+        config.d,
         config.kp,
         config.lambda,
         config.forgetting,
