@@ -3,13 +3,12 @@
 //! once, kept as history on `usm/<instance>/doctor`, read by `usmctl doctor`.
 
 use iceoryx2::prelude::ZeroCopySend;
+use serde::{Deserialize, Serialize};
 
 /// Bytes of report JSON a [`DoctorSample`] can carry.
 pub const DOCTOR_JSON_CAPACITY: usize = 8192;
 
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "UPPERCASE")]
 pub enum Verdict {
     Ok,
@@ -28,7 +27,7 @@ impl Verdict {
 }
 
 /// One line of the self-check.
-#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Check {
     /// Short name: "kernel", "loop scheduling", …
     pub name: String,
@@ -40,7 +39,7 @@ pub struct Check {
 }
 
 /// The whole self-check.
-#[derive(Debug, Clone, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct DoctorReport {
     pub checks: Vec<Check>,
 }

@@ -4,23 +4,15 @@
 //! subscribers) and logged by the daemon.
 
 use iceoryx2::prelude::ZeroCopySend;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 
 use crate::state::{FaultCode, Mode};
 
 /// Events a new subscriber receives at once.
 pub const EVENT_HISTORY: usize = 16;
 
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    ZeroCopySend,
-    serde::Serialize,
-    serde::Deserialize,
-    schemars::JsonSchema,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
 #[type_name("usm.v1.ModeEvent")]
 pub struct ModeEvent {

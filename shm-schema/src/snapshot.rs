@@ -4,6 +4,8 @@
 //! configuration, and a log of the commands it answered.
 
 use iceoryx2::prelude::ZeroCopySend;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 
 use crate::command::{CommandReply, CommandRequest};
 
@@ -15,16 +17,7 @@ pub const CONFIG_JSON_CAPACITY: usize = 8192;
 
 /// The controller's whole state after tick `tick`: enough to continue the
 /// computation bit for bit from the next tick.
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    ZeroCopySend,
-    serde::Serialize,
-    serde::Deserialize,
-    schemars::JsonSchema,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
 #[type_name("usm.v1.ControllerSnapshot")]
 pub struct ControllerSnapshot {
@@ -135,16 +128,7 @@ impl InfoSample {
 }
 
 /// One request the daemon answered, and its answer.
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    ZeroCopySend,
-    serde::Serialize,
-    serde::Deserialize,
-    schemars::JsonSchema,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
 #[type_name("usm.v1.CommandLogEntry")]
 pub struct CommandLogEntry {

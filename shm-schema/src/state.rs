@@ -2,6 +2,8 @@
 
 use crate::wire::wire_enum;
 use iceoryx2::prelude::ZeroCopySend;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 
 /// Room for θ = [-a1 … -an, b0 … bm] with n ≤ 4 and m ≤ 3.
 pub const THETA_CAPACITY: usize = 8;
@@ -120,16 +122,7 @@ impl FaultCode {
 /// One control tick, published every 1.024 ms.
 ///
 /// Fields are ordered widest first so the layout has no hidden padding.
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    ZeroCopySend,
-    serde::Serialize,
-    serde::Deserialize,
-    schemars::JsonSchema,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
 #[type_name("usm.v1.StateSample")]
 pub struct StateSample {
