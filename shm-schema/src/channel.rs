@@ -13,8 +13,14 @@ use iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use thiserror::Error;
 
-use crate::services::{STATE_HISTORY, STATE_MAX_SUBSCRIBERS, STATE_SUBSCRIBER_BUFFER};
-use crate::{InfoSample, InstanceName, ServiceNames, StateSample};
+use crate::events::EVENT_HISTORY;
+use crate::services::{
+    SIDE_CHANNEL_BUFFER, STATE_HISTORY, STATE_MAX_SUBSCRIBERS, STATE_SUBSCRIBER_BUFFER,
+};
+use crate::{
+    ControllerSnapshot, DoctorSample, InfoSample, InstanceName, ModeEvent, ServiceNames,
+    StateSample, StatsSample,
+};
 
 /// A node of this instance named `name` (what a survey of the instance
 /// shows). usm's processes handle SIGINT/SIGTERM themselves, so iceoryx2
@@ -121,29 +127,49 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Channel<T> {
     }
 }
 
-impl Channel<StateSample> {
-    /// The instance's state, every tick: its existence is what says "a
-    /// daemon runs here", so it is created first.
-    pub fn state(
-        node: &Node<ipc::Service>,
-        instance: &InstanceName,
-    ) -> Result<Channel<StateSample>, ChannelCreateError> {
-        Channel::create(
-            node,
-            instance,
-            &instance.services().state,
-            STATE_SUBSCRIBER_BUFFER,
-            STATE_HISTORY,
-        )
-    }
+/// The services a daemon publishes, made one way for every publisher
+/// (usmd, and a replay standing in for it), so clients open them alike.
+pub struct PublishedChannels {
+    /// Every tick. Created first: its existence says "a daemon runs here".
+    pub state: Channel<StateSample>,
+    pub snapshot: Channel<ControllerSnapshot>,
+    /// The daemon's description, kept for late subscribers.
+    pub info: Channel<InfoSample>,
+    /// A reader wants the newest statistics only; each holds all before it.
+    pub stats: Channel<StatsSample>,
+    pub doctor: Channel<DoctorSample>,
+    pub events: Channel<ModeEvent>,
 }
 
-impl Channel<InfoSample> {
-    /// The daemon's description, kept for late subscribers.
-    pub fn info(
+impl PublishedChannels {
+    pub fn create(
         node: &Node<ipc::Service>,
         instance: &InstanceName,
-    ) -> Result<Channel<InfoSample>, ChannelCreateError> {
-        Channel::create(node, instance, &instance.services().info, 1, 1)
+    ) -> Result<PublishedChannels, ChannelCreateError> {
+        let names = instance.services();
+        let state = &names.state;
+        Ok(PublishedChannels {
+            state: Channel::create(
+                node,
+                instance,
+                state,
+                STATE_SUBSCRIBER_BUFFER,
+                STATE_HISTORY,
+            )?,
+            snapshot: Channel::create(node, instance, &names.snapshot, SIDE_CHANNEL_BUFFER, 1)?,
+            info: Channel::create(node, instance, &names.info, 1, 1)?,
+            stats: Channel::create(node, instance, &names.stats, 2, 1)?,
+            doctor: Channel::create(node, instance, &names.doctor, 1, 1)?,
+            events: Channel::create(node, instance, &names.events, EVENT_HISTORY, EVENT_HISTORY)?,
+        })
+    }
+
+    /// Connects late subscribers of the channels that keep history.
+    pub fn update_connections(&self) {
+        self.info.update_connections();
+        self.snapshot.update_connections();
+        self.stats.update_connections();
+        self.doctor.update_connections();
+        self.events.update_connections();
     }
 }

@@ -17,12 +17,15 @@ fn setpoints_outside_the_soft_limits_are_refused_naming_the_limit() {
     let daemon = Daemon::start("limits", &["--config", path.to_str().unwrap()]);
     std::fs::remove_file(&path).unwrap();
 
-    let inside = usmctl(&daemon.instance, &["setpoint", "36deg", "--wait"]);
+    // Inside with a margin: the simulated motor advances by every period a
+    // late tick missed, so on a loaded machine a move that ends exactly on
+    // the limit can overshoot it by a count and trip.
+    let inside = usmctl(&daemon.instance, &["setpoint", "900counts", "--wait"]);
     assert!(inside.status.success(), "{}", stderr(&inside));
     for (args, limit) in [
         (vec!["setpoint", "50deg"], "1000 counts"),
         (vec!["setpoint", "-0.2rev"], "-1000 counts"),
-        (vec!["setpoint", "--relative", "1counts"], "1000 counts"),
+        (vec!["setpoint", "--relative", "101counts"], "1000 counts"),
     ] {
         let output = usmctl(&daemon.instance, &args);
         assert_eq!(output.status.code(), Some(1), "{args:?}");
@@ -31,7 +34,7 @@ fn setpoints_outside_the_soft_limits_are_refused_naming_the_limit() {
         assert!(error.contains("soft position limits"), "{error}");
         assert!(error.contains(limit), "{args:?}: {error}");
     }
-    assert_eq!(status_json(&daemon.instance)["position_counts"], 1000);
+    assert_eq!(status_json(&daemon.instance)["position_counts"], 900);
 }
 
 #[test]

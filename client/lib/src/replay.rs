@@ -5,7 +5,7 @@
 use iceoryx2::node::Node;
 use iceoryx2::prelude::ipc;
 use thiserror::Error;
-use usm_shm_schema::channel::{Channel, ChannelCreateError, create_node};
+use usm_shm_schema::channel::{ChannelCreateError, PublishedChannels, create_node};
 use usm_shm_schema::{InfoSample, InstanceName, StateSample};
 
 #[derive(Debug, Error)]
@@ -20,10 +20,10 @@ pub enum ReplayPublisherError {
     Channel(#[from] ChannelCreateError),
 }
 
-/// The state and info services of an instance, published by a replay.
+/// An instance's services as a daemon makes them; a replay publishes its
+/// state and info.
 pub struct ReplayPublisher {
-    state: Channel<StateSample>,
-    info: Channel<InfoSample>,
+    channels: PublishedChannels,
     // Dropped last: ports first.
     _node: Node<ipc::Service>,
 }
@@ -36,23 +36,20 @@ impl ReplayPublisher {
                 instance: instance.to_string(),
                 cause,
             })?;
-        let state = Channel::state(&node, instance)?;
-        let info = Channel::info(&node, instance)?;
         Ok(ReplayPublisher {
-            state,
-            info,
+            channels: PublishedChannels::create(&node, instance)?,
             _node: node,
         })
     }
 
     /// The recorded daemon's description; late subscribers get it too.
     pub fn publish_info(&self, info: InfoSample) {
-        self.info.send(info);
+        self.channels.info.send(info);
     }
 
     /// One sample; false if it could not be sent.
     pub fn publish(&self, sample: &StateSample) -> bool {
-        self.info.update_connections();
-        self.state.send(*sample)
+        self.channels.info.update_connections();
+        self.channels.state.send(*sample)
     }
 }

@@ -8,14 +8,11 @@
 use iceoryx2::node::Node;
 use iceoryx2::prelude::ipc;
 use thiserror::Error;
-use usm_shm_schema::events::EVENT_HISTORY;
-use usm_shm_schema::services::SIDE_CHANNEL_BUFFER;
 use usm_shm_schema::{
-    ControllerSnapshot, DoctorSample, FaultCode, InfoSample, InstanceName, ModeEvent, StateSample,
-    StatsSample,
+    DoctorSample, FaultCode, InfoSample, InstanceName, ModeEvent, StateSample, StatsSample,
 };
 
-use usm_shm_schema::channel::{Channel, ChannelCreateError};
+use usm_shm_schema::channel::{ChannelCreateError, PublishedChannels};
 
 use super::command_server::CommandCounters;
 
@@ -34,12 +31,7 @@ pub enum TelemetryError {
 }
 
 pub struct TelemetryPublisher {
-    state: Channel<StateSample>,
-    snapshot: Channel<ControllerSnapshot>,
-    info: Channel<InfoSample>,
-    stats: Channel<StatsSample>,
-    doctor: Channel<DoctorSample>,
-    events: Channel<ModeEvent>,
+    channels: PublishedChannels,
     /// The newest statistics handed over by the loop.
     pub latest_stats: Option<StatsSample>,
     /// The newest state sample published: what clients can have seen.
@@ -64,21 +56,8 @@ impl TelemetryPublisher {
                 instance: instance.to_string(),
                 cause,
             })?;
-        let names = instance.services();
-        let state = Channel::state(&node, instance)?;
-        let snapshot = Channel::create(&node, instance, &names.snapshot, SIDE_CHANNEL_BUFFER, 1)?;
-        let info = Channel::info(&node, instance)?;
-        // A reader wants the newest statistics only; each holds all before it.
-        let stats = Channel::create(&node, instance, &names.stats, 2, 1)?;
-        let doctor = Channel::create(&node, instance, &names.doctor, 1, 1)?;
-        let events = Channel::create(&node, instance, &names.events, EVENT_HISTORY, EVENT_HISTORY)?;
         Ok(TelemetryPublisher {
-            state,
-            snapshot,
-            info,
-            stats,
-            doctor,
-            events,
+            channels: PublishedChannels::create(&node, instance)?,
             latest_stats: None,
             latest_state: None,
             command_counts: CommandCounters::default(),
@@ -92,7 +71,7 @@ impl TelemetryPublisher {
 
     /// Publishes the daemon's description; later subscribers get it from history.
     pub fn publish_info(&mut self, info: InfoSample) {
-        if !self.info.send(info) {
+        if !self.channels.info.send(info) {
             self.send_failures += 1;
         }
     }
@@ -136,14 +115,14 @@ impl TelemetryPublisher {
                 event.describe()
             );
         }
-        if !self.events.send(event) {
+        if !self.channels.events.send(event) {
             self.send_failures += 1;
         }
     }
 
     /// Publishes the start-up self-check; later subscribers get it from history.
     pub fn publish_doctor(&mut self, doctor: DoctorSample) {
-        if !self.doctor.send(doctor) {
+        if !self.channels.doctor.send(doctor) {
             self.send_failures += 1;
         }
     }
@@ -156,7 +135,7 @@ impl TelemetryPublisher {
             count += 1;
         }
         while let Ok(snapshot) = queue.snapshots.pop() {
-            if !self.snapshot.send(snapshot) {
+            if !self.channels.snapshot.send(snapshot) {
                 self.send_failures += 1;
             }
         }
@@ -164,24 +143,20 @@ impl TelemetryPublisher {
             stats.commands_accepted = self.command_counts.accepted;
             stats.commands_rejected = self.command_counts.rejected;
             stats.commands_superseded = self.command_counts.superseded;
-            if !self.stats.send(stats) {
+            if !self.channels.stats.send(stats) {
                 self.send_failures += 1;
             }
             self.latest_stats = Some(stats);
         }
         // Hands the kept samples to subscribers that joined since.
-        self.info.update_connections();
-        self.snapshot.update_connections();
-        self.stats.update_connections();
-        self.doctor.update_connections();
-        self.events.update_connections();
+        self.channels.update_connections();
         count
     }
 
     pub fn publish(&mut self, sample: &StateSample) {
         self.log_transition(sample);
         self.latest_state = Some(*sample);
-        if self.state.send(*sample) {
+        if self.channels.state.send(*sample) {
             self.sent += 1;
         } else {
             self.send_failures += 1;
