@@ -531,6 +531,7 @@ impl RawCommandClient {
         use iceoryx2::prelude::{NodeBuilder, SignalHandlingMode, ipc};
         use usm_shm_schema::{CommandReply, CommandRequest, InstanceName, ServiceNames};
         let instance = InstanceName::new(instance).unwrap();
+        usm_shm_schema::domain::remove_dead_clients(&instance);
         let node = NodeBuilder::new()
             .config(&instance.iceoryx2_config())
             .signal_handling_mode(SignalHandlingMode::Disabled)

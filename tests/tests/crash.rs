@@ -23,6 +23,13 @@ fn kill_9_during_a_move_then_a_new_usmd_starts_cleanly() {
         !leftover_files(&instance).is_empty(),
         "a killed usmd leaves files"
     );
+    // What an operator runs first: it must not erase the evidence of the crash.
+    let looked = usmctl(&instance, &["status"]);
+    assert!(
+        stderr(&looked).contains(&format!("(pid {pid}) died without stopping")),
+        "{}",
+        stderr(&looked)
+    );
 
     let second = Daemon::start_on(&instance, &[]);
     let log = second.log();

@@ -27,6 +27,10 @@ pub enum ConnectError {
     #[error("no usmd is running on instance '{0}' (start one with `usmd --instance {0}`)")]
     NoDaemon(String),
     #[error(
+        "usmd on instance '{instance}' (pid {pid}) died without stopping; start it again (`usmd --instance {instance}`): it starts with the drive off (safe mode)"
+    )]
+    DaemonDied { instance: String, pid: u32 },
+    #[error(
         "usmd on instance '{0}' speaks another usm schema than this usmctl (schema v{v}); use matching versions",
         v = usm_shm_schema::SCHEMA_VERSION
     )]
@@ -81,6 +85,13 @@ impl Connection {
         // without saying why, or (as root) waits for answers that never
         // come; the directory refuses it in words, naming the owner.
         let directory = InstanceDir::open(instance)?;
+        // A dead usmd's services outlive it until the next usmd takes over.
+        if let Some(pid) = usm_shm_schema::domain::remove_dead_clients(instance) {
+            return Err(ConnectError::DaemonDied {
+                instance: instance.to_string(),
+                pid,
+            });
+        }
         let node =
             usm_shm_schema::channel::create_node(instance, "usmctl").map_err(
                 |cause| match cause {

@@ -26,9 +26,9 @@ pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
             report,
             format!("usmd (pid {pid}) on instance '{instance}', checked when its loop started"),
         ),
-        Err(DoctorError::Transport(TransportError::Connect(error @ ConnectError::NoDaemon(_)))) => {
-            (host_only(instance), error.to_string())
-        }
+        Err(DoctorError::Transport(TransportError::Connect(
+            error @ (ConnectError::NoDaemon(_) | ConnectError::DaemonDied { .. }),
+        ))) => (host_only(instance), error.to_string()),
         Err(error) => return Err(error.into()),
     };
     if args.json {

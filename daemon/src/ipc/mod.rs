@@ -21,7 +21,7 @@ use usm_shm_schema::InstanceName;
 
 /// Names of the daemon's own nodes begin with this (`usmd-telemetry`, …):
 /// how a survey tells a daemon's node from a client's.
-pub(crate) const DAEMON_NODE_PREFIX: &str = "usmd-";
+pub(crate) use usm_shm_schema::domain::DAEMON_NODE_PREFIX;
 
 /// A node of the daemon on this instance, named for its role.
 pub(crate) fn create_node(
