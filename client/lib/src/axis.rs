@@ -2,7 +2,7 @@
 //! read, stream. Each operation has its own error enum; the ports it needs
 //! are opened on first use and kept.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::ipc;
@@ -13,7 +13,7 @@ use usm_shm_schema::{
     InstanceNameError, ModeEvent, Position, RejectReason, StateSample, StatsSample,
 };
 
-use crate::connection::{ConnectError, Connection, ExchangeError, POLL_INTERVAL, RESPONSE_TIMEOUT};
+use crate::connection::{ConnectError, Connection, ExchangeError, RESPONSE_TIMEOUT, drain, poll};
 use crate::stream::StateStream;
 
 /// Opening an axis failed.
@@ -202,12 +202,12 @@ impl Axis {
 
     /// The supervisor's changes of mode: the ones the daemon kept, and what
     /// comes within `wait`.
-    pub fn events(&self, wait: Duration) -> Result<Vec<ModeEvent>, ConnectError> {
+    pub fn events(&self, wait: Duration) -> Result<Vec<ModeEvent>, TransportError> {
         let instance = self.instance();
         let subscriber = self
             .connection
             .subscriber::<ModeEvent>(&instance.services().events, EVENT_HISTORY)?;
-        Ok(collect_for(&subscriber, wait))
+        Ok(collect_for(&subscriber, instance, wait)?)
     }
 
     /// The loop's timing statistics since start (sent once a second).
@@ -239,17 +239,12 @@ impl Axis {
 /// What a subscriber receives within `wait` (history first).
 fn collect_for<T: core::fmt::Debug + Copy + iceoryx2::prelude::ZeroCopySend + 'static>(
     subscriber: &Subscriber<ipc::Service, T, ()>,
+    instance: &InstanceName,
     wait: Duration,
-) -> Vec<T> {
-    let deadline = Instant::now() + wait;
+) -> Result<Vec<T>, ExchangeError> {
     let mut received = Vec::new();
-    loop {
-        while let Ok(Some(sample)) = subscriber.receive() {
-            received.push(*sample.payload());
-        }
-        if Instant::now() >= deadline {
-            return received;
-        }
-        std::thread::sleep(POLL_INTERVAL);
-    }
+    poll(wait, || {
+        drain(subscriber, instance, |sample| received.push(sample)).map(|_| None::<()>)
+    })?;
+    Ok(received)
 }

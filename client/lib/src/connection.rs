@@ -204,41 +204,18 @@ impl Connection {
 
     /// Every sample waiting now, oldest first, into `out`; returns how many.
     pub fn drain_state(&mut self, out: &mut Vec<StateSample>) -> Result<usize, ExchangeError> {
-        let Some(subscriber) = &self.state else {
-            return Ok(0);
-        };
-        let mut count = 0;
-        loop {
-            match subscriber.receive() {
-                Ok(Some(sample)) => {
-                    out.push(*sample.payload());
-                    count += 1;
-                }
-                Ok(None) => return Ok(count),
-                Err(cause) => {
-                    return Err(ExchangeError::Lost {
-                        instance: self.instance.to_string(),
-                        cause: Box::new(cause),
-                    });
-                }
-            }
+        match &self.state {
+            Some(subscriber) => drain(subscriber, &self.instance, |sample| out.push(sample)),
+            None => Ok(0),
         }
     }
 
-    /// The newest state sample, waiting up to [`RESPONSE_TIMEOUT`] for one.
+    /// The newest state sample, waiting up to [`RESPONSE_TIMEOUT`] for one
+    /// (subscribe first: without a subscription none comes).
     pub fn latest_state(&mut self) -> Result<StateSample, ExchangeError> {
-        let deadline = Instant::now() + RESPONSE_TIMEOUT;
-        let mut samples = Vec::new();
-        loop {
-            samples.clear();
-            self.drain_state(&mut samples)?;
-            if let Some(latest) = samples.last() {
-                return Ok(*latest);
-            }
-            if Instant::now() >= deadline {
-                return Err(ExchangeError::Timeout(self.instance.to_string()));
-            }
-            std::thread::sleep(POLL_INTERVAL);
+        match &self.state {
+            Some(subscriber) => self.newest(subscriber, RESPONSE_TIMEOUT),
+            None => Err(ExchangeError::Timeout(self.instance.to_string())),
         }
     }
 
@@ -248,29 +225,12 @@ impl Connection {
         subscriber: &Subscriber<ipc::Service, T, ()>,
         timeout: Duration,
     ) -> Result<T, ExchangeError> {
-        let deadline = Instant::now() + timeout;
         let mut newest = None;
-        loop {
-            loop {
-                match subscriber.receive() {
-                    Ok(Some(sample)) => newest = Some(*sample.payload()),
-                    Ok(None) => break,
-                    Err(cause) => {
-                        return Err(ExchangeError::Lost {
-                            instance: self.instance.to_string(),
-                            cause: Box::new(cause),
-                        });
-                    }
-                }
-            }
-            if let Some(sample) = newest {
-                return Ok(sample);
-            }
-            if Instant::now() >= deadline {
-                return Err(ExchangeError::Timeout(self.instance.to_string()));
-            }
-            std::thread::sleep(POLL_INTERVAL);
-        }
+        poll(timeout, || {
+            drain(subscriber, &self.instance, |sample| newest = Some(sample))?;
+            Ok(newest)
+        })?
+        .ok_or_else(|| ExchangeError::Timeout(self.instance.to_string()))
     }
 
     /// Sends one request and waits up to [`RESPONSE_TIMEOUT`] for the reply.
@@ -285,23 +245,53 @@ impl Connection {
                 instance: instance.clone(),
                 cause: Box::new(cause),
             })?;
-        let deadline = Instant::now() + RESPONSE_TIMEOUT;
-        loop {
-            match pending.receive() {
-                Ok(Some(reply)) => return Ok(*reply.payload()),
-                Ok(None) => {}
-                Err(cause) => {
-                    return Err(ExchangeError::Lost {
-                        instance,
-                        cause: Box::new(cause),
-                    });
-                }
-            }
-            if Instant::now() >= deadline {
-                return Err(ExchangeError::Timeout(instance));
-            }
-            std::thread::sleep(POLL_INTERVAL);
+        let lost = |cause| ExchangeError::Lost {
+            instance: instance.clone(),
+            cause: Box::new(cause),
+        };
+        poll(RESPONSE_TIMEOUT, || {
+            Ok(pending
+                .receive()
+                .map_err(lost)?
+                .map(|reply| *reply.payload()))
+        })?
+        .ok_or_else(|| ExchangeError::Timeout(instance.clone()))
+    }
+}
+
+/// Hands every sample `subscriber` holds now to `each`, oldest first;
+/// returns how many there were.
+pub(crate) fn drain<T: core::fmt::Debug + ZeroCopySend + Copy + 'static>(
+    subscriber: &Subscriber<ipc::Service, T, ()>,
+    instance: &InstanceName,
+    mut each: impl FnMut(T),
+) -> Result<usize, ExchangeError> {
+    let mut count = 0;
+    while let Some(sample) = subscriber.receive().map_err(|cause| ExchangeError::Lost {
+        instance: instance.to_string(),
+        cause: Box::new(cause),
+    })? {
+        each(*sample.payload());
+        count += 1;
+    }
+    Ok(count)
+}
+
+/// Tries `attempt` every [`POLL_INTERVAL`] until it gives a value, or
+/// `timeout` has passed (then `None`).
+pub(crate) fn poll<R, E>(
+    timeout: Duration,
+    mut attempt: impl FnMut() -> Result<Option<R>, E>,
+) -> Result<Option<R>, E> {
+    let deadline = Instant::now() + timeout;
+    loop {
+        if let Some(value) = attempt()? {
+            return Ok(Some(value));
         }
+        if Instant::now() >= deadline {
+            return Ok(None);
+        }
+        std::thread::sleep(POLL_INTERVAL);
     }
 }
 

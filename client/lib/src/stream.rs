@@ -1,18 +1,18 @@
 //! Every state sample, in order, with the samples a slow reader missed
 //! counted from the gaps in `seq`.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::ipc;
-use usm_shm_schema::StateSample;
 use usm_shm_schema::services::STATE_CLIENT_BUFFER;
+use usm_shm_schema::{InstanceName, StateSample};
 
-use crate::connection::{ConnectError, Connection, ExchangeError, POLL_INTERVAL};
+use crate::connection::{ConnectError, Connection, ExchangeError, drain, poll};
 
 /// A subscription to every tick's sample (a second of buffer).
 pub struct StateStream {
-    instance: String,
+    instance: InstanceName,
     subscriber: Subscriber<ipc::Service, StateSample, ()>,
     last_seq: Option<u64>,
     missed: u64,
@@ -22,7 +22,7 @@ impl StateStream {
     pub(crate) fn open(connection: &Connection) -> Result<StateStream, ConnectError> {
         let instance = connection.instance();
         Ok(StateStream {
-            instance: instance.to_string(),
+            instance: instance.clone(),
             subscriber: connection
                 .subscriber::<StateSample>(&instance.services().state, STATE_CLIENT_BUFFER)?,
             last_seq: None,
@@ -38,33 +38,18 @@ impl StateStream {
         out: &mut Vec<StateSample>,
         timeout: Duration,
     ) -> Result<usize, ExchangeError> {
-        let deadline = Instant::now() + timeout;
-        let before = out.len();
-        loop {
-            loop {
-                match self.subscriber.receive() {
-                    Ok(Some(sample)) => {
-                        let sample = *sample.payload();
-                        if let Some(last) = self.last_seq {
-                            self.missed += sample.seq.saturating_sub(last + 1);
-                        }
-                        self.last_seq = Some(sample.seq);
-                        out.push(sample);
-                    }
-                    Ok(None) => break,
-                    Err(cause) => {
-                        return Err(ExchangeError::Lost {
-                            instance: self.instance.clone(),
-                            cause: Box::new(cause),
-                        });
-                    }
+        let (last_seq, missed) = (&mut self.last_seq, &mut self.missed);
+        let received = poll(timeout, || {
+            let count = drain(&self.subscriber, &self.instance, |sample: StateSample| {
+                if let Some(last) = *last_seq {
+                    *missed += sample.seq.saturating_sub(last + 1);
                 }
-            }
-            if out.len() > before || Instant::now() >= deadline {
-                return Ok(out.len() - before);
-            }
-            std::thread::sleep(POLL_INTERVAL);
-        }
+                *last_seq = Some(sample.seq);
+                out.push(sample);
+            })?;
+            Ok::<_, ExchangeError>((count > 0).then_some(count))
+        })?;
+        Ok(received.unwrap_or(0))
     }
 
     /// Samples skipped between the ones received (gaps in `seq`).
