@@ -95,19 +95,6 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    // Every command that talks to the instance holds its directory, which
-    // also refuses another user's instance in words; the last process of
-    // the instance to leave removes it. Plot and recover read files only.
-    let instance_dir = match &cli.command {
-        Command::Plot(_) | Command::Recover(_) => None,
-        _ => match usm_shm_schema::instance_dir::InstanceDir::open(&instance) {
-            Ok(dir) => Some(dir),
-            Err(error) => {
-                eprintln!("usmctl: {}", usm_shm_schema::cli::error_line(&error));
-                return ExitCode::FAILURE;
-            }
-        },
-    };
     let result = match cli.command {
         Command::Setpoint(args) => cmd::setpoint::run(&instance, args),
         Command::Status(args) => cmd::status::run(&instance, args),
@@ -124,8 +111,6 @@ fn main() -> ExitCode {
         Command::Recover(args) => cmd::recover::run(args),
         Command::Completions(args) => cmd::completions::run(&args),
     };
-    // After every node of this process: the last one of the instance tidies it.
-    drop(instance_dir);
     match result {
         Ok(code) => code,
         Err(error) => {

@@ -3,7 +3,6 @@
 //! alone (the daemon and its clients never ask each other), checked to be
 //! this user's, and removed by the last process of the instance to leave.
 
-use std::ffi::OsString;
 use std::fs::{DirBuilder, File};
 use std::io;
 use std::os::unix::fs::{DirBuilderExt, MetadataExt};
@@ -17,17 +16,12 @@ use nix::unistd::AccessFlags;
 use thiserror::Error;
 
 use crate::owner::{self, ForeignOwner};
-use crate::services::{InstanceName, MAX_INSTANCE_LEN};
+use crate::services::InstanceName;
 
 /// The host's directory of instances, made for the usmd user by the package
 /// (tmpfiles.d, and the units' RuntimeDirectory=). Used by every user that
 /// may write it (usmd, root), so those users' instances share one namespace.
 pub const SYSTEM_BASE: &str = "/run/usm";
-
-/// Longest instance directory path. iceoryx2 0.10 keeps every file path
-/// within 255 bytes, and its deepest file (a node's service tag,
-/// `nodes/<node id>/<prefix><hash>.service_tag`) needs about 150 of them.
-const MAX_ROOT_LEN: usize = 96;
 
 /// How long [`InstanceDir::open`] waits for another process that is
 /// removing the directory (it holds it only for the removal).
@@ -36,7 +30,7 @@ const REMOVAL_WAIT: Duration = Duration::from_secs(2);
 /// Instance directories: 0750 like iceoryx2's own; their files are 0600.
 const INSTANCE_DIR_MODE: u32 = 0o750;
 
-/// A private base (in /tmp or the user's runtime directory) is this user's alone.
+/// A private base (in /tmp) is this user's alone.
 const PRIVATE_BASE_MODE: u32 = 0o700;
 
 /// The directory that holds the instance directories of this process's user.
@@ -47,19 +41,16 @@ pub struct Base {
     pub private: bool,
 }
 
-/// Picks the base: [`SYSTEM_BASE`] when this user may create entries in
-/// it, else the user's runtime directory (`$XDG_RUNTIME_DIR/usm`, already
-/// vetted by [`xdg_runtime_base`]), else `/tmp/usm-<uid>`.
-pub fn choose_base(system_base_usable: bool, xdg_runtime_dir: Option<&Path>, uid: u32) -> Base {
+/// Picks the base from the user alone, never the environment (a client
+/// started by cron, ssh or `sudo -u` finds the daemon a login shell
+/// started): [`SYSTEM_BASE`] when this user may create entries in it, else
+/// `/tmp/usm-<uid>`. Not `$XDG_RUNTIME_DIR`: logind removes it at logout,
+/// under a daemon that still runs.
+pub fn choose_base(system_base_usable: bool, uid: u32) -> Base {
     if system_base_usable {
         Base {
             path: PathBuf::from(SYSTEM_BASE),
             private: false,
-        }
-    } else if let Some(runtime_dir) = xdg_runtime_dir {
-        Base {
-            path: runtime_dir.join("usm"),
-            private: true,
         }
     } else {
         Base {
@@ -67,19 +58,6 @@ pub fn choose_base(system_base_usable: bool, xdg_runtime_dir: Option<&Path>, uid
             private: true,
         }
     }
-}
-
-/// `$XDG_RUNTIME_DIR` if it can hold instance directories: absolute, short
-/// enough for iceoryx2, and a directory of `uid` (one inherited from
-/// another user, through `runuser` or `setpriv`, is passed over).
-pub fn xdg_runtime_base(value: Option<OsString>, uid: u32) -> Option<PathBuf> {
-    let path = PathBuf::from(value?);
-    let fits = path.to_str().is_some_and(|text| {
-        text.len() + "/usm/".len() + MAX_INSTANCE_LEN <= MAX_ROOT_LEN
-            && iceoryx2_path(&path).is_some()
-    });
-    let ours = std::fs::metadata(&path).is_ok_and(|meta| meta.is_dir() && meta.uid() == uid);
-    (path.is_absolute() && fits && ours).then_some(path)
 }
 
 /// Whether [`SYSTEM_BASE`] is a directory this user may create entries in.
@@ -92,11 +70,7 @@ fn system_base_usable() -> bool {
 /// process then has the same root, whatever changes on the host meanwhile.
 pub fn this_users_base() -> &'static Base {
     static BASE: OnceLock<Base> = OnceLock::new();
-    BASE.get_or_init(|| {
-        let uid = own_uid();
-        let runtime_dir = xdg_runtime_base(std::env::var_os("XDG_RUNTIME_DIR"), uid);
-        choose_base(system_base_usable(), runtime_dir.as_deref(), uid)
-    })
+    BASE.get_or_init(|| choose_base(system_base_usable(), own_uid()))
 }
 
 /// The instance's iceoryx2 root directory for this process's user.
@@ -406,6 +380,11 @@ fn make_dir(path: &Path, mode: u32) -> io::Result<()> {
 mod tests {
     use super::*;
 
+    /// Longest instance directory path. iceoryx2 0.10 keeps every file path
+    /// within 255 bytes, and its deepest file (a node's service tag,
+    /// `nodes/<node id>/<prefix><hash>.service_tag`) needs about 150 of them.
+    const MAX_ROOT_LEN: usize = 96;
+
     fn scratch_dir(tag: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("usm-{tag}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
@@ -415,47 +394,21 @@ mod tests {
 
     #[test]
     fn the_root_is_derived_from_the_host_the_user_and_the_instance() {
-        let runtime = PathBuf::from("/run/user/1000");
         assert_eq!(
-            choose_base(true, Some(&runtime), 1000),
+            choose_base(true, 1000),
             Base {
                 path: PathBuf::from("/run/usm"),
                 private: false
             }
         );
         assert_eq!(
-            choose_base(false, Some(&runtime), 1000),
-            Base {
-                path: PathBuf::from("/run/user/1000/usm"),
-                private: true
-            }
-        );
-        assert_eq!(
-            choose_base(false, None, 1000),
+            choose_base(false, 1000),
             Base {
                 path: PathBuf::from("/tmp/usm-1000"),
                 private: true
             }
         );
-        assert_ne!(choose_base(false, None, 1000), choose_base(false, None, 0));
-
-        // The runtime directory counts only when it is this user's.
-        let dir = scratch_dir("xdg");
-        let mine = std::fs::metadata(&dir).unwrap().uid();
-        assert_eq!(
-            xdg_runtime_base(Some(dir.clone().into()), mine),
-            Some(dir.clone())
-        );
-        assert_eq!(xdg_runtime_base(Some(dir.clone().into()), mine + 1), None);
-        assert_eq!(xdg_runtime_base(Some("relative/dir".into()), mine), None);
-        assert_eq!(
-            xdg_runtime_base(Some(dir.join("missing").into()), mine),
-            None
-        );
-        let long = format!("/{}", "d".repeat(MAX_ROOT_LEN));
-        assert_eq!(xdg_runtime_base(Some(long.into()), mine), None);
-        assert_eq!(xdg_runtime_base(None, mine), None);
-        std::fs::remove_dir_all(&dir).unwrap();
+        assert_ne!(choose_base(false, 1000), choose_base(false, 0));
 
         // The iceoryx2 configuration of an instance is rooted in its directory.
         let instance = InstanceName::new("axis-1").unwrap();

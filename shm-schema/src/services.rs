@@ -74,10 +74,11 @@ impl InstanceName {
         if let Some(root) = crate::instance_dir::iceoryx2_path(root) {
             config.global.set_root_path(&root);
         }
-        // Only usmd removes what dead processes left (its start-up survey
-        // and its sweeps): a dead usmd's nodes are how the next one learns
-        // that it crashed, and starts in safe mode. A client left to clean
-        // up as it starts would erase that first.
+        // Dead nodes are removed by usm's own code, not iceoryx2's: a dead
+        // usmd's nodes are how the next usmd learns that it crashed, and
+        // starts in safe mode, so only usmd removes those (its start-up
+        // survey, its sweeps); clients remove dead clients' nodes only
+        // (`domain::remove_dead_clients`).
         config.global.node.cleanup_dead_nodes_on_creation = false;
         config.global.node.cleanup_dead_nodes_on_destruction = false;
         config.global.service.cleanup_dead_nodes_on_open = false;

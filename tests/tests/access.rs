@@ -21,8 +21,7 @@ fn as_nobody(program: std::path::PathBuf) -> Command {
     let mut command = Command::new("setpriv");
     command
         .args(["--reuid=nobody", "--regid=nogroup", "--clear-groups", "--"])
-        .arg(program)
-        .env_remove("XDG_RUNTIME_DIR");
+        .arg(program);
     command
 }
 
@@ -37,15 +36,13 @@ fn usmctl_as_nobody(instance: &str, args: &[&str]) -> std::process::Output {
     run_bounded(command)
 }
 
-/// Where nobody's usmd keeps `instance`: /run/usm is not nobody's to write
-/// and its XDG_RUNTIME_DIR is removed, so its own directory under /tmp.
+/// Where nobody's usmd keeps `instance`: /run/usm is not nobody's to write,
+/// so its own directory under /tmp.
 fn nobody_instance_root(instance: &str) -> PathBuf {
     let nobody = nix::unistd::User::from_name("nobody")
         .expect("passwd")
         .expect("user nobody");
-    choose_base(false, None, nobody.uid.as_raw())
-        .path
-        .join(instance)
+    choose_base(false, nobody.uid.as_raw()).path.join(instance)
 }
 
 /// Removes, also when the test fails, the directories the test made.

@@ -6,6 +6,7 @@ use iceoryx2::node::Node;
 use iceoryx2::prelude::ipc;
 use thiserror::Error;
 use usm_shm_schema::channel::{ChannelCreateError, PublishedChannels, create_node};
+use usm_shm_schema::instance_dir::{InstanceDir, InstanceDirError};
 use usm_shm_schema::{InfoSample, InstanceName, StateSample};
 
 #[derive(Debug, Error)]
@@ -18,19 +19,24 @@ pub enum ReplayPublisherError {
     },
     #[error(transparent)]
     Channel(#[from] ChannelCreateError),
+    #[error(transparent)]
+    Directory(#[from] InstanceDirError),
 }
 
 /// An instance's services as a daemon makes them; a replay publishes its
 /// state and info.
 pub struct ReplayPublisher {
     channels: PublishedChannels,
-    // Dropped last: ports first.
+    // Dropped last, in this order: ports, node, then the directory (the
+    // last process of the instance to leave removes it).
     _node: Node<ipc::Service>,
+    _directory: InstanceDir,
 }
 
 impl ReplayPublisher {
     /// Fails if a daemon (or another replay) already serves the instance.
     pub fn create(instance: &InstanceName) -> Result<ReplayPublisher, ReplayPublisherError> {
+        let directory = InstanceDir::open(instance)?;
         let node =
             create_node(instance, "usmctl-replay").map_err(|cause| ReplayPublisherError::Node {
                 instance: instance.to_string(),
@@ -39,6 +45,7 @@ impl ReplayPublisher {
         Ok(ReplayPublisher {
             channels: PublishedChannels::create(&node, instance)?,
             _node: node,
+            _directory: directory,
         })
     }
 

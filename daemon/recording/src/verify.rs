@@ -261,11 +261,12 @@ fn changed_config(
     recording: &Recording,
     overrides: &[String],
 ) -> Result<ControllerConfig, VerifyError> {
-    let mut value = recorded_json(recording)?;
-    if value.get("controller").is_none() {
-        value["controller"] = serde_json::to_value(ControllerConfig::default())
-            .map_err(|e| VerifyError::BadOverride(String::new(), e.to_string()))?;
-    }
+    // Every key, with the defaults the daemon ran with filled in.
+    let controller = serde_json::to_value(recorded_config(recording)?)
+        .map_err(|e| VerifyError::BadOverride(String::new(), e.to_string()))?;
+    let mut value = serde_json::Value::Object(
+        std::iter::once(("controller".to_string(), controller)).collect(),
+    );
     for assignment in overrides {
         let (key, text) = assignment.split_once('=').ok_or_else(|| {
             VerifyError::BadOverride(assignment.clone(), "use KEY=VALUE, e.g. kp=4".to_string())

@@ -9,9 +9,6 @@
 //! queue; the superseded ones are counted. A command is accepted only when
 //! the queue has room for it, so "accepted" means handed to the loop.
 
-use core::sync::atomic::Ordering;
-use std::sync::Arc;
-
 use iceoryx2::node::Node;
 use iceoryx2::port::server::Server;
 use iceoryx2::prelude::ipc;
@@ -20,14 +17,13 @@ use iceoryx2::service::port_factory::request_response::PortFactory;
 use thiserror::Error;
 use usm_shm_schema::services::{COMMAND_MAX_CLIENTS, SIDE_CHANNEL_BUFFER};
 use usm_shm_schema::{
-    CommandLogEntry, CommandReply, CommandRequest, InstanceName, Mode, RejectReason, ServiceNames,
-    StateSample,
+    CommandKind, CommandLogEntry, CommandReply, CommandRequest, InstanceName, Mode, RejectReason,
+    ServiceNames, StateSample,
 };
 
 use crate::commands::CommandRules;
 use crate::loop_body::LoopCommand;
 use crate::rt::MonotonicClock;
-use crate::runner::LoopStatus;
 use usm_shm_schema::channel::{Channel, ChannelCreateError};
 
 #[derive(Debug, Error)]
@@ -172,6 +168,16 @@ impl CommandDispatcher {
     }
 
     fn decide(&mut self, request: &CommandRequest) -> CommandReply {
+        // The loop may be about to drop setpoints (disable) or to restart
+        // its target from the rotor (enable): neither the mode a setpoint
+        // is judged in nor where it starts is known until it has.
+        let setpoint = matches!(
+            CommandKind::from_code(request.kind),
+            Some(CommandKind::SetpointAbsolute | CommandKind::SetpointRelative)
+        );
+        if setpoint && self.mode_change_in_flight() {
+            return CommandReply::rejected(RejectReason::Busy);
+        }
         let id = self.next_id;
         let start_counts = self.target_after_handed_counts();
         let command = match self
@@ -183,11 +189,6 @@ impl CommandDispatcher {
         };
         match command {
             LoopCommand::SetpointAbsolute { .. } | LoopCommand::SetpointRelative { .. } => {
-                // The loop may be about to drop setpoints (disable) or to
-                // restart its target from the rotor (enable): wait for it.
-                if self.mode_change_in_flight() {
-                    return CommandReply::rejected(RejectReason::Busy);
-                }
                 // A pending setpoint has its slot kept; a new one needs a
                 // free slot, which stays free: only this thread pushes.
                 if self.pending_setpoint.is_none() && self.to_loop.is_full() {
@@ -220,22 +221,12 @@ impl CommandDispatcher {
         }
     }
 
-    /// Merges a setpoint into the pending one: an absolute target replaces
-    /// what was pending, a relative move adds to it. The id is the newest,
-    /// which is what the loop then reports as applied.
+    /// Merges a setpoint into the pending one: relative moves add up, and
+    /// anything else becomes the absolute target they lead to. The id is
+    /// the newest, which is what the loop then reports as applied.
     fn merge_setpoint(&mut self, command: LoopCommand, target_counts: i64) {
         let merged = match (self.pending_setpoint.map(|p| p.command), command) {
             (None, command) => command,
-            (Some(_), LoopCommand::SetpointAbsolute { id, counts }) => {
-                LoopCommand::SetpointAbsolute { id, counts }
-            }
-            (
-                Some(LoopCommand::SetpointAbsolute { counts, .. }),
-                LoopCommand::SetpointRelative { id, delta_counts },
-            ) => LoopCommand::SetpointAbsolute {
-                id,
-                counts: counts.saturating_add(delta_counts),
-            },
             (
                 Some(LoopCommand::SetpointRelative {
                     delta_counts: before,
@@ -246,7 +237,10 @@ impl CommandDispatcher {
                 id,
                 delta_counts: before.saturating_add(delta_counts),
             },
-            (Some(_), other) => other,
+            (Some(_), command) => LoopCommand::SetpointAbsolute {
+                id: command.id(),
+                counts: target_counts,
+            },
         };
         if self.pending_setpoint.is_some() {
             self.counters.superseded += 1;
@@ -285,7 +279,7 @@ impl CommandServer {
     pub fn create(
         instance: &InstanceName,
         to_loop: rtrb::Producer<LoopCommand>,
-        status: Arc<LoopStatus>,
+        loop_view: LoopView,
         rules: CommandRules,
     ) -> Result<CommandServer, CommandServerError> {
         let node =
@@ -326,12 +320,6 @@ impl CommandServer {
             SIDE_CHANNEL_BUFFER,
             0,
         )?;
-        // The loop as it starts, until its first sample comes through.
-        let loop_view = LoopView {
-            mode: Mode::from_code(status.mode.load(Ordering::Relaxed)).unwrap_or(Mode::Fault),
-            setpoint_counts: status.setpoint_counts.load(Ordering::Relaxed),
-            last_command_id: 0,
-        };
         Ok(CommandServer {
             log,
             server,
@@ -375,7 +363,7 @@ impl CommandServer {
 
 #[cfg(test)]
 mod tests {
-    use usm_shm_schema::{CommandKind, PositionUnit};
+    use usm_shm_schema::PositionUnit;
 
     use super::*;
     use crate::supervisor::SupervisorConfig;
@@ -557,6 +545,11 @@ mod tests {
             CommandReply::rejected(RejectReason::DriveDisabled)
         );
         assert!(server.answer(&CommandRequest::enable()).is_accepted());
+        // The view still says disabled, but the enable is on its way.
+        assert_eq!(
+            server.answer(&by(10)),
+            CommandReply::rejected(RejectReason::Busy)
+        );
         // Enabled again, holding where the rotor was: that is the start.
         server.observe(LoopView {
             mode: Mode::Enabled,

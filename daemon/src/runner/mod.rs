@@ -8,7 +8,7 @@
 //! so the loop hands each sample to the publishing thread through
 //! [`StateQueue`].
 
-use core::sync::atomic::{AtomicBool, AtomicI64, AtomicU32, AtomicU64, Ordering};
+use core::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 
 use usm_shm_schema::{ControllerSnapshot, StateSample, StatsSample};
 
@@ -66,8 +66,6 @@ pub trait StateSink {
 pub struct LoopStatus {
     pub mode: AtomicU32,
     pub ticks: AtomicU64,
-    /// The loop's present target, which relative moves add to.
-    pub setpoint_counts: AtomicI64,
     pub stop: AtomicBool,
 }
 
@@ -151,9 +149,6 @@ impl<B: Backend, K: PositionController, C: TickClock, Q: CommandSource, S: State
         }
         self.ticks_until_snapshot -= 1;
         status.mode.store(sample.mode, Ordering::Relaxed);
-        status
-            .setpoint_counts
-            .store(sample.setpoint_counts, Ordering::Relaxed);
         status.ticks.store(timing.tick, Ordering::Relaxed);
     }
 

@@ -12,7 +12,7 @@ use usmd::backend::fpga::{GpiocdevLines, spawn_line_supervisor};
 use usmd::backend::{Backend, MmapBackend, SimBackend};
 use usmd::commands::CommandRules;
 use usmd::config::{BackendKind, Config};
-use usmd::ipc::{CommandServer, DeadNodeSweep, TelemetryPublisher};
+use usmd::ipc::{CommandServer, DeadNodeSweep, LoopView, TelemetryPublisher};
 use usmd::loop_body::{LoopBody, LoopCommand};
 use usmd::rt::{CpuLatencyGuard, LoopThread, spawn_loop_thread};
 use usmd::runner::{LoopStatus, StateQueue, StateQueueReceiver};
@@ -174,12 +174,15 @@ impl<'a> Running<'a> {
         publish_info(&mut publisher, config);
         let status = Arc::new(LoopStatus::default());
         status.mode.store(body.mode().code(), Ordering::Relaxed);
-        status
-            .setpoint_counts
-            .store(body.position_counts(), Ordering::Relaxed);
         let (to_loop, from_server) = rtrb::RingBuffer::<LoopCommand>::new(COMMAND_QUEUE);
         let rules = CommandRules::new(counts_per_rev, &config.supervisor);
-        let server = CommandServer::create(instance, to_loop, Arc::clone(&status), rules)?;
+        // The loop as it starts, until its first sample comes through.
+        let loop_view = LoopView {
+            mode: body.mode(),
+            setpoint_counts: body.position_counts(),
+            last_command_id: 0,
+        };
+        let server = CommandServer::create(instance, to_loop, loop_view, rules)?;
         let (states, from_loop) = StateQueue::new(STATE_QUEUE);
         let loop_thread = spawn_loop_thread(
             body,
