@@ -374,7 +374,7 @@ mod tests {
         for (text, expected) in [
             (
                 "[controller]\nkp = -1.0\n",
-                "kp = -1 is not accepted: use a finite number > 0",
+                "in [controller]: kp = -1 is not accepted: use a finite number > 0",
             ),
             ("[controller]\nn = 9\n", "n = 9 is not accepted: use 1 to 4"),
             ("[controller]\nlaw = \"fuzzy\"\n", "line 2"),

@@ -72,7 +72,9 @@ pub struct ControllerConfig {
 impl<'de> serde::Deserialize<'de> for ControllerConfig {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
         let config = ControllerConfig::deserialize(deserializer)?;
-        config.validate().map_err(serde::de::Error::custom)?;
+        config
+            .validate()
+            .map_err(|error| serde::de::Error::custom(format_args!("in [controller]: {error}")))?;
         Ok(config)
     }
 }
