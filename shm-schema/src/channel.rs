@@ -22,20 +22,34 @@ use crate::{
     StateSample, StatsSample,
 };
 
+/// A node of this instance could not be created.
+#[derive(Debug, Error)]
+#[error("cannot create the iceoryx2 node for instance '{instance}'")]
+pub struct NodeCreateError {
+    pub instance: String,
+    #[source]
+    pub cause: NodeCreationFailure,
+}
+
 /// A node of this instance named `name` (what a survey of the instance
 /// shows). usm's processes handle SIGINT/SIGTERM themselves, so iceoryx2
 /// installs no handlers.
 pub fn create_node(
     instance: &InstanceName,
     name: &str,
-) -> Result<Node<ipc::Service>, NodeCreationFailure> {
+) -> Result<Node<ipc::Service>, NodeCreateError> {
     let mut builder = NodeBuilder::new()
         .config(&instance.iceoryx2_config())
         .signal_handling_mode(SignalHandlingMode::Disabled);
     if let Ok(name) = NodeName::new(name) {
         builder = builder.name(&name);
     }
-    builder.create::<ipc::Service>()
+    builder
+        .create::<ipc::Service>()
+        .map_err(|cause| NodeCreateError {
+            instance: instance.to_string(),
+            cause,
+        })
 }
 
 #[derive(Debug, Error)]

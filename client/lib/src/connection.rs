@@ -94,14 +94,14 @@ impl Connection {
         }
         let node =
             usm_shm_schema::channel::create_node(instance, "usmctl").map_err(
-                |cause| match cause {
+                |error| match error.cause {
                     iceoryx2::node::NodeCreationFailure::InsufficientPermissions => {
-                        ConnectError::PermissionDenied(instance.to_string())
+                        ConnectError::PermissionDenied(error.instance)
                     }
-                    other => ConnectError::Iceoryx2 {
+                    _ => ConnectError::Iceoryx2 {
                         instance: instance.to_string(),
                         what: "node".to_string(),
-                        cause: Box::new(other),
+                        cause: Box::new(error.cause),
                     },
                 },
             )?;

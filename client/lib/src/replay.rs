@@ -5,18 +5,16 @@
 use iceoryx2::node::Node;
 use iceoryx2::prelude::ipc;
 use thiserror::Error;
-use usm_shm_schema::channel::{ChannelCreateError, PublishedChannels, create_node};
+use usm_shm_schema::channel::{
+    ChannelCreateError, NodeCreateError, PublishedChannels, create_node,
+};
 use usm_shm_schema::instance_dir::{InstanceDir, InstanceDirError};
 use usm_shm_schema::{InfoSample, InstanceName, StateSample};
 
 #[derive(Debug, Error)]
 pub enum ReplayPublisherError {
-    #[error("cannot create the iceoryx2 node for instance '{instance}'")]
-    Node {
-        instance: String,
-        #[source]
-        cause: iceoryx2::node::NodeCreationFailure,
-    },
+    #[error(transparent)]
+    Node(#[from] NodeCreateError),
     #[error(transparent)]
     Channel(#[from] ChannelCreateError),
     #[error(transparent)]
@@ -37,11 +35,7 @@ impl ReplayPublisher {
     /// Fails if a daemon (or another replay) already serves the instance.
     pub fn create(instance: &InstanceName) -> Result<ReplayPublisher, ReplayPublisherError> {
         let directory = InstanceDir::open(instance)?;
-        let node =
-            create_node(instance, "usmctl-replay").map_err(|cause| ReplayPublisherError::Node {
-                instance: instance.to_string(),
-                cause,
-            })?;
+        let node = create_node(instance, "usmctl-replay")?;
         Ok(ReplayPublisher {
             channels: PublishedChannels::create(&node, instance)?,
             _node: node,

@@ -24,16 +24,12 @@ use usm_shm_schema::{
 use crate::commands::CommandRules;
 use crate::loop_body::LoopCommand;
 use crate::rt::MonotonicClock;
-use usm_shm_schema::channel::{Channel, ChannelCreateError};
+use usm_shm_schema::channel::{Channel, ChannelCreateError, NodeCreateError};
 
 #[derive(Debug, Error)]
 pub enum CommandServerError {
-    #[error("cannot create the iceoryx2 node for instance '{instance}'")]
-    Node {
-        instance: String,
-        #[source]
-        cause: iceoryx2::node::NodeCreationFailure,
-    },
+    #[error(transparent)]
+    Node(#[from] NodeCreateError),
     #[error("instance '{0}' is already served by another running usmd")]
     AlreadyRunning(String),
     #[error("'{0}' is not a valid iceoryx2 service name")]
@@ -282,11 +278,7 @@ impl CommandServer {
         loop_view: LoopView,
         rules: CommandRules,
     ) -> Result<CommandServer, CommandServerError> {
-        let node =
-            super::create_node(instance, "commands").map_err(|cause| CommandServerError::Node {
-                instance: instance.to_string(),
-                cause,
-            })?;
+        let node = super::create_node(instance, "commands")?;
         let service_name = instance.services().command;
         let name = ServiceNames::service_name(&service_name)
             .ok_or_else(|| CommandServerError::BadName(service_name.clone()))?;

@@ -15,9 +15,10 @@ pub use takeover::{
 };
 pub use telemetry::{TelemetryError, TelemetryPublisher};
 
-use iceoryx2::node::{Node, NodeCreationFailure};
+use iceoryx2::node::Node;
 use iceoryx2::prelude::ipc;
 use usm_shm_schema::InstanceName;
+use usm_shm_schema::channel::NodeCreateError;
 
 /// Names of the daemon's own nodes begin with this (`usmd-telemetry`, …):
 /// how a survey tells a daemon's node from a client's.
@@ -27,6 +28,6 @@ pub(crate) use usm_shm_schema::domain::DAEMON_NODE_PREFIX;
 pub(crate) fn create_node(
     instance: &InstanceName,
     role: &str,
-) -> Result<Node<ipc::Service>, NodeCreationFailure> {
+) -> Result<Node<ipc::Service>, NodeCreateError> {
     usm_shm_schema::channel::create_node(instance, &format!("{DAEMON_NODE_PREFIX}{role}"))
 }

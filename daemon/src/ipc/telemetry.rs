@@ -12,7 +12,7 @@ use usm_shm_schema::{
     DoctorSample, FaultCode, InfoSample, InstanceName, ModeEvent, StateSample, StatsSample,
 };
 
-use usm_shm_schema::channel::{ChannelCreateError, PublishedChannels};
+use usm_shm_schema::channel::{ChannelCreateError, NodeCreateError, PublishedChannels};
 
 use super::command_server::CommandCounters;
 
@@ -20,12 +20,8 @@ use crate::runner::StateQueueReceiver;
 
 #[derive(Debug, Error)]
 pub enum TelemetryError {
-    #[error("cannot create the iceoryx2 node for instance '{instance}'")]
-    Node {
-        instance: String,
-        #[source]
-        cause: iceoryx2::node::NodeCreationFailure,
-    },
+    #[error(transparent)]
+    Node(#[from] NodeCreateError),
     #[error(transparent)]
     Channel(#[from] ChannelCreateError),
 }
@@ -51,11 +47,7 @@ pub struct TelemetryPublisher {
 impl TelemetryPublisher {
     /// Creates the services; fails if another daemon already has the instance.
     pub fn create(instance: &InstanceName) -> Result<TelemetryPublisher, TelemetryError> {
-        let node =
-            super::create_node(instance, "telemetry").map_err(|cause| TelemetryError::Node {
-                instance: instance.to_string(),
-                cause,
-            })?;
+        let node = super::create_node(instance, "telemetry")?;
         Ok(TelemetryPublisher {
             channels: PublishedChannels::create(&node, instance)?,
             latest_stats: None,
