@@ -32,12 +32,13 @@ pub struct NodeCreateError {
 }
 
 /// A node of this instance named `name` (what a survey of the instance
-/// shows). usm's processes handle SIGINT/SIGTERM themselves, so iceoryx2
-/// installs no handlers.
+/// shows), after what dead clients left is removed. usm's processes handle
+/// SIGINT/SIGTERM themselves, so iceoryx2 installs no handlers.
 pub fn create_node(
     instance: &InstanceName,
     name: &str,
 ) -> Result<Node<ipc::Service>, NodeCreateError> {
+    crate::domain::remove_dead_clients(instance);
     let mut builder = NodeBuilder::new()
         .config(&instance.iceoryx2_config())
         .signal_handling_mode(SignalHandlingMode::Disabled);
@@ -161,12 +162,11 @@ impl PublishedChannels {
         instance: &InstanceName,
     ) -> Result<PublishedChannels, ChannelCreateError> {
         let names = instance.services();
-        let state = &names.state;
         Ok(PublishedChannels {
             state: Channel::create(
                 node,
                 instance,
-                state,
+                &names.state,
                 STATE_SUBSCRIBER_BUFFER,
                 STATE_HISTORY,
             )?,

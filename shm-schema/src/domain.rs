@@ -7,7 +7,7 @@ use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 
 use iceoryx2::config::Config;
-use iceoryx2::node::{Node, NodeState, NodeView};
+use iceoryx2::node::{Node, NodeDetails, NodeState, NodeView};
 use iceoryx2::prelude::{CallbackProgression, ipc};
 
 use crate::services::InstanceName;
@@ -30,36 +30,48 @@ pub(crate) fn has_no_nodes(config: &Config) -> bool {
 /// Every usmd node's name starts so (`usmd-telemetry`, `usmd-commands`).
 pub const DAEMON_NODE_PREFIX: &str = "usmd-";
 
-/// What a client does before it creates its node, in place of iceoryx2's
-/// own clean-up (switched off, see `iceoryx2_config`): removes what dead
-/// clients left, so their ports give back the services' slots, but leaves
-/// a dead usmd's nodes to the next usmd, which reads them and starts in
-/// safe mode. Returns that dead usmd's pid while no usmd has taken over.
-pub fn remove_dead_clients(instance: &InstanceName) -> Option<u32> {
-    let is_daemon = |details: &Option<iceoryx2::node::NodeDetails>| {
-        details
-            .as_ref()
-            .is_some_and(|d| d.name().as_str().starts_with(DAEMON_NODE_PREFIX))
-    };
-    let pid = |details: &Option<iceoryx2::node::NodeDetails>| {
-        details
-            .as_ref()
-            .map(|d| d.process_id().value().unsigned_abs())
-    };
-    let (mut dead_daemon, mut live_daemon) = (None, false);
+/// Whether a node is one of usmd's (its details name it `usmd-…`).
+pub fn is_daemon_node(details: &Option<NodeDetails>) -> bool {
+    details
+        .as_ref()
+        .is_some_and(|details| details.name().as_str().starts_with(DAEMON_NODE_PREFIX))
+}
+
+/// In place of iceoryx2's own clean-up (switched off, see
+/// `iceoryx2_config`), done before every node is created: removes what dead
+/// clients left, so their ports give back the services' slots, but leaves a
+/// dead usmd's nodes to the next usmd, which reads them and starts in safe
+/// mode.
+pub(crate) fn remove_dead_clients(instance: &InstanceName) {
+    let _ = Node::<ipc::Service>::list(&instance.iceoryx2_config(), |state| {
+        if let NodeState::Dead(view) = state
+            && !is_daemon_node(view.details())
+        {
+            // Another process cleaning it at the same time is no failure.
+            let _ = view.try_remove_stale_resources();
+        }
+        CallbackProgression::Continue
+    });
+}
+
+/// The pid of a usmd that died on this instance while no usmd has taken
+/// over yet (its dead nodes are still there, and no live usmd's).
+pub fn dead_daemon(instance: &InstanceName) -> Option<u32> {
+    let (mut dead, mut alive) = (None, false);
     let _ = Node::<ipc::Service>::list(&instance.iceoryx2_config(), |state| {
         match state {
-            NodeState::Alive(view) => live_daemon |= is_daemon(view.details()),
-            NodeState::Dead(view) if is_daemon(view.details()) => {
-                dead_daemon = pid(view.details());
+            NodeState::Alive(view) => alive |= is_daemon_node(view.details()),
+            NodeState::Dead(view) if is_daemon_node(view.details()) => {
+                dead = view
+                    .details()
+                    .as_ref()
+                    .map(|details| details.process_id().value().unsigned_abs());
             }
-            // Another process cleaning it at the same time is no failure.
-            NodeState::Dead(view) => drop(view.try_remove_stale_resources()),
             _ => {}
         }
         CallbackProgression::Continue
     });
-    dead_daemon.filter(|_| !live_daemon)
+    dead.filter(|_| !alive)
 }
 
 /// Where iceoryx2 keeps the instance's node files (monitors, and one

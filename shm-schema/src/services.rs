@@ -77,8 +77,8 @@ impl InstanceName {
         // Dead nodes are removed by usm's own code, not iceoryx2's: a dead
         // usmd's nodes are how the next usmd learns that it crashed, and
         // starts in safe mode, so only usmd removes those (its start-up
-        // survey, its sweeps); clients remove dead clients' nodes only
-        // (`domain::remove_dead_clients`).
+        // survey, its sweeps); every other node is removed by the next
+        // process that creates one (`channel::create_node`).
         config.global.node.cleanup_dead_nodes_on_creation = false;
         config.global.node.cleanup_dead_nodes_on_destruction = false;
         config.global.service.cleanup_dead_nodes_on_open = false;

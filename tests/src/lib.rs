@@ -528,15 +528,9 @@ pub struct RawCommandClient {
 
 impl RawCommandClient {
     pub fn open(instance: &str) -> RawCommandClient {
-        use iceoryx2::prelude::{NodeBuilder, SignalHandlingMode, ipc};
         use usm_shm_schema::{CommandReply, CommandRequest, InstanceName, ServiceNames};
         let instance = InstanceName::new(instance).unwrap();
-        usm_shm_schema::domain::remove_dead_clients(&instance);
-        let node = NodeBuilder::new()
-            .config(&instance.iceoryx2_config())
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .unwrap();
+        let node = usm_shm_schema::channel::create_node(&instance, "raw-client").unwrap();
         let name = ServiceNames::service_name(&instance.services().command).unwrap();
         let service = node
             .service_builder(&name)

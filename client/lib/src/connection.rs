@@ -86,7 +86,7 @@ impl Connection {
         // come; the directory refuses it in words, naming the owner.
         let directory = InstanceDir::open(instance)?;
         // A dead usmd's services outlive it until the next usmd takes over.
-        if let Some(pid) = usm_shm_schema::domain::remove_dead_clients(instance) {
+        if let Some(pid) = usm_shm_schema::domain::dead_daemon(instance) {
             return Err(ConnectError::DaemonDied {
                 instance: instance.to_string(),
                 pid,

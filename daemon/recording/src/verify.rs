@@ -82,30 +82,16 @@ struct RecordedConfig {
     controller: ControllerConfig,
 }
 
-fn recorded_json(recording: &Recording) -> Result<serde_json::Value, VerifyError> {
+fn recorded_config(recording: &Recording) -> Result<ControllerConfig, VerifyError> {
     let json = recording
         .config_json()
         .ok_or_else(|| VerifyError::NoConfig(recording.path.clone()))?;
-    serde_json::from_str(json).map_err(|cause| VerifyError::BadConfig {
-        path: recording.path.clone(),
-        cause,
-    })
-}
-
-fn controller_config(
-    recording: &Recording,
-    json: serde_json::Value,
-) -> Result<ControllerConfig, VerifyError> {
-    serde_json::from_value::<RecordedConfig>(json)
+    serde_json::from_str::<RecordedConfig>(json)
         .map(|recorded| recorded.controller)
         .map_err(|cause| VerifyError::BadConfig {
             path: recording.path.clone(),
             cause,
         })
-}
-
-fn recorded_config(recording: &Recording) -> Result<ControllerConfig, VerifyError> {
-    controller_config(recording, recorded_json(recording)?)
 }
 
 /// The first snapshot whose tick is in the recording, and where it is.
@@ -258,30 +244,29 @@ pub struct WhatIf {
 
 /// Applies `key=value` pairs to the recorded `[controller]` section.
 fn changed_config(
-    recording: &Recording,
+    recorded: ControllerConfig,
     overrides: &[String],
 ) -> Result<ControllerConfig, VerifyError> {
+    let bad = |assignment: &str, why: String| VerifyError::BadOverride(assignment.to_string(), why);
     // Every key, with the defaults the daemon ran with filled in.
-    let controller = serde_json::to_value(recorded_config(recording)?)
-        .map_err(|e| VerifyError::BadOverride(String::new(), e.to_string()))?;
-    let mut value = serde_json::Value::Object(
-        std::iter::once(("controller".to_string(), controller)).collect(),
-    );
+    let mut section = match serde_json::to_value(recorded) {
+        Ok(serde_json::Value::Object(section)) => section,
+        other => {
+            return Err(bad(
+                "",
+                format!("cannot list the controller keys: {other:?}"),
+            ));
+        }
+    };
     for assignment in overrides {
-        let (key, text) = assignment.split_once('=').ok_or_else(|| {
-            VerifyError::BadOverride(assignment.clone(), "use KEY=VALUE, e.g. kp=4".to_string())
-        })?;
+        let (key, text) = assignment
+            .split_once('=')
+            .ok_or_else(|| bad(assignment, "use KEY=VALUE, e.g. kp=4".to_string()))?;
         let key = key.trim();
-        let section = value["controller"].as_object_mut().ok_or_else(|| {
-            VerifyError::BadOverride(
-                assignment.clone(),
-                "the recording's configuration has no controller section".to_string(),
-            )
-        })?;
         if !section.contains_key(key) {
             let keys: Vec<&str> = section.keys().map(String::as_str).collect();
-            return Err(VerifyError::BadOverride(
-                assignment.clone(),
+            return Err(bad(
+                assignment,
                 format!("unknown key '{key}'; use one of {}", keys.join(", ")),
             ));
         }
@@ -289,16 +274,15 @@ fn changed_config(
             .unwrap_or_else(|_| serde_json::Value::String(text.trim().to_string()));
         section.insert(key.to_string(), parsed);
     }
-    serde_json::from_value::<RecordedConfig>(value)
-        .map(|changed| changed.controller)
-        .map_err(|e| VerifyError::BadOverride(overrides.join(" "), e.to_string()))
+    serde_json::from_value(serde_json::Value::Object(section))
+        .map_err(|e| bad(&overrides.join(" "), e.to_string()))
 }
 
 pub fn what_if(recording: &Recording, overrides: &[String]) -> Result<WhatIf, VerifyError> {
-    let config = changed_config(recording, overrides)?;
+    let recorded = recorded_config(recording)?;
+    let config = changed_config(recorded, overrides)?;
     let (snapshot, start) = starting_point(recording)?;
     let mut controller = SelfTuningController::new(config)?;
-    let recorded = recorded_config(recording)?;
     let same_orders = (recorded.n, recorded.m, recorded.d) == (config.n, config.m, config.d);
     if same_orders {
         controller.restore(&to_state(&snapshot));

@@ -9,6 +9,7 @@ use iceoryx2::node::{DeadNodeView, Node, NodeCleanupFailure, NodeState, NodeView
 use iceoryx2::prelude::{CallbackProgression, ipc};
 use thiserror::Error;
 use usm_shm_schema::InstanceName;
+use usm_shm_schema::domain::is_daemon_node;
 use usm_shm_schema::instance_dir::InstanceDir;
 
 use super::DAEMON_NODE_PREFIX;
@@ -64,14 +65,14 @@ pub fn take_over(dir: &InstanceDir) -> Result<Takeover, TakeoverError> {
     let mut live_daemon = None;
     let mut dead = Vec::new();
     list_nodes(instance, |state| match state {
-        NodeState::Alive(view) => {
-            if let Some(details) = view.details() {
-                let pid = details.process_id().value().unsigned_abs();
-                if details.name().as_str().starts_with(DAEMON_NODE_PREFIX) && pid != own_pid {
-                    live_daemon = Some(pid);
-                }
-            }
+        NodeState::Alive(view) if is_daemon_node(view.details()) => {
+            let pid = view
+                .details()
+                .as_ref()
+                .map(|d| d.process_id().value().unsigned_abs());
+            live_daemon = pid.filter(|&pid| pid != own_pid).or(live_daemon);
         }
+        NodeState::Alive(_) => {}
         NodeState::Dead(view) => dead.push(view),
         NodeState::Inaccessible(_) => takeover.inaccessible += 1,
         NodeState::Undefined(_) => {}

@@ -18,7 +18,7 @@ pub mod thermal;
 use crate::config::DEFAULT_PERIOD_NS;
 use crate::offline::{ScenarioError, StepRun, run_step};
 use usm_control::motor::MotorParams;
-use usm_control::{ControllerConfig, ModelOrders, ModelOrdersError, PositionController, U0History};
+use usm_control::{ControllerConfig, ModelOrdersError, PositionController, U0History};
 
 /// The paper's experiment: 0.72° → 36°.
 pub const PAPER_FROM_COUNTS: i64 = 20;
@@ -39,8 +39,7 @@ pub fn paper_controller(
     d: usize,
     kp: f64,
 ) -> Result<ControllerConfig, ModelOrdersError> {
-    ModelOrders::new(n, m, d)?;
-    Ok(ControllerConfig {
+    let config = ControllerConfig {
         n,
         m,
         d,
@@ -48,7 +47,9 @@ pub fn paper_controller(
         u0_history: U0History::Commanded,
         dead_zone_learning: false,
         ..*base
-    })
+    };
+    config.orders()?;
+    Ok(config)
 }
 
 /// The paper's step, 20 → 1000 counts over 1.5 s, under any controller.

@@ -19,12 +19,7 @@ fn main() {
     // Held like every client's: killed with it, its lock goes too.
     let _instance_dir = usm_shm_schema::instance_dir::InstanceDir::open(&instance)
         .unwrap_or_else(|e| fail(&e.to_string()));
-    // As every usm client does before its node (usm-client's Connection).
-    usm_shm_schema::domain::remove_dead_clients(&instance);
-    let node = NodeBuilder::new()
-        .config(&instance.iceoryx2_config())
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
+    let node = usm_shm_schema::channel::create_node(&instance, "usm-misbehave")
         .unwrap_or_else(|e| fail(&format!("node: {e:?}")));
     let services = instance.services();
     match mode.as_str() {
