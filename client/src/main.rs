@@ -27,8 +27,12 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Move to a position (36deg, 0.1rev, 1000counts, …).
+    /// Step to a position (36deg, 0.1rev, 1000counts, …): the paper's unprofiled setpoint.
     Setpoint(cmd::setpoint::Args),
+    /// Profiled move with velocity, acceleration and jerk limits (S-curve or trapezoid).
+    Move(cmd::r#move::Args),
+    /// Slow to rest within the [motion] limits, then hold (the drive stays on).
+    Stop,
     /// Print the newest state once.
     Status(cmd::status::Args),
     /// Live view of the axis; Ctrl-C to leave.
@@ -97,6 +101,8 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Setpoint(args) => cmd::setpoint::run(&instance, args),
+        Command::Move(args) => cmd::r#move::run(&instance, args),
+        Command::Stop => cmd::stop::run(&instance),
         Command::Status(args) => cmd::status::run(&instance, args),
         Command::Watch(args) => cmd::watch::run(&instance, args),
         Command::Stats(args) => cmd::stats::run(&instance, args),

@@ -13,6 +13,7 @@ use usm_control::{ControllerConfig, SelfTuningController};
 use usm_shm_schema::{InstanceName, StateSample};
 use usmd::ipc::TelemetryPublisher;
 use usmd::loop_body::LoopCommand;
+use usmd::motion_config::MotionConfig;
 use usmd::offline::simulated_loop;
 use usmd::runner::{LoopStatus, Runner, StateQueue, VirtualClock};
 
@@ -34,7 +35,14 @@ fn controller_tick(c: &mut Criterion) {
     );
 }
 
-fn loop_tick(c: &mut Criterion) {
+/// One loop tick on the simulated motor, kept moving by `command`, which
+/// sends a new target every `every` ticks.
+fn bench_loop(
+    c: &mut Criterion,
+    name: &str,
+    every: u64,
+    command: impl Fn(u64, i64) -> LoopCommand,
+) {
     let body = simulated_loop(
         MotorParams::default(),
         ControllerConfig::default(),
@@ -52,24 +60,46 @@ fn loop_tick(c: &mut Criterion) {
     );
     let status = LoopStatus::default();
     let mut tick = 0u64;
-    c.bench_function(
+    c.bench_function(name, |b| {
+        b.iter(|| {
+            if tick.is_multiple_of(every) {
+                let counts = if tick.is_multiple_of(2 * every) {
+                    1000
+                } else {
+                    0
+                };
+                let _ = to_loop.push(command(tick + 1, counts));
+            }
+            tick += 1;
+            runner.step(&status);
+            // What the main thread does; negligible next to the tick.
+            while from_loop.samples.pop().is_ok() {}
+            while from_loop.snapshots.pop().is_ok() {}
+        })
+    });
+}
+
+fn loop_tick(c: &mut Criterion) {
+    bench_loop(
+        c,
         "loop_tick (read, estimate, control, write, queue sample; sim motor)",
-        |b| {
-            b.iter(|| {
-                // Keep the motor moving: a new target every 500 ticks.
-                if tick.is_multiple_of(500) {
-                    let counts = if tick.is_multiple_of(1000) { 1000 } else { 0 };
-                    let _ = to_loop.push(LoopCommand::SetpointAbsolute {
-                        id: tick + 1,
-                        counts,
-                    });
-                }
-                tick += 1;
-                runner.step(&status);
-                // What the main thread does; negligible next to the tick.
-                while from_loop.samples.pop().is_ok() {}
-                while from_loop.snapshots.pop().is_ok() {}
-            })
+        500,
+        |id, counts| LoopCommand::SetpointAbsolute { id, counts },
+    );
+}
+
+/// The same with a profiled move in progress most of the time (a 36° move
+/// at the `[motion]` defaults takes 0.845 s, 825 of every 1000 ticks).
+fn loop_tick_profiled(c: &mut Criterion) {
+    let limits = MotionConfig::default().rules(10_000).default;
+    bench_loop(
+        c,
+        "loop_tick_profiled (the same, tracking an S-curve move)",
+        1000,
+        move |id, counts| LoopCommand::Move {
+            id,
+            target_counts: counts,
+            limits,
         },
     );
 }
@@ -193,6 +223,6 @@ criterion_group! {
     // Criterion's own plots would draw text through the workspace's plotters
     // build, which has no system fonts; the numbers are what matter here.
     config = Criterion::default().without_plots();
-    targets = controller_tick, loop_tick, iceoryx2_publish, mmap_backend_tick, stats_record, offline_throughput
+    targets = controller_tick, loop_tick, loop_tick_profiled, iceoryx2_publish, mmap_backend_tick, stats_record, offline_throughput
 }
 criterion_main!(benches);

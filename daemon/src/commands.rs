@@ -1,19 +1,28 @@
 //! Validation of command requests, off the loop: a request either becomes a
 //! [`LoopCommand`] or is refused with a reason the client prints in words.
 
+use usm_control::motion::MotionLimits;
 use usm_shm_schema::position::Position;
 use usm_shm_schema::{
     CommandKind, CommandReply, CommandRequest, Mode, PositionError, PositionUnit, RejectReason,
 };
 
 use crate::loop_body::LoopCommand;
+use crate::motion_config::{MotionConfig, MoveRules};
 use crate::supervisor::SupervisorConfig;
 
 /// Why a request was refused: a reason code, or the soft limit it crosses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Refusal {
     Reason(RejectReason),
-    OutsideLimits { limit_counts: i64 },
+    OutsideLimits {
+        limit_counts: i64,
+    },
+    /// A rate above the `[motion]` limit (counts per second, squared, cubed).
+    AboveLimit {
+        reason: RejectReason,
+        limit: f64,
+    },
 }
 
 impl Refusal {
@@ -21,6 +30,7 @@ impl Refusal {
         match self {
             Refusal::Reason(reason) => CommandReply::rejected(reason),
             Refusal::OutsideLimits { limit_counts } => CommandReply::outside_limits(limit_counts),
+            Refusal::AboveLimit { reason, limit } => CommandReply::above_limit(reason, limit),
         }
     }
 }
@@ -32,19 +42,25 @@ impl From<RejectReason> for Refusal {
 }
 
 /// What a request is checked against besides its own fields.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CommandRules {
     pub counts_per_rev: u32,
     pub min_position_counts: i64,
     pub max_position_counts: i64,
+    pub moves: MoveRules,
 }
 
 impl CommandRules {
-    pub fn new(counts_per_rev: u32, supervisor: &SupervisorConfig) -> CommandRules {
+    pub fn new(
+        counts_per_rev: u32,
+        supervisor: &SupervisorConfig,
+        motion: &MotionConfig,
+    ) -> CommandRules {
         CommandRules {
             counts_per_rev,
             min_position_counts: supervisor.min_position_counts,
             max_position_counts: supervisor.max_position_counts,
+            moves: motion.rules(counts_per_rev),
         }
     }
 
@@ -84,7 +100,17 @@ impl CommandRules {
                 Mode::Fault => Ok(LoopCommand::Reset { id }),
                 _ => Err(RejectReason::NoFault.into()),
             },
-            CommandKind::SetpointAbsolute | CommandKind::SetpointRelative => {
+            CommandKind::Stop => {
+                self.closed_loop(mode)?;
+                Ok(LoopCommand::Stop {
+                    id,
+                    limits: self.move_limits(request)?,
+                })
+            }
+            CommandKind::SetpointAbsolute
+            | CommandKind::SetpointRelative
+            | CommandKind::MoveAbsolute
+            | CommandKind::MoveRelative => {
                 let unit =
                     PositionUnit::from_code(request.unit).ok_or(RejectReason::UnknownUnit)?;
                 let counts = Position {
@@ -97,12 +123,11 @@ impl CommandRules {
                     PositionError::NotWholeCounts(_) => RejectReason::NotWholeCounts,
                     _ => RejectReason::OutOfRange,
                 })?;
-                match mode {
-                    Mode::Enabled => {}
-                    Mode::Disabled => return Err(RejectReason::DriveDisabled.into()),
-                    Mode::Fault => return Err(RejectReason::InFault.into()),
-                }
-                let absolute = kind == CommandKind::SetpointAbsolute;
+                self.closed_loop(mode)?;
+                let absolute = matches!(
+                    kind,
+                    CommandKind::SetpointAbsolute | CommandKind::MoveAbsolute
+                );
                 let target = if absolute {
                     counts
                 } else {
@@ -118,16 +143,77 @@ impl CommandRules {
                         limit_counts: self.max_position_counts,
                     });
                 }
-                Ok(if absolute {
-                    LoopCommand::SetpointAbsolute { id, counts }
-                } else {
-                    LoopCommand::SetpointRelative {
+                Ok(match kind {
+                    CommandKind::MoveAbsolute | CommandKind::MoveRelative => LoopCommand::Move {
+                        id,
+                        target_counts: target,
+                        limits: self.move_limits(request)?,
+                    },
+                    _ if absolute => LoopCommand::SetpointAbsolute { id, counts },
+                    _ => LoopCommand::SetpointRelative {
                         id,
                         delta_counts: counts,
-                    }
+                    },
                 })
             }
         }
+    }
+
+    /// Moves and stops need the drive in closed loop.
+    fn closed_loop(&self, mode: Mode) -> Result<(), Refusal> {
+        match mode {
+            Mode::Enabled => Ok(()),
+            Mode::Disabled => Err(RejectReason::DriveDisabled.into()),
+            Mode::Fault => Err(RejectReason::InFault.into()),
+        }
+    }
+
+    /// A move's limits: each rate the request gives (0: the `[motion]`
+    /// default), in counts, positive, finite and at most the maximum. A
+    /// jerk given makes the move an S-curve whatever the default shape.
+    fn move_limits(&self, request: &CommandRequest) -> Result<MotionLimits, Refusal> {
+        let rules = &self.moves;
+        let rate = |value: f64, unit: u32, max: f64, above: RejectReason| {
+            if value == 0.0 {
+                return Ok(None);
+            }
+            let unit = PositionUnit::from_code(unit).ok_or(RejectReason::UnknownUnit)?;
+            let counts = value * unit.counts_per_unit(self.counts_per_rev);
+            if !(counts.is_finite() && counts > 0.0) {
+                return Err(RejectReason::BadRate.into());
+            }
+            if counts > max * (1.0 + 1e-12) {
+                return Err(Refusal::AboveLimit {
+                    reason: above,
+                    limit: max,
+                });
+            }
+            Ok(Some(counts))
+        };
+        let velocity = rate(
+            request.velocity,
+            request.velocity_unit,
+            rules.velocity_max_counts_per_s,
+            RejectReason::VelocityAboveLimit,
+        )?;
+        let acceleration = rate(
+            request.acceleration,
+            request.acceleration_unit,
+            rules.acceleration_max_counts_per_s2,
+            RejectReason::AccelerationAboveLimit,
+        )?;
+        let jerk = rate(
+            request.jerk,
+            request.jerk_unit,
+            rules.jerk_max_counts_per_s3,
+            RejectReason::JerkAboveLimit,
+        )?;
+        Ok(MotionLimits {
+            velocity_counts_per_s: velocity.unwrap_or(rules.default.velocity_counts_per_s),
+            acceleration_counts_per_s2: acceleration
+                .unwrap_or(rules.default.acceleration_counts_per_s2),
+            jerk_counts_per_s3: jerk.or(rules.default.jerk_counts_per_s3),
+        })
     }
 }
 
@@ -142,13 +228,88 @@ mod tests {
         counts_per_rev: u32,
         id: u64,
     ) -> Result<LoopCommand, RejectReason> {
-        let rules = CommandRules::new(counts_per_rev, &SupervisorConfig::default());
+        let rules = CommandRules::new(
+            counts_per_rev,
+            &SupervisorConfig::default(),
+            &MotionConfig::default(),
+        );
         rules
             .validate(request, mode, 0, id)
             .map_err(|refusal| match refusal {
                 Refusal::Reason(reason) => reason,
                 Refusal::OutsideLimits { .. } => RejectReason::OutsideLimits,
+                Refusal::AboveLimit { reason, .. } => reason,
             })
+    }
+
+    fn profiled(velocity: f64, acceleration: f64, jerk: f64) -> CommandRequest {
+        CommandRequest {
+            velocity,
+            acceleration,
+            jerk,
+            velocity_unit: PositionUnit::Degrees.code(),
+            acceleration_unit: PositionUnit::Degrees.code(),
+            jerk_unit: PositionUnit::Degrees.code(),
+            ..CommandRequest::new(CommandKind::MoveAbsolute, 36.0, PositionUnit::Degrees)
+        }
+    }
+
+    #[test]
+    fn moves_take_their_rates_or_the_defaults_within_the_limits() {
+        let counts_per_deg = 10_000.0 / 360.0;
+        let Ok(LoopCommand::Move {
+            target_counts,
+            limits,
+            ..
+        }) = validate(&profiled(0.0, 0.0, 0.0), Mode::Enabled, 10_000, 1)
+        else {
+            panic!("a move with the defaults is accepted");
+        };
+        assert_eq!(target_counts, 1000);
+        assert_eq!(
+            limits,
+            MotionConfig::default().rules(10_000).default,
+            "no rate given: the [motion] defaults"
+        );
+        let Ok(LoopCommand::Move { limits, .. }) =
+            validate(&profiled(80.0, 0.0, 0.0), Mode::Enabled, 10_000, 1)
+        else {
+            panic!("80°/s is within the limit");
+        };
+        assert!((limits.velocity_counts_per_s - 80.0 * counts_per_deg).abs() < 1e-9);
+        for (request, reason) in [
+            (profiled(-5.0, 0.0, 0.0), RejectReason::BadRate),
+            (profiled(f64::NAN, 0.0, 0.0), RejectReason::BadRate),
+            (profiled(200.0, 0.0, 0.0), RejectReason::VelocityAboveLimit),
+            (
+                profiled(0.0, 1e6, 0.0),
+                RejectReason::AccelerationAboveLimit,
+            ),
+            (profiled(0.0, 0.0, 1e9), RejectReason::JerkAboveLimit),
+            (
+                CommandRequest {
+                    velocity_unit: 99,
+                    ..profiled(50.0, 0.0, 0.0)
+                },
+                RejectReason::UnknownUnit,
+            ),
+        ] {
+            assert_eq!(validate(&request, Mode::Enabled, 10_000, 1), Err(reason));
+        }
+        assert_eq!(
+            validate(&profiled(0.0, 0.0, 0.0), Mode::Disabled, 10_000, 1),
+            Err(RejectReason::DriveDisabled)
+        );
+        let above = Refusal::AboveLimit {
+            reason: RejectReason::VelocityAboveLimit,
+            limit: 150.0 * counts_per_deg,
+        }
+        .reply();
+        assert!(
+            above.reason_words().contains("at most 4166 counts/s"),
+            "{}",
+            above.reason_words()
+        );
     }
 
     #[test]
@@ -160,6 +321,7 @@ mod tests {
                 max_position_counts: 1000,
                 ..SupervisorConfig::default()
             },
+            &MotionConfig::default(),
         );
         let at = |value: f64| {
             CommandRequest::new(CommandKind::SetpointAbsolute, value, PositionUnit::Counts)

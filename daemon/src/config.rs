@@ -9,6 +9,7 @@ use thiserror::Error;
 
 use crate::backend::MmapConfig;
 use crate::backend::fpga::{GpioError, LineSpec};
+use crate::motion_config::{MotionConfig, MotionConfigError};
 use crate::rt::{RtOptions, RtSetupError};
 use crate::supervisor::{SupervisorConfig, SupervisorConfigError};
 use usm_control::ControllerConfig;
@@ -87,6 +88,7 @@ pub struct Config {
     pub motor: MotorParams,
     pub mmap: MmapSection,
     pub supervisor: SupervisorConfig,
+    pub motion: MotionConfig,
 }
 
 impl Default for Config {
@@ -99,6 +101,7 @@ impl Default for Config {
             motor: MotorParams::default(),
             mmap: MmapSection::default(),
             supervisor: SupervisorConfig::default(),
+            motion: MotionConfig::default(),
         }
     }
 }
@@ -167,6 +170,8 @@ pub enum ConfigValueError {
     RealTime(#[from] RtSetupError),
     #[error(transparent)]
     Supervisor(#[from] SupervisorConfigError),
+    #[error(transparent)]
+    Motion(#[from] MotionConfigError),
     #[error("backend = \"mmap\" needs the FPGA device: set [mmap] device or give --device PATH")]
     NoDevice,
     #[error("mmap.{key} = {value} is not accepted: use {accepted}")]
@@ -225,6 +230,7 @@ impl Config {
         self.motor.validate()?;
         self.rt_options().validate()?;
         self.supervisor.validate()?;
+        self.motion.validate()?;
         let mmap = &self.mmap;
         for (key, value, range, accepted) in [
             (

@@ -8,6 +8,7 @@ pub mod commands;
 pub mod config;
 pub mod ipc;
 pub mod loop_body;
+pub mod motion_config;
 pub mod notify;
 pub mod offline;
 pub mod published;

@@ -5,18 +5,20 @@
 
 use usm_shm_schema::{FaultCode, Mode, StateSample};
 
+use usm_control::motion::{Motion, MotionLimits, OnTarget, Reference};
+
 use usm_control::{
     ControllerConfigError, FixedGainLaw, Health, PositionController, SelfTuningController,
 };
 
 use crate::backend::{Backend, DriveCommand};
 use crate::config::Config;
-use crate::published::law_code;
+use crate::published::{law_code, motion_code};
 use crate::supervisor::{EstimatorFault, Supervisor, SupervisorConfig, TickFacts};
 
 /// A validated command on its way to the loop. Plain `Copy` data, so it
 /// crosses the lock-free hand-off without allocating.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum LoopCommand {
     SetpointAbsolute {
         id: u64,
@@ -40,6 +42,17 @@ pub enum LoopCommand {
     Reset {
         id: u64,
     },
+    /// A profiled move from the reference as it is to `target_counts`.
+    Move {
+        id: u64,
+        target_counts: i64,
+        limits: MotionLimits,
+    },
+    /// Slow the reference to rest within `limits`.
+    Stop {
+        id: u64,
+        limits: MotionLimits,
+    },
 }
 
 impl LoopCommand {
@@ -50,7 +63,9 @@ impl LoopCommand {
             | LoopCommand::Enable { id }
             | LoopCommand::Disable { id }
             | LoopCommand::Snapshot { id }
-            | LoopCommand::Reset { id } => id,
+            | LoopCommand::Reset { id }
+            | LoopCommand::Move { id, .. }
+            | LoopCommand::Stop { id, .. } => id,
         }
     }
 }
@@ -89,6 +104,12 @@ pub struct LoopBody<B: Backend, C: PositionController = SelfTuningController> {
     last_phase_deg: f64,
     /// The estimator failed: the fixed-gain law drives until the next enable.
     fallback: bool,
+    /// What the controller tracks: the setpoint, or a move's profile.
+    reference: Reference,
+    /// The controller's delay d: the law is fed the reference d ticks ahead.
+    feedforward_periods: u32,
+    on_target: OnTarget,
+    on_target_now: bool,
 }
 
 /// How a loop body runs, besides its backend and controller.
@@ -100,6 +121,8 @@ pub struct LoopSettings {
     /// The controller's |phase| limit, at which the drive counts as
     /// saturated, degrees.
     pub phase_limit_deg: f64,
+    pub on_target_window_counts: f64,
+    pub on_target_settle_periods: u32,
 }
 
 impl LoopSettings {
@@ -111,16 +134,21 @@ impl LoopSettings {
             start_enabled,
             supervisor: config.supervisor,
             phase_limit_deg: config.controller.phase_limit_deg,
+            on_target_window_counts: config.motion.on_target_window_counts,
+            on_target_settle_periods: config.motion.settle_periods(config.loop_.period_ns),
         }
     }
 
     /// Default supervision at the given period.
     pub fn new(period_ns: u32, start_enabled: bool) -> LoopSettings {
+        let motion = crate::motion_config::MotionConfig::default();
         LoopSettings {
             period_ns,
             start_enabled,
             supervisor: SupervisorConfig::default(),
             phase_limit_deg: usm_control::ControllerConfig::default().phase_limit_deg,
+            on_target_window_counts: motion.on_target_window_counts,
+            on_target_settle_periods: motion.settle_periods(u64::from(period_ns)),
         }
     }
 }
@@ -144,6 +172,10 @@ impl<B: Backend> LoopBody<B> {
 
 impl<B: Backend, C: PositionController> LoopBody<B, C> {
     pub fn new(backend: B, controller: C, settings: LoopSettings) -> Self {
+        let feedforward_periods = controller
+            .telemetry()
+            .orders
+            .map_or(1, |orders| orders.d() as u32);
         LoopBody {
             backend,
             controller,
@@ -165,6 +197,13 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             phase_limit_deg: settings.phase_limit_deg,
             last_phase_deg: 0.0,
             fallback: false,
+            reference: Reference::new(f64::from(settings.period_ns) * 1e-9),
+            feedforward_periods,
+            on_target: OnTarget::new(
+                settings.on_target_window_counts,
+                settings.on_target_settle_periods,
+            ),
+            on_target_now: false,
         }
     }
 
@@ -212,30 +251,60 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             |counts: i64| counts.clamp(config.min_position_counts, config.max_position_counts);
         match command {
             LoopCommand::SetpointAbsolute { counts, .. } if self.mode == Mode::Enabled => {
-                self.setpoint_counts = limit(counts);
+                self.step_to(limit(counts));
             }
             LoopCommand::SetpointRelative { delta_counts, .. } if self.mode == Mode::Enabled => {
-                self.setpoint_counts = limit(self.setpoint_counts.saturating_add(delta_counts));
+                self.step_to(limit(self.setpoint_counts.saturating_add(delta_counts)));
+            }
+            LoopCommand::Move {
+                target_counts,
+                limits,
+                ..
+            } if self.mode == Mode::Enabled => {
+                self.setpoint_counts = limit(target_counts);
+                self.reference.move_to(self.setpoint_counts as f64, &limits);
+                self.on_target.clear();
+            }
+            LoopCommand::Stop { limits, .. } if self.mode == Mode::Enabled => {
+                self.reference.stop(&limits);
+                let rest = self.reference.target_counts().round();
+                // Within the soft limits: the profile stops short of its target.
+                self.setpoint_counts = limit(rest as i64);
             }
             LoopCommand::Enable { .. } if self.mode == Mode::Disabled => {
                 self.mode = Mode::Enabled;
                 // Hold where the rotor is; never jump to a stale target.
-                self.setpoint_counts = self.position_counts;
+                self.step_to(self.position_counts);
                 self.supervisor.rearm();
                 self.fallback = false;
             }
             LoopCommand::Disable { .. } if self.mode == Mode::Enabled => {
                 self.mode = Mode::Disabled;
+                self.freeze_reference();
             }
             LoopCommand::Reset { .. } if self.mode == Mode::Fault => {
                 self.mode = Mode::Disabled;
                 self.fault = FaultCode::None;
-                self.setpoint_counts = self.position_counts;
+                self.step_to(self.position_counts);
                 self.supervisor.rearm();
             }
             _ => {}
         }
         self.last_command_id = self.last_command_id.max(command.id());
+    }
+
+    /// With the drive off the reference stops where it is: no move goes on
+    /// without the motor.
+    fn freeze_reference(&mut self) {
+        let now = self.reference.now().position_counts;
+        self.reference.hold(now);
+    }
+
+    /// The paper's step: the reference takes the target at once.
+    fn step_to(&mut self, counts: i64) {
+        self.setpoint_counts = counts;
+        self.reference.hold(counts as f64);
+        self.on_target.clear();
     }
 
     /// read → update → write, then describe the tick in `out`. `out.seq`
@@ -247,7 +316,7 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
                 let moved = reading.position_counts != self.position_counts;
                 self.position_counts = reading.position_counts;
                 if !self.setpoint_known {
-                    self.setpoint_counts = reading.position_counts;
+                    self.step_to(reading.position_counts);
                     self.setpoint_known = true;
                 }
                 match self.supervise(timing, moved) {
@@ -267,6 +336,12 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             }
         };
         self.last_phase_deg = if drive.enabled { drive.phase_deg } else { 0.0 };
+        let error_counts = self.reference.target_counts() - self.position_counts as f64;
+        self.on_target_now = self.on_target.update(
+            self.mode == Mode::Enabled && self.reference.motion() == Motion::Idle,
+            error_counts,
+            timing.elapsed_periods,
+        );
         self.describe(timing, drive, out);
     }
 
@@ -309,10 +384,13 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         match self.mode {
             Mode::Enabled if self.fallback => {
                 self.controller.observe(position);
+                self.reference.advance(self.last_timing.elapsed_periods);
                 self.fixed_gain()
             }
             Mode::Enabled => {
-                let output = self.controller.step(position, self.setpoint_counts as f64);
+                self.reference.advance(self.last_timing.elapsed_periods);
+                let ahead = self.reference.ahead_counts(self.feedforward_periods);
+                let output = self.controller.step(position, ahead);
                 if self.controller.health() != Health::Healthy {
                     return match self.supervisor.config().estimator_fault {
                         EstimatorFault::Trip => self.trip(FaultCode::Estimator),
@@ -340,7 +418,7 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
 
     /// The fallback: phase proportional to the error, within the limit.
     fn fixed_gain(&mut self) -> DriveCommand {
-        let error = self.setpoint_counts.saturating_sub(self.position_counts) as f64;
+        let error = self.reference.now().position_counts - self.position_counts as f64;
         self.last_u0 = error;
         self.last_innovation = 0.0;
         DriveCommand {
@@ -358,12 +436,14 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         if self.mode != Mode::Fault {
             self.mode = Mode::Fault;
             self.fault = fault;
+            self.freeze_reference();
         }
         DriveCommand::OFF
     }
 
     fn describe(&self, timing: &TickTiming, drive: DriveCommand, out: &mut StateSample) {
         let telemetry = self.controller.telemetry();
+        let reference = self.reference.now();
         let (model_n, model_m, model_d) = telemetry.orders.map_or((0, 0, 0), |orders| {
             (orders.n() as u32, orders.m() as u32, orders.d() as u32)
         });
@@ -374,6 +454,9 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             setpoint_counts: self.setpoint_counts,
             position_counts: self.position_counts,
             error_counts: self.setpoint_counts.saturating_sub(self.position_counts),
+            reference_counts: reference.position_counts,
+            reference_velocity_counts_per_s: reference.velocity_counts_per_s,
+            reference_ahead_counts: self.reference.ahead_counts(self.feedforward_periods),
             u0: self.last_u0,
             phase_deg: drive.phase_deg,
             theta: telemetry.theta,
@@ -396,6 +479,8 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             model_m,
             model_d,
             law: law_code(telemetry.law, self.fallback).code(),
+            motion: motion_code(self.reference.motion()).code(),
+            on_target: u32::from(self.on_target_now),
         };
     }
 }

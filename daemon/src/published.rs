@@ -3,8 +3,9 @@
 //! shm-schema; the snapshot conversions live in `usm_recording::snapshot`,
 //! which re-execution shares).
 
+use usm_control::motion::Motion;
 use usm_control::{ActiveLaw, Law};
-use usm_shm_schema::LawCode;
+use usm_shm_schema::{LawCode, MotionCode};
 
 /// The published law of a tick: the controller's own, or the fallback.
 pub fn law_code(law: ActiveLaw, in_fallback: bool) -> LawCode {
@@ -13,6 +14,14 @@ pub fn law_code(law: ActiveLaw, in_fallback: bool) -> LawCode {
         ActiveLaw::SelfTuning(Law::Eq3) => LawCode::Eq3,
         ActiveLaw::SelfTuning(Law::Strict) => LawCode::Strict,
         ActiveLaw::Pid => LawCode::Pid,
+    }
+}
+
+pub fn motion_code(motion: Motion) -> MotionCode {
+    match motion {
+        Motion::Idle => MotionCode::Idle,
+        Motion::Moving => MotionCode::Moving,
+        Motion::Stopping => MotionCode::Stopping,
     }
 }
 

@@ -15,6 +15,7 @@ use usm_control::motor::MotorParams;
 use usm_shm_schema::{InstanceName, StateSample};
 use usmd::ipc::TelemetryPublisher;
 use usmd::loop_body::LoopCommand;
+use usmd::motion_config::MotionConfig;
 use usmd::offline::simulated_loop;
 use usmd::rt::MonotonicClock;
 use usmd::runner::{LoopStatus, Runner, StateQueue, StateSink};
@@ -102,15 +103,28 @@ fn a_steady_state_tick_allocates_nothing() {
         let mut received = 0u64;
         let mut counted_ticks = 0u64;
         for tick in 0..1500u64 {
-            // Commands arrive while the motor moves: moves back and forth.
-            if tick % 300 == 0 {
-                let counts = if tick % 600 == 0 { 1000 } else { -200 };
-                to_loop
-                    .push(LoopCommand::SetpointAbsolute {
-                        id: tick + 1,
-                        counts,
-                    })
-                    .unwrap();
+            // Commands arrive while the motor moves: steps and profiled
+            // moves back and forth, a move replaced mid-way, and a stop.
+            let id = tick + 1;
+            let limits = MotionConfig::default().rules(10_000).default;
+            let command = match tick {
+                0 | 600 => Some(LoopCommand::SetpointAbsolute { id, counts: 1000 }),
+                300 => Some(LoopCommand::SetpointAbsolute { id, counts: -200 }),
+                900 => Some(LoopCommand::Move {
+                    id,
+                    target_counts: 2000,
+                    limits,
+                }),
+                1100 => Some(LoopCommand::Move {
+                    id,
+                    target_counts: 0,
+                    limits,
+                }),
+                1300 => Some(LoopCommand::Stop { id, limits }),
+                _ => None,
+            };
+            if let Some(command) = command {
+                to_loop.push(command).unwrap();
             }
             let measure = tick >= 100;
             COUNTING.with(|c| c.set(measure));

@@ -34,6 +34,9 @@ _usmctl() {
             usmctl,help)
                 cmd="usmctl__subcmd__help"
                 ;;
+            usmctl,move)
+                cmd="usmctl__subcmd__move"
+                ;;
             usmctl,plot)
                 cmd="usmctl__subcmd__plot"
                 ;;
@@ -58,6 +61,9 @@ _usmctl() {
             usmctl,status)
                 cmd="usmctl__subcmd__status"
                 ;;
+            usmctl,stop)
+                cmd="usmctl__subcmd__stop"
+                ;;
             usmctl,watch)
                 cmd="usmctl__subcmd__watch"
                 ;;
@@ -78,6 +84,9 @@ _usmctl() {
                 ;;
             usmctl__subcmd__help,help)
                 cmd="usmctl__subcmd__help__subcmd__help"
+                ;;
+            usmctl__subcmd__help,move)
+                cmd="usmctl__subcmd__help__subcmd__move"
                 ;;
             usmctl__subcmd__help,plot)
                 cmd="usmctl__subcmd__help__subcmd__plot"
@@ -103,6 +112,9 @@ _usmctl() {
             usmctl__subcmd__help,status)
                 cmd="usmctl__subcmd__help__subcmd__status"
                 ;;
+            usmctl__subcmd__help,stop)
+                cmd="usmctl__subcmd__help__subcmd__stop"
+                ;;
             usmctl__subcmd__help,watch)
                 cmd="usmctl__subcmd__help__subcmd__watch"
                 ;;
@@ -113,7 +125,7 @@ _usmctl() {
 
     case "${cmd}" in
         usmctl)
-            opts="-h -V --instance --help --version setpoint status watch stats doctor enable disable reset events record replay plot recover completions help"
+            opts="-h -V --instance --help --version setpoint move stop status watch stats doctor enable disable reset events record replay plot recover completions help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 1 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -221,7 +233,7 @@ _usmctl() {
             return 0
             ;;
         usmctl__subcmd__help)
-            opts="setpoint status watch stats doctor enable disable reset events record replay plot recover completions help"
+            opts="setpoint move stop status watch stats doctor enable disable reset events record replay plot recover completions help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -305,6 +317,20 @@ _usmctl() {
             return 0
             ;;
         usmctl__subcmd__help__subcmd__help)
+            opts=""
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
+        usmctl__subcmd__help__subcmd__move)
             opts=""
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
@@ -430,6 +456,20 @@ _usmctl() {
             COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
             return 0
             ;;
+        usmctl__subcmd__help__subcmd__stop)
+            opts=""
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
         usmctl__subcmd__help__subcmd__watch)
             opts=""
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
@@ -437,6 +477,40 @@ _usmctl() {
                 return 0
             fi
             case "${prev}" in
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
+        usmctl__subcmd__move)
+            opts="-h --relative --velocity --acceleration --jerk --wait --timeout --instance --help"
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                --velocity)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --acceleration)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --jerk)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --timeout)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --instance)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
                 *)
                     COMPREPLY=()
                     ;;
@@ -612,6 +686,24 @@ _usmctl() {
             ;;
         usmctl__subcmd__status)
             opts="-h --json --instance --help"
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                --instance)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
+        usmctl__subcmd__stop)
+            opts="-h --instance --help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0

@@ -10,6 +10,7 @@ use usm_control::{ControllerConfig, SelfTuningController};
 use usmd::backend::SimBackend;
 use usmd::loop_body::{LoopBody, LoopCommand, LoopSettings, TickTiming};
 use usm_control::motor::MotorParams;
+use usmd::motion_config::MotionConfig;
 use usmd::supervisor::SupervisorConfig;
 
 fn u32_at(data: &[u8], at: usize) -> u32 {
@@ -20,17 +21,23 @@ fn u32_at(data: &[u8], at: usize) -> u32 {
     u32::from_le_bytes(bytes)
 }
 
+fn f64_at(data: &[u8], at: usize) -> f64 {
+    f64::from_bits(u64::from(u32_at(data, at)) | u64::from(u32_at(data, at + 4)) << 32)
+}
+
 fuzz_target!(|data: &[u8]| {
-    let mut value = [0u8; 8];
-    for (i, byte) in value.iter_mut().enumerate() {
-        *byte = data.get(i).copied().unwrap_or(0);
-    }
     let request = CommandRequest {
-        value: f64::from_le_bytes(value),
+        value: f64_at(data, 0),
+        velocity: f64_at(data, 29),
+        acceleration: f64_at(data, 37),
+        jerk: f64_at(data, 45),
         schema_version: u32_at(data, 8),
         kind: u32_at(data, 12),
         unit: u32_at(data, 16),
-        reserved: u32_at(data, 20),
+        velocity_unit: u32_at(data, 53),
+        acceleration_unit: u32_at(data, 57),
+        jerk_unit: u32_at(data, 61),
+        reserved: [u32_at(data, 20), 0],
     };
     let mode = match data.get(24).copied().unwrap_or(0) % 3 {
         0 => Mode::Enabled,
@@ -43,11 +50,16 @@ fuzz_target!(|data: &[u8]| {
         max_position_counts: 100_000,
         ..SupervisorConfig::default()
     };
-    let rules = CommandRules::new(10_000, &limits);
+    let rules = CommandRules::new(10_000, &limits, &MotionConfig::default());
     let Ok(command) = rules.validate(&request, mode, setpoint, 1) else {
         return;
     };
-    if let LoopCommand::SetpointAbsolute { counts, .. } = command {
+    if let LoopCommand::SetpointAbsolute { counts, .. }
+    | LoopCommand::Move {
+        target_counts: counts,
+        ..
+    } = command
+    {
         assert!(limits.allows(counts));
     }
     let Ok(backend) = SimBackend::from_params(MotorParams::default(), 1_024_000) else {

@@ -9,7 +9,8 @@ use iceoryx2::prelude::ZeroCopySend;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::position::PositionUnit;
+use crate::position::{Position, PositionUnit};
+use crate::rate::Rate;
 
 wire_enum! {
     /// What a [`CommandRequest`] asks for.
@@ -27,31 +28,79 @@ wire_enum! {
         Snapshot = 5,
         /// Leave a latched fault for Disabled (the drive stays off).
         Reset = 6,
+        /// A profiled move to `value` `unit`, within the request's rates.
+        MoveAbsolute = 7,
+        /// A profiled move by `value` `unit` from the present target.
+        MoveRelative = 8,
+        /// Slow to rest within the profile's limits, then hold.
+        Stop = 9,
     }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
-#[type_name("usm.v1.CommandRequest")]
+#[type_name("usm.v2.CommandRequest")]
 pub struct CommandRequest {
     pub value: f64,
+    /// Limits of a profiled move, per second (squared, cubed) in their
+    /// units; 0 takes the `[motion]` default.
+    pub velocity: f64,
+    pub acceleration: f64,
+    pub jerk: f64,
     pub schema_version: u32,
     /// [`CommandKind`] code.
     pub kind: u32,
     /// [`PositionUnit`] code; ignored by commands that carry no position.
     pub unit: u32,
-    pub reserved: u32,
+    /// [`PositionUnit`] codes of the rates' numerators.
+    pub velocity_unit: u32,
+    pub acceleration_unit: u32,
+    pub jerk_unit: u32,
+    pub reserved: [u32; 2],
 }
 
 impl CommandRequest {
     pub fn new(kind: CommandKind, value: f64, unit: PositionUnit) -> CommandRequest {
         CommandRequest {
             value,
+            velocity: 0.0,
+            acceleration: 0.0,
+            jerk: 0.0,
             schema_version: crate::SCHEMA_VERSION,
             kind: kind.code(),
             unit: unit.code(),
-            reserved: 0,
+            velocity_unit: 0,
+            acceleration_unit: 0,
+            jerk_unit: 0,
+            reserved: [0; 2],
         }
+    }
+
+    /// A profiled move; a rate left out takes the `[motion]` default.
+    pub fn profiled_move(
+        kind: CommandKind,
+        position: Position,
+        velocity: Option<Rate>,
+        acceleration: Option<Rate>,
+        jerk: Option<Rate>,
+    ) -> CommandRequest {
+        let code = |rate: Option<Rate>| rate.map_or((0.0, 0), |r| (r.value, r.unit.code()));
+        let (velocity, velocity_unit) = code(velocity);
+        let (acceleration, acceleration_unit) = code(acceleration);
+        let (jerk, jerk_unit) = code(jerk);
+        CommandRequest {
+            velocity,
+            acceleration,
+            jerk,
+            velocity_unit,
+            acceleration_unit,
+            jerk_unit,
+            ..CommandRequest::new(kind, position.value, position.unit)
+        }
+    }
+
+    pub fn stop() -> CommandRequest {
+        CommandRequest::new(CommandKind::Stop, 0.0, PositionUnit::Counts)
     }
 
     pub fn enable() -> CommandRequest {
@@ -97,6 +146,13 @@ wire_enum! {
         OutsideLimits = 10,
         /// A reset while no fault is latched.
         NoFault = 11,
+        /// A move's rate is not a positive, finite number in a known unit.
+        BadRate = 12,
+        /// A move's rate is above what `[motion]` allows; the reply's
+        /// `target_counts` is that limit, counts per second (squared, cubed).
+        VelocityAboveLimit = 13,
+        AccelerationAboveLimit = 14,
+        JerkAboveLimit = 15,
     }
 }
 
@@ -117,13 +173,21 @@ impl RejectReason {
             Busy => "the control loop has not taken the previous commands yet; try again",
             OutsideLimits => "the target is outside the soft position limits",
             NoFault => "there is no fault to reset",
+            BadRate => {
+                "a velocity, acceleration or jerk is not a positive, finite number with a unit"
+            }
+            VelocityAboveLimit => "the velocity is above [motion] max_velocity_deg_per_s",
+            AccelerationAboveLimit => {
+                "the acceleration is above [motion] max_acceleration_deg_per_s2"
+            }
+            JerkAboveLimit => "the jerk is above [motion] max_jerk_deg_per_s3",
         }
     }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
-#[type_name("usm.v1.CommandReply")]
+#[type_name("usm.v2.CommandReply")]
 pub struct CommandReply {
     /// Id the loop reports in `StateSample::last_command_id` once applied; 0 if rejected.
     pub command_id: u64,
@@ -157,6 +221,14 @@ impl CommandReply {
         }
     }
 
+    /// Refused for a rate above `limit` (counts per second, squared, cubed).
+    pub fn above_limit(reason: RejectReason, limit: f64) -> CommandReply {
+        CommandReply {
+            target_counts: limit.floor() as i64,
+            ..CommandReply::rejected(reason)
+        }
+    }
+
     pub fn rejected(reason: RejectReason) -> CommandReply {
         CommandReply {
             command_id: 0,
@@ -179,6 +251,27 @@ impl CommandReply {
                 "the target is outside the soft position limits: it crosses the limit at {} counts",
                 self.target_counts
             ),
+            Some(reason @ RejectReason::VelocityAboveLimit) => {
+                format!(
+                    "{}: at most {} counts/s here",
+                    reason.describe(),
+                    self.target_counts
+                )
+            }
+            Some(reason @ RejectReason::AccelerationAboveLimit) => {
+                format!(
+                    "{}: at most {} counts/s² here",
+                    reason.describe(),
+                    self.target_counts
+                )
+            }
+            Some(reason @ RejectReason::JerkAboveLimit) => {
+                format!(
+                    "{}: at most {} counts/s³ here",
+                    reason.describe(),
+                    self.target_counts
+                )
+            }
             Some(reason) => reason.describe().to_string(),
             None => format!("rejected with unknown reason code {}", self.reason),
         }
@@ -191,12 +284,12 @@ mod tests {
 
     #[test]
     fn reason_codes_round_trip_and_have_words() {
-        for code in 0..12 {
-            let reason = RejectReason::from_code(code).expect("codes 0..12 are defined");
+        for code in 0..16 {
+            let reason = RejectReason::from_code(code).expect("codes 0..16 are defined");
             assert_eq!(reason.code(), code);
             assert!(!reason.describe().is_empty());
         }
-        assert_eq!(RejectReason::from_code(12), None);
+        assert_eq!(RejectReason::from_code(16), None);
         let limited = CommandReply::outside_limits(-500);
         assert!(limited.reason_words().contains("-500 counts"));
         let reply = CommandReply {
@@ -208,14 +301,7 @@ mod tests {
 
     #[test]
     fn kind_codes_round_trip() {
-        for kind in [
-            CommandKind::SetpointAbsolute,
-            CommandKind::SetpointRelative,
-            CommandKind::Enable,
-            CommandKind::Disable,
-            CommandKind::Snapshot,
-            CommandKind::Reset,
-        ] {
+        for &kind in CommandKind::ALL {
             assert_eq!(CommandKind::from_code(kind.code()), Some(kind));
         }
         assert_eq!(CommandKind::from_code(0), None);

@@ -17,6 +17,7 @@ pub mod iceoryx2_hidden;
 pub mod instance_dir;
 pub mod owner;
 pub mod position;
+pub mod rate;
 pub mod services;
 pub mod snapshot;
 pub mod state;
@@ -27,15 +28,16 @@ pub use command::{CommandKind, CommandReply, CommandRequest, RejectReason, Reply
 pub use doctor::{Check, DoctorReport, DoctorSample, Verdict};
 pub use events::ModeEvent;
 pub use position::{Position, PositionError, PositionUnit};
+pub use rate::{Rate, RateError, RateKind};
 pub use services::{InstanceName, InstanceNameError, ServiceNames};
 pub use snapshot::{CommandLogEntry, ControllerSnapshot, InfoSample};
-pub use state::{FaultCode, LawCode, Mode, StateSample, THETA_CAPACITY};
+pub use state::{FaultCode, LawCode, Mode, MotionCode, StateSample, THETA_CAPACITY};
 pub use stats::{LatencyHistogram, StatsSample};
 
 /// Version of the payload layouts in this crate. It is stored in every
 /// payload and is part of every iceoryx2 type name, so a client built against
 /// another version is refused by iceoryx2 and can say so in words.
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// Encoder counts per motor revolution unless configured otherwise:
 /// 2500 pulses/rev, quadrature-decoded ×4 (0.036° per count).

@@ -42,6 +42,11 @@ impl PositionUnit {
         }
     }
 
+    /// Encoder counts in one of this unit.
+    pub fn counts_per_unit(self, counts_per_rev: u32) -> f64 {
+        self.revolutions_per_unit(counts_per_rev) * f64::from(counts_per_rev)
+    }
+
     /// Revolutions per one of this unit, given the encoder resolution.
     fn revolutions_per_unit(self, counts_per_rev: u32) -> f64 {
         match self {
@@ -83,6 +88,21 @@ impl Position {
     /// refused: the unit is what keeps `36` from meaning 36 counts to one
     /// person and 36° to another.
     pub fn parse(input: &str) -> Result<Position, PositionError> {
+        let position = Position::parse_number_and_unit(input)?;
+        position
+            .to_counts(crate::DEFAULT_COUNTS_PER_REV)
+            .map_err(|error| match error {
+                PositionError::NotWholeCounts(_) => {
+                    PositionError::NotWholeCounts(input.to_string())
+                }
+                _ => PositionError::OutOfRange(input.to_string()),
+            })?;
+        Ok(position)
+    }
+
+    /// A finite number and a known unit, without the range checks of a
+    /// position (rates share this).
+    pub(crate) fn parse_number_and_unit(input: &str) -> Result<Position, PositionError> {
         let text = input.trim();
         if text.is_empty() {
             return Err(PositionError::Empty);
@@ -129,16 +149,7 @@ impl Position {
             input: input.to_string(),
             unit: unit.to_string(),
         })?;
-        let position = Position { value, unit };
-        position
-            .to_counts(crate::DEFAULT_COUNTS_PER_REV)
-            .map_err(|error| match error {
-                PositionError::NotWholeCounts(_) => {
-                    PositionError::NotWholeCounts(input.to_string())
-                }
-                _ => PositionError::OutOfRange(input.to_string()),
-            })?;
-        Ok(position)
+        Ok(Position { value, unit })
     }
 
     /// The nearest encoder count; counts themselves must be whole.

@@ -31,6 +31,31 @@ impl Mode {
 }
 
 wire_enum! {
+    /// What the reference is doing, as published in [`StateSample::motion`].
+    pub enum MotionCode {
+        /// At rest (also right after a step setpoint, which it takes at once).
+        Idle = 0,
+        /// A profiled move is under way.
+        Moving = 1,
+        /// Following a waveform or a streamed trajectory.
+        Tracking = 2,
+        /// Slowing to rest after `stop`.
+        Stopping = 3,
+    }
+}
+
+impl MotionCode {
+    pub fn name(self) -> &'static str {
+        match self {
+            MotionCode::Idle => "idle",
+            MotionCode::Moving => "moving",
+            MotionCode::Tracking => "tracking",
+            MotionCode::Stopping => "stopping",
+        }
+    }
+}
+
+wire_enum! {
     /// The law that computed a tick's phase, as published in [`StateSample::law`].
     pub enum LawCode {
         /// The self-tuning controller with the paper's eq. (3).
@@ -122,9 +147,11 @@ impl FaultCode {
 /// One control tick, published every 1.024 ms.
 ///
 /// Fields are ordered widest first so the layout has no hidden padding.
+/// A field a recording of an older schema lacks reads as its default.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
+#[serde(default)]
 #[repr(C)]
-#[type_name("usm.v1.StateSample")]
+#[type_name("usm.v2.StateSample")]
 pub struct StateSample {
     /// Grows by one per published sample; a gap means a subscriber missed samples.
     pub seq: u64,
@@ -132,10 +159,18 @@ pub struct StateSample {
     pub tick: u64,
     /// CLOCK_MONOTONIC time of this tick's deadline, nanoseconds.
     pub timestamp_ns: u64,
+    /// The target: where a step or a move ends.
     pub setpoint_counts: i64,
     pub position_counts: i64,
     /// setpoint − position.
     pub error_counts: i64,
+    /// The reference the controller tracks this tick, counts (fractional
+    /// during a move; the setpoint once it has arrived).
+    pub reference_counts: f64,
+    pub reference_velocity_counts_per_s: f64,
+    /// w(k+d): the reference d ticks ahead, which the law steered y(k+d)
+    /// to; what re-executing a recording feeds the controller.
+    pub reference_ahead_counts: f64,
     /// Controller output u0 before the dead-zone gain and the phase limit.
     pub u0: f64,
     /// Phase difference written to the drive, degrees (0 when the drive is off).
@@ -174,6 +209,11 @@ pub struct StateSample {
     pub model_d: u32,
     /// 0 = eq. (3) as printed, 1 = strict minimiser of J, 2 = fixed-gain PID.
     pub law: u32,
+    /// [`MotionCode`] code.
+    pub motion: u32,
+    /// 1 when the reference is at rest and |target − position| has stayed
+    /// within `[motion] on_target_window_counts` for `on_target_settle_ms`.
+    pub on_target: u32,
 }
 
 impl Default for StateSample {
@@ -185,6 +225,9 @@ impl Default for StateSample {
             setpoint_counts: 0,
             position_counts: 0,
             error_counts: 0,
+            reference_counts: 0.0,
+            reference_velocity_counts_per_s: 0.0,
+            reference_ahead_counts: 0.0,
             u0: 0.0,
             phase_deg: 0.0,
             theta: [0.0; THETA_CAPACITY],
@@ -207,6 +250,8 @@ impl Default for StateSample {
             model_m: 0,
             model_d: 0,
             law: 0,
+            motion: MotionCode::Idle.code(),
+            on_target: 0,
         }
     }
 }
@@ -225,6 +270,14 @@ impl StateSample {
     pub fn fault(&self) -> Option<FaultCode> {
         FaultCode::from_code(self.fault_code)
     }
+
+    pub fn motion(&self) -> Option<MotionCode> {
+        MotionCode::from_code(self.motion)
+    }
+
+    pub fn is_on_target(&self) -> bool {
+        self.on_target != 0
+    }
 }
 
 #[cfg(test)]
@@ -233,8 +286,8 @@ mod tests {
 
     #[test]
     fn layout_has_no_padding() {
-        // 15 eight-byte fields + 8 θ entries + 12 four-byte fields.
-        assert_eq!(core::mem::size_of::<StateSample>(), 15 * 8 + 8 * 8 + 12 * 4);
+        // 18 eight-byte fields + 8 θ entries + 14 four-byte fields.
+        assert_eq!(core::mem::size_of::<StateSample>(), 18 * 8 + 8 * 8 + 14 * 4);
         assert_eq!(core::mem::align_of::<StateSample>(), 8);
     }
 

@@ -73,6 +73,9 @@ fn assert_the_loop_only_sleeps(daemon: &Daemon, first: &[Vec<&str>]) {
         vec!["setpoint", "36deg", "--wait"],
         vec!["watch", "--count", "2", "--interval", "50ms"],
         vec!["setpoint", "--relative", "-10deg", "--wait"],
+        vec!["move", "10deg", "--velocity", "80deg/s", "--wait"],
+        vec!["move", "20deg"],
+        vec!["stop"],
     ]) {
         let output = usmctl(&daemon.instance, &args);
         assert!(output.status.success(), "{args:?}: {}", stderr(&output));

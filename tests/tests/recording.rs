@@ -244,10 +244,11 @@ fn files_that_cannot_be_trusted_are_one_line_errors() {
     let text = temp("text.mcap");
     std::fs::write(&text, "not a recording").unwrap();
     let newer = temp("newer.mcap");
+    let newer_version = usm_shm_schema::SCHEMA_VERSION + 1;
     {
         let file = std::io::BufWriter::new(std::fs::File::create(&newer).unwrap());
         let mut writer = mcap::Writer::new(file).unwrap();
-        let metadata = BTreeMap::from([("schema_version".to_string(), "2".to_string())]);
+        let metadata = BTreeMap::from([("schema_version".to_string(), newer_version.to_string())]);
         writer
             .write_metadata(&mcap::records::Metadata {
                 name: "usm.recording".into(),
@@ -257,9 +258,10 @@ fn files_that_cannot_be_trusted_are_one_line_errors() {
         writer.finish().unwrap();
     }
     let missing = temp("missing.mcap");
+    let newer_words = format!("recorded with usm schema v{newer_version}");
     for (file, expected) in [
         (&text, "is not an MCAP file"),
-        (&newer, "recorded with usm schema v2"),
+        (&newer, newer_words.as_str()),
         (&missing, "cannot read"),
     ] {
         for args in [

@@ -10,7 +10,7 @@ use thiserror::Error;
 use usm_shm_schema::events::EVENT_HISTORY;
 use usm_shm_schema::{
     CommandKind, CommandReply, CommandRequest, DoctorReport, DoctorSample, InstanceName,
-    InstanceNameError, ModeEvent, Position, RejectReason, StateSample, StatsSample,
+    InstanceNameError, ModeEvent, Position, Rate, RejectReason, StateSample, StatsSample,
 };
 
 use crate::connection::{ConnectError, Connection, ExchangeError, RESPONSE_TIMEOUT, drain, poll};
@@ -55,8 +55,10 @@ pub enum CommandError {
 pub enum MoveError {
     #[error(transparent)]
     Transport(#[from] TransportError),
-    #[error("setpoint {position} rejected by usmd on instance '{instance}': {words}")]
+    #[error("{what} {position} rejected by usmd on instance '{instance}': {words}")]
     Rejected {
+        /// "setpoint" or "move".
+        what: &'static str,
         instance: String,
         position: Position,
         reason: Option<RejectReason>,
@@ -79,6 +81,15 @@ pub struct MoveTicket {
     pub command_id: u64,
     /// Where the axis goes, counts (for a relative move, the resulting target).
     pub target_counts: i64,
+}
+
+/// The limits of a profiled move; one left out takes the daemon's
+/// `[motion]` default (and no jerk, its default shape).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MoveProfile {
+    pub velocity: Option<Rate>,
+    pub acceleration: Option<Rate>,
+    pub jerk: Option<Rate>,
 }
 
 /// One `usmd` instance.
@@ -183,11 +194,50 @@ impl Axis {
         self.setpoint(CommandKind::SetpointRelative, delta)
     }
 
+    /// A profiled move to `position` (by it, `relative`): the loop plans a
+    /// jerk-limited (or trapezoidal) reference from where its reference is
+    /// and the controller tracks it. [`Axis::wait_on_target`] follows it.
+    pub fn profiled_move(
+        &mut self,
+        position: Position,
+        relative: bool,
+        profile: &MoveProfile,
+    ) -> Result<MoveTicket, MoveError> {
+        let kind = if relative {
+            CommandKind::MoveRelative
+        } else {
+            CommandKind::MoveAbsolute
+        };
+        let request = CommandRequest::profiled_move(
+            kind,
+            position,
+            profile.velocity,
+            profile.acceleration,
+            profile.jerk,
+        );
+        self.send_move("move", request, position)
+    }
+
+    /// Slow to rest within the `[motion]` limits, then hold there.
+    pub fn stop(&mut self) -> Result<CommandReply, CommandError> {
+        self.accepted(CommandRequest::stop())
+    }
+
     fn setpoint(&mut self, kind: CommandKind, position: Position) -> Result<MoveTicket, MoveError> {
         let request = CommandRequest::new(kind, position.value, position.unit);
+        self.send_move("setpoint", request, position)
+    }
+
+    fn send_move(
+        &mut self,
+        what: &'static str,
+        request: CommandRequest,
+        position: Position,
+    ) -> Result<MoveTicket, MoveError> {
         let reply = self.request(request)?;
         if !reply.is_accepted() {
             return Err(MoveError::Rejected {
+                what,
                 instance: self.instance().to_string(),
                 position,
                 reason: RejectReason::from_code(reply.reason),

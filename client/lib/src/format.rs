@@ -2,7 +2,7 @@
 
 use serde_json::{Value, json};
 use usm_shm_schema::position::counts_to_deg;
-use usm_shm_schema::{FaultCode, LawCode, Mode, StateSample};
+use usm_shm_schema::{FaultCode, LawCode, Mode, MotionCode, StateSample};
 
 pub fn mode_name(sample: &StateSample) -> String {
     match sample.mode() {
@@ -27,6 +27,15 @@ pub fn deg(counts: i64, sample: &StateSample) -> f64 {
     counts_to_deg(counts, sample.counts_per_rev)
 }
 
+/// Degrees for a fractional count (a reference, a speed in counts/s).
+pub fn deg_f64(counts: f64, sample: &StateSample) -> f64 {
+    counts * 360.0 / f64::from(sample.counts_per_rev.max(1))
+}
+
+pub fn motion_name(sample: &StateSample) -> &'static str {
+    MotionCode::from_code(sample.motion).map_or("unknown", MotionCode::name)
+}
+
 /// `status --json`: one object, units in the key names.
 pub fn to_json(instance: &str, sample: &StateSample) -> Value {
     json!({
@@ -43,6 +52,12 @@ pub fn to_json(instance: &str, sample: &StateSample) -> Value {
         "setpoint_counts": sample.setpoint_counts,
         "setpoint_deg": deg(sample.setpoint_counts, sample),
         "error_counts": sample.error_counts,
+        "reference_counts": sample.reference_counts,
+        "reference_deg": deg_f64(sample.reference_counts, sample),
+        "reference_velocity_counts_per_s": sample.reference_velocity_counts_per_s,
+        "reference_velocity_deg_per_s": deg_f64(sample.reference_velocity_counts_per_s, sample),
+        "motion": motion_name(sample),
+        "on_target": sample.is_on_target(),
         "u0": sample.u0,
         "phase_deg": sample.phase_deg,
         "model": {"n": sample.model_n, "m": sample.model_m, "d": sample.model_d},
@@ -92,6 +107,7 @@ pub fn to_text(instance: &str, sample: &StateSample) -> String {
          position  {:>10} counts  {:>10.3}°\n\
          setpoint  {:>10} counts  {:>10.3}°\n\
          error     {:>10} counts\n\
+         reference {:>10.2} counts  {:>10.3}°   {:.2}°/s   {}{}\n\
          phase     {:>10.2}°        u0 {:.4}\n\
          model     n={} m={} d={} law {}   {}\n\
          estimator trace(P) {:.3e}   innovation {:+.3} counts   resets {}   dead-zone comp {:.2}°\n\
@@ -102,6 +118,15 @@ pub fn to_text(instance: &str, sample: &StateSample) -> String {
         sample.setpoint_counts,
         deg(sample.setpoint_counts, sample),
         sample.error_counts,
+        sample.reference_counts,
+        deg_f64(sample.reference_counts, sample),
+        deg_f64(sample.reference_velocity_counts_per_s, sample),
+        motion_name(sample),
+        if sample.is_on_target() {
+            "   on target"
+        } else {
+            ""
+        },
         sample.phase_deg,
         sample.u0,
         sample.model_n,
@@ -144,6 +169,9 @@ mod tests {
             "setpoint_deg",
             "phase_deg",
             "mode",
+            "motion",
+            "on_target",
+            "reference_counts",
             "theta",
             "overruns",
         ] {

@@ -49,12 +49,14 @@ pub mod replay;
 mod stream;
 mod wait;
 
-pub use axis::{Axis, CommandError, DoctorError, MoveError, MoveTicket, OpenError, TransportError};
+pub use axis::{
+    Axis, CommandError, DoctorError, MoveError, MoveProfile, MoveTicket, OpenError, TransportError,
+};
 pub use connection::{ConnectError, Connection, ExchangeError, POLL_INTERVAL, RESPONSE_TIMEOUT};
 pub use stream::StateStream;
 pub use wait::{Settled, WaitError, WaitOptions};
 
 pub use usm_shm_schema::{
-    DoctorReport, FaultCode, InstanceName, Mode, ModeEvent, Position, PositionUnit, RejectReason,
-    StateSample, StatsSample,
+    DoctorReport, FaultCode, InstanceName, Mode, ModeEvent, MotionCode, Position, PositionUnit,
+    Rate, RateKind, RejectReason, StateSample, StatsSample,
 };

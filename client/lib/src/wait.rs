@@ -1,5 +1,6 @@
-//! Waiting for a move to end: the position must hold within a tolerance of
-//! the target for a hold time, from the tick that applied the command on.
+//! Waiting for a move to end, from the tick that applied the command on:
+//! the position holds within a tolerance of the target for a hold time, or
+//! the daemon's own on-target flag comes up.
 
 use std::time::{Duration, Instant};
 
@@ -48,9 +49,10 @@ pub enum WaitError {
     Exchange(#[from] ExchangeError),
     #[error("the axis left closed-loop control during the move: mode {mode}, fault: {fault}")]
     LeftClosedLoop { mode: String, fault: String },
-    #[error("did not settle within ±{tolerance_counts} count in {seconds:.1} s: {detail}")]
+    #[error("did not {criterion} in {seconds:.1} s: {detail}")]
     NotSettled {
-        tolerance_counts: i64,
+        /// What was waited for, in words.
+        criterion: String,
         seconds: f64,
         detail: String,
         last: Option<Box<StateSample>>,
@@ -66,12 +68,46 @@ impl Axis {
         ticket: MoveTicket,
         options: &WaitOptions,
     ) -> Result<Settled, WaitError> {
+        let hold_ns = options.hold.as_nanos() as u64;
+        let mut hold_start_ns: Option<u64> = None;
+        let criterion = format!("settle within ±{} count", options.tolerance_counts);
+        self.follow_until(ticket, options.timeout, &criterion, |sample| {
+            if sample.error_counts.abs() > options.tolerance_counts {
+                hold_start_ns = None;
+                return None;
+            }
+            let start = *hold_start_ns.get_or_insert(sample.timestamp_ns);
+            (sample.timestamp_ns.saturating_sub(start) >= hold_ns).then_some(start)
+        })
+    }
+
+    /// Follows the state until the daemon reports the axis on target after
+    /// the move of `ticket` (its reference at rest and the position within
+    /// `[motion] on_target_window_counts` for `on_target_settle_ms`).
+    /// `seconds` runs from the tick that applied the move to that report.
+    pub fn wait_on_target(
+        &mut self,
+        ticket: MoveTicket,
+        timeout: Duration,
+    ) -> Result<Settled, WaitError> {
+        self.follow_until(ticket, timeout, "come on target", |sample| {
+            sample.is_on_target().then_some(sample.timestamp_ns)
+        })
+    }
+
+    /// Reads every state sample from the one that applied `ticket` on until
+    /// `arrived` gives the time the arrival counts from.
+    fn follow_until(
+        &mut self,
+        ticket: MoveTicket,
+        timeout: Duration,
+        criterion: &str,
+        mut arrived: impl FnMut(&StateSample) -> Option<u64>,
+    ) -> Result<Settled, WaitError> {
         self.follow_state()?;
         let instance = self.instance().to_string();
-        let deadline = Instant::now() + options.timeout;
-        let hold_ns = options.hold.as_nanos() as u64;
+        let deadline = Instant::now() + timeout;
         let mut applied_ns: Option<u64> = None;
-        let mut hold_start_ns: Option<u64> = None;
         let mut last: Option<StateSample> = None;
         let mut last_received = Instant::now();
         let mut samples = Vec::with_capacity(1024);
@@ -82,29 +118,21 @@ impl Axis {
             }
             for sample in &samples {
                 last = Some(*sample);
-                if applied_ns.is_none() {
-                    if sample.last_command_id < ticket.command_id {
-                        continue;
-                    }
-                    applied_ns = Some(sample.timestamp_ns);
+                if sample.last_command_id < ticket.command_id {
+                    continue;
                 }
+                let applied = *applied_ns.get_or_insert(sample.timestamp_ns);
                 if sample.mode() != Some(Mode::Enabled) {
                     return Err(WaitError::LeftClosedLoop {
                         mode: format::mode_name(sample),
                         fault: format::fault_words(sample),
                     });
                 }
-                if sample.error_counts.abs() <= options.tolerance_counts {
-                    let start = *hold_start_ns.get_or_insert(sample.timestamp_ns);
-                    if sample.timestamp_ns.saturating_sub(start) >= hold_ns {
-                        let applied = applied_ns.unwrap_or(start);
-                        return Ok(Settled {
-                            seconds: start.saturating_sub(applied) as f64 * 1e-9,
-                            sample: *sample,
-                        });
-                    }
-                } else {
-                    hold_start_ns = None;
+                if let Some(at_ns) = arrived(sample) {
+                    return Ok(Settled {
+                        seconds: at_ns.saturating_sub(applied) as f64 * 1e-9,
+                        sample: *sample,
+                    });
                 }
             }
             if last_received.elapsed() > RESPONSE_TIMEOUT {
@@ -119,8 +147,8 @@ impl Axis {
                     None => "no state received".to_string(),
                 };
                 return Err(WaitError::NotSettled {
-                    tolerance_counts: options.tolerance_counts,
-                    seconds: options.timeout.as_secs_f64(),
+                    criterion: criterion.to_string(),
+                    seconds: timeout.as_secs_f64(),
                     detail,
                     last: last.map(Box::new),
                 });

@@ -5,6 +5,7 @@ pub mod disable;
 pub mod doctor;
 pub mod enable;
 pub mod events;
+pub mod r#move;
 pub mod plot;
 pub mod record;
 pub mod recover;
@@ -13,6 +14,7 @@ pub mod reset;
 pub mod setpoint;
 pub mod stats;
 pub mod status;
+pub mod stop;
 pub mod watch;
 
 use std::sync::Arc;

@@ -12,6 +12,7 @@ mod diophantine;
 mod drive;
 mod fallback;
 mod law;
+pub mod motion;
 pub mod motor;
 mod orders;
 mod pid;

@@ -109,12 +109,22 @@ fn starting_point(recording: &Recording) -> Result<(ControllerSnapshot, usize), 
         .ok_or_else(|| VerifyError::NoSnapshot(recording.path.clone()))
 }
 
+/// What the law was fed: the reference d ticks ahead, which schema 1
+/// did not record (its loop fed the setpoint, with no profiles).
+fn law_target_counts(sample: &StateSample) -> f64 {
+    if sample.schema_version >= 2 {
+        sample.reference_ahead_counts
+    } else {
+        sample.setpoint_counts as f64
+    }
+}
+
 /// Drives the controller with one recorded tick; returns what it computed
 /// (None when the drive was off and the controller only observed).
 fn drive(controller: &mut SelfTuningController, sample: &StateSample) -> Option<ControlOutput> {
     let position = sample.position_counts as f64;
     if sample.mode() == Some(Mode::Enabled) {
-        Some(controller.next_control_output(position, sample.setpoint_counts as f64))
+        Some(controller.next_control_output(position, law_target_counts(sample)))
     } else {
         controller.observe_without_drive(position);
         None

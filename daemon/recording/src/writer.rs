@@ -99,17 +99,17 @@ impl RecordingWriter {
                     .map_err(|e| io_error(&shown, e))
             };
         let state_channel = channel(
-            "usm.v1.StateSample",
+            "usm.v2.StateSample",
             STATE_TOPIC,
             schema_json::<StateSample>(),
         )?;
         let snapshot_channel = channel(
-            "usm.v1.ControllerSnapshot",
+            "usm.v2.ControllerSnapshot",
             SNAPSHOT_TOPIC,
             schema_json::<ControllerSnapshot>(),
         )?;
         let command_channel = channel(
-            "usm.v1.CommandLogEntry",
+            "usm.v2.CommandLogEntry",
             COMMAND_TOPIC,
             schema_json::<CommandLogEntry>(),
         )?;

@@ -79,7 +79,7 @@ impl LoopView {
 }
 
 /// A setpoint with the target it leads to once the loop has applied it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct Setpoint {
     command: LoopCommand,
     target_counts: i64,
@@ -169,7 +169,13 @@ impl CommandDispatcher {
         // is judged in nor where it starts is known until it has.
         let setpoint = matches!(
             CommandKind::from_code(request.kind),
-            Some(CommandKind::SetpointAbsolute | CommandKind::SetpointRelative)
+            Some(
+                CommandKind::SetpointAbsolute
+                    | CommandKind::SetpointRelative
+                    | CommandKind::MoveAbsolute
+                    | CommandKind::MoveRelative
+                    | CommandKind::Stop
+            )
         );
         if setpoint && self.mode_change_in_flight() {
             return CommandReply::rejected(RejectReason::Busy);
@@ -208,11 +214,25 @@ impl CommandDispatcher {
                 if self.to_loop.push(command).is_err() {
                     return CommandReply::rejected(RejectReason::Busy);
                 }
-                if !matches!(command, LoopCommand::Snapshot { .. }) {
-                    self.handed_mode_change_id = id;
-                }
                 self.next_id += 1;
-                CommandReply::accepted(id, 0)
+                match command {
+                    LoopCommand::Snapshot { .. } => CommandReply::accepted(id, 0),
+                    // Not merged: each move is a profile of its own.
+                    LoopCommand::Move { target_counts, .. } => {
+                        self.handed_setpoint = Some(Setpoint {
+                            command,
+                            target_counts,
+                        });
+                        CommandReply::accepted(id, target_counts)
+                    }
+                    // Where a stop rests, or the target after an enable or
+                    // reset, is the loop's to find: until it has, what a
+                    // relative move adds to is not known here.
+                    _ => {
+                        self.handed_mode_change_id = id;
+                        CommandReply::accepted(id, 0)
+                    }
+                }
             }
         }
     }
@@ -358,6 +378,7 @@ mod tests {
     use usm_shm_schema::PositionUnit;
 
     use super::*;
+    use crate::motion_config::MotionConfig;
     use crate::supervisor::SupervisorConfig;
 
     const LIMIT_COUNTS: i64 = 1000;
@@ -376,6 +397,7 @@ mod tests {
                 max_position_counts: LIMIT_COUNTS,
                 ..SupervisorConfig::default()
             },
+            &MotionConfig::default(),
         );
         let view = LoopView {
             mode: Mode::Enabled,

@@ -175,7 +175,7 @@ impl<'a> Running<'a> {
         let status = Arc::new(LoopStatus::default());
         status.mode.store(body.mode().code(), Ordering::Relaxed);
         let (to_loop, from_server) = rtrb::RingBuffer::<LoopCommand>::new(COMMAND_QUEUE);
-        let rules = CommandRules::new(counts_per_rev, &config.supervisor);
+        let rules = CommandRules::new(counts_per_rev, &config.supervisor, &config.motion);
         // The loop as it starts, until its first sample comes through.
         let loop_view = LoopView {
             mode: body.mode(),

@@ -1,0 +1,15 @@
+//! Motion as a reference the controller tracks: jerk-limited (S-curve) or
+//! trapezoidal moves planned in closed form from whatever state the
+//! reference is in, and the on-target judgement. Pure code, like the rest
+//! of this crate: the loop advances it a tick at a time, so does a test.
+
+mod limits;
+mod on_target;
+mod profile;
+mod ramp;
+mod reference;
+
+pub use limits::{MotionLimits, MotionLimitsError};
+pub use on_target::OnTarget;
+pub use profile::{Kinematic, MAX_SEGMENTS, Profile};
+pub use reference::{Motion, Reference};

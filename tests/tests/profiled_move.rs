@@ -1,0 +1,154 @@
+//! Profiled moves through the real binaries: `usmctl move --wait` ends on
+//! target, a recording of it shows the speed limit held and no overshoot,
+//! `stop` brings a move to rest short of its target, and bad limits are
+//! refused in words.
+
+use std::path::PathBuf;
+
+use usm_recording::Recording;
+use usm_tests::{Background, Daemon, status_json, stderr, stdout, usmctl};
+
+fn temp(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("usm-e2e-{}-{name}", std::process::id()))
+}
+
+#[test]
+fn a_36deg_move_at_50deg_per_s_ends_on_target_within_its_limits() {
+    let daemon = Daemon::start("pmove", &[]);
+    let file = temp("profiled.mcap");
+    let path = file.to_str().expect("temp paths are UTF-8");
+    let mut recorder = Background::start(&daemon.instance, &["record", path, "--duration", "3s"]);
+    recorder.wait_for("recording instance");
+    let moved = usmctl(
+        &daemon.instance,
+        &[
+            "move",
+            "36deg",
+            "--velocity",
+            "50deg/s",
+            "--acceleration",
+            "500deg/s2",
+            "--wait",
+        ],
+    );
+    assert!(moved.status.success(), "{}", stderr(&moved));
+    let text = stdout(&moved);
+    assert!(
+        text.starts_with("on target at 1000 counts (36.000°) in "),
+        "{text}"
+    );
+    assert!(text.contains("final error 0 counts"), "{text}");
+    let status = status_json(&daemon.instance);
+    assert_eq!(status["position_counts"], 1000, "{status}");
+    assert_eq!(status["on_target"], true, "{status}");
+    assert_eq!(status["motion"], "idle", "{status}");
+    assert!(recorder.finish(None).success(), "{}", recorder.stderr());
+
+    // The law was fed the reference ahead, which the recording keeps: the
+    // move re-executes bit for bit.
+    let verified = usmctl(&daemon.instance, &["replay", "--verify", path]);
+    assert!(
+        verified.status.success() && stdout(&verified).starts_with("reproduced:"),
+        "{}{}",
+        stdout(&verified),
+        stderr(&verified)
+    );
+    let recording = Recording::open(&file).unwrap();
+    std::fs::remove_file(&file).ok();
+    let states: Vec<_> = recording.states.iter().map(|(_, _, s)| *s).collect();
+    let start = states
+        .iter()
+        .position(|s| s.motion == 1)
+        .expect("the recording shows the move");
+    let period_s = f64::from(states[start].period_ns) * 1e-9;
+    let limit_counts_per_s = 50.0 * 10_000.0 / 360.0;
+    // Over 50 ms windows (by tick, not by wall clock), the encoder's speed
+    // stays within 2 % of the limit, one count of quantisation allowed.
+    let window = 49;
+    for pair in states[start..].windows(window) {
+        let (first, last) = (pair[0], pair[window - 1]);
+        let seconds = (last.tick - first.tick) as f64 * period_s;
+        let counts = (last.position_counts - first.position_counts).abs() as f64;
+        assert!(
+            counts <= 1.02 * limit_counts_per_s * seconds + 1.0,
+            "{counts} counts in {seconds} s from tick {}",
+            first.tick
+        );
+        assert!(first.reference_velocity_counts_per_s <= limit_counts_per_s * (1.0 + 1e-9));
+    }
+    let highest = states.iter().map(|s| s.position_counts).max().unwrap();
+    assert_eq!(highest, 1000, "no overshoot");
+    // The reference never jumps: its speed changes by at most the
+    // acceleration limit in a tick.
+    let acceleration_counts_per_s2 = 500.0 * 10_000.0 / 360.0;
+    for pair in states[start..].windows(2) {
+        let change = (pair[1].reference_velocity_counts_per_s
+            - pair[0].reference_velocity_counts_per_s)
+            .abs();
+        let seconds = (pair[1].tick - pair[0].tick) as f64 * period_s;
+        assert!(change <= acceleration_counts_per_s2 * seconds * (1.0 + 1e-9) + 1e-6);
+    }
+}
+
+#[test]
+fn stop_ends_a_move_at_rest_short_of_its_target_and_holds() {
+    let daemon = Daemon::start("pstop", &[]);
+    let started = usmctl(&daemon.instance, &["move", "1rev", "--velocity", "20deg/s"]);
+    assert!(started.status.success(), "{}", stderr(&started));
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let stopped = usmctl(&daemon.instance, &["stop"]);
+    assert!(stopped.status.success(), "{}", stderr(&stopped));
+    // Bounded: the stop from 20°/s takes under 0.1 s of profile.
+    let mut status = status_json(&daemon.instance);
+    for _ in 0..100 {
+        if status["on_target"] == true {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        status = status_json(&daemon.instance);
+    }
+    assert_eq!(status["on_target"], true, "{status}");
+    assert_eq!(status["mode"], "enabled", "{status}");
+    let rest = status["setpoint_counts"].as_i64().unwrap();
+    assert!(rest > 0 && rest < 10_000, "rested at {rest}: {status}");
+    assert!(
+        (status["position_counts"].as_i64().unwrap() - rest).abs() <= 1,
+        "{status}"
+    );
+}
+
+#[test]
+fn bad_move_limits_are_refused_in_words() {
+    let daemon = Daemon::start("pbad", &[]);
+    for (args, words) in [
+        (
+            vec!["move", "36deg", "--velocity", "-5deg/s"],
+            "is not positive",
+        ),
+        (
+            vec!["move", "36deg", "--velocity", "nan"],
+            "is not accepted",
+        ),
+        (
+            vec!["move", "36deg", "--velocity", "nandeg/s"],
+            "not a finite number",
+        ),
+        (vec!["move", "36deg", "--velocity", "50"], "is not accepted"),
+        (
+            vec!["move", "36deg", "--acceleration", "500deg/s"],
+            "per second squared",
+        ),
+        (
+            vec!["move", "36deg", "--velocity", "500deg/s"],
+            "above [motion] max_velocity_deg_per_s",
+        ),
+    ] {
+        let output = usmctl(&daemon.instance, &args);
+        assert!(!output.status.success(), "{args:?} was accepted");
+        let error = stderr(&output);
+        assert!(error.contains(words), "{args:?}: {error}");
+        assert_eq!(error.trim().lines().count(), 1, "{args:?}: {error}");
+    }
+    let status = status_json(&daemon.instance);
+    assert_eq!(status["setpoint_counts"], 0, "nothing moved: {status}");
+}
