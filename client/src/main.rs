@@ -33,6 +33,8 @@ enum Command {
     Move(cmd::r#move::Args),
     /// Slow to rest within the [motion] limits, then hold (the drive stays on).
     Stop,
+    /// Follow the loop's wave generator: a sine or triangle about a centre.
+    Track(cmd::track::Args),
     /// Print the newest state once.
     Status(cmd::status::Args),
     /// Live view of the axis; Ctrl-C to leave.
@@ -103,6 +105,7 @@ fn main() -> ExitCode {
         Command::Setpoint(args) => cmd::setpoint::run(&instance, args),
         Command::Move(args) => cmd::r#move::run(&instance, args),
         Command::Stop => cmd::stop::run(&instance),
+        Command::Track(args) => cmd::track::run(&instance, args),
         Command::Status(args) => cmd::status::run(&instance, args),
         Command::Watch(args) => cmd::watch::run(&instance, args),
         Command::Stats(args) => cmd::stats::run(&instance, args),

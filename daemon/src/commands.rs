@@ -11,6 +11,8 @@ use crate::loop_body::LoopCommand;
 use crate::motion_config::{MotionConfig, MoveRules};
 use crate::supervisor::SupervisorConfig;
 
+mod track;
+
 /// Why a request was refused: a reason code, or the soft limit it crosses.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Refusal {
@@ -100,6 +102,10 @@ impl CommandRules {
                 Mode::Fault => Ok(LoopCommand::Reset { id }),
                 _ => Err(RejectReason::NoFault.into()),
             },
+            CommandKind::Track => {
+                self.closed_loop(mode)?;
+                self.track(request, setpoint_counts, id)
+            }
             CommandKind::Stop => {
                 self.closed_loop(mode)?;
                 Ok(LoopCommand::Stop {
@@ -113,16 +119,13 @@ impl CommandRules {
             | CommandKind::MoveRelative => {
                 let unit =
                     PositionUnit::from_code(request.unit).ok_or(RejectReason::UnknownUnit)?;
-                let counts = Position {
-                    value: request.value,
-                    unit,
-                }
-                .to_counts(self.counts_per_rev)
-                .map_err(|error| match error {
-                    PositionError::NotFinite(_) => RejectReason::NotFinite,
-                    PositionError::NotWholeCounts(_) => RejectReason::NotWholeCounts,
-                    _ => RejectReason::OutOfRange,
-                })?;
+                let counts = position_counts(
+                    &Position {
+                        value: request.value,
+                        unit,
+                    },
+                    self.counts_per_rev,
+                )?;
                 self.closed_loop(mode)?;
                 let absolute = matches!(
                     kind,
@@ -159,7 +162,7 @@ impl CommandRules {
         }
     }
 
-    /// Moves and stops need the drive in closed loop.
+    /// Moves, waves and stops need the drive in closed loop.
     fn closed_loop(&self, mode: Mode) -> Result<(), Refusal> {
         match mode {
             Mode::Enabled => Ok(()),
@@ -215,6 +218,17 @@ impl CommandRules {
             jerk_counts_per_s3: jerk.or(rules.default.jerk_counts_per_s3),
         })
     }
+}
+
+/// A position in whole counts, or the reason it is refused.
+fn position_counts(position: &Position, counts_per_rev: u32) -> Result<i64, RejectReason> {
+    position
+        .to_counts(counts_per_rev)
+        .map_err(|error| match error {
+            PositionError::NotFinite(_) => RejectReason::NotFinite,
+            PositionError::NotWholeCounts(_) => RejectReason::NotWholeCounts,
+            _ => RejectReason::OutOfRange,
+        })
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@
 
 use usm_shm_schema::{FaultCode, Mode, StateSample};
 
-use usm_control::motion::{Motion, MotionLimits, OnTarget, Reference};
+use usm_control::motion::{Motion, MotionLimits, OnTarget, Reference, Waveform};
 
 use usm_control::{
     ControllerConfigError, FixedGainLaw, Health, PositionController, SelfTuningController,
@@ -53,6 +53,12 @@ pub enum LoopCommand {
         id: u64,
         limits: MotionLimits,
     },
+    /// Follow `wave`, approached and let go of within `limits`.
+    Track {
+        id: u64,
+        wave: Waveform,
+        limits: MotionLimits,
+    },
 }
 
 impl LoopCommand {
@@ -65,7 +71,8 @@ impl LoopCommand {
             | LoopCommand::Snapshot { id }
             | LoopCommand::Reset { id }
             | LoopCommand::Move { id, .. }
-            | LoopCommand::Stop { id, .. } => id,
+            | LoopCommand::Stop { id, .. }
+            | LoopCommand::Track { id, .. } => id,
         }
     }
 }
@@ -267,9 +274,13 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             }
             LoopCommand::Stop { limits, .. } if self.mode == Mode::Enabled => {
                 self.reference.stop(&limits);
-                let rest = self.reference.target_counts().round();
-                // Within the soft limits: the profile stops short of its target.
-                self.setpoint_counts = limit(rest as i64);
+                self.take_rest_as_setpoint();
+            }
+            LoopCommand::Track { wave, limits, .. } if self.mode == Mode::Enabled => {
+                // The command server keeps the whole wave inside the soft limits.
+                self.setpoint_counts = limit(wave.center_counts.round() as i64);
+                self.reference.track(wave, &limits);
+                self.on_target.clear();
             }
             LoopCommand::Enable { .. } if self.mode == Mode::Disabled => {
                 self.mode = Mode::Enabled;
@@ -291,6 +302,14 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             _ => {}
         }
         self.last_command_id = self.last_command_id.max(command.id());
+    }
+
+    /// The setpoint becomes where the reference will come to rest (a stop,
+    /// or a wave's end), kept within the soft limits.
+    fn take_rest_as_setpoint(&mut self) {
+        let config = self.supervisor.config();
+        let rest = self.reference.target_counts().round() as i64;
+        self.setpoint_counts = rest.clamp(config.min_position_counts, config.max_position_counts);
     }
 
     /// With the drive off the reference stops where it is: no move goes on
@@ -379,18 +398,30 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         self.describe(&timing, DriveCommand::OFF, out);
     }
 
+    /// The reference one tick on; a wave that ends hands its rest to the setpoint.
+    fn advance_reference(&mut self) {
+        let was_tracking = self.reference.motion() == Motion::Tracking;
+        self.reference.advance(self.last_timing.elapsed_periods);
+        if was_tracking && self.reference.motion() != Motion::Tracking {
+            self.take_rest_as_setpoint();
+        }
+    }
+
     fn update(&mut self) -> DriveCommand {
         let position = self.position_counts as f64;
         match self.mode {
             Mode::Enabled if self.fallback => {
                 self.controller.observe(position);
-                self.reference.advance(self.last_timing.elapsed_periods);
+                self.advance_reference();
                 self.fixed_gain()
             }
             Mode::Enabled => {
-                self.reference.advance(self.last_timing.elapsed_periods);
+                self.advance_reference();
                 let ahead = self.reference.ahead_counts(self.feedforward_periods);
-                let output = self.controller.step(position, ahead);
+                // A reference that moves (a profile, a wave) is fed forward
+                // along its course; a held one is the paper's setpoint.
+                let moving = self.reference.motion() != Motion::Idle;
+                let output = self.controller.step_along(position, ahead, moving);
                 if self.controller.health() != Health::Healthy {
                     return match self.supervisor.config().estimator_fault {
                         EstimatorFault::Trip => self.trip(FaultCode::Estimator),

@@ -21,6 +21,7 @@ pub fn motion_code(motion: Motion) -> MotionCode {
     match motion {
         Motion::Idle => MotionCode::Idle,
         Motion::Moving => MotionCode::Moving,
+        Motion::Tracking => MotionCode::Tracking,
         Motion::Stopping => MotionCode::Stopping,
     }
 }

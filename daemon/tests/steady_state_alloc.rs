@@ -11,6 +11,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use iceoryx2::prelude::{NodeBuilder, ServiceName, ipc};
 use usm_control::ControllerConfig;
+use usm_control::motion::{WaveShape, Waveform};
 use usm_control::motor::MotorParams;
 use usm_shm_schema::{InstanceName, StateSample};
 use usmd::ipc::TelemetryPublisher;
@@ -102,9 +103,10 @@ fn a_steady_state_tick_allocates_nothing() {
 
         let mut received = 0u64;
         let mut counted_ticks = 0u64;
-        for tick in 0..1500u64 {
+        for tick in 0..2300u64 {
             // Commands arrive while the motor moves: steps and profiled
-            // moves back and forth, a move replaced mid-way, and a stop.
+            // moves back and forth, a move replaced mid-way, a stop, and
+            // waves (with the law's feed-forward) of both shapes.
             let id = tick + 1;
             let limits = MotionConfig::default().rules(10_000).default;
             let command = match tick {
@@ -121,6 +123,22 @@ fn a_steady_state_tick_allocates_nothing() {
                     limits,
                 }),
                 1300 => Some(LoopCommand::Stop { id, limits }),
+                1500 | 1900 => Some(LoopCommand::Track {
+                    id,
+                    wave: Waveform {
+                        shape: if tick == 1500 {
+                            WaveShape::Sine
+                        } else {
+                            WaveShape::Triangle
+                        },
+                        center_counts: 0.0,
+                        amplitude_counts: 100.0,
+                        frequency_hz: 5.0,
+                        duration_s: 0.3,
+                    },
+                    limits,
+                }),
+                2200 => Some(LoopCommand::Stop { id, limits }),
                 _ => None,
             };
             if let Some(command) = command {
@@ -137,7 +155,7 @@ fn a_steady_state_tick_allocates_nothing() {
             }
         }
         assert!(
-            received >= 1400,
+            received >= 2200,
             "the subscriber saw only {received} samples"
         );
         assert_eq!(
@@ -151,6 +169,6 @@ fn a_steady_state_tick_allocates_nothing() {
         let stats = publisher.latest_stats.expect("statistics handed over");
         assert!(stats.ticks > 1000, "{}", stats.ticks);
         assert_eq!(stats.wakeup_latency.total(), stats.ticks);
-        assert_eq!(runner.stats().ticks, 1500);
+        assert_eq!(runner.stats().ticks, 2300);
     }
 }

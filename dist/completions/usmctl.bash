@@ -64,6 +64,9 @@ _usmctl() {
             usmctl,stop)
                 cmd="usmctl__subcmd__stop"
                 ;;
+            usmctl,track)
+                cmd="usmctl__subcmd__track"
+                ;;
             usmctl,watch)
                 cmd="usmctl__subcmd__watch"
                 ;;
@@ -115,6 +118,9 @@ _usmctl() {
             usmctl__subcmd__help,stop)
                 cmd="usmctl__subcmd__help__subcmd__stop"
                 ;;
+            usmctl__subcmd__help,track)
+                cmd="usmctl__subcmd__help__subcmd__track"
+                ;;
             usmctl__subcmd__help,watch)
                 cmd="usmctl__subcmd__help__subcmd__watch"
                 ;;
@@ -125,7 +131,7 @@ _usmctl() {
 
     case "${cmd}" in
         usmctl)
-            opts="-h -V --instance --help --version setpoint move stop status watch stats doctor enable disable reset events record replay plot recover completions help"
+            opts="-h -V --instance --help --version setpoint move stop track status watch stats doctor enable disable reset events record replay plot recover completions help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 1 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -233,7 +239,7 @@ _usmctl() {
             return 0
             ;;
         usmctl__subcmd__help)
-            opts="setpoint move stop status watch stats doctor enable disable reset events record replay plot recover completions help"
+            opts="setpoint move stop track status watch stats doctor enable disable reset events record replay plot recover completions help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -457,6 +463,20 @@ _usmctl() {
             return 0
             ;;
         usmctl__subcmd__help__subcmd__stop)
+            opts=""
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
+        usmctl__subcmd__help__subcmd__track)
             opts=""
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
@@ -709,6 +729,48 @@ _usmctl() {
                 return 0
             fi
             case "${prev}" in
+                --instance)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
+        usmctl__subcmd__track)
+            opts="-h --amplitude --frequency --offset --cycles --duration --wait --timeout --instance --help sine triangle"
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                --amplitude)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --frequency)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --offset)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --cycles)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --duration)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --timeout)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
                 --instance)
                     COMPREPLY=($(compgen -f "${cur}"))
                     return 0

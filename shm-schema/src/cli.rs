@@ -41,9 +41,42 @@ pub fn parse_duration(text: &str) -> Result<Duration, String> {
     }
 }
 
+/// The frequencies a wave may have (the daemon refuses others).
+pub const WAVE_FREQUENCY_HZ: std::ops::RangeInclusive<f64> = 0.01..=50.0;
+
+/// A wave's frequency: a number and Hz (`1Hz`, `0.5hz`, `2 Hz`), 0.01 to 50 Hz.
+pub fn parse_frequency(text: &str) -> Result<f64, String> {
+    let trimmed = text.trim();
+    let number = trimmed
+        .len()
+        .checked_sub(2)
+        .filter(|&at| trimmed.is_char_boundary(at) && trimmed[at..].eq_ignore_ascii_case("hz"))
+        .map(|at| trimmed[..at].trim());
+    match number.map(str::parse::<f64>) {
+        Some(Ok(value)) if WAVE_FREQUENCY_HZ.contains(&value) => Ok(value),
+        _ => Err(format!(
+            "'{text}' is not a wave frequency: use a number and Hz from {} to {} Hz, such as 1Hz or 0.5hz",
+            WAVE_FREQUENCY_HZ.start(),
+            WAVE_FREQUENCY_HZ.end()
+        )),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn frequencies() {
+        assert_eq!(parse_frequency("1Hz"), Ok(1.0));
+        assert_eq!(parse_frequency("0.5hz"), Ok(0.5));
+        assert_eq!(parse_frequency("2 Hz"), Ok(2.0));
+        for bad in [
+            "", "1", "Hz", "-1Hz", "nanHz", "0Hz", "100Hz", "1kHz", "1°Hz",
+        ] {
+            assert!(parse_frequency(bad).unwrap_err().contains("1Hz"), "{bad}");
+        }
+    }
 
     #[test]
     fn durations() {

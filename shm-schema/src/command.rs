@@ -34,6 +34,17 @@ wire_enum! {
         MoveRelative = 8,
         /// Slow to rest within the profile's limits, then hold.
         Stop = 9,
+        /// Follow the loop's wave generator: amplitude `value` `unit`, the
+        /// request's `waveform`, frequency, offset and duration.
+        Track = 10,
+    }
+}
+
+wire_enum! {
+    /// The wave of a [`CommandKind::Track`].
+    pub enum WaveformCode {
+        Sine = 1,
+        Triangle = 2,
     }
 }
 
@@ -47,6 +58,13 @@ pub struct CommandRequest {
     pub velocity: f64,
     pub acceleration: f64,
     pub jerk: f64,
+    /// A wave's frequency, Hz.
+    pub frequency_hz: f64,
+    /// A wave's centre, in `offset_unit`, when `offset_given` is 1; else
+    /// the present target.
+    pub offset: f64,
+    /// How long a wave runs, seconds; 0 until stopped.
+    pub duration_s: f64,
     pub schema_version: u32,
     /// [`CommandKind`] code.
     pub kind: u32,
@@ -56,7 +74,11 @@ pub struct CommandRequest {
     pub velocity_unit: u32,
     pub acceleration_unit: u32,
     pub jerk_unit: u32,
-    pub reserved: [u32; 2],
+    /// [`WaveformCode`] of a wave.
+    pub waveform: u32,
+    pub offset_unit: u32,
+    pub offset_given: u32,
+    pub reserved: u32,
 }
 
 impl CommandRequest {
@@ -66,13 +88,19 @@ impl CommandRequest {
             velocity: 0.0,
             acceleration: 0.0,
             jerk: 0.0,
+            frequency_hz: 0.0,
+            offset: 0.0,
+            duration_s: 0.0,
             schema_version: crate::SCHEMA_VERSION,
             kind: kind.code(),
             unit: unit.code(),
             velocity_unit: 0,
             acceleration_unit: 0,
             jerk_unit: 0,
-            reserved: [0; 2],
+            waveform: 0,
+            offset_unit: 0,
+            offset_given: 0,
+            reserved: 0,
         }
     }
 
@@ -96,6 +124,26 @@ impl CommandRequest {
             acceleration_unit,
             jerk_unit,
             ..CommandRequest::new(kind, position.value, position.unit)
+        }
+    }
+
+    /// A wave of `amplitude` at `frequency_hz` about `offset` (None: the
+    /// present target) for `duration_s` seconds (0: until stopped).
+    pub fn track(
+        waveform: WaveformCode,
+        amplitude: Position,
+        frequency_hz: f64,
+        offset: Option<Position>,
+        duration_s: f64,
+    ) -> CommandRequest {
+        CommandRequest {
+            frequency_hz,
+            duration_s,
+            waveform: waveform.code(),
+            offset: offset.map_or(0.0, |o| o.value),
+            offset_unit: offset.map_or(0, |o| o.unit.code()),
+            offset_given: u32::from(offset.is_some()),
+            ..CommandRequest::new(CommandKind::Track, amplitude.value, amplitude.unit)
         }
     }
 
@@ -153,6 +201,12 @@ wire_enum! {
         VelocityAboveLimit = 13,
         AccelerationAboveLimit = 14,
         JerkAboveLimit = 15,
+        /// A wave's shape, amplitude, frequency or duration is not accepted.
+        BadWave = 16,
+        /// A wave's peak speed or acceleration is above what `[motion]`
+        /// allows; `target_counts` is that limit.
+        WaveVelocityAboveLimit = 17,
+        WaveAccelerationAboveLimit = 18,
     }
 }
 
@@ -181,6 +235,16 @@ impl RejectReason {
                 "the acceleration is above [motion] max_acceleration_deg_per_s2"
             }
             JerkAboveLimit => "the jerk is above [motion] max_jerk_deg_per_s3",
+            BadWave => {
+                "a wave needs the shape sine or triangle, an amplitude above 0, a frequency \
+                 from 0.01 to 50 Hz and a duration of 0 (until stopped) or more seconds"
+            }
+            WaveVelocityAboveLimit => {
+                "the wave's peak speed is above [motion] max_velocity_deg_per_s"
+            }
+            WaveAccelerationAboveLimit => {
+                "the wave's peak acceleration is above [motion] max_acceleration_deg_per_s2"
+            }
         }
     }
 }
@@ -251,14 +315,19 @@ impl CommandReply {
                 "the target is outside the soft position limits: it crosses the limit at {} counts",
                 self.target_counts
             ),
-            Some(reason @ RejectReason::VelocityAboveLimit) => {
+            Some(
+                reason @ (RejectReason::VelocityAboveLimit | RejectReason::WaveVelocityAboveLimit),
+            ) => {
                 format!(
                     "{}: at most {} counts/s here",
                     reason.describe(),
                     self.target_counts
                 )
             }
-            Some(reason @ RejectReason::AccelerationAboveLimit) => {
+            Some(
+                reason @ (RejectReason::AccelerationAboveLimit
+                | RejectReason::WaveAccelerationAboveLimit),
+            ) => {
                 format!(
                     "{}: at most {} counts/s² here",
                     reason.describe(),
@@ -284,12 +353,12 @@ mod tests {
 
     #[test]
     fn reason_codes_round_trip_and_have_words() {
-        for code in 0..16 {
-            let reason = RejectReason::from_code(code).expect("codes 0..16 are defined");
+        for code in 0..19 {
+            let reason = RejectReason::from_code(code).expect("codes 0..19 are defined");
             assert_eq!(reason.code(), code);
             assert!(!reason.describe().is_empty());
         }
-        assert_eq!(RejectReason::from_code(16), None);
+        assert_eq!(RejectReason::from_code(19), None);
         let limited = CommandReply::outside_limits(-500);
         assert!(limited.reason_words().contains("-500 counts"));
         let reply = CommandReply {

@@ -22,9 +22,12 @@ pub mod services;
 pub mod snapshot;
 pub mod state;
 pub mod stats;
+pub mod tracking;
 mod wire;
 
-pub use command::{CommandKind, CommandReply, CommandRequest, RejectReason, ReplyStatus};
+pub use command::{
+    CommandKind, CommandReply, CommandRequest, RejectReason, ReplyStatus, WaveformCode,
+};
 pub use doctor::{Check, DoctorReport, DoctorSample, Verdict};
 pub use events::ModeEvent;
 pub use position::{Position, PositionError, PositionUnit};

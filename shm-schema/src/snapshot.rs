@@ -32,6 +32,8 @@ pub struct ControllerSnapshot {
     pub y_past: [f64; HISTORY_CAPACITY],
     /// u0(k), u0(k−1), … as remembered.
     pub u0_past: [f64; HISTORY_CAPACITY],
+    /// w(k+d), w(k+d−1), … as fed to the law (its feed-forward's course).
+    pub reference_past: [f64; HISTORY_CAPACITY],
     pub estimator_resets: u64,
     pub covariance_resets: u64,
     pub dead_zone_estimate_deg: f64,
@@ -56,6 +58,7 @@ impl Default for ControllerSnapshot {
             covariance: [[0.0; 8]; 8],
             y_past: [0.0; HISTORY_CAPACITY],
             u0_past: [0.0; HISTORY_CAPACITY],
+            reference_past: [0.0; HISTORY_CAPACITY],
             estimator_resets: 0,
             covariance_resets: 0,
             dead_zone_estimate_deg: 0.0,

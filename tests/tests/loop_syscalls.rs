@@ -76,6 +76,26 @@ fn assert_the_loop_only_sleeps(daemon: &Daemon, first: &[Vec<&str>]) {
         vec!["move", "10deg", "--velocity", "80deg/s", "--wait"],
         vec!["move", "20deg"],
         vec!["stop"],
+        vec![
+            "track",
+            "sine",
+            "--amplitude",
+            "5deg",
+            "--frequency",
+            "2Hz",
+            "--cycles",
+            "2",
+            "--wait",
+        ],
+        vec![
+            "track",
+            "triangle",
+            "--amplitude",
+            "2deg",
+            "--frequency",
+            "5Hz",
+        ],
+        vec!["stop"],
     ]) {
         let output = usmctl(&daemon.instance, &args);
         assert!(output.status.success(), "{args:?}: {}", stderr(&output));

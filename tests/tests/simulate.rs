@@ -106,3 +106,93 @@ fn bad_simulate_input_is_a_one_line_error() {
         assert_eq!(error.trim().lines().count(), 1, "{args:?}: {error}");
     }
 }
+
+#[test]
+fn simulate_runs_a_profiled_move_and_a_wave_with_their_figures() {
+    let moved = json_of(&[
+        "simulate",
+        "--move",
+        "--from",
+        "0deg",
+        "--to",
+        "36deg",
+        "--velocity",
+        "50deg/s",
+        "--acceleration",
+        "500deg/s2",
+        "--json",
+    ]);
+    assert_eq!(moved["final_error_counts"], 0, "{moved}");
+    assert_eq!(moved["overshoot_counts"], 0, "{moved}");
+    let profile = moved["profile_duration_s"].as_f64().unwrap();
+    let move_time = moved["move_time_s"].as_f64().unwrap();
+    assert!((move_time / profile - 1.0).abs() <= 0.02, "{moved}");
+    assert!(
+        moved["peak_speed_deg_per_s"].as_f64().unwrap() <= 51.0,
+        "{moved}"
+    );
+    assert!(
+        moved["on_target_after_profile_s"].as_f64().unwrap() <= 0.03,
+        "{moved}"
+    );
+
+    let tracked = json_of(&[
+        "simulate",
+        "--track",
+        "sine",
+        "--amplitude",
+        "10deg",
+        "--frequency",
+        "1hz",
+        "--duration",
+        "5s",
+        "--json",
+    ]);
+    let rms = tracked["tracking_rms_counts"].as_f64().unwrap();
+    assert!(rms > 0.0 && rms <= 2.0, "{tracked}");
+    assert!(
+        tracked["tracking_max_counts"].as_f64().unwrap() <= 6.0,
+        "{tracked}"
+    );
+    assert_eq!(tracked["wave"]["shape"], "sine", "{tracked}");
+
+    for (args, words) in [
+        (
+            vec!["simulate", "--move", "--velocity", "500deg/s"],
+            "above [motion] max_velocity_deg_per_s",
+        ),
+        (
+            vec!["simulate", "--velocity", "5deg/s"],
+            "required arguments were not provided: --move",
+        ),
+        (
+            vec!["simulate", "--track", "sine", "--frequency", "1"],
+            "use a number and Hz",
+        ),
+        (
+            vec!["simulate", "--move", "--track", "sine"],
+            "cannot be used with",
+        ),
+    ] {
+        let output = usmd(&args);
+        assert!(!output.status.success(), "{args:?} was accepted");
+        let error = stderr(&output);
+        assert!(error.contains(words), "{args:?}: {error}");
+        assert_eq!(error.trim().lines().count(), 1, "{args:?}: {error}");
+    }
+}
+
+#[test]
+fn reproduce_tracking_beats_the_pid_baseline_on_the_sine() {
+    let report = json_of(&["reproduce", "tracking", "--json"]);
+    let rows = report["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 20, "4 amplitudes × 5 frequencies");
+    let row = rows
+        .iter()
+        .find(|r| r["amplitude_deg"] == 10.0 && r["frequency_hz"] == 1.0)
+        .expect("10° at 1 Hz is in the grid");
+    let ours = row["self_tuning"]["rms_counts"].as_f64().unwrap();
+    let pid = row["pid"]["rms_counts"].as_f64().unwrap();
+    let paper = row["paper"]["rms_counts"].as_f64().unwrap();
+    assert!(ours <= 2.0 && 2.0 * ours <= pid && pid <= paper, "{row}");
+}

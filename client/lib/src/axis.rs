@@ -11,6 +11,7 @@ use usm_shm_schema::events::EVENT_HISTORY;
 use usm_shm_schema::{
     CommandKind, CommandReply, CommandRequest, DoctorReport, DoctorSample, InstanceName,
     InstanceNameError, ModeEvent, Position, Rate, RejectReason, StateSample, StatsSample,
+    WaveformCode,
 };
 
 use crate::connection::{ConnectError, Connection, ExchangeError, RESPONSE_TIMEOUT, drain, poll};
@@ -57,7 +58,7 @@ pub enum MoveError {
     Transport(#[from] TransportError),
     #[error("{what} {position} rejected by usmd on instance '{instance}': {words}")]
     Rejected {
-        /// "setpoint" or "move".
+        /// "setpoint", "move" or "track" (whose position is the amplitude).
         what: &'static str,
         instance: String,
         position: Position,
@@ -90,6 +91,19 @@ pub struct MoveProfile {
     pub velocity: Option<Rate>,
     pub acceleration: Option<Rate>,
     pub jerk: Option<Rate>,
+}
+
+/// A wave for the loop's generator ([`Axis::track`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wave {
+    pub shape: WaveformCode,
+    /// Half the peak-to-peak swing, with a unit.
+    pub amplitude: Position,
+    pub frequency_hz: f64,
+    /// The wave's centre; None: the present target.
+    pub offset: Option<Position>,
+    /// How long it runs; None: until [`Axis::stop`].
+    pub duration_s: Option<f64>,
 }
 
 /// One `usmd` instance.
@@ -216,6 +230,20 @@ impl Axis {
             profile.jerk,
         );
         self.send_move("move", request, position)
+    }
+
+    /// Follow `wave`: the loop moves the reference to the wave's lowest
+    /// point within the `[motion]` defaults, runs the wave, and at its end
+    /// comes to rest. The ticket's target is the wave's centre.
+    pub fn track(&mut self, wave: &Wave) -> Result<MoveTicket, MoveError> {
+        let request = CommandRequest::track(
+            wave.shape,
+            wave.amplitude,
+            wave.frequency_hz,
+            wave.offset,
+            wave.duration_s.unwrap_or(0.0),
+        );
+        self.send_move("track", request, wave.amplitude)
     }
 
     /// Slow to rest within the `[motion]` limits, then hold there.

@@ -51,6 +51,7 @@ mod wait;
 
 pub use axis::{
     Axis, CommandError, DoctorError, MoveError, MoveProfile, MoveTicket, OpenError, TransportError,
+    Wave,
 };
 pub use connection::{ConnectError, Connection, ExchangeError, POLL_INTERVAL, RESPONSE_TIMEOUT};
 pub use stream::StateStream;
@@ -58,5 +59,5 @@ pub use wait::{Settled, WaitError, WaitOptions};
 
 pub use usm_shm_schema::{
     DoctorReport, FaultCode, InstanceName, Mode, ModeEvent, MotionCode, Position, PositionUnit,
-    Rate, RateKind, RejectReason, StateSample, StatsSample,
+    Rate, RateKind, RejectReason, StateSample, StatsSample, WaveformCode,
 };

@@ -1,11 +1,13 @@
 //! Waiting for a move to end, from the tick that applied the command on:
 //! the position holds within a tolerance of the target for a hold time, or
-//! the daemon's own on-target flag comes up.
+//! the daemon's own on-target flag comes up; or for a wave to end, with
+//! how well it was followed.
 
 use std::time::{Duration, Instant};
 
 use thiserror::Error;
-use usm_shm_schema::{Mode, StateSample};
+use usm_shm_schema::tracking::TrackingError;
+use usm_shm_schema::{Mode, MotionCode, StateSample};
 
 use crate::axis::{Axis, MoveTicket};
 use crate::connection::{ConnectError, ExchangeError, POLL_INTERVAL, RESPONSE_TIMEOUT};
@@ -93,6 +95,28 @@ impl Axis {
         self.follow_until(ticket, timeout, "come on target", |sample| {
             sample.is_on_target().then_some(sample.timestamp_ns)
         })
+    }
+
+    /// Follows the state until the wave of `ticket` is over and the
+    /// reference at rest again; returns how well the wave was followed
+    /// (as `usmd simulate --track` counts it: from one period in).
+    pub fn wait_wave_done(
+        &mut self,
+        ticket: MoveTicket,
+        frequency_hz: f64,
+        timeout: Duration,
+    ) -> Result<(Settled, TrackingError), WaitError> {
+        let mut tracking: Option<TrackingError> = None;
+        let settled = self.follow_until(ticket, timeout, "finish the wave", |sample| {
+            let error = tracking.get_or_insert_with(|| {
+                TrackingError::new(frequency_hz, f64::from(sample.period_ns) * 1e-9)
+            });
+            error.observe(sample);
+            (error.wave_ticks() > 0 && sample.motion() == Some(MotionCode::Idle))
+                .then_some(sample.timestamp_ns)
+        })?;
+        let tracking = tracking.unwrap_or_else(|| TrackingError::new(frequency_hz, 1e-3));
+        Ok((settled, tracking))
     }
 
     /// Reads every state sample from the one that applied `ticket` on until

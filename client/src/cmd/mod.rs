@@ -15,6 +15,7 @@ pub mod setpoint;
 pub mod stats;
 pub mod status;
 pub mod stop;
+pub mod track;
 pub mod watch;
 
 use std::sync::Arc;

@@ -66,6 +66,10 @@ pub struct ControllerConfig {
     pub b0_min: f64,
     /// Learn the dead-zone online and add its inverse (see `dead_zone`).
     pub dead_zone_learning: bool,
+    /// On a moving reference (a profiled move, a wave), weigh u0's
+    /// departure from the input the identified model needs to follow it,
+    /// rather than u0 itself (see `law`). No effect on the paper's step.
+    pub feedforward: bool,
 }
 
 // The derive (as `remote = "Self"`) reads the keys; this checks them.
@@ -105,6 +109,7 @@ impl Default for ControllerConfig {
             theta0_b0: 0.1,
             b0_min: 1.0e-3,
             dead_zone_learning: false,
+            feedforward: true,
         }
     }
 }

@@ -14,6 +14,7 @@ use crate::orders::{MAX_N, ModelOrders};
 use crate::position_controller::{ActiveLaw, ControlOutput, Health, PositionController, Telemetry};
 use crate::rls::{Rls, RlsConfig, THETA_CAPACITY, Vector};
 use crate::state::{ControllerState, HISTORY_LEN as HISTORY};
+use crate::trend::ReferenceTrend;
 
 /// The motor counts as resting after this many ticks without an encoder
 /// count (about 50 ms); only then may the estimator's covariance be reset.
@@ -36,6 +37,8 @@ pub struct SelfTuningController {
     dead_zone: DeadZoneLearner,
     /// Ticks since the encoder last changed.
     ticks_at_rest: u32,
+    /// The course of the reference fed to the law, for its feed-forward.
+    trend: ReferenceTrend,
 }
 
 impl SelfTuningController {
@@ -59,6 +62,7 @@ impl SelfTuningController {
             reinitialised: false,
             dead_zone: DeadZoneLearner::default(),
             ticks_at_rest: 0,
+            trend: ReferenceTrend::default(),
         })
     }
 
@@ -72,6 +76,24 @@ impl SelfTuningController {
         position_counts: f64,
         setpoint_counts: f64,
     ) -> ControlOutput {
+        self.next_control_output_along(position_counts, setpoint_counts, false)
+    }
+
+    /// [`Self::next_control_output`] with w(k+d) = `setpoint_counts` on a
+    /// reference that is `moving` or held: the law feeds a moving
+    /// reference's course forward; a held one (the paper's step) gets no
+    /// feed-forward at all.
+    pub fn next_control_output_along(
+        &mut self,
+        position_counts: f64,
+        setpoint_counts: f64,
+        moving: bool,
+    ) -> ControlOutput {
+        if moving {
+            self.trend.push(setpoint_counts);
+        } else {
+            self.trend.rest_at(setpoint_counts);
+        }
         self.prime(position_counts);
         let orders = self.orders;
         let (n, m, d) = (orders.n(), orders.m(), orders.d());
@@ -104,6 +126,7 @@ impl SelfTuningController {
         y_recent[0] = position_counts;
         y_recent[1..n].copy_from_slice(&self.y_past[..n - 1]);
         let b = &theta.as_slice()[n..n + m + 1];
+        let feedforward_u0 = self.feedforward_u0(&a[..n], b);
         let inputs = LawInputs {
             a: &a[..n],
             b,
@@ -112,6 +135,7 @@ impl SelfTuningController {
             setpoint: setpoint_counts,
             y_recent: &y_recent[..n],
             u0_past: &self.u0_past[..m + d - 1],
+            feedforward_u0,
         };
         let u0 = control_input(self.config.law, &inputs);
         // A non-finite u0 (only from a non-finite setpoint, which callers
@@ -139,6 +163,31 @@ impl SelfTuningController {
             phase_deg,
             innovation,
         }
+    }
+
+    /// The u0 that keeps the identified model on the reference's course:
+    /// [A(q⁻¹) − A(1)]·w(k+d) / B(1), which reads only differences of the
+    /// reference, so it is 0 at rest whatever the position, and on a ramp
+    /// of an integrating motor it is the input the ramp's speed takes.
+    /// 0 when B(1) is too small to divide by.
+    fn feedforward_u0(&self, a: &[f64], b: &[f64]) -> f64 {
+        let trend = &self.trend;
+        if !self.config.feedforward || trend.is_flat() {
+            return 0.0;
+        }
+        let gain: f64 = b.iter().sum();
+        if gain < self.config.b0_min {
+            return 0.0;
+        }
+        let course: f64 = a
+            .iter()
+            .enumerate()
+            .map(|(i, a_i)| a_i * trend.behind_counts(i + 1))
+            .sum();
+        // A poorly identified B(1) must not ask for more than the drive
+        // can give: no more than the u0 at which the phase saturates.
+        let saturating_u0 = self.config.phase_limit_deg / self.config.kp;
+        (course / gain).clamp(-saturating_u0, saturating_u0)
     }
 
     /// A tick with the drive off: the histories follow the motor (u0 = 0),
@@ -188,6 +237,7 @@ impl SelfTuningController {
             ticks_at_rest: self.ticks_at_rest,
             primed: self.primed,
             dead_zone: self.dead_zone.save(),
+            reference_past: self.trend.ahead_counts(),
         }
     }
 
@@ -205,6 +255,7 @@ impl SelfTuningController {
         self.y_past = state.y_past;
         self.u0_past = state.u0_past;
         self.dead_zone.load(&state.dead_zone);
+        self.trend = ReferenceTrend::from_ahead_counts(state.reference_past);
     }
 
     /// The first measurement fills the past as if the motor had been at rest.
@@ -233,6 +284,15 @@ impl SelfTuningController {
 impl PositionController for SelfTuningController {
     fn step(&mut self, position_counts: f64, setpoint_counts: f64) -> ControlOutput {
         self.next_control_output(position_counts, setpoint_counts)
+    }
+
+    fn step_along(
+        &mut self,
+        position_counts: f64,
+        setpoint_counts: f64,
+        moving: bool,
+    ) -> ControlOutput {
+        self.next_control_output_along(position_counts, setpoint_counts, moving)
     }
 
     fn observe(&mut self, position_counts: f64) {

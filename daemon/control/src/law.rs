@@ -41,6 +41,10 @@ pub struct LawInputs<'a> {
     pub y_recent: &'a [f64],
     /// u0(k−1), u0(k−2), …: at least m+d−1 entries.
     pub u0_past: &'a [f64],
+    /// The u0 the model says keeps the motor on a moving reference (0 for
+    /// a step): λ weighs u0's departure from it, J = [y(k+d) − ym]² +
+    /// λ·(u0 − u0_ff)², so the weighting no longer drags on a move.
+    pub feedforward_u0: f64,
 }
 
 /// u0(k) for the chosen law.
@@ -77,8 +81,10 @@ pub fn control_input(law: Law, inputs: &LawInputs<'_>) -> f64 {
         (inputs.setpoint - g_y - past, bf[0])
     };
     match law {
-        Law::Eq3 => drive / (b0 + inputs.lambda),
-        Law::Strict => b0 * drive / (b0 * b0 + inputs.lambda),
+        Law::Eq3 => (drive + inputs.lambda * inputs.feedforward_u0) / (b0 + inputs.lambda),
+        Law::Strict => {
+            (b0 * drive + inputs.lambda * inputs.feedforward_u0) / (b0 * b0 + inputs.lambda)
+        }
     }
 }
 
@@ -101,6 +107,7 @@ mod tests {
             setpoint: 200.0,
             y_recent: &y_recent,
             u0_past: &u0_past,
+            feedforward_u0: 0.0,
         };
         let split = Diophantine::solve(&a, 1);
         let mut bf = [0.0; 8];
@@ -124,6 +131,7 @@ mod tests {
             setpoint: ym,
             y_recent: &[y_k, y_k1],
             u0_past: &[u_k1],
+            feedforward_u0: 0.0,
         };
         let expected = (ym + a1 * y_k + a2 * y_k1 - b1 * u_k1) / (b0 + lambda);
         assert!((control_input(Law::Eq3, &inputs) - expected).abs() < 1e-12);
@@ -149,6 +157,7 @@ mod tests {
             setpoint: 200.0,
             y_recent: &y_recent,
             u0_past: &u0_past,
+            feedforward_u0: 0.0,
         };
         let split = Diophantine::solve(&a, delay);
         let mut bf = [0.0; 8];
@@ -184,6 +193,7 @@ mod tests {
             setpoint: 1000.0,
             y_recent: &[1000.0, 1000.0],
             u0_past: &[0.0],
+            feedforward_u0: 0.0,
         };
         assert!(control_input(Law::Eq3, &inputs).abs() < 1e-9);
     }

@@ -19,6 +19,7 @@ mod pid;
 mod position_controller;
 mod rls;
 mod state;
+mod trend;
 
 pub use config::{ControllerConfig, ControllerConfigError, U0History};
 pub use controller::SelfTuningController;
@@ -31,4 +32,5 @@ pub use orders::{MAX_D, MAX_M, MAX_N, ModelOrders, ModelOrdersError};
 pub use pid::{PidConfig, PidConfigError, PidController};
 pub use position_controller::{ActiveLaw, ControlOutput, Health, PositionController, Telemetry};
 pub use rls::{Rls, RlsConfig, RlsUpdate, THETA_CAPACITY, Vector};
-pub use state::{ControllerState, DeadZoneState, HISTORY_LEN};
+pub use state::{ControllerState, DeadZoneState, HISTORY_LEN, REFERENCE_PAST_LEN};
+pub use trend::ReferenceTrend;

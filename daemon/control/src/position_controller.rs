@@ -79,6 +79,18 @@ pub trait PositionController {
     /// One closed-loop tick: the phase command for this measurement.
     fn step(&mut self, position_counts: f64, setpoint_counts: f64) -> ControlOutput;
 
+    /// A tick on a reference that is `moving` (a profile or a wave): the
+    /// controller may feed its course forward. One without a model of the
+    /// motor has no use for it.
+    fn step_along(
+        &mut self,
+        position_counts: f64,
+        setpoint_counts: f64,
+        _moving: bool,
+    ) -> ControlOutput {
+        self.step(position_counts, setpoint_counts)
+    }
+
     /// A tick with the drive off: follow the motor, learn nothing.
     fn observe(&mut self, position_counts: f64);
 

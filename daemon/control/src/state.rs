@@ -2,7 +2,7 @@
 //! once a second so that a recording can be re-executed from it bit for bit.
 //! The daemon converts it to the published `ControllerSnapshot` at its edge.
 
-use crate::orders::{MAX_D, MAX_M};
+use crate::orders::{MAX_D, MAX_M, MAX_N};
 use crate::rls::THETA_CAPACITY;
 
 /// Entries of the controller's input histories.
@@ -32,4 +32,9 @@ pub struct ControllerState {
     /// The first measurement has filled the histories.
     pub primed: bool,
     pub dead_zone: DeadZoneState,
+    /// w(k+d), w(k+d−1), … as fed to the law: the course its feed-forward reads.
+    pub reference_past: [f64; REFERENCE_PAST_LEN],
 }
+
+/// Entries of the reference's course a controller state keeps.
+pub const REFERENCE_PAST_LEN: usize = MAX_N + 1;

@@ -1,6 +1,7 @@
-//! The figure of a recorded (or simulated) run: position with command,
-//! phase difference, a_i, b_i and tick timing, time-aligned, in the style of
-//! the reproduction figures.
+//! The figure of a recorded (or simulated) run: position with command and
+//! reference, the following error and on-target, phase difference, a_i,
+//! b_i and tick timing, time-aligned, in the style of the reproduction
+//! figures.
 
 use usm_shm_schema::StateSample;
 use usm_shm_schema::position::counts_to_deg;
@@ -50,40 +51,60 @@ pub fn run_figure(title: &str, samples: &[StateSample]) -> Figure {
     let b: Vec<Series> = (n..len)
         .map(|i| Series::line(format!("b{}", i - n), series(&|s| s.theta[i])))
         .collect();
+    let mut position = vec![
+        Series::line(
+            "rotor position",
+            series(&|s| counts_to_deg(s.position_counts, cpr)),
+        ),
+        Series::dashed(
+            "command",
+            series(&|s| counts_to_deg(s.setpoint_counts, cpr)),
+        ),
+    ];
+    let mut panels = Vec::new();
+    // Schema 1 recorded no reference: its loop tracked the setpoint.
+    let has_reference = samples.first().is_some_and(|s| s.schema_version >= 2);
+    if has_reference {
+        position.push(Series::line(
+            "reference",
+            series(&|s| s.reference_counts * 360.0 / f64::from(cpr)),
+        ));
+    }
+    panels.push(Panel::new("position (°)", position));
+    if has_reference {
+        panels.push(Panel::new(
+            "reference − position (counts)",
+            vec![
+                Series::line(
+                    "following error",
+                    series(&|s| s.reference_counts - s.position_counts as f64),
+                ),
+                Series::dashed("on target (1 = yes)", series(&|s| f64::from(s.on_target))),
+            ],
+        ));
+    }
+    panels.extend([
+        Panel::new(
+            "phase difference u (°)",
+            vec![Series::line("phase", series(&|s| s.phase_deg))],
+        ),
+        Panel::new("a_i", a),
+        Panel::new("b_i", b),
+        Panel::new(
+            "tick timing (µs)",
+            vec![
+                Series::line(
+                    "wake-up latency",
+                    series(&|s| f64::from(s.wakeup_latency_ns) * 1e-3),
+                ),
+                Series::line("execution", series(&|s| f64::from(s.exec_time_ns) * 1e-3)),
+            ],
+        ),
+    ]);
     Figure {
         title: title.to_string(),
         x_label: "time (s)".to_string(),
-        panels: vec![
-            Panel::new(
-                "position (°)",
-                vec![
-                    Series::line(
-                        "rotor position",
-                        series(&|s| counts_to_deg(s.position_counts, cpr)),
-                    ),
-                    Series::dashed(
-                        "command",
-                        series(&|s| counts_to_deg(s.setpoint_counts, cpr)),
-                    ),
-                ],
-            ),
-            Panel::new(
-                "phase difference u (°)",
-                vec![Series::line("phase", series(&|s| s.phase_deg))],
-            ),
-            Panel::new("a_i", a),
-            Panel::new("b_i", b),
-            Panel::new(
-                "tick timing (µs)",
-                vec![
-                    Series::line(
-                        "wake-up latency",
-                        series(&|s| f64::from(s.wakeup_latency_ns) * 1e-3),
-                    ),
-                    Series::line("execution", series(&|s| f64::from(s.exec_time_ns) * 1e-3)),
-                ],
-            ),
-        ],
+        panels,
     }
 }
 

@@ -3,12 +3,12 @@
 //! `ControllerSnapshot`, used where the daemon emits a snapshot and where a
 //! recording is re-executed from one.
 
-use usm_control::{ControllerState, DeadZoneState, HISTORY_LEN};
+use usm_control::{ControllerState, DeadZoneState, HISTORY_LEN, REFERENCE_PAST_LEN};
 use usm_shm_schema::ControllerSnapshot;
 use usm_shm_schema::snapshot::HISTORY_CAPACITY;
 
 // The wire's histories hold the controller's.
-const _: () = assert!(HISTORY_LEN <= HISTORY_CAPACITY);
+const _: () = assert!(HISTORY_LEN <= HISTORY_CAPACITY && REFERENCE_PAST_LEN <= HISTORY_CAPACITY);
 
 /// The snapshot of `state` taken after tick `tick` (state sample `seq`).
 pub fn to_snapshot(state: &ControllerState, tick: u64, seq: u64) -> ControllerSnapshot {
@@ -31,6 +31,7 @@ pub fn to_snapshot(state: &ControllerState, tick: u64, seq: u64) -> ControllerSn
     };
     snapshot.y_past[..HISTORY_LEN].copy_from_slice(&state.y_past);
     snapshot.u0_past[..HISTORY_LEN].copy_from_slice(&state.u0_past);
+    snapshot.reference_past[..REFERENCE_PAST_LEN].copy_from_slice(&state.reference_past);
     snapshot
 }
 
@@ -40,7 +41,10 @@ pub fn to_state(snapshot: &ControllerSnapshot) -> ControllerState {
     let mut u0_past = [0.0; HISTORY_LEN];
     y_past.copy_from_slice(&snapshot.y_past[..HISTORY_LEN]);
     u0_past.copy_from_slice(&snapshot.u0_past[..HISTORY_LEN]);
+    let mut reference_past = [0.0; REFERENCE_PAST_LEN];
+    reference_past.copy_from_slice(&snapshot.reference_past[..REFERENCE_PAST_LEN]);
     ControllerState {
+        reference_past,
         theta: snapshot.theta,
         covariance: snapshot.covariance,
         y_past,
@@ -72,7 +76,7 @@ mod tests {
         };
         let mut controller = SelfTuningController::new(config).unwrap();
         for tick in 0..200 {
-            controller.next_control_output(f64::from(tick % 37), 500.0);
+            controller.next_control_output_along(f64::from(tick % 37), f64::from(tick), true);
         }
         let state = controller.state();
         let snapshot = to_snapshot(&state, 7, 9);

@@ -11,7 +11,7 @@
 
 use serde::Serialize;
 use thiserror::Error;
-use usm_shm_schema::{ControllerSnapshot, Mode, StateSample};
+use usm_shm_schema::{ControllerSnapshot, Mode, MotionCode, StateSample};
 
 use usm_control::{ControlOutput, ControllerConfig, ControllerConfigError, SelfTuningController};
 
@@ -124,7 +124,8 @@ fn law_target_counts(sample: &StateSample) -> f64 {
 fn drive(controller: &mut SelfTuningController, sample: &StateSample) -> Option<ControlOutput> {
     let position = sample.position_counts as f64;
     if sample.mode() == Some(Mode::Enabled) {
-        Some(controller.next_control_output(position, law_target_counts(sample)))
+        let moving = !matches!(sample.motion(), None | Some(MotionCode::Idle));
+        Some(controller.next_control_output_along(position, law_target_counts(sample), moving))
     } else {
         controller.observe_without_drive(position);
         None

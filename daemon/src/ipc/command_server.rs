@@ -175,6 +175,7 @@ impl CommandDispatcher {
                     | CommandKind::MoveAbsolute
                     | CommandKind::MoveRelative
                     | CommandKind::Stop
+                    | CommandKind::Track
             )
         );
         if setpoint && self.mode_change_in_flight() {
@@ -224,6 +225,12 @@ impl CommandDispatcher {
                             target_counts,
                         });
                         CommandReply::accepted(id, target_counts)
+                    }
+                    // A wave's centre is known, where it ends is the loop's
+                    // to find (a stop, or the end of its last cycle).
+                    LoopCommand::Track { wave, .. } => {
+                        self.handed_mode_change_id = id;
+                        CommandReply::accepted(id, wave.center_counts.round() as i64)
                     }
                     // Where a stop rests, or the target after an enable or
                     // reset, is the loop's to find: until it has, what a

@@ -3,8 +3,9 @@
 //! `usmd reproduce` command line prints it and draws it.
 //!
 //! Runs of the paper use its controller exactly as printed
-//! (`u0_history = commanded`, eq. (3), Kp = 3, λ = 1, ρ = 0.99) on the
-//! calibrated motor, stepping 0.72° → 36° (20 → 1000 counts).
+//! (`u0_history = commanded`, eq. (3), Kp = 3, λ = 1, ρ = 0.99, no
+//! feed-forward) on the calibrated motor, stepping 0.72° → 36° (20 → 1000
+//! counts).
 
 pub mod dead_zone;
 pub mod figures;
@@ -14,6 +15,8 @@ pub mod series;
 pub mod standstill;
 pub mod table2;
 pub mod thermal;
+pub mod tracking;
+pub mod tracking_figures;
 
 use crate::config::DEFAULT_PERIOD_NS;
 use crate::offline::{ScenarioError, StepRun, run_step};
@@ -46,6 +49,7 @@ pub fn paper_controller(
         kp,
         u0_history: U0History::Commanded,
         dead_zone_learning: false,
+        feedforward: false,
         ..*base
     };
     config.orders()?;

@@ -88,6 +88,31 @@ impl StateSink for NullSink {
     fn publish(&mut self, _sample: &StateSample) {}
 }
 
+/// A sink that may not be there (an optional recording).
+impl<S: StateSink> StateSink for Option<S> {
+    fn publish(&mut self, sample: &StateSample) {
+        if let Some(sink) = self {
+            sink.publish(sample);
+        }
+    }
+
+    fn publish_snapshot(&mut self, snapshot: &ControllerSnapshot) {
+        if let Some(sink) = self {
+            sink.publish_snapshot(snapshot);
+        }
+    }
+
+    fn publish_stats(&mut self, stats: &StatsSample) {
+        if let Some(sink) = self {
+            sink.publish_stats(stats);
+        }
+    }
+
+    fn dropped(&self) -> u64 {
+        self.as_ref().map_or(0, |sink| sink.dropped())
+    }
+}
+
 /// An offline run straight into an MCAP file (`usmd simulate --record`).
 impl StateSink for usm_recording::RecordingSink {
     fn publish(&mut self, sample: &StateSample) {

@@ -1,6 +1,6 @@
 //! Motion as a reference the controller tracks: jerk-limited (S-curve) or
 //! trapezoidal moves planned in closed form from whatever state the
-//! reference is in, and the on-target judgement. Pure code, like the rest
+//! reference is in, the wave generator, and the on-target judgement. Pure code, like the rest
 //! of this crate: the loop advances it a tick at a time, so does a test.
 
 mod limits;
@@ -8,8 +8,10 @@ mod on_target;
 mod profile;
 mod ramp;
 mod reference;
+mod waveform;
 
 pub use limits::{MotionLimits, MotionLimitsError};
 pub use on_target::OnTarget;
 pub use profile::{Kinematic, MAX_SEGMENTS, Profile};
 pub use reference::{Motion, Reference};
+pub use waveform::{WaveShape, Waveform};

@@ -1,17 +1,21 @@
 //! The reference the controller tracks, advanced one tick at a time: held
-//! still, or sampled from the profile of the move or stop in progress.
-//! A new move or a stop starts from the reference as it is, so its
-//! velocity never jumps.
+//! still, sampled from the profile of the move or stop in progress, or
+//! from a wave. A new move, a wave or a stop starts from the reference as
+//! it is, so its velocity never jumps.
 
 use super::limits::MotionLimits;
 use super::profile::{Kinematic, Profile};
+use super::waveform::Waveform;
 
 /// What the reference is doing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Motion {
     /// At rest (also after a step setpoint, which the reference takes at once).
     Idle,
+    /// A profiled move (also the approach to a wave's first point).
     Moving,
+    /// On a wave.
+    Tracking,
     Stopping,
 }
 
@@ -23,6 +27,10 @@ pub struct Reference {
     /// Periods since the profile started.
     elapsed_periods: u64,
     now: Kinematic,
+    /// The wave being approached (while `Moving`) or followed (`Tracking`).
+    wave: Option<Waveform>,
+    /// How a wave is approached and how it is let go of when over.
+    wave_limits: MotionLimits,
 }
 
 impl Reference {
@@ -33,6 +41,12 @@ impl Reference {
             period_s,
             elapsed_periods: 0,
             now: Kinematic::default(),
+            wave: None,
+            wave_limits: MotionLimits {
+                velocity_counts_per_s: 1.0,
+                acceleration_counts_per_s2: 1.0,
+                jerk_counts_per_s3: None,
+            },
         }
     }
 
@@ -49,6 +63,14 @@ impl Reference {
         );
     }
 
+    /// Follow `wave`: a profiled move within `limits` to its first point,
+    /// the wave, and at its end a stop within `limits`.
+    pub fn track(&mut self, wave: Waveform, limits: &MotionLimits) {
+        self.move_to(wave.start_counts(), limits);
+        self.wave = Some(wave);
+        self.wave_limits = *limits;
+    }
+
     /// Slow to rest within `limits`; where it will rest is [`Reference::target_counts`].
     pub fn stop(&mut self, limits: &MotionLimits) {
         if self.motion != Motion::Idle {
@@ -60,16 +82,39 @@ impl Reference {
         self.profile = profile;
         self.motion = motion;
         self.elapsed_periods = 0;
+        self.wave = None;
     }
 
     /// The reference `periods` later; the profile ends at rest on its end.
     pub fn advance(&mut self, periods: u32) -> Kinematic {
-        if self.motion != Motion::Idle {
-            self.elapsed_periods += u64::from(periods);
-            let time_s = self.elapsed_periods as f64 * self.period_s;
-            self.now = self.profile.sample(time_s);
-            if time_s >= self.profile.duration_s() {
-                self.motion = Motion::Idle;
+        if self.motion == Motion::Idle {
+            return self.now;
+        }
+        self.elapsed_periods += u64::from(periods);
+        let time_s = self.elapsed_periods as f64 * self.period_s;
+        match (self.motion, self.wave) {
+            (Motion::Tracking, Some(wave)) => {
+                self.now = wave.sample(time_s);
+                if time_s >= wave.duration_s {
+                    // Let go of the wave's acceleration (a sine's at its
+                    // lowest point) at once, keep its velocity, and slow
+                    // that to rest: after whole cycles the wave ends there.
+                    self.now.acceleration_counts_per_s2 = 0.0;
+                    let limits = self.wave_limits;
+                    self.start(Profile::stop(self.now, &limits), Motion::Stopping);
+                }
+            }
+            (_, wave) => {
+                self.now = self.profile.sample(time_s);
+                if time_s >= self.profile.duration_s() {
+                    self.motion = Motion::Idle;
+                    if let Some(wave) = wave {
+                        // On the wave's first point at rest: the wave starts here.
+                        self.motion = Motion::Tracking;
+                        self.elapsed_periods = 0;
+                        self.now = wave.sample(0.0);
+                    }
+                }
             }
         }
         self.now
@@ -78,13 +123,17 @@ impl Reference {
     /// The position the reference will have `periods` ahead, as planned now:
     /// the feed-forward w(k+d) of the law.
     pub fn ahead_counts(&self, periods: u32) -> f64 {
-        if self.motion == Motion::Idle {
-            return self.now.position_counts;
-        }
         let periods = self.elapsed_periods + u64::from(periods);
-        self.profile
-            .sample(periods as f64 * self.period_s)
-            .position_counts
+        let time_s = periods as f64 * self.period_s;
+        match (self.motion, self.wave) {
+            (Motion::Idle, _) => self.now.position_counts,
+            (Motion::Tracking, Some(wave)) => wave.sample(time_s).position_counts,
+            (_, Some(wave)) if time_s > self.profile.duration_s() => {
+                wave.sample(time_s - self.profile.duration_s())
+                    .position_counts
+            }
+            _ => self.profile.sample(time_s).position_counts,
+        }
     }
 
     pub fn now(&self) -> Kinematic {
@@ -95,8 +144,16 @@ impl Reference {
         self.motion
     }
 
-    /// Where the reference comes to rest.
+    /// Where the reference comes to rest (a wave: its centre).
     pub fn target_counts(&self) -> f64 {
-        self.profile.end().position_counts
+        match self.wave {
+            Some(wave) => wave.center_counts,
+            None => self.profile.end().position_counts,
+        }
+    }
+
+    /// The wave approached or followed, if any.
+    pub fn wave(&self) -> Option<&Waveform> {
+        self.wave.as_ref()
     }
 }

@@ -1,7 +1,7 @@
 //! `usmd reproduce figures`: every figure of docs/reproduction.md.
 
 use anyhow::Result;
-use usmd::reproduce::{PERIOD_NS, dead_zone, kp, standstill, thermal};
+use usmd::reproduce::{PERIOD_NS, dead_zone, kp, standstill, thermal, tracking};
 
 /// Writes the PNG figures into `out`.
 pub fn write_all(
@@ -61,6 +61,36 @@ pub fn write_all(
     let rest = standstill::reproduce(motor, *base, standstill::REST_TICKS)?;
     save("standstill-trace.png", &figures::standstill_trace(&rest))?;
     save("standstill-steps.png", &figures::standstill_steps(&rest))?;
+
+    let (amplitude_deg, frequency_hz) = (10.0, 1.0);
+    let wave = tracking::wave(&motor, amplitude_deg, frequency_hz);
+    let pid = usmd::reproduce::pid_tuning::tune_on_cold_motor(motor)?;
+    let paper = usmd::reproduce::paper_controller(base, 2, 1, 1, 3.0)?;
+    let ours = tracking::track(motor, SelfTuningController::new(*base)?, wave, true)?;
+    let theirs = tracking::track(
+        motor,
+        usm_control::PidController::new(pid.config())?,
+        wave,
+        true,
+    )?;
+    let printed = tracking::track(motor, SelfTuningController::new(paper)?, wave, true)?;
+    save(
+        "tracking-sine.png",
+        &usmd::reproduce::tracking_figures::sine(
+            &[
+                ("self-tuning", &ours),
+                ("PID", &theirs),
+                ("paper as printed", &printed),
+            ],
+            amplitude_deg,
+            frequency_hz,
+        ),
+    )?;
+    let grid = tracking::reproduce(motor, base)?;
+    save(
+        "tracking-grid.png",
+        &usmd::reproduce::tracking_figures::grid(&grid, &[1.0, 10.0]),
+    )?;
     for path in written {
         println!("wrote {}", path.display());
     }

@@ -94,7 +94,14 @@ pub fn resolve(
     plant: &PlantFlags,
     controller: &ControllerFlags,
 ) -> Result<(MotorParams, ControllerConfig)> {
-    let config = match &plant.config {
+    let config = resolve_config(plant, controller)?;
+    Ok((config.motor, config.controller))
+}
+
+/// The whole configuration (file or defaults) with the flags applied to
+/// its motor and controller.
+pub fn resolve_config(plant: &PlantFlags, controller: &ControllerFlags) -> Result<Config> {
+    let mut config = match &plant.config {
         Some(path) => Config::load(path)?,
         None => Config::default(),
     };
@@ -152,13 +159,15 @@ pub fn resolve(
     }
     section.dead_zone_learning |= controller.dead_zone_learning;
     section.validate()?;
-    Ok((motor, section))
+    config.motor = motor;
+    config.controller = section;
+    Ok(config)
 }
 
 /// "n=2 m=1 d=1 kp=3 λ=1 ρ=0.99 law=eq3 history=applied" for reports.
 pub fn describe(config: &ControllerConfig) -> String {
     format!(
-        "n={} m={} d={} kp={} λ={} ρ={} law={} u0-history={}{}",
+        "n={} m={} d={} kp={} λ={} ρ={} law={} u0-history={}{}{}",
         config.n,
         config.m,
         config.d,
@@ -171,6 +180,11 @@ pub fn describe(config: &ControllerConfig) -> String {
             " dead-zone-learning"
         } else {
             ""
+        },
+        if config.feedforward {
+            ""
+        } else {
+            " no-feedforward"
         },
     )
 }

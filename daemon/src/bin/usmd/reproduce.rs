@@ -3,7 +3,7 @@
 use anyhow::Result;
 use serde::Serialize;
 use usmd::config::Config;
-use usmd::reproduce::{PERIOD_NS, dead_zone, kp, standstill, table2, thermal};
+use usmd::reproduce::{PERIOD_NS, dead_zone, kp, standstill, table2, thermal, tracking};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -36,6 +36,12 @@ pub enum What {
         /// Length of the run.
         #[arg(long, default_value = "600s", value_parser = usm_shm_schema::cli::parse_duration)]
         duration: std::time::Duration,
+    },
+    /// Following a sine, 1–30° at 0.2–5 Hz: self-tuning with feed-forward
+    /// against the PID baseline and the paper as printed.
+    Tracking {
+        #[arg(long)]
+        json: bool,
     },
     /// Every figure of docs/reproduction.md, as PNG files in DIR.
     Figures {
@@ -81,6 +87,10 @@ pub fn run(args: Args) -> Result<()> {
             let report = thermal::reproduce(motor, &base, ticks_in(duration))?;
             print_report(&report, json, print_thermal)
         }
+        What::Tracking { json } => {
+            let report = tracking::reproduce(motor, &base)?;
+            print_report(&report, json, print_tracking)
+        }
         What::Figures { out } => crate::figures::write_all(motor, &base, &out),
         What::Standstill { json, rest } => {
             let report = standstill::reproduce(motor, base, ticks_in(rest))?;
@@ -106,6 +116,41 @@ fn print_report<T: Serialize>(report: &T, json: bool, as_text: impl FnOnce(&T)) 
         as_text(report);
     }
     Ok(())
+}
+
+fn print_tracking(report: &tracking::TrackingReport) {
+    let pid = &report.pid;
+    println!(
+        "sine about 0.72°, error = reference − position from the second period on (counts); PID kp={} ki={} kd={}; motor top speed {}°/s",
+        pid.kp_deg_per_count,
+        pid.ki_deg_per_count_s,
+        pid.kd_deg_s_per_count,
+        report.motor_max_speed_deg_per_s
+    );
+    println!(
+        "{:>6}  {:>6}  {:>10}  {:>18}  {:>18}  {:>18}",
+        "A (°)", "f (Hz)", "peak °/s", "self-tuning rms/max", "PID rms/max", "paper rms/max"
+    );
+    let cell = |t: &tracking::Tracked| match t.rms_counts {
+        Some(rms) => format!("{rms:.2} / {:.1}", t.max_counts),
+        None => "—".to_string(),
+    };
+    for row in &report.rows {
+        println!(
+            "{:>6}  {:>6}  {:>10.1}  {:>18}  {:>18}  {:>18}{}",
+            row.amplitude_deg,
+            row.frequency_hz,
+            row.peak_speed_deg_per_s,
+            cell(&row.self_tuning),
+            cell(&row.pid),
+            cell(&row.paper),
+            if row.peak_speed_deg_per_s > report.motor_max_speed_deg_per_s {
+                "   above the motor's top speed"
+            } else {
+                ""
+            }
+        );
+    }
 }
 
 fn print_kp(cases: &[kp::KpCase], dead_zone_deg: f64) {

@@ -1,4 +1,7 @@
-//! `usmd simulate`: one step on the simulated motor, on the virtual clock.
+//! `usmd simulate`: one step on the simulated motor, on the virtual clock;
+//! or, with `--move` or `--track`, a profiled move or a wave (`motion.rs`).
+
+mod motion;
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -8,7 +11,7 @@ use anyhow::{Context, Result};
 use serde_json::json;
 use usm_control::SelfTuningController;
 use usm_recording::{RecordingSink, RecordingStart, RecordingWriter};
-use usm_shm_schema::{Position, StateSample};
+use usm_shm_schema::{Position, Rate, RateKind, StateSample};
 use usmd::config::{Config, DEFAULT_PERIOD_NS};
 use usmd::offline::{SETTLE_BAND_COUNTS, run_step, run_step_into};
 
@@ -20,12 +23,36 @@ pub struct Args {
     /// Where the motor starts (held there by the loop), with a unit.
     #[arg(long, default_value = "0.72deg", value_parser = parse_position, allow_hyphen_values = true, value_name = "POS")]
     pub from: Position,
-    /// Step target, with a unit.
+    /// Step (or move) target, with a unit.
     #[arg(long, default_value = "36deg", value_parser = parse_position, allow_hyphen_values = true, value_name = "POS")]
     pub to: Position,
-    /// Length of the run (the step is applied at the second tick).
-    #[arg(long, default_value = "1.5s", value_parser = usm_shm_schema::cli::parse_duration, value_name = "TIME")]
-    pub duration: Duration,
+    /// Length of the run (the command is applied at the second tick)
+    /// [default: 1.5 s; a move: its profile and 0.5 s]; with --track, how
+    /// long the wave runs [default: 5 s].
+    #[arg(long, value_parser = usm_shm_schema::cli::parse_duration, value_name = "TIME")]
+    pub duration: Option<Duration>,
+    /// A profiled move from --from to --to within the [motion] limits or
+    /// the ones given, instead of the paper's step.
+    #[arg(long = "move", conflicts_with = "track")]
+    pub profiled_move: bool,
+    /// Speed limit of the move, e.g. 50deg/s.
+    #[arg(long, requires = "profiled_move", value_parser = velocity, allow_hyphen_values = true, value_name = "RATE")]
+    pub velocity: Option<Rate>,
+    /// Acceleration limit of the move, e.g. 500deg/s2.
+    #[arg(long, requires = "profiled_move", value_parser = acceleration, allow_hyphen_values = true, value_name = "RATE")]
+    pub acceleration: Option<Rate>,
+    /// Jerk limit of the move, e.g. 20000deg/s3 (an S-curve).
+    #[arg(long, requires = "profiled_move", value_parser = jerk, allow_hyphen_values = true, value_name = "RATE")]
+    pub jerk: Option<Rate>,
+    /// Follow a wave about --from instead of a step.
+    #[arg(long, value_enum, value_name = "SHAPE")]
+    pub track: Option<motion::ShapeArg>,
+    /// The wave's amplitude, with a unit.
+    #[arg(long, requires = "track", default_value = "10deg", value_parser = parse_position, allow_hyphen_values = true, value_name = "POS")]
+    pub amplitude: Position,
+    /// The wave's frequency, e.g. 1hz.
+    #[arg(long, requires = "track", default_value = "1Hz", value_parser = usm_shm_schema::cli::parse_frequency, value_name = "FREQ")]
+    pub frequency: f64,
     #[command(flatten)]
     pub controller: ControllerFlags,
     #[command(flatten)]
@@ -45,12 +72,28 @@ fn parse_position(text: &str) -> Result<Position, String> {
     Position::parse(text).map_err(|error| error.to_string())
 }
 
+fn velocity(text: &str) -> Result<Rate, String> {
+    Rate::parse(RateKind::Velocity, text).map_err(|error| error.to_string())
+}
+
+fn acceleration(text: &str) -> Result<Rate, String> {
+    Rate::parse(RateKind::Acceleration, text).map_err(|error| error.to_string())
+}
+
+fn jerk(text: &str) -> Result<Rate, String> {
+    Rate::parse(RateKind::Jerk, text).map_err(|error| error.to_string())
+}
+
 pub fn run(args: Args) -> Result<()> {
+    if args.profiled_move || args.track.is_some() {
+        return motion::run(&args);
+    }
     let (motor, config) = resolve(&args.plant, &args.controller)?;
     let from = args.from.to_counts(motor.counts_per_rev)?;
     let to = args.to.to_counts(motor.counts_per_rev)?;
     let period_ns = DEFAULT_PERIOD_NS as u32;
-    let ticks = (args.duration.as_nanos() / u128::from(period_ns)).max(2) as u64;
+    let duration = args.duration.unwrap_or(Duration::from_millis(1500));
+    let ticks = (duration.as_nanos() / u128::from(period_ns)).max(2) as u64;
     let controller = SelfTuningController::new(config)?;
     let keep = args.csv.is_some();
     let (run, recorded) = match &args.record {
@@ -125,25 +168,30 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-fn write_csv(path: &PathBuf, samples: &[StateSample]) -> std::io::Result<()> {
+/// Every tick as CSV (also the runs of `--move` and `--track`).
+pub(crate) fn write_csv(path: &PathBuf, samples: &[StateSample]) -> std::io::Result<()> {
     let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
     let theta_len = samples.first().map_or(0, |s| s.theta().len());
     let theta_header: Vec<String> = (0..theta_len).map(|i| format!("theta{i}")).collect();
     writeln!(
         out,
-        "tick,time_s,setpoint_counts,position_counts,error_counts,u0,phase_deg,{},p_trace,innovation,dead_zone_estimate_deg",
+        "tick,time_s,setpoint_counts,position_counts,error_counts,reference_counts,reference_velocity_counts_per_s,motion,on_target,u0,phase_deg,{},p_trace,innovation,dead_zone_estimate_deg",
         theta_header.join(",")
     )?;
     for s in samples {
         let theta: Vec<String> = s.theta().iter().map(|v| v.to_string()).collect();
         writeln!(
             out,
-            "{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             s.tick,
             s.timestamp_ns as f64 * 1e-9,
             s.setpoint_counts,
             s.position_counts,
             s.error_counts,
+            s.reference_counts,
+            s.reference_velocity_counts_per_s,
+            s.motion,
+            s.on_target,
             s.u0,
             s.phase_deg,
             theta.join(","),

@@ -1,0 +1,134 @@
+//! `usmctl track sine|triangle --amplitude A --frequency F [--offset POS]
+//! [--cycles N | --duration T] [--wait]`: the loop's wave generator. The
+//! reference moves to the wave's lowest point within the `[motion]`
+//! defaults, follows the wave, and comes to rest at its end (or at
+//! `usmctl stop`); `--wait` prints how well it was followed.
+
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::{Result, bail};
+use usm_client::{Axis, Wave, WaveformCode};
+use usm_shm_schema::cli::{parse_duration, parse_frequency};
+use usm_shm_schema::{InstanceName, Position};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Shape {
+    Sine,
+    Triangle,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The wave's shape.
+    #[arg(value_enum)]
+    shape: Shape,
+
+    /// Half the peak-to-peak swing, with a unit: 10deg, 0.1rev, 200counts.
+    #[arg(long, value_parser = parse_position, allow_hyphen_values = true, value_name = "POS")]
+    amplitude: Position,
+
+    /// Frequency, e.g. 1Hz or 0.5hz (0.01 to 50 Hz).
+    #[arg(long, value_parser = parse_frequency, value_name = "FREQ")]
+    frequency: f64,
+
+    /// The wave's centre (default: the present target).
+    #[arg(long, value_parser = parse_position, allow_hyphen_values = true, value_name = "POS")]
+    offset: Option<Position>,
+
+    /// Run this many whole cycles, ending at the wave's lowest point.
+    #[arg(long, conflicts_with = "duration", value_name = "N")]
+    cycles: Option<u32>,
+
+    /// Run this long (default: until `usmctl stop`).
+    #[arg(long, value_parser = parse_duration, value_name = "TIME")]
+    duration: Option<Duration>,
+
+    /// Block until the wave is over and print the tracking error (needs
+    /// --cycles or --duration).
+    #[arg(long)]
+    wait: bool,
+
+    /// Give up waiting this long after the wave should have ended.
+    #[arg(long, default_value = "10s", value_parser = parse_duration, value_name = "TIME")]
+    timeout: Duration,
+}
+
+fn parse_position(text: &str) -> Result<Position, String> {
+    Position::parse(text).map_err(|error| error.to_string())
+}
+
+pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
+    let duration_s = match (args.cycles, args.duration) {
+        (Some(0), _) => bail!("--cycles 0 is not accepted: give at least 1 cycle"),
+        (Some(cycles), _) => Some(f64::from(cycles) / args.frequency),
+        (None, Some(duration)) if duration.is_zero() => {
+            bail!(
+                "--duration 0s is not accepted: give a time above 0, or leave it out to run until stopped"
+            )
+        }
+        (None, Some(duration)) => Some(duration.as_secs_f64()),
+        (None, None) => None,
+    };
+    if !args.wait {
+        return send(instance, &args, duration_s);
+    }
+    let Some(wave_s) = duration_s else {
+        bail!("--wait needs --cycles or --duration: a wave without an end runs until `usmctl stop`")
+    };
+    let wave = wave_of(&args, Some(wave_s));
+    let mut axis = Axis::open_instance(instance)?;
+    // Subscribe before sending, so the wave's first ticks are seen.
+    axis.follow_state()?;
+    let ticket = axis.track(&wave)?;
+    let timeout = args.timeout + Duration::from_secs_f64(wave_s);
+    let (done, tracking) = axis.wait_wave_done(ticket, args.frequency, timeout)?;
+    let sample = done.sample;
+    match tracking.rms_counts() {
+        Some(rms) => println!(
+            "wave over in {:.3} s, at rest at {} counts; tracking error rms {rms:.2} counts, max {:.2} counts over {} ticks (from the second period on)",
+            done.seconds,
+            sample.position_counts,
+            tracking.max_counts(),
+            tracking.counted_ticks(),
+        ),
+        None => println!(
+            "wave over in {:.3} s, at rest at {} counts; it was shorter than a period, so no tracking error is counted",
+            done.seconds, sample.position_counts,
+        ),
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn wave_of(args: &Args, duration_s: Option<f64>) -> Wave {
+    Wave {
+        shape: match args.shape {
+            Shape::Sine => WaveformCode::Sine,
+            Shape::Triangle => WaveformCode::Triangle,
+        },
+        amplitude: args.amplitude,
+        frequency_hz: args.frequency,
+        offset: args.offset,
+        duration_s,
+    }
+}
+
+fn send(instance: &InstanceName, args: &Args, duration_s: Option<f64>) -> Result<ExitCode> {
+    let ticket = Axis::open_instance(instance)?.track(&wave_of(args, duration_s))?;
+    let how_long = match duration_s {
+        Some(seconds) => format!("for {seconds:.3} s"),
+        None => "until `usmctl stop`".to_string(),
+    };
+    println!(
+        "track {} {} at {} Hz accepted (command {}, centre {} counts), {how_long}",
+        match args.shape {
+            Shape::Sine => "sine",
+            Shape::Triangle => "triangle",
+        },
+        args.amplitude,
+        args.frequency,
+        ticket.command_id,
+        ticket.target_counts
+    );
+    Ok(ExitCode::SUCCESS)
+}

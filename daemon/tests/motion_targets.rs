@@ -1,0 +1,200 @@
+//! The motion targets on the calibrated simulated motor, on the virtual
+//! clock (so the figures are exact and repeatable, not timed): the 36°
+//! profiled move, a sine tracked by the self-tuning controller with its
+//! feed-forward against the PID baseline, a wave's start and end, and a
+//! stop in the middle of one.
+
+use usm_control::motion::{MotionLimits, WaveShape, Waveform};
+use usm_control::motor::MotorParams;
+use usm_control::{ControllerConfig, PidController, PositionController, SelfTuningController};
+use usm_shm_schema::{MotionCode, StateSample};
+use usmd::loop_body::LoopCommand;
+use usmd::motion_config::MotionConfig;
+use usmd::offline::{TrackRun, run_move_into, run_script, run_track_into};
+use usmd::reproduce::pid_tuning::tune_on_cold_motor;
+use usmd::runner::{NullSink, RecordingSink};
+
+const PERIOD_NS: u32 = 1_024_000;
+
+fn counts_per_deg(motor: &MotorParams) -> f64 {
+    f64::from(motor.counts_per_rev) / 360.0
+}
+
+fn sine(motor: &MotorParams, amplitude_deg: f64, frequency_hz: f64) -> Waveform {
+    Waveform {
+        shape: WaveShape::Sine,
+        center_counts: motor.initial_position_counts as f64,
+        amplitude_counts: amplitude_deg * counts_per_deg(motor),
+        frequency_hz,
+        duration_s: 5.0,
+    }
+}
+
+fn limits(motor: &MotorParams) -> MotionLimits {
+    MotionConfig::default().rules(motor.counts_per_rev).default
+}
+
+fn track<C: PositionController>(motor: MotorParams, controller: C, wave: Waveform) -> TrackRun {
+    let (run, _) = run_track_into(
+        motor,
+        controller,
+        PERIOD_NS,
+        (wave, limits(&motor)),
+        true,
+        NullSink,
+    )
+    .expect("the calibrated motor is valid");
+    run
+}
+
+fn self_tuning() -> SelfTuningController {
+    SelfTuningController::new(ControllerConfig::default()).expect("the defaults are valid")
+}
+
+/// The reference's velocity changes by no more than `max_acceleration` allows.
+fn assert_velocity_continuous(samples: &[StateSample], max_acceleration_counts_per_s2: f64) {
+    let period_s = f64::from(PERIOD_NS) * 1e-9;
+    for pair in samples.windows(2) {
+        let step =
+            pair[1].reference_velocity_counts_per_s - pair[0].reference_velocity_counts_per_s;
+        assert!(
+            step.abs() <= max_acceleration_counts_per_s2 * period_s * 1.01 + 1e-9,
+            "the reference velocity jumps by {step} counts/s at tick {}",
+            pair[1].tick
+        );
+    }
+}
+
+#[test]
+fn a_36_degree_move_keeps_its_profile_and_ends_on_target() {
+    let motor = MotorParams::default();
+    let per_deg = counts_per_deg(&motor);
+    let limits = MotionLimits {
+        velocity_counts_per_s: 50.0 * per_deg,
+        acceleration_counts_per_s2: 500.0 * per_deg,
+        jerk_counts_per_s3: None,
+    };
+    let (run, _) = run_move_into(
+        motor,
+        self_tuning(),
+        PERIOD_NS,
+        (0, 1000, limits),
+        (1400, false),
+        NullSink,
+    )
+    .expect("the calibrated motor is valid");
+    let m = run.metrics;
+    let move_time = m.move_time_s.expect("the move arrives");
+    assert!(
+        (move_time / m.profile_duration_s - 1.0).abs() <= 0.02,
+        "{m:?}"
+    );
+    assert!(m.peak_speed_counts_per_s <= 1.02 * 50.0 * per_deg, "{m:?}");
+    assert_eq!((m.overshoot_counts, m.final_error_counts), (0, 0), "{m:?}");
+    let late = m.on_target_after_profile_s.expect("on target");
+    assert!(late <= 0.030, "{m:?}");
+}
+
+#[test]
+fn a_sine_is_tracked_within_two_counts_and_at_most_half_the_pid_error() {
+    let motor = MotorParams::default();
+    let wave = sine(&motor, 10.0, 1.0);
+    let run = track(motor, self_tuning(), wave);
+    let pid = tune_on_cold_motor(motor).expect("the grid finds a gain");
+    let baseline = track(
+        motor,
+        PidController::new(pid.config()).expect("the tuned gains are valid"),
+        wave,
+    );
+    let (ours, theirs) = (run.metrics, baseline.metrics);
+    assert!(ours.counted_ticks > 3800, "{ours:?}");
+    assert!(ours.tracking_rms_counts <= 2.0, "{ours:?}");
+    assert!(ours.tracking_max_counts <= 6.0, "{ours:?}");
+    assert!(
+        2.0 * ours.tracking_rms_counts <= theirs.tracking_rms_counts
+            && 2.0 * ours.tracking_max_counts <= theirs.tracking_max_counts,
+        "self-tuning {ours:?} against PID {theirs:?}"
+    );
+}
+
+#[test]
+fn a_wave_starts_and_ends_at_rest_and_hands_its_end_to_the_setpoint() {
+    let motor = MotorParams::default();
+    let wave = Waveform {
+        duration_s: 2.0,
+        ..sine(&motor, 10.0, 1.0)
+    };
+    let run = track(motor, self_tuning(), wave);
+    let samples = &run.samples;
+    let peak_acceleration = wave
+        .peak_acceleration_counts_per_s2()
+        .expect("a sine has one")
+        .max(limits(&motor).acceleration_counts_per_s2);
+    assert_velocity_continuous(samples, peak_acceleration);
+    let motions: Vec<MotionCode> = samples.iter().filter_map(|s| s.motion()).collect();
+    let first_tracking = motions
+        .iter()
+        .position(|m| *m == MotionCode::Tracking)
+        .expect("the wave starts");
+    assert!(
+        motions[..first_tracking].contains(&MotionCode::Moving),
+        "the approach to the wave's lowest point is a move"
+    );
+    let last = samples.last().expect("the run has samples");
+    assert_eq!(last.motion(), Some(MotionCode::Idle), "the wave is over");
+    let lowest = wave.start_counts().round() as i64;
+    assert_eq!(
+        last.setpoint_counts, lowest,
+        "two whole cycles end at the bottom"
+    );
+    assert!((last.position_counts - lowest).abs() <= 1, "{last:?}");
+}
+
+#[test]
+fn a_stop_slows_a_wave_to_rest_without_a_jump() {
+    let motor = MotorParams::default();
+    let wave = Waveform {
+        duration_s: f64::INFINITY,
+        ..sine(&motor, 10.0, 1.0)
+    };
+    let limits = limits(&motor);
+    let stop_tick = 1500;
+    let script = vec![
+        (
+            1,
+            LoopCommand::Track {
+                id: 1,
+                wave,
+                limits,
+            },
+        ),
+        (stop_tick, LoopCommand::Stop { id: 2, limits }),
+    ];
+    let samples = run_script(
+        motor,
+        self_tuning(),
+        PERIOD_NS,
+        script,
+        3000,
+        RecordingSink::default(),
+    )
+    .expect("the calibrated motor is valid")
+    .samples;
+    let peak_acceleration = wave
+        .peak_acceleration_counts_per_s2()
+        .expect("a sine has one")
+        .max(limits.acceleration_counts_per_s2);
+    assert_velocity_continuous(&samples, peak_acceleration);
+    assert!(
+        samples
+            .iter()
+            .any(|s| s.motion() == Some(MotionCode::Stopping))
+    );
+    let last = samples.last().expect("the run has samples");
+    assert_eq!(last.motion(), Some(MotionCode::Idle));
+    assert_eq!(last.reference_velocity_counts_per_s, 0.0);
+    assert!(
+        (last.position_counts as f64 - last.reference_counts).abs() <= 1.0,
+        "{last:?}"
+    );
+}
