@@ -35,6 +35,10 @@ enum Command {
     Stop,
     /// Follow the loop's wave generator: a sine or triangle about a centre.
     Track(cmd::track::Args),
+    /// Change gains, the law or the motion defaults while the axis runs.
+    Set(cmd::set::Args),
+    /// The values in force of what `set` may change.
+    Get(cmd::get::Args),
     /// Print the newest state once.
     Status(cmd::status::Args),
     /// Live view of the axis; Ctrl-C to leave.
@@ -106,6 +110,8 @@ fn main() -> ExitCode {
         Command::Move(args) => cmd::r#move::run(&instance, args),
         Command::Stop => cmd::stop::run(&instance),
         Command::Track(args) => cmd::track::run(&instance, args),
+        Command::Set(args) => cmd::set::run(&instance, args),
+        Command::Get(args) => cmd::get::run(&instance, args),
         Command::Status(args) => cmd::status::run(&instance, args),
         Command::Watch(args) => cmd::watch::run(&instance, args),
         Command::Stats(args) => cmd::stats::run(&instance, args),

@@ -16,3 +16,4 @@ pub mod reproduce;
 pub mod rt;
 pub mod runner;
 pub mod supervisor;
+pub mod tuning;

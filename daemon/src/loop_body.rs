@@ -8,7 +8,8 @@ use usm_shm_schema::{FaultCode, Mode, StateSample};
 use usm_control::motion::{Motion, MotionLimits, OnTarget, Reference, Waveform};
 
 use usm_control::{
-    ControllerConfigError, FixedGainLaw, Health, PositionController, SelfTuningController,
+    ControllerConfigError, FixedGainLaw, Health, LiveSettings, PositionController,
+    SelfTuningController,
 };
 
 use crate::backend::{Backend, DriveCommand};
@@ -59,6 +60,14 @@ pub enum LoopCommand {
         wave: Waveform,
         limits: MotionLimits,
     },
+    /// New gains and on-target settings (`usmctl set`), validated off the
+    /// loop; the runner emits a snapshot after the tick, which records them.
+    Tune {
+        id: u64,
+        live: LiveSettings,
+        on_target_window_counts: f64,
+        on_target_settle_periods: u32,
+    },
 }
 
 impl LoopCommand {
@@ -72,7 +81,8 @@ impl LoopCommand {
             | LoopCommand::Reset { id }
             | LoopCommand::Move { id, .. }
             | LoopCommand::Stop { id, .. }
-            | LoopCommand::Track { id, .. } => id,
+            | LoopCommand::Track { id, .. }
+            | LoopCommand::Tune { id, .. } => id,
         }
     }
 }
@@ -281,6 +291,16 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
                 self.setpoint_counts = limit(wave.center_counts.round() as i64);
                 self.reference.track(wave, &limits);
                 self.on_target.clear();
+            }
+            LoopCommand::Tune {
+                live,
+                on_target_window_counts,
+                on_target_settle_periods,
+                ..
+            } => {
+                self.controller.retune(&live);
+                self.phase_limit_deg = live.phase_limit_deg;
+                self.on_target = OnTarget::new(on_target_window_counts, on_target_settle_periods);
             }
             LoopCommand::Enable { .. } if self.mode == Mode::Disabled => {
                 self.mode = Mode::Enabled;

@@ -105,8 +105,9 @@ fn a_steady_state_tick_allocates_nothing() {
         let mut counted_ticks = 0u64;
         for tick in 0..2300u64 {
             // Commands arrive while the motor moves: steps and profiled
-            // moves back and forth, a move replaced mid-way, a stop, and
-            // waves (with the law's feed-forward) of both shapes.
+            // moves back and forth, a move replaced mid-way, a stop,
+            // waves (with the law's feed-forward) of both shapes, and new
+            // gains (`usmctl set`) in the middle of one.
             let id = tick + 1;
             let limits = MotionConfig::default().rules(10_000).default;
             let command = match tick {
@@ -139,6 +140,17 @@ fn a_steady_state_tick_allocates_nothing() {
                     limits,
                 }),
                 2200 => Some(LoopCommand::Stop { id, limits }),
+                2000 => Some(LoopCommand::Tune {
+                    id,
+                    live: ControllerConfig {
+                        kp: 4.0,
+                        lambda: 0.5,
+                        ..ControllerConfig::default()
+                    }
+                    .live(),
+                    on_target_window_counts: 2.0,
+                    on_target_settle_periods: 10,
+                }),
                 _ => None,
             };
             if let Some(command) = command {

@@ -31,6 +31,9 @@ _usmctl() {
             usmctl,events)
                 cmd="usmctl__subcmd__events"
                 ;;
+            usmctl,get)
+                cmd="usmctl__subcmd__get"
+                ;;
             usmctl,help)
                 cmd="usmctl__subcmd__help"
                 ;;
@@ -51,6 +54,9 @@ _usmctl() {
                 ;;
             usmctl,reset)
                 cmd="usmctl__subcmd__reset"
+                ;;
+            usmctl,set)
+                cmd="usmctl__subcmd__set"
                 ;;
             usmctl,setpoint)
                 cmd="usmctl__subcmd__setpoint"
@@ -85,6 +91,9 @@ _usmctl() {
             usmctl__subcmd__help,events)
                 cmd="usmctl__subcmd__help__subcmd__events"
                 ;;
+            usmctl__subcmd__help,get)
+                cmd="usmctl__subcmd__help__subcmd__get"
+                ;;
             usmctl__subcmd__help,help)
                 cmd="usmctl__subcmd__help__subcmd__help"
                 ;;
@@ -105,6 +114,9 @@ _usmctl() {
                 ;;
             usmctl__subcmd__help,reset)
                 cmd="usmctl__subcmd__help__subcmd__reset"
+                ;;
+            usmctl__subcmd__help,set)
+                cmd="usmctl__subcmd__help__subcmd__set"
                 ;;
             usmctl__subcmd__help,setpoint)
                 cmd="usmctl__subcmd__help__subcmd__setpoint"
@@ -131,7 +143,7 @@ _usmctl() {
 
     case "${cmd}" in
         usmctl)
-            opts="-h -V --instance --help --version setpoint move stop track status watch stats doctor enable disable reset events record replay plot recover completions help"
+            opts="-h -V --instance --help --version setpoint move stop track set get status watch stats doctor enable disable reset events record replay plot recover completions help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 1 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -238,8 +250,26 @@ _usmctl() {
             COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
             return 0
             ;;
+        usmctl__subcmd__get)
+            opts="-h --json --instance --help"
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                --instance)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
         usmctl__subcmd__help)
-            opts="setpoint move stop track status watch stats doctor enable disable reset events record replay plot recover completions help"
+            opts="setpoint move stop track set get status watch stats doctor enable disable reset events record replay plot recover completions help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -309,6 +339,20 @@ _usmctl() {
             return 0
             ;;
         usmctl__subcmd__help__subcmd__events)
+            opts=""
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
+        usmctl__subcmd__help__subcmd__get)
             opts=""
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
@@ -407,6 +451,20 @@ _usmctl() {
             return 0
             ;;
         usmctl__subcmd__help__subcmd__reset)
+            opts=""
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
+        usmctl__subcmd__help__subcmd__set)
             opts=""
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
@@ -645,6 +703,28 @@ _usmctl() {
                 return 0
             fi
             case "${prev}" in
+                --instance)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
+        usmctl__subcmd__set)
+            opts="-h --timeout --instance --help"
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                --timeout)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
                 --instance)
                     COMPREPLY=($(compgen -f "${cur}"))
                     return 0

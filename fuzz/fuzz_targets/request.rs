@@ -37,7 +37,13 @@ fuzz_target!(|data: &[u8]| {
         velocity_unit: u32_at(data, 53),
         acceleration_unit: u32_at(data, 57),
         jerk_unit: u32_at(data, 61),
-        reserved: [u32_at(data, 20), 0],
+        frequency_hz: f64_at(data, 65),
+        offset: f64_at(data, 73),
+        duration_s: f64_at(data, 81),
+        waveform: u32_at(data, 89),
+        offset_unit: u32_at(data, 93),
+        offset_given: u32_at(data, 97) & 1,
+        reserved: u32_at(data, 20),
     };
     let mode = match data.get(24).copied().unwrap_or(0) % 3 {
         0 => Mode::Enabled,
@@ -61,6 +67,13 @@ fuzz_target!(|data: &[u8]| {
     } = command
     {
         assert!(limits.allows(counts));
+    }
+    if let LoopCommand::Track { wave, .. } = command {
+        let lowest = wave.center_counts - wave.amplitude_counts;
+        let highest = wave.center_counts + wave.amplitude_counts;
+        assert!(lowest >= limits.min_position_counts as f64 - 1.0);
+        assert!(highest <= limits.max_position_counts as f64 + 1.0);
+        assert!(wave.frequency_hz > 0.0 && wave.duration_s > 0.0);
     }
     let Ok(backend) = SimBackend::from_params(MotorParams::default(), 1_024_000) else {
         return;

@@ -29,11 +29,24 @@ pub struct ModeEvent {
     /// [`FaultCode`] after the change (`None` unless it entered Fault).
     pub fault_code: u32,
     pub schema_version: u32,
+    /// 0: a change of mode or fault; 1: `usmctl set` changed the
+    /// parameters at this tick (mode unchanged; `usmctl get` shows them).
+    pub kind: u32,
+    pub reserved: u32,
 }
+
+/// [`ModeEvent::kind`] of a change of parameters.
+pub const PARAMETERS_CHANGED: u32 = 1;
 
 impl ModeEvent {
     /// What happened, in one line.
     pub fn describe(&self) -> String {
+        if self.kind == PARAMETERS_CHANGED {
+            return format!(
+                "tick {}: parameters changed by command {} (usmctl get shows the values in force)",
+                self.tick, self.last_command_id
+            );
+        }
         let name = |code| Mode::from_code(code).map_or("unknown", Mode::name);
         let mut text = format!(
             "tick {}: {} → {} at {} counts (setpoint {}, last command {})",
@@ -72,6 +85,8 @@ mod tests {
             to_mode: Mode::Fault.code(),
             fault_code: FaultCode::SoftLimit.code(),
             schema_version: crate::SCHEMA_VERSION,
+            kind: 0,
+            reserved: 0,
         };
         let text = event.describe();
         assert!(

@@ -6,6 +6,7 @@
 //! arrays) so that other languages' iceoryx2 bindings can read them; enums
 //! travel as `u32` codes with `from_code` conversions here.
 
+pub mod assign;
 pub mod channel;
 pub mod cli;
 pub mod closed_pipe;
@@ -16,6 +17,7 @@ pub mod events;
 pub mod iceoryx2_hidden;
 pub mod instance_dir;
 pub mod owner;
+pub mod parameters;
 pub mod position;
 pub mod rate;
 pub mod services;

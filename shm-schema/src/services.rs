@@ -115,6 +115,9 @@ pub struct ServiceNames {
     pub doctor: String,
     /// Publish-subscribe of [`crate::ModeEvent`], one per change of mode or fault.
     pub events: String,
+    /// Request-response of [`crate::parameters::ParameterRequest`] →
+    /// [`crate::parameters::ParameterReply`]: `usmctl set` and `get`.
+    pub parameters: String,
 }
 
 impl ServiceNames {
@@ -128,6 +131,7 @@ impl ServiceNames {
             stats: format!("usm/{instance}/stats"),
             doctor: format!("usm/{instance}/doctor"),
             events: format!("usm/{instance}/events"),
+            parameters: format!("usm/{instance}/parameters"),
         }
     }
 

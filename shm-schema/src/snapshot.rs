@@ -39,14 +39,25 @@ pub struct ControllerSnapshot {
     pub dead_zone_estimate_deg: f64,
     pub dead_zone_last_position: f64,
     pub dead_zone_last_error_sign: f64,
+    /// The gains in force (`usmctl set` changes them): Kp, λ, ρ, φ*, the
+    /// phase limit.
+    pub kp: f64,
+    pub lambda: f64,
+    pub rho: f64,
+    pub phase_bias_deg: f64,
+    pub phase_limit_deg: f64,
     pub ticks_at_rest: u32,
     pub dead_zone_ticks_without_motion: u32,
     /// 1 once the first measurement has filled the histories.
     pub primed: u32,
     /// 1 when `dead_zone_last_position` holds a position.
     pub dead_zone_has_last_position: u32,
+    /// The law in force: 0 eq. (3), 1 strict.
+    pub law: u32,
+    /// 1 when the dead-zone is learned, 1 when moving references are fed forward.
+    pub dead_zone_learning: u32,
+    pub feedforward: u32,
     pub schema_version: u32,
-    pub reserved: u32,
 }
 
 impl Default for ControllerSnapshot {
@@ -64,12 +75,19 @@ impl Default for ControllerSnapshot {
             dead_zone_estimate_deg: 0.0,
             dead_zone_last_position: 0.0,
             dead_zone_last_error_sign: 0.0,
+            kp: 0.0,
+            lambda: 0.0,
+            rho: 0.0,
+            phase_bias_deg: 0.0,
+            phase_limit_deg: 0.0,
             ticks_at_rest: 0,
             dead_zone_ticks_without_motion: 0,
             primed: 0,
             dead_zone_has_last_position: 0,
+            law: 0,
+            dead_zone_learning: 0,
+            feedforward: 0,
             schema_version: crate::SCHEMA_VERSION,
-            reserved: 0,
         }
     }
 }

@@ -13,6 +13,7 @@ use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError;
 use iceoryx2::service::builder::request_response::RequestResponseOpenError;
 use thiserror::Error;
 use usm_shm_schema::instance_dir::InstanceDir;
+use usm_shm_schema::parameters::{ParameterReply, ParameterRequest};
 use usm_shm_schema::services::STATE_CLIENT_BUFFER;
 use usm_shm_schema::{CommandReply, CommandRequest, InstanceName, ServiceNames, StateSample};
 
@@ -73,6 +74,7 @@ pub struct Connection {
     instance: InstanceName,
     state: Option<Subscriber<ipc::Service, StateSample, ()>>,
     commands: Option<Client<ipc::Service, CommandRequest, (), CommandReply, ()>>,
+    parameters: Option<Client<ipc::Service, ParameterRequest, (), ParameterReply, ()>>,
     // Dropped after the ports.
     node: Node<ipc::Service>,
     // Dropped last: the last process of the instance to leave removes it.
@@ -109,6 +111,7 @@ impl Connection {
             instance: instance.clone(),
             state: None,
             commands: None,
+            parameters: None,
             node,
             _directory: directory,
         })
@@ -169,12 +172,28 @@ impl Connection {
     }
 
     pub fn open_commands(&mut self) -> Result<(), ConnectError> {
+        let name = self.instance.services().command;
+        self.commands = Some(self.client(&name, "command")?);
+        Ok(())
+    }
+
+    /// A client of the request-response service `service` (`what` names
+    /// it in errors).
+    fn client<Request, Reply>(
+        &self,
+        service: &str,
+        what: &str,
+    ) -> Result<Client<ipc::Service, Request, (), Reply, ()>, ConnectError>
+    where
+        Request: std::fmt::Debug + ZeroCopySend + Copy + 'static,
+        Reply: std::fmt::Debug + ZeroCopySend + Copy + 'static,
+    {
         let instance = self.instance.to_string();
-        let name = service_name(&self.instance.services().command)?;
+        let name = service_name(service)?;
         let service = self
             .node
             .service_builder(&name)
-            .request_response::<CommandRequest, CommandReply>()
+            .request_response::<Request, Reply>()
             .open()
             .map_err(|cause| match cause {
                 RequestResponseOpenError::DoesNotExist => ConnectError::NoDaemon(instance.clone()),
@@ -186,20 +205,18 @@ impl Connection {
                 }
                 other => ConnectError::Iceoryx2 {
                     instance: instance.clone(),
-                    what: "command service".to_string(),
+                    what: format!("{what} service"),
                     cause: Box::new(other),
                 },
             })?;
-        let client = service
+        service
             .client_builder()
             .create()
             .map_err(|cause| ConnectError::Iceoryx2 {
                 instance: instance.clone(),
-                what: "command client".to_string(),
+                what: format!("{what} client"),
                 cause: Box::new(cause),
-            })?;
-        self.commands = Some(client);
-        Ok(())
+            })
     }
 
     /// Every sample waiting now, oldest first, into `out`; returns how many.
@@ -235,28 +252,63 @@ impl Connection {
 
     /// Sends one request and waits up to [`RESPONSE_TIMEOUT`] for the reply.
     pub fn command(&mut self, request: CommandRequest) -> Result<CommandReply, ExchangeError> {
-        let instance = self.instance.to_string();
         let Some(client) = &self.commands else {
-            return Err(ExchangeError::CommandsNotOpen(instance));
+            return Err(ExchangeError::CommandsNotOpen(self.instance.to_string()));
         };
-        let pending = client
-            .send_copy(request)
-            .map_err(|cause| ExchangeError::Lost {
-                instance: instance.clone(),
-                cause: Box::new(cause),
-            })?;
-        let lost = |cause| ExchangeError::Lost {
-            instance: instance.clone(),
-            cause: Box::new(cause),
-        };
-        poll(RESPONSE_TIMEOUT, || {
-            Ok(pending
-                .receive()
-                .map_err(lost)?
-                .map(|reply| *reply.payload()))
-        })?
-        .ok_or_else(|| ExchangeError::Timeout(instance.clone()))
+        exchange(client, &self.instance, request)
     }
+
+    /// `usmctl set` (text) or `get` (none): opens the parameters service
+    /// on first use.
+    pub fn parameters(
+        &mut self,
+        request: ParameterRequest,
+    ) -> Result<ParameterReply, ParametersError> {
+        if self.parameters.is_none() {
+            let name = self.instance.services().parameters;
+            self.parameters = Some(self.client(&name, "parameters")?);
+        }
+        let Some(client) = &self.parameters else {
+            return Err(ExchangeError::CommandsNotOpen(self.instance.to_string()).into());
+        };
+        Ok(exchange(client, &self.instance, request)?)
+    }
+}
+
+/// Setting or reading the parameters failed.
+#[derive(Debug, Error)]
+pub enum ParametersError {
+    #[error(transparent)]
+    Connect(#[from] ConnectError),
+    #[error(transparent)]
+    Exchange(#[from] ExchangeError),
+}
+
+/// Sends `request` and waits for its reply, at most [`RESPONSE_TIMEOUT`].
+fn exchange<Request, Reply>(
+    client: &Client<ipc::Service, Request, (), Reply, ()>,
+    instance: &InstanceName,
+    request: Request,
+) -> Result<Reply, ExchangeError>
+where
+    Request: std::fmt::Debug + ZeroCopySend + Copy + 'static,
+    Reply: std::fmt::Debug + ZeroCopySend + Copy + 'static,
+{
+    let instance = instance.to_string();
+    let lost = |cause: Box<dyn std::error::Error + Send + Sync>| ExchangeError::Lost {
+        instance: instance.clone(),
+        cause,
+    };
+    let pending = client
+        .send_copy(request)
+        .map_err(|cause| lost(Box::new(cause)))?;
+    poll(RESPONSE_TIMEOUT, || {
+        Ok(pending
+            .receive()
+            .map_err(|cause| lost(Box::new(cause)))?
+            .map(|reply| *reply.payload()))
+    })?
+    .ok_or_else(|| ExchangeError::Timeout(instance.clone()))
 }
 
 /// Hands every sample `subscriber` holds now to `each`, oldest first;

@@ -45,6 +45,7 @@
 mod axis;
 pub mod connection;
 pub mod format;
+mod parameters;
 pub mod replay;
 mod stream;
 mod wait;
@@ -53,7 +54,10 @@ pub use axis::{
     Axis, CommandError, DoctorError, MoveError, MoveProfile, MoveTicket, OpenError, TransportError,
     Wave,
 };
-pub use connection::{ConnectError, Connection, ExchangeError, POLL_INTERVAL, RESPONSE_TIMEOUT};
+pub use connection::{
+    ConnectError, Connection, ExchangeError, POLL_INTERVAL, ParametersError, RESPONSE_TIMEOUT,
+};
+pub use parameters::{Applied, SetError};
 pub use stream::StateStream;
 pub use wait::{Settled, WaitError, WaitOptions};
 

@@ -72,6 +72,51 @@ pub struct ControllerConfig {
     pub feedforward: bool,
 }
 
+/// The settings that may change while the loop runs (`usmctl set`): the
+/// gains and the law. The model orders, the u0 history, P0, θ0 and the
+/// estimator's guards stay as the loop started.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LiveSettings {
+    pub kp: f64,
+    pub lambda: f64,
+    pub forgetting: f64,
+    pub phase_bias_deg: f64,
+    pub phase_limit_deg: f64,
+    pub law: Law,
+    pub dead_zone_learning: bool,
+    pub feedforward: bool,
+}
+
+impl ControllerConfig {
+    pub fn live(&self) -> LiveSettings {
+        LiveSettings {
+            kp: self.kp,
+            lambda: self.lambda,
+            forgetting: self.forgetting,
+            phase_bias_deg: self.phase_bias_deg,
+            phase_limit_deg: self.phase_limit_deg,
+            law: self.law,
+            dead_zone_learning: self.dead_zone_learning,
+            feedforward: self.feedforward,
+        }
+    }
+
+    /// This configuration with `live` in force.
+    pub fn with_live(&self, live: &LiveSettings) -> ControllerConfig {
+        ControllerConfig {
+            kp: live.kp,
+            lambda: live.lambda,
+            forgetting: live.forgetting,
+            phase_bias_deg: live.phase_bias_deg,
+            phase_limit_deg: live.phase_limit_deg,
+            law: live.law,
+            dead_zone_learning: live.dead_zone_learning,
+            feedforward: live.feedforward,
+            ..*self
+        }
+    }
+}
+
 // The derive (as `remote = "Self"`) reads the keys; this checks them.
 impl<'de> serde::Deserialize<'de> for ControllerConfig {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {

@@ -7,7 +7,7 @@
 //! for, the default; or u0 as the law computed it before the ±90° limit,
 //! which is the paper taken literally and what reproduces its Table 2.
 
-use crate::config::{ControllerConfig, ControllerConfigError, U0History};
+use crate::config::{ControllerConfig, ControllerConfigError, LiveSettings, U0History};
 use crate::dead_zone::DeadZoneLearner;
 use crate::law::{LawInputs, control_input};
 use crate::orders::{MAX_N, ModelOrders};
@@ -165,6 +165,13 @@ impl SelfTuningController {
         }
     }
 
+    /// New gains and law from the next tick on (validated by the caller
+    /// as a config file's are); the model and its estimate carry on.
+    pub fn retune(&mut self, live: &LiveSettings) {
+        self.config = self.config.with_live(live);
+        self.rls.set_forgetting(live.forgetting);
+    }
+
     /// The u0 that keeps the identified model on the reference's course:
     /// [A(q⁻¹) − A(1)]·w(k+d) / B(1), which reads only differences of the
     /// reference, so it is 0 at rest whatever the position, and on a ramp
@@ -238,6 +245,7 @@ impl SelfTuningController {
             primed: self.primed,
             dead_zone: self.dead_zone.save(),
             reference_past: self.trend.ahead_counts(),
+            live: self.config.live(),
         }
     }
 
@@ -256,6 +264,7 @@ impl SelfTuningController {
         self.u0_past = state.u0_past;
         self.dead_zone.load(&state.dead_zone);
         self.trend = ReferenceTrend::from_ahead_counts(state.reference_past);
+        self.retune(&state.live);
     }
 
     /// The first measurement fills the past as if the motor had been at rest.
@@ -293,6 +302,10 @@ impl PositionController for SelfTuningController {
         moving: bool,
     ) -> ControlOutput {
         self.next_control_output_along(position_counts, setpoint_counts, moving)
+    }
+
+    fn retune(&mut self, live: &LiveSettings) {
+        SelfTuningController::retune(self, live);
     }
 
     fn observe(&mut self, position_counts: f64) {

@@ -21,7 +21,7 @@ mod rls;
 mod state;
 mod trend;
 
-pub use config::{ControllerConfig, ControllerConfigError, U0History};
+pub use config::{ControllerConfig, ControllerConfigError, LiveSettings, U0History};
 pub use controller::SelfTuningController;
 pub use dead_zone::DeadZoneLearner;
 pub use diophantine::{Diophantine, multiply};

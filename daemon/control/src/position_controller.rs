@@ -3,6 +3,7 @@
 //! drive on, a tick with it off, whether its estimate may be trusted, and
 //! what it has to show.
 
+use crate::config::LiveSettings;
 use crate::law::Law;
 use crate::orders::ModelOrders;
 use crate::rls::THETA_CAPACITY;
@@ -90,6 +91,10 @@ pub trait PositionController {
     ) -> ControlOutput {
         self.step(position_counts, setpoint_counts)
     }
+
+    /// New gains and law between two ticks (`usmctl set`); a controller
+    /// without them ignores the change.
+    fn retune(&mut self, _live: &LiveSettings) {}
 
     /// A tick with the drive off: follow the motor, learn nothing.
     fn observe(&mut self, position_counts: f64);

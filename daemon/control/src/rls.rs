@@ -57,6 +57,11 @@ pub struct Rls {
 }
 
 impl Rls {
+    /// A new forgetting factor from the next update on (validated by the caller).
+    pub fn set_forgetting(&mut self, forgetting: f64) {
+        self.config.forgetting = forgetting;
+    }
+
     /// `theta_initial` holds θ0 in its first `len` entries (len ≤ 8).
     pub fn new(config: RlsConfig, theta_initial: Vector, len: usize) -> Rls {
         let len = len.min(THETA_CAPACITY);

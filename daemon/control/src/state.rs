@@ -2,6 +2,7 @@
 //! once a second so that a recording can be re-executed from it bit for bit.
 //! The daemon converts it to the published `ControllerSnapshot` at its edge.
 
+use crate::config::LiveSettings;
 use crate::orders::{MAX_D, MAX_M, MAX_N};
 use crate::rls::THETA_CAPACITY;
 
@@ -34,6 +35,8 @@ pub struct ControllerState {
     pub dead_zone: DeadZoneState,
     /// w(k+d), w(k+d−1), … as fed to the law: the course its feed-forward reads.
     pub reference_past: [f64; REFERENCE_PAST_LEN],
+    /// The gains and law in force (they change with `usmctl set`).
+    pub live: LiveSettings,
 }
 
 /// Entries of the reference's course a controller state keeps.

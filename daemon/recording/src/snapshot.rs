@@ -3,7 +3,9 @@
 //! `ControllerSnapshot`, used where the daemon emits a snapshot and where a
 //! recording is re-executed from one.
 
-use usm_control::{ControllerState, DeadZoneState, HISTORY_LEN, REFERENCE_PAST_LEN};
+use usm_control::{
+    ControllerState, DeadZoneState, HISTORY_LEN, Law, LiveSettings, REFERENCE_PAST_LEN,
+};
 use usm_shm_schema::ControllerSnapshot;
 use usm_shm_schema::snapshot::HISTORY_CAPACITY;
 
@@ -27,6 +29,17 @@ pub fn to_snapshot(state: &ControllerState, tick: u64, seq: u64) -> ControllerSn
         dead_zone_has_last_position: u32::from(dead_zone.last_position.is_some()),
         dead_zone_last_position: dead_zone.last_position.unwrap_or(0.0),
         dead_zone_last_error_sign: dead_zone.last_error_sign,
+        kp: state.live.kp,
+        lambda: state.live.lambda,
+        rho: state.live.forgetting,
+        phase_bias_deg: state.live.phase_bias_deg,
+        phase_limit_deg: state.live.phase_limit_deg,
+        law: match state.live.law {
+            Law::Eq3 => 0,
+            Law::Strict => 1,
+        },
+        dead_zone_learning: u32::from(state.live.dead_zone_learning),
+        feedforward: u32::from(state.live.feedforward),
         ..ControllerSnapshot::default()
     };
     snapshot.y_past[..HISTORY_LEN].copy_from_slice(&state.y_past);
@@ -45,6 +58,7 @@ pub fn to_state(snapshot: &ControllerSnapshot) -> ControllerState {
     reference_past.copy_from_slice(&snapshot.reference_past[..REFERENCE_PAST_LEN]);
     ControllerState {
         reference_past,
+        live: live_settings(snapshot),
         theta: snapshot.theta,
         covariance: snapshot.covariance,
         y_past,
@@ -60,6 +74,24 @@ pub fn to_state(snapshot: &ControllerSnapshot) -> ControllerState {
             last_error_sign: snapshot.dead_zone_last_error_sign,
             ticks_without_motion: snapshot.dead_zone_ticks_without_motion,
         },
+    }
+}
+
+/// The gains and law a snapshot was taken under.
+pub fn live_settings(snapshot: &ControllerSnapshot) -> LiveSettings {
+    LiveSettings {
+        kp: snapshot.kp,
+        lambda: snapshot.lambda,
+        forgetting: snapshot.rho,
+        phase_bias_deg: snapshot.phase_bias_deg,
+        phase_limit_deg: snapshot.phase_limit_deg,
+        law: if snapshot.law == 1 {
+            Law::Strict
+        } else {
+            Law::Eq3
+        },
+        dead_zone_learning: snapshot.dead_zone_learning != 0,
+        feedforward: snapshot.feedforward != 0,
     }
 }
 

@@ -11,12 +11,13 @@
 
 use serde::Serialize;
 use thiserror::Error;
+use usm_shm_schema::assign::{assign, split_assignment};
 use usm_shm_schema::{ControllerSnapshot, Mode, MotionCode, StateSample};
 
 use usm_control::{ControlOutput, ControllerConfig, ControllerConfigError, SelfTuningController};
 
 use crate::reader::Recording;
-use crate::snapshot::{to_snapshot, to_state};
+use crate::snapshot::{live_settings, to_snapshot, to_state};
 
 #[derive(Debug, Error)]
 pub enum VerifyError {
@@ -216,6 +217,16 @@ pub fn verify(recording: &Recording) -> Result<VerifyReport, VerifyError> {
             });
         }
         previous = sample.seq;
+        // `usmctl set` changed the gains before this tick: the loop emitted
+        // a snapshot after it, which holds them.
+        if let Some(next) = snapshots.peek()
+            && next.seq == sample.seq
+        {
+            let live = live_settings(next);
+            if live != controller.config().live() {
+                controller.retune(&live);
+            }
+        }
         let output = drive(&mut controller, sample);
         report.ticks_checked += 1;
         if let Some(difference) = compare(sample, output, &controller) {
@@ -258,35 +269,15 @@ fn changed_config(
     recorded: ControllerConfig,
     overrides: &[String],
 ) -> Result<ControllerConfig, VerifyError> {
-    let bad = |assignment: &str, why: String| VerifyError::BadOverride(assignment.to_string(), why);
-    // Every key, with the defaults the daemon ran with filled in.
-    let mut section = match serde_json::to_value(recorded) {
-        Ok(serde_json::Value::Object(section)) => section,
-        other => {
-            return Err(bad(
-                "",
-                format!("cannot list the controller keys: {other:?}"),
-            ));
-        }
-    };
-    for assignment in overrides {
-        let (key, text) = assignment
-            .split_once('=')
-            .ok_or_else(|| bad(assignment, "use KEY=VALUE, e.g. kp=4".to_string()))?;
-        let key = key.trim();
-        if !section.contains_key(key) {
-            let keys: Vec<&str> = section.keys().map(String::as_str).collect();
-            return Err(bad(
-                assignment,
-                format!("unknown key '{key}'; use one of {}", keys.join(", ")),
-            ));
-        }
-        let parsed = serde_json::from_str(text.trim())
-            .unwrap_or_else(|_| serde_json::Value::String(text.trim().to_string()));
-        section.insert(key.to_string(), parsed);
-    }
-    serde_json::from_value(serde_json::Value::Object(section))
-        .map_err(|e| bad(&overrides.join(" "), e.to_string()))
+    let pairs = overrides
+        .iter()
+        .map(|assignment| {
+            split_assignment(assignment)
+                .map_err(|error| VerifyError::BadOverride(assignment.clone(), error.to_string()))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    assign(&recorded, &pairs)
+        .map_err(|error| VerifyError::BadOverride(overrides.join(" "), error.to_string()))
 }
 
 pub fn what_if(recording: &Recording, overrides: &[String]) -> Result<WhatIf, VerifyError> {
@@ -297,6 +288,8 @@ pub fn what_if(recording: &Recording, overrides: &[String]) -> Result<WhatIf, Ve
     let same_orders = (recorded.n, recorded.m, recorded.d) == (config.n, config.m, config.d);
     if same_orders {
         controller.restore(&to_state(&snapshot));
+        // The snapshot's gains are the recording's; the what-if's are these.
+        controller.retune(&config.live());
     }
     let (mut max_phase, mut sum_phase, mut over, mut max_u0, mut ticks) =
         (0.0f64, 0.0, 0u64, 0.0f64, 0u64);

@@ -24,7 +24,11 @@ use usm_shm_schema::{
 use crate::commands::CommandRules;
 use crate::loop_body::LoopCommand;
 use crate::rt::MonotonicClock;
+use crate::tuning::Tuning;
 use usm_shm_schema::channel::{Channel, ChannelCreateError, NodeCreateError};
+use usm_shm_schema::parameters::{ParameterReply, ParameterRequest};
+
+mod tune;
 
 #[derive(Debug, Error)]
 pub enum CommandServerError {
@@ -107,6 +111,10 @@ pub struct CommandDispatcher {
     /// (0: none yet). Until the loop has applied it, neither the mode nor
     /// the target a setpoint would start from is known here.
     handed_mode_change_id: u64,
+    /// What `usmctl set` may change, as last handed to the loop.
+    tuning: Tuning,
+    /// The loop's period, for the on-target settling time.
+    period_ns: u64,
     pub counters: CommandCounters,
 }
 
@@ -125,7 +133,21 @@ impl CommandDispatcher {
             pending_setpoint: None,
             handed_setpoint: None,
             handed_mode_change_id: 0,
+            tuning: Tuning {
+                controller: usm_control::ControllerConfig::default(),
+                motion: crate::motion_config::MotionConfig::default(),
+            },
+            period_ns: crate::config::DEFAULT_PERIOD_NS,
             counters: CommandCounters::default(),
+        }
+    }
+
+    /// The settings `usmctl set` starts from, at the loop's period.
+    pub fn with_tuning(self, tuning: Tuning, period_ns: u64) -> CommandDispatcher {
+        CommandDispatcher {
+            tuning,
+            period_ns,
+            ..self
         }
     }
 
@@ -293,6 +315,8 @@ impl CommandDispatcher {
 pub struct CommandServer {
     server: Server<ipc::Service, CommandRequest, (), CommandReply, ()>,
     _service: PortFactory<ipc::Service, CommandRequest, (), CommandReply, ()>,
+    parameters: Server<ipc::Service, ParameterRequest, (), ParameterReply, ()>,
+    _parameters_service: PortFactory<ipc::Service, ParameterRequest, (), ParameterReply, ()>,
     _node: Node<ipc::Service>,
     log: Channel<CommandLogEntry>,
     dispatcher: CommandDispatcher,
@@ -303,7 +327,7 @@ impl CommandServer {
         instance: &InstanceName,
         to_loop: rtrb::Producer<LoopCommand>,
         loop_view: LoopView,
-        rules: CommandRules,
+        (rules, tuning, period_ns): (CommandRules, Tuning, u64),
     ) -> Result<CommandServer, CommandServerError> {
         let node = super::create_node(instance, "commands")?;
         let service_name = instance.services().command;
@@ -332,6 +356,27 @@ impl CommandServer {
             .server_builder()
             .create()
             .map_err(CommandServerError::Server)?;
+        let parameters_name = instance.services().parameters;
+        let name = ServiceNames::service_name(&parameters_name)
+            .ok_or_else(|| CommandServerError::BadName(parameters_name.clone()))?;
+        let parameters_service = node
+            .service_builder(&name)
+            .request_response::<ParameterRequest, ParameterReply>()
+            .max_servers(1)
+            .max_clients(COMMAND_MAX_CLIENTS)
+            .max_active_requests_per_client(2)
+            .max_response_buffer_size(2)
+            .enable_safe_overflow_for_requests(true)
+            .enable_safe_overflow_for_responses(true)
+            .create()
+            .map_err(|cause| CommandServerError::Service {
+                service: parameters_name.clone(),
+                cause,
+            })?;
+        let parameters = parameters_service
+            .server_builder()
+            .create()
+            .map_err(CommandServerError::Server)?;
         let log = Channel::create(
             &node,
             instance,
@@ -343,8 +388,11 @@ impl CommandServer {
             log,
             server,
             _service: service,
+            parameters,
+            _parameters_service: parameters_service,
             _node: node,
-            dispatcher: CommandDispatcher::new(to_loop, rules, loop_view),
+            dispatcher: CommandDispatcher::new(to_loop, rules, loop_view)
+                .with_tuning(tuning, period_ns),
         })
     }
 
@@ -371,6 +419,20 @@ impl CommandServer {
                 reply,
             });
             // A client that died mid-request cannot be answered; that is its loss, not ours.
+            if request.send_copy(reply).is_err() {
+                self.dispatcher.counters.reply_failures += 1;
+            }
+        }
+        while let Some(request) = self
+            .parameters
+            .receive()
+            .map_err(CommandServerError::Receive)?
+        {
+            served += 1;
+            let reply = self.dispatcher.tune(request.payload());
+            if !reply.is_accepted() {
+                self.dispatcher.counters.rejected += 1;
+            }
             if request.send_copy(reply).is_err() {
                 self.dispatcher.counters.reply_failures += 1;
             }

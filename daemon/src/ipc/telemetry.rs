@@ -36,6 +36,8 @@ pub struct TelemetryPublisher {
     pub command_counts: CommandCounters,
     /// Mode and fault of the last sample, to log every transition once.
     last_mode_fault: Option<(u32, u32)>,
+    /// The gains of the last snapshot, to see a `usmctl set` in the next.
+    last_gains: Option<usm_control::LiveSettings>,
     /// Law of the last sample: a switch to the fallback is logged.
     last_law: Option<u32>,
     _node: Node<ipc::Service>,
@@ -54,6 +56,7 @@ impl TelemetryPublisher {
             latest_state: None,
             command_counts: CommandCounters::default(),
             last_mode_fault: None,
+            last_gains: None,
             last_law: None,
             _node: node,
             send_failures: 0,
@@ -98,6 +101,8 @@ impl TelemetryPublisher {
             to_mode: now.0,
             fault_code: now.1,
             schema_version: usm_shm_schema::SCHEMA_VERSION,
+            kind: 0,
+            reserved: 0,
         };
         if sample.fault() == Some(FaultCode::None) {
             tracing::info!("mode {}", event.describe());
@@ -107,6 +112,55 @@ impl TelemetryPublisher {
                 event.describe()
             );
         }
+        if !self.channels.events.send(event) {
+            self.send_failures += 1;
+        }
+    }
+
+    /// Logs and publishes a change of the gains (`usmctl set`), which the
+    /// loop shows by a snapshot after the tick that applied it.
+    fn log_retune(&mut self, snapshot: &usm_shm_schema::ControllerSnapshot) {
+        let gains = usm_recording::snapshot::live_settings(snapshot);
+        let Some(before) = self.last_gains.replace(gains) else {
+            return;
+        };
+        if before == gains {
+            return;
+        }
+        let (position_counts, setpoint_counts, last_command_id, mode) =
+            self.latest_state.map_or((0, 0, 0, 0), |s| {
+                (
+                    s.position_counts,
+                    s.setpoint_counts,
+                    s.last_command_id,
+                    s.mode,
+                )
+            });
+        let event = ModeEvent {
+            tick: snapshot.tick,
+            timestamp_ns: self.latest_state.map_or(0, |s| s.timestamp_ns),
+            position_counts,
+            setpoint_counts,
+            last_command_id,
+            from_mode: mode,
+            to_mode: mode,
+            fault_code: FaultCode::None.code(),
+            schema_version: usm_shm_schema::SCHEMA_VERSION,
+            kind: usm_shm_schema::events::PARAMETERS_CHANGED,
+            reserved: 0,
+        };
+        tracing::info!(
+            "{}: kp {} λ {} ρ {} φ* {}° limit {}° law {} dead-zone learning {} feed-forward {}",
+            event.describe(),
+            gains.kp,
+            gains.lambda,
+            gains.forgetting,
+            gains.phase_bias_deg,
+            gains.phase_limit_deg,
+            gains.law.name(),
+            gains.dead_zone_learning,
+            gains.feedforward
+        );
         if !self.channels.events.send(event) {
             self.send_failures += 1;
         }
@@ -127,6 +181,7 @@ impl TelemetryPublisher {
             count += 1;
         }
         while let Ok(snapshot) = queue.snapshots.pop() {
+            self.log_retune(&snapshot);
             if !self.channels.snapshot.send(snapshot) {
                 self.send_failures += 1;
             }

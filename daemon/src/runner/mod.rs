@@ -115,7 +115,8 @@ impl<B: Backend, K: PositionController, C: TickClock, Q: CommandSource, S: State
         let timing = self.clock.wait_next();
         let woke_ns = self.clock.now_ns();
         while let Some(command) = self.commands.next_command() {
-            if let LoopCommand::Snapshot { .. } = command {
+            // A snapshot after this tick: asked for, or the record of new gains.
+            if let LoopCommand::Snapshot { .. } | LoopCommand::Tune { .. } = command {
                 self.ticks_until_snapshot = 0;
             }
             self.body.apply(command);

@@ -182,7 +182,13 @@ impl<'a> Running<'a> {
             setpoint_counts: body.position_counts(),
             last_command_id: 0,
         };
-        let server = CommandServer::create(instance, to_loop, loop_view, rules)?;
+        let tuning = usmd::tuning::Tuning::from_config(config);
+        let server = CommandServer::create(
+            instance,
+            to_loop,
+            loop_view,
+            (rules, tuning, config.loop_.period_ns),
+        )?;
         let (states, from_loop) = StateQueue::new(STATE_QUEUE);
         let loop_thread = spawn_loop_thread(
             body,
