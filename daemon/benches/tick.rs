@@ -104,6 +104,29 @@ fn loop_tick_profiled(c: &mut Criterion) {
     );
 }
 
+/// The same following a sine that never ends (sin/cos each tick, and the
+/// law's feed-forward).
+fn loop_tick_wave(c: &mut Criterion) {
+    let limits = MotionConfig::default().rules(10_000).default;
+    bench_loop(
+        c,
+        "loop_tick_wave (the same, tracking a 10° sine at 1 Hz)",
+        // Commanded at the first tick, never again.
+        1 << 40,
+        move |id, _| LoopCommand::Track {
+            id,
+            wave: usm_control::motion::Waveform {
+                shape: usm_control::motion::WaveShape::Sine,
+                center_counts: 0.0,
+                amplitude_counts: 278.0,
+                frequency_hz: 1.0,
+                duration_s: f64::INFINITY,
+            },
+            limits,
+        },
+    );
+}
+
 fn iceoryx2_publish(c: &mut Criterion) {
     let instance = InstanceName::new(&format!("bench-{}", std::process::id())).unwrap();
     let _instance_dir = usm_shm_schema::instance_dir::InstanceDir::open(&instance).unwrap();
@@ -223,6 +246,6 @@ criterion_group! {
     // Criterion's own plots would draw text through the workspace's plotters
     // build, which has no system fonts; the numbers are what matter here.
     config = Criterion::default().without_plots();
-    targets = controller_tick, loop_tick, loop_tick_profiled, iceoryx2_publish, mmap_backend_tick, stats_record, offline_throughput
+    targets = controller_tick, loop_tick, loop_tick_profiled, loop_tick_wave, iceoryx2_publish, mmap_backend_tick, stats_record, offline_throughput
 }
 criterion_main!(benches);
