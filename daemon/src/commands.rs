@@ -106,6 +106,10 @@ impl CommandRules {
                 self.closed_loop(mode)?;
                 self.track(request, setpoint_counts, id)
             }
+            CommandKind::TrackStream => {
+                self.closed_loop(mode)?;
+                self.track_stream(request, id)
+            }
             CommandKind::Stop => {
                 self.closed_loop(mode)?;
                 Ok(LoopCommand::Stop {

@@ -11,6 +11,7 @@ pub mod loop_body;
 pub mod motion_config;
 pub mod notify;
 pub mod offline;
+pub mod points;
 pub mod published;
 pub mod reproduce;
 pub mod rt;

@@ -5,7 +5,7 @@
 
 use usm_shm_schema::{FaultCode, Mode, StateSample};
 
-use usm_control::motion::{Motion, MotionLimits, OnTarget, Reference, Waveform};
+use usm_control::motion::{Motion, MotionLimits, OnTarget, Reference, StreamPoint, Waveform};
 
 use usm_control::{
     ControllerConfigError, FixedGainLaw, Health, LiveSettings, PositionController,
@@ -14,6 +14,7 @@ use usm_control::{
 
 use crate::backend::{Backend, DriveCommand};
 use crate::config::Config;
+use crate::points::PointQueue;
 use crate::published::{law_code, motion_code};
 use crate::supervisor::{EstimatorFault, Supervisor, SupervisorConfig, TickFacts};
 
@@ -60,6 +61,13 @@ pub enum LoopCommand {
         wave: Waveform,
         limits: MotionLimits,
     },
+    /// Follow stream `stream_id` from its `first` point, approached within `limits`.
+    TrackStream {
+        id: u64,
+        stream_id: u64,
+        first: StreamPoint,
+        limits: MotionLimits,
+    },
     /// New gains and on-target settings (`usmctl set`), validated off the
     /// loop; the runner emits a snapshot after the tick, which records them.
     Tune {
@@ -82,6 +90,7 @@ impl LoopCommand {
             | LoopCommand::Move { id, .. }
             | LoopCommand::Stop { id, .. }
             | LoopCommand::Track { id, .. }
+            | LoopCommand::TrackStream { id, .. }
             | LoopCommand::Tune { id, .. } => id,
         }
     }
@@ -127,6 +136,8 @@ pub struct LoopBody<B: Backend, C: PositionController = SelfTuningController> {
     feedforward_periods: u32,
     on_target: OnTarget,
     on_target_now: bool,
+    /// A streamed trajectory's points, from the command thread.
+    points: PointQueue,
 }
 
 /// How a loop body runs, besides its backend and controller.
@@ -221,7 +232,14 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
                 settings.on_target_settle_periods,
             ),
             on_target_now: false,
+            points: PointQueue::default(),
         }
+    }
+
+    /// Where a streamed trajectory's points come from (the daemon's
+    /// command thread); without it a stream runs dry at once.
+    pub fn attach_points(&mut self, points: PointQueue) {
+        self.points = points;
     }
 
     /// True while the fixed-gain fallback drives (after an estimator failure).
@@ -236,6 +254,11 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
 
     pub fn mode(&self) -> Mode {
         self.mode
+    }
+
+    /// Streamed trajectories that ran dry so far.
+    pub fn stream_dry_count(&self) -> u32 {
+        self.reference.dry_count()
     }
 
     /// The position the last tick read, counts.
@@ -290,6 +313,17 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
                 // The command server keeps the whole wave inside the soft limits.
                 self.setpoint_counts = limit(wave.center_counts.round() as i64);
                 self.reference.track(wave, &limits);
+                self.on_target.clear();
+            }
+            LoopCommand::TrackStream {
+                stream_id,
+                first,
+                limits,
+                ..
+            } if self.mode == Mode::Enabled => {
+                self.points.follow(stream_id);
+                self.setpoint_counts = limit(first.position_counts.round() as i64);
+                self.reference.track_stream(first, &limits);
                 self.on_target.clear();
             }
             LoopCommand::Tune {
@@ -421,7 +455,8 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
     /// The reference one tick on; a wave that ends hands its rest to the setpoint.
     fn advance_reference(&mut self) {
         let was_tracking = self.reference.motion() == Motion::Tracking;
-        self.reference.advance(self.last_timing.elapsed_periods);
+        self.reference
+            .advance(self.last_timing.elapsed_periods, &mut self.points);
         if was_tracking && self.reference.motion() != Motion::Tracking {
             self.take_rest_as_setpoint();
         }
@@ -532,6 +567,8 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             law: law_code(telemetry.law, self.fallback).code(),
             motion: motion_code(self.reference.motion()).code(),
             on_target: u32::from(self.on_target_now),
+            stream_dry_count: self.reference.dry_count(),
+            reserved: 0,
         };
     }
 }

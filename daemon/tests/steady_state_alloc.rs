@@ -11,13 +11,14 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use iceoryx2::prelude::{NodeBuilder, ServiceName, ipc};
 use usm_control::ControllerConfig;
-use usm_control::motion::{WaveShape, Waveform};
+use usm_control::motion::{StreamPoint, WaveShape, Waveform};
 use usm_control::motor::MotorParams;
 use usm_shm_schema::{InstanceName, StateSample};
 use usmd::ipc::TelemetryPublisher;
 use usmd::loop_body::LoopCommand;
 use usmd::motion_config::MotionConfig;
 use usmd::offline::simulated_loop;
+use usmd::points::PointQueue;
 use usmd::rt::MonotonicClock;
 use usmd::runner::{LoopStatus, Runner, StateQueue, StateSink};
 
@@ -84,13 +85,15 @@ fn a_steady_state_tick_allocates_nothing() {
             .create()
             .unwrap();
 
-        let body = simulated_loop(
+        let mut body = simulated_loop(
             MotorParams::default(),
             ControllerConfig::default(),
             PERIOD_NS,
             true,
         )
         .unwrap();
+        let (mut to_points, from_relay) = rtrb::RingBuffer::new(256);
+        body.attach_points(PointQueue::new(from_relay));
         let (mut to_loop, from_server) = rtrb::RingBuffer::<LoopCommand>::new(64);
         let (states, mut from_loop) = StateQueue::new(4096);
         let mut runner = Runner::new(
@@ -103,11 +106,12 @@ fn a_steady_state_tick_allocates_nothing() {
 
         let mut received = 0u64;
         let mut counted_ticks = 0u64;
-        for tick in 0..2300u64 {
+        for tick in 0..3000u64 {
             // Commands arrive while the motor moves: steps and profiled
             // moves back and forth, a move replaced mid-way, a stop,
             // waves (with the law's feed-forward) of both shapes, and new
-            // gains (`usmctl set`) in the middle of one.
+            // gains (`usmctl set`) in the middle of one, and a streamed
+            // trajectory that runs dry.
             let id = tick + 1;
             let limits = MotionConfig::default().rules(10_000).default;
             let command = match tick {
@@ -140,6 +144,16 @@ fn a_steady_state_tick_allocates_nothing() {
                     limits,
                 }),
                 2200 => Some(LoopCommand::Stop { id, limits }),
+                2300 => Some(LoopCommand::TrackStream {
+                    id,
+                    stream_id: 7,
+                    first: StreamPoint {
+                        time_s: 0.0,
+                        position_counts: 0.0,
+                        last: false,
+                    },
+                    limits,
+                }),
                 2000 => Some(LoopCommand::Tune {
                     id,
                     live: ControllerConfig {
@@ -156,6 +170,15 @@ fn a_steady_state_tick_allocates_nothing() {
             if let Some(command) = command {
                 to_loop.push(command).unwrap();
             }
+            // A streamed trajectory's points, one a tick, until it runs dry.
+            if (2300..2350).contains(&tick) {
+                let point = StreamPoint {
+                    time_s: (tick - 2299) as f64 * 0.002,
+                    position_counts: (tick - 2299) as f64,
+                    last: false,
+                };
+                to_points.push((7, point)).unwrap();
+            }
             let measure = tick >= 100;
             COUNTING.with(|c| c.set(measure));
             runner.step(&status);
@@ -167,7 +190,7 @@ fn a_steady_state_tick_allocates_nothing() {
             }
         }
         assert!(
-            received >= 2200,
+            received >= 2500,
             "the subscriber saw only {received} samples"
         );
         assert_eq!(
@@ -181,6 +204,7 @@ fn a_steady_state_tick_allocates_nothing() {
         let stats = publisher.latest_stats.expect("statistics handed over");
         assert!(stats.ticks > 1000, "{}", stats.ticks);
         assert_eq!(stats.wakeup_latency.total(), stats.ticks);
-        assert_eq!(runner.stats().ticks, 2300);
+        assert_eq!(runner.stats().ticks, 3000);
+        assert_eq!(runner.body.stream_dry_count(), 1, "the stream ran dry");
     }
 }

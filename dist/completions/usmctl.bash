@@ -821,7 +821,7 @@ _usmctl() {
             return 0
             ;;
         usmctl__subcmd__track)
-            opts="-h --amplitude --frequency --offset --cycles --duration --wait --timeout --instance --help sine triangle"
+            opts="-h --amplitude --frequency --offset --cycles --duration --wait --timeout --instance --help sine triangle file"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0

@@ -71,7 +71,7 @@ complete -c usmctl -n "__fish_usmctl_using_subcommand track" -l duration -d 'Run
 complete -c usmctl -n "__fish_usmctl_using_subcommand track" -l timeout -d 'Give up waiting this long after the wave should have ended' -r
 complete -c usmctl -n "__fish_usmctl_using_subcommand track" -l instance -d 'Instance (axis) to talk to' -r
 complete -c usmctl -n "__fish_usmctl_using_subcommand track" -l wait -d 'Block until the wave is over and print the tracking error (needs --cycles or --duration)'
-complete -c usmctl -n "__fish_usmctl_using_subcommand track" -s h -l help -d 'Print help'
+complete -c usmctl -n "__fish_usmctl_using_subcommand track" -s h -l help -d 'Print help (see more with \'--help\')'
 complete -c usmctl -n "__fish_usmctl_using_subcommand set" -l timeout -d 'Give up waiting for the loop to apply the change after this long' -r
 complete -c usmctl -n "__fish_usmctl_using_subcommand set" -l instance -d 'Instance (axis) to talk to' -r
 complete -c usmctl -n "__fish_usmctl_using_subcommand set" -s h -l help -d 'Print help'

@@ -37,6 +37,9 @@ wire_enum! {
         /// Follow the loop's wave generator: amplitude `value` `unit`, the
         /// request's `waveform`, frequency, offset and duration.
         Track = 10,
+        /// Follow the streamed trajectory `stream_id`, whose first point
+        /// is at `value` counts; its points come on `…/trajectory`.
+        TrackStream = 11,
     }
 }
 
@@ -65,6 +68,8 @@ pub struct CommandRequest {
     pub offset: f64,
     /// How long a wave runs, seconds; 0 until stopped.
     pub duration_s: f64,
+    /// The stream a [`CommandKind::TrackStream`] follows.
+    pub stream_id: u64,
     pub schema_version: u32,
     /// [`CommandKind`] code.
     pub kind: u32,
@@ -91,6 +96,7 @@ impl CommandRequest {
             frequency_hz: 0.0,
             offset: 0.0,
             duration_s: 0.0,
+            stream_id: 0,
             schema_version: crate::SCHEMA_VERSION,
             kind: kind.code(),
             unit: unit.code(),
@@ -144,6 +150,14 @@ impl CommandRequest {
             offset_unit: offset.map_or(0, |o| o.unit.code()),
             offset_given: u32::from(offset.is_some()),
             ..CommandRequest::new(CommandKind::Track, amplitude.value, amplitude.unit)
+        }
+    }
+
+    /// Follow stream `stream_id`, whose first point is at `first_counts`.
+    pub fn track_stream(stream_id: u64, first_counts: f64) -> CommandRequest {
+        CommandRequest {
+            stream_id,
+            ..CommandRequest::new(CommandKind::TrackStream, first_counts, PositionUnit::Counts)
         }
     }
 
@@ -207,6 +221,8 @@ wire_enum! {
         /// allows; `target_counts` is that limit.
         WaveVelocityAboveLimit = 17,
         WaveAccelerationAboveLimit = 18,
+        /// A streamed trajectory without a stream id.
+        BadStream = 19,
     }
 }
 
@@ -245,6 +261,7 @@ impl RejectReason {
             WaveAccelerationAboveLimit => {
                 "the wave's peak acceleration is above [motion] max_acceleration_deg_per_s2"
             }
+            BadStream => "a streamed trajectory needs a stream id other than 0",
         }
     }
 }
@@ -353,12 +370,12 @@ mod tests {
 
     #[test]
     fn reason_codes_round_trip_and_have_words() {
-        for code in 0..19 {
-            let reason = RejectReason::from_code(code).expect("codes 0..19 are defined");
+        for code in 0..20 {
+            let reason = RejectReason::from_code(code).expect("codes 0..20 are defined");
             assert_eq!(reason.code(), code);
             assert!(!reason.describe().is_empty());
         }
-        assert_eq!(RejectReason::from_code(19), None);
+        assert_eq!(RejectReason::from_code(20), None);
         let limited = CommandReply::outside_limits(-500);
         assert!(limited.reason_words().contains("-500 counts"));
         let reply = CommandReply {

@@ -30,7 +30,9 @@ pub struct ModeEvent {
     pub fault_code: u32,
     pub schema_version: u32,
     /// 0: a change of mode or fault; 1: `usmctl set` changed the
-    /// parameters at this tick (mode unchanged; `usmctl get` shows them).
+    /// parameters at this tick (mode unchanged; `usmctl get` shows them);
+    /// 2: a streamed trajectory ran dry and the reference holds its last
+    /// point (`position_counts` is where the rotor was).
     pub kind: u32,
     pub reserved: u32,
 }
@@ -38,9 +40,18 @@ pub struct ModeEvent {
 /// [`ModeEvent::kind`] of a change of parameters.
 pub const PARAMETERS_CHANGED: u32 = 1;
 
+/// [`ModeEvent::kind`] of a streamed trajectory that ran dry.
+pub const STREAM_RAN_DRY: u32 = 2;
+
 impl ModeEvent {
     /// What happened, in one line.
     pub fn describe(&self) -> String {
+        if self.kind == STREAM_RAN_DRY {
+            return format!(
+                "tick {}: the streamed trajectory ran dry (no point came in time): holding its last point, setpoint {} counts, position {} counts",
+                self.tick, self.setpoint_counts, self.position_counts
+            );
+        }
         if self.kind == PARAMETERS_CHANGED {
             return format!(
                 "tick {}: parameters changed by command {} (usmctl get shows the values in force)",

@@ -25,6 +25,7 @@ pub mod snapshot;
 pub mod state;
 pub mod stats;
 pub mod tracking;
+pub mod trajectory;
 mod wire;
 
 pub use command::{

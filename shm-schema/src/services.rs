@@ -118,6 +118,8 @@ pub struct ServiceNames {
     /// Request-response of [`crate::parameters::ParameterRequest`] →
     /// [`crate::parameters::ParameterReply`]: `usmctl set` and `get`.
     pub parameters: String,
+    /// Publish-subscribe of [`crate::trajectory::TrajectoryPoint`]: `usmctl track file`.
+    pub trajectory: String,
 }
 
 impl ServiceNames {
@@ -132,6 +134,7 @@ impl ServiceNames {
             doctor: format!("usm/{instance}/doctor"),
             events: format!("usm/{instance}/events"),
             parameters: format!("usm/{instance}/parameters"),
+            trajectory: format!("usm/{instance}/trajectory"),
         }
     }
 

@@ -214,6 +214,10 @@ pub struct StateSample {
     /// 1 when the reference is at rest and |target − position| has stayed
     /// within `[motion] on_target_window_counts` for `on_target_settle_ms`.
     pub on_target: u32,
+    /// A streamed trajectory ran dry (no point came in time) and the
+    /// reference holds its last point: the number of times so far.
+    pub stream_dry_count: u32,
+    pub reserved: u32,
 }
 
 impl Default for StateSample {
@@ -252,6 +256,8 @@ impl Default for StateSample {
             law: 0,
             motion: MotionCode::Idle.code(),
             on_target: 0,
+            stream_dry_count: 0,
+            reserved: 0,
         }
     }
 }
@@ -286,8 +292,8 @@ mod tests {
 
     #[test]
     fn layout_has_no_padding() {
-        // 18 eight-byte fields + 8 θ entries + 14 four-byte fields.
-        assert_eq!(core::mem::size_of::<StateSample>(), 18 * 8 + 8 * 8 + 14 * 4);
+        // 18 eight-byte fields + 8 θ entries + 16 four-byte fields.
+        assert_eq!(core::mem::size_of::<StateSample>(), 18 * 8 + 8 * 8 + 16 * 4);
         assert_eq!(core::mem::align_of::<StateSample>(), 8);
     }
 

@@ -65,6 +65,18 @@ fn assert_the_loop_only_sleeps(daemon: &Daemon, first: &[Vec<&str>]) {
         .stderr(Stdio::null())
         .spawn()
         .expect("start strace");
+    // A streamed trajectory: half a second of a 2° sine, a point a millisecond.
+    let points = std::env::temp_dir().join(format!("usm-strace-{tid}.csv"));
+    let mut text = String::from("time_s,position\n");
+    for i in 0..=500 {
+        let t = f64::from(i) * 1e-3;
+        text.push_str(&format!(
+            "{t:.3},{:.5}deg\n",
+            2.0 * (std::f64::consts::TAU * t).sin()
+        ));
+    }
+    std::fs::write(&points, text).expect("write the points");
+    let points_path = points.to_str().expect("temp paths are UTF-8");
     // Give strace time to attach before the clients come.
     std::thread::sleep(Duration::from_millis(300));
     for args in first.iter().cloned().chain([
@@ -96,6 +108,10 @@ fn assert_the_loop_only_sleeps(daemon: &Daemon, first: &[Vec<&str>]) {
             "5Hz",
         ],
         vec!["stop"],
+        vec!["track", "file", points_path, "--wait"],
+        vec!["set", "kp=4", "lambda=0.5", "velocity=80deg/s"],
+        vec!["get"],
+        vec!["move", "0deg", "--wait"],
     ]) {
         let output = usmctl(&daemon.instance, &args);
         assert!(output.status.success(), "{args:?}: {}", stderr(&output));
@@ -104,6 +120,7 @@ fn assert_the_loop_only_sleeps(daemon: &Daemon, first: &[Vec<&str>]) {
     strace.wait().expect("strace exits");
     let table = std::fs::read_to_string(&summary).expect("strace summary");
     let _ = std::fs::remove_file(&summary);
+    let _ = std::fs::remove_file(&points);
 
     // Rows of `strace -c`: "% time seconds usecs/call calls [errors] syscall".
     let calls: Vec<(String, u64)> = table

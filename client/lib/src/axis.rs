@@ -166,7 +166,10 @@ impl Axis {
         Ok(self.connection.command(request)?)
     }
 
-    fn accepted(&mut self, request: CommandRequest) -> Result<CommandReply, CommandError> {
+    pub(crate) fn accepted(
+        &mut self,
+        request: CommandRequest,
+    ) -> Result<CommandReply, CommandError> {
         let reply = self.request(request)?;
         if !reply.is_accepted() {
             return Err(CommandError::Rejected {

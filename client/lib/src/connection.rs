@@ -7,10 +7,12 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::node::Node;
 use iceoryx2::port::client::Client;
+use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::{ZeroCopySend, ipc};
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError;
 use iceoryx2::service::builder::request_response::RequestResponseOpenError;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 use thiserror::Error;
 use usm_shm_schema::instance_dir::InstanceDir;
 use usm_shm_schema::parameters::{ParameterReply, ParameterRequest};
@@ -140,9 +142,41 @@ impl Connection {
         buffer: usize,
     ) -> Result<Subscriber<ipc::Service, T, ()>, ConnectError> {
         let instance = self.instance.to_string();
+        self.publish_subscribe::<T>(service)?
+            .subscriber_builder()
+            .buffer_size(buffer)
+            .create()
+            .map_err(|cause| ConnectError::Iceoryx2 {
+                instance,
+                what: format!("subscriber of {service}"),
+                cause: Box::new(cause),
+            })
+    }
+
+    /// A publisher on one of the instance's publish-subscribe services
+    /// (a streamed trajectory's points).
+    pub fn publisher<T: core::fmt::Debug + ZeroCopySend + 'static>(
+        &self,
+        service: &str,
+    ) -> Result<Publisher<ipc::Service, T, ()>, ConnectError> {
+        let instance = self.instance.to_string();
+        self.publish_subscribe::<T>(service)?
+            .publisher_builder()
+            .create()
+            .map_err(|cause| ConnectError::Iceoryx2 {
+                instance,
+                what: format!("publisher of {service}"),
+                cause: Box::new(cause),
+            })
+    }
+
+    fn publish_subscribe<T: core::fmt::Debug + ZeroCopySend + 'static>(
+        &self,
+        service: &str,
+    ) -> Result<PubSubFactory<ipc::Service, T, ()>, ConnectError> {
+        let instance = self.instance.to_string();
         let name = service_name(service)?;
-        let service = self
-            .node
+        self.node
             .service_builder(&name)
             .publish_subscribe::<T>()
             .open()
@@ -159,15 +193,6 @@ impl Connection {
                     what: format!("service {service}"),
                     cause: Box::new(other),
                 },
-            })?;
-        service
-            .subscriber_builder()
-            .buffer_size(buffer)
-            .create()
-            .map_err(|cause| ConnectError::Iceoryx2 {
-                instance: instance.clone(),
-                what: format!("subscriber of {name}"),
-                cause: Box::new(cause),
             })
     }
 

@@ -48,6 +48,7 @@ pub mod format;
 mod parameters;
 pub mod replay;
 mod stream;
+mod trajectory;
 mod wait;
 
 pub use axis::{
@@ -59,6 +60,7 @@ pub use connection::{
 };
 pub use parameters::{Applied, SetError};
 pub use stream::StateStream;
+pub use trajectory::{Point, PointsError, StreamError, StreamReport, parse_points};
 pub use wait::{Settled, WaitError, WaitOptions};
 
 pub use usm_shm_schema::{

@@ -2,7 +2,7 @@
 //! limit, acceleration) continuous, rest on the target, and the same when
 //! a move is replaced or stopped while the reference moves.
 
-use usm_control::motion::{Kinematic, MotionLimits, Profile, Reference};
+use usm_control::motion::{Kinematic, MotionLimits, NoPoints, Profile, Reference};
 
 /// 36° at 50°/s, 500°/s², 20 000°/s³ on a 10 000-count encoder.
 fn paper_limits(jerk: bool) -> MotionLimits {
@@ -241,8 +241,8 @@ fn the_reference_feeds_forward_and_comes_to_rest() {
     let mut ticks = 0;
     while reference.motion() != usm_control::motion::Motion::Idle {
         let ahead = reference.ahead_counts(2);
-        let now = reference.advance(1);
-        reference.advance(0);
+        let now = reference.advance(1, &mut NoPoints);
+        reference.advance(0, &mut NoPoints);
         assert!(now.position_counts >= last.position_counts);
         assert!(ahead >= now.position_counts - 1e-9);
         last = now;

@@ -1,8 +1,10 @@
 //! Validation of a wave request (`usmctl track`): its shape, amplitude,
 //! frequency and duration, its peak speed and acceleration against
-//! `[motion]`, and the whole wave inside the soft limits.
+//! `[motion]`, and the whole wave inside the soft limits; and of the start
+//! of a streamed trajectory (`usmctl track file`), whose points the
+//! command thread checks as they come (`ipc::command_server::stream`).
 
-use usm_control::motion::{WaveShape, Waveform};
+use usm_control::motion::{StreamPoint, WaveShape, Waveform};
 use usm_shm_schema::position::Position;
 use usm_shm_schema::{CommandRequest, PositionUnit, RejectReason, WaveformCode};
 
@@ -77,23 +79,56 @@ impl CommandRules {
                 limit: rules.acceleration_max_counts_per_s2,
             });
         }
-        let lowest = (wave.center_counts - amplitude_counts).floor();
-        let highest = (wave.center_counts + amplitude_counts).ceil();
-        if lowest < self.min_position_counts as f64 {
-            return Err(Refusal::OutsideLimits {
-                limit_counts: self.min_position_counts,
-            });
-        }
-        if highest > self.max_position_counts as f64 {
-            return Err(Refusal::OutsideLimits {
-                limit_counts: self.max_position_counts,
-            });
-        }
+        self.within_limits((wave.center_counts - amplitude_counts).floor())?;
+        self.within_limits((wave.center_counts + amplitude_counts).ceil())?;
         Ok(LoopCommand::Track {
             id,
             wave,
             limits: rules.default,
         })
+    }
+}
+
+impl CommandRules {
+    /// A stream whose first point is at `request.value` counts.
+    pub(super) fn track_stream(
+        &self,
+        request: &CommandRequest,
+        id: u64,
+    ) -> Result<LoopCommand, Refusal> {
+        let first = request.value;
+        if !first.is_finite() {
+            return Err(RejectReason::NotFinite.into());
+        }
+        if request.stream_id == 0 {
+            return Err(RejectReason::BadStream.into());
+        }
+        self.within_limits(first)?;
+        Ok(LoopCommand::TrackStream {
+            id,
+            stream_id: request.stream_id,
+            first: StreamPoint {
+                time_s: 0.0,
+                position_counts: first,
+                last: false,
+            },
+            limits: self.moves.default,
+        })
+    }
+
+    /// A fractional position inside the soft limits, or the limit it crosses.
+    pub fn within_limits(&self, counts: f64) -> Result<(), Refusal> {
+        if counts < self.min_position_counts as f64 {
+            return Err(Refusal::OutsideLimits {
+                limit_counts: self.min_position_counts,
+            });
+        }
+        if counts > self.max_position_counts as f64 {
+            return Err(Refusal::OutsideLimits {
+                limit_counts: self.max_position_counts,
+            });
+        }
+        Ok(())
     }
 }
 

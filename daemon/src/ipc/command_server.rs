@@ -23,11 +23,15 @@ use usm_shm_schema::{
 
 use crate::commands::CommandRules;
 use crate::loop_body::LoopCommand;
+use crate::points::QueuedPoint;
 use crate::rt::MonotonicClock;
 use crate::tuning::Tuning;
+use iceoryx2::port::subscriber::Subscriber;
 use usm_shm_schema::channel::{Channel, ChannelCreateError, NodeCreateError};
 use usm_shm_schema::parameters::{ParameterReply, ParameterRequest};
+use usm_shm_schema::trajectory::{TRAJECTORY_BUFFER, TrajectoryPoint};
 
+mod stream;
 mod tune;
 
 #[derive(Debug, Error)]
@@ -48,6 +52,14 @@ pub enum CommandServerError {
     Server(#[source] iceoryx2::service::port_factory::server::ServerCreateError),
     #[error(transparent)]
     Log(#[from] ChannelCreateError),
+    #[error("cannot create the trajectory service '{service}'")]
+    Stream {
+        service: String,
+        #[source]
+        cause: iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError,
+    },
+    #[error("cannot subscribe to the trajectory service")]
+    StreamSubscriber(#[source] iceoryx2::port::subscriber::SubscriberCreateError),
     #[error("the command server failed to receive")]
     Receive(#[source] iceoryx2::port::ReceiveError),
 }
@@ -115,6 +127,9 @@ pub struct CommandDispatcher {
     tuning: Tuning,
     /// The loop's period, for the on-target settling time.
     period_ns: u64,
+    /// The streamed trajectory being relayed, and the loop's queue for its points.
+    stream: Option<stream::ActiveStream>,
+    to_points: Option<rtrb::Producer<QueuedPoint>>,
     pub counters: CommandCounters,
 }
 
@@ -138,7 +153,17 @@ impl CommandDispatcher {
                 motion: crate::motion_config::MotionConfig::default(),
             },
             period_ns: crate::config::DEFAULT_PERIOD_NS,
+            stream: None,
+            to_points: None,
             counters: CommandCounters::default(),
+        }
+    }
+
+    /// The queue a streamed trajectory's points go to the loop in.
+    pub fn with_points(self, to_points: rtrb::Producer<QueuedPoint>) -> CommandDispatcher {
+        CommandDispatcher {
+            to_points: Some(to_points),
+            ..self
         }
     }
 
@@ -198,6 +223,7 @@ impl CommandDispatcher {
                     | CommandKind::MoveRelative
                     | CommandKind::Stop
                     | CommandKind::Track
+                    | CommandKind::TrackStream
             )
         );
         if setpoint && self.mode_change_in_flight() {
@@ -253,6 +279,17 @@ impl CommandDispatcher {
                     LoopCommand::Track { wave, .. } => {
                         self.handed_mode_change_id = id;
                         CommandReply::accepted(id, wave.center_counts.round() as i64)
+                    }
+                    // Its points are checked as they come (`stream.rs`).
+                    LoopCommand::TrackStream {
+                        stream_id, first, ..
+                    } => {
+                        self.handed_mode_change_id = id;
+                        self.stream = Some(stream::ActiveStream::start(
+                            stream_id,
+                            first.position_counts,
+                        ));
+                        CommandReply::accepted(id, first.position_counts.round() as i64)
                     }
                     // Where a stop rests, or the target after an enable or
                     // reset, is the loop's to find: until it has, what a
@@ -317,6 +354,12 @@ pub struct CommandServer {
     _service: PortFactory<ipc::Service, CommandRequest, (), CommandReply, ()>,
     parameters: Server<ipc::Service, ParameterRequest, (), ParameterReply, ()>,
     _parameters_service: PortFactory<ipc::Service, ParameterRequest, (), ParameterReply, ()>,
+    trajectory: Subscriber<ipc::Service, TrajectoryPoint, ()>,
+    _trajectory_service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+        ipc::Service,
+        TrajectoryPoint,
+        (),
+    >,
     _node: Node<ipc::Service>,
     log: Channel<CommandLogEntry>,
     dispatcher: CommandDispatcher,
@@ -328,6 +371,7 @@ impl CommandServer {
         to_loop: rtrb::Producer<LoopCommand>,
         loop_view: LoopView,
         (rules, tuning, period_ns): (CommandRules, Tuning, u64),
+        to_points: rtrb::Producer<QueuedPoint>,
     ) -> Result<CommandServer, CommandServerError> {
         let node = super::create_node(instance, "commands")?;
         let service_name = instance.services().command;
@@ -377,6 +421,26 @@ impl CommandServer {
             .server_builder()
             .create()
             .map_err(CommandServerError::Server)?;
+        let trajectory_name = instance.services().trajectory;
+        let name = ServiceNames::service_name(&trajectory_name)
+            .ok_or_else(|| CommandServerError::BadName(trajectory_name.clone()))?;
+        let trajectory_service = node
+            .service_builder(&name)
+            .publish_subscribe::<TrajectoryPoint>()
+            .max_publishers(COMMAND_MAX_CLIENTS)
+            .subscriber_max_buffer_size(TRAJECTORY_BUFFER)
+            .history_size(0)
+            .enable_safe_overflow(false)
+            .create()
+            .map_err(|cause| CommandServerError::Stream {
+                service: trajectory_name.clone(),
+                cause,
+            })?;
+        let trajectory = trajectory_service
+            .subscriber_builder()
+            .buffer_size(TRAJECTORY_BUFFER)
+            .create()
+            .map_err(CommandServerError::StreamSubscriber)?;
         let log = Channel::create(
             &node,
             instance,
@@ -390,9 +454,12 @@ impl CommandServer {
             _service: service,
             parameters,
             _parameters_service: parameters_service,
+            trajectory,
+            _trajectory_service: trajectory_service,
             _node: node,
             dispatcher: CommandDispatcher::new(to_loop, rules, loop_view)
-                .with_tuning(tuning, period_ns),
+                .with_tuning(tuning, period_ns)
+                .with_points(to_points),
         })
     }
 
@@ -435,6 +502,21 @@ impl CommandServer {
             }
             if request.send_copy(reply).is_err() {
                 self.dispatcher.counters.reply_failures += 1;
+            }
+        }
+        while self.dispatcher.points_have_room() {
+            let Some(point) = self
+                .trajectory
+                .receive()
+                .map_err(CommandServerError::Receive)?
+            else {
+                break;
+            };
+            if let Err(problem) = self.dispatcher.relay_point(point.payload()) {
+                tracing::warn!(
+                    "streamed trajectory {}: {problem}; the loop holds the last good point",
+                    point.payload().stream_id
+                );
             }
         }
         self.dispatcher.flush_setpoint();

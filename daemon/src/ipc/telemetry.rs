@@ -38,6 +38,8 @@ pub struct TelemetryPublisher {
     last_mode_fault: Option<(u32, u32)>,
     /// The gains of the last snapshot, to see a `usmctl set` in the next.
     last_gains: Option<usm_control::LiveSettings>,
+    /// Streams that had run dry at the last sample.
+    last_dry_count: Option<u32>,
     /// Law of the last sample: a switch to the fallback is logged.
     last_law: Option<u32>,
     _node: Node<ipc::Service>,
@@ -57,6 +59,7 @@ impl TelemetryPublisher {
             command_counts: CommandCounters::default(),
             last_mode_fault: None,
             last_gains: None,
+            last_dry_count: None,
             last_law: None,
             _node: node,
             send_failures: 0,
@@ -71,8 +74,34 @@ impl TelemetryPublisher {
         }
     }
 
+    /// Logs and publishes a streamed trajectory running dry.
+    fn log_dry_stream(&mut self, sample: &StateSample) {
+        let before = self.last_dry_count.replace(sample.stream_dry_count);
+        if before.is_none_or(|count| count >= sample.stream_dry_count) {
+            return;
+        }
+        let event = ModeEvent {
+            tick: sample.tick,
+            timestamp_ns: sample.timestamp_ns,
+            position_counts: sample.position_counts,
+            setpoint_counts: sample.setpoint_counts,
+            last_command_id: sample.last_command_id,
+            from_mode: sample.mode,
+            to_mode: sample.mode,
+            fault_code: FaultCode::None.code(),
+            schema_version: usm_shm_schema::SCHEMA_VERSION,
+            kind: usm_shm_schema::events::STREAM_RAN_DRY,
+            reserved: 0,
+        };
+        tracing::warn!("{}", event.describe());
+        if !self.channels.events.send(event) {
+            self.send_failures += 1;
+        }
+    }
+
     /// Logs and publishes a change of mode or fault, with the fault's words.
     fn log_transition(&mut self, sample: &StateSample) {
+        self.log_dry_stream(sample);
         if self
             .last_law
             .replace(sample.law)

@@ -8,10 +8,12 @@ mod on_target;
 mod profile;
 mod ramp;
 mod reference;
+mod stream;
 mod waveform;
 
 pub use limits::{MotionLimits, MotionLimitsError};
 pub use on_target::OnTarget;
 pub use profile::{Kinematic, MAX_SEGMENTS, Profile};
 pub use reference::{Motion, Reference};
+pub use stream::{NoPoints, PointSource, StreamFollower, StreamPoint, StreamStatus};
 pub use waveform::{WaveShape, Waveform};

@@ -1,11 +1,20 @@
 //! The reference the controller tracks, advanced one tick at a time: held
-//! still, sampled from the profile of the move or stop in progress, or
-//! from a wave. A new move, a wave or a stop starts from the reference as
-//! it is, so its velocity never jumps.
+//! still, sampled from the profile of the move or stop in progress, from a
+//! wave, or from a streamed trajectory. A new move, a wave, a stream or a
+//! stop starts from the reference as it is, so its position never jumps
+//! (nor its velocity, but for a triangle's turns and a stream's points).
 
 use super::limits::MotionLimits;
 use super::profile::{Kinematic, Profile};
+use super::stream::{PointSource, StreamFollower, StreamPoint, StreamStatus};
 use super::waveform::Waveform;
+
+/// What a reference follows after its approach: a wave or a stream.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Pattern {
+    Wave(Waveform),
+    Stream(StreamFollower),
+}
 
 /// What the reference is doing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -27,10 +36,12 @@ pub struct Reference {
     /// Periods since the profile started.
     elapsed_periods: u64,
     now: Kinematic,
-    /// The wave being approached (while `Moving`) or followed (`Tracking`).
-    wave: Option<Waveform>,
+    /// The wave or stream being approached (while `Moving`) or followed (`Tracking`).
+    pattern: Option<Pattern>,
     /// How a wave is approached and how it is let go of when over.
     wave_limits: MotionLimits,
+    /// Streams that ran dry so far.
+    dry_count: u32,
 }
 
 impl Reference {
@@ -41,12 +52,13 @@ impl Reference {
             period_s,
             elapsed_periods: 0,
             now: Kinematic::default(),
-            wave: None,
+            pattern: None,
             wave_limits: MotionLimits {
                 velocity_counts_per_s: 1.0,
                 acceleration_counts_per_s2: 1.0,
                 jerk_counts_per_s3: None,
             },
+            dry_count: 0,
         }
     }
 
@@ -67,8 +79,20 @@ impl Reference {
     /// the wave, and at its end a stop within `limits`.
     pub fn track(&mut self, wave: Waveform, limits: &MotionLimits) {
         self.move_to(wave.start_counts(), limits);
-        self.wave = Some(wave);
+        self.pattern = Some(Pattern::Wave(wave));
         self.wave_limits = *limits;
+    }
+
+    /// Follow a stream from its `first` point: a profiled move within
+    /// `limits` there, then the stream's clock starts.
+    pub fn track_stream(&mut self, first: StreamPoint, limits: &MotionLimits) {
+        self.move_to(first.position_counts, limits);
+        self.pattern = Some(Pattern::Stream(StreamFollower::start(first)));
+    }
+
+    /// Streams that ran dry so far.
+    pub fn dry_count(&self) -> u32 {
+        self.dry_count
     }
 
     /// Slow to rest within `limits`; where it will rest is [`Reference::target_counts`].
@@ -82,18 +106,19 @@ impl Reference {
         self.profile = profile;
         self.motion = motion;
         self.elapsed_periods = 0;
-        self.wave = None;
+        self.pattern = None;
     }
 
     /// The reference `periods` later; the profile ends at rest on its end.
-    pub fn advance(&mut self, periods: u32) -> Kinematic {
+    /// A stream takes its points from `source`.
+    pub fn advance(&mut self, periods: u32, source: &mut impl PointSource) -> Kinematic {
         if self.motion == Motion::Idle {
             return self.now;
         }
         self.elapsed_periods += u64::from(periods);
         let time_s = self.elapsed_periods as f64 * self.period_s;
-        match (self.motion, self.wave) {
-            (Motion::Tracking, Some(wave)) => {
+        match (self.motion, self.pattern) {
+            (Motion::Tracking, Some(Pattern::Wave(wave))) => {
                 self.now = wave.sample(time_s);
                 if time_s >= wave.duration_s {
                     // Let go of the wave's acceleration (a sine's at its
@@ -104,15 +129,26 @@ impl Reference {
                     self.start(Profile::stop(self.now, &limits), Motion::Stopping);
                 }
             }
-            (_, wave) => {
+            (Motion::Tracking, Some(Pattern::Stream(mut stream))) => {
+                let (now, status) = stream.sample(time_s, source);
+                self.now = now;
+                self.pattern = Some(Pattern::Stream(stream));
+                if status != StreamStatus::Following {
+                    self.dry_count += u32::from(status == StreamStatus::Dry);
+                    self.hold(now.position_counts);
+                }
+            }
+            (_, pattern) => {
                 self.now = self.profile.sample(time_s);
                 if time_s >= self.profile.duration_s() {
                     self.motion = Motion::Idle;
-                    if let Some(wave) = wave {
-                        // On the wave's first point at rest: the wave starts here.
+                    if let Some(pattern) = pattern {
+                        // On the pattern's first point at rest: it starts here.
                         self.motion = Motion::Tracking;
                         self.elapsed_periods = 0;
-                        self.now = wave.sample(0.0);
+                        if let Pattern::Wave(wave) = pattern {
+                            self.now = wave.sample(0.0);
+                        }
                     }
                 }
             }
@@ -125,12 +161,15 @@ impl Reference {
     pub fn ahead_counts(&self, periods: u32) -> f64 {
         let periods = self.elapsed_periods + u64::from(periods);
         let time_s = periods as f64 * self.period_s;
-        match (self.motion, self.wave) {
+        let pattern_at = |pattern: &Pattern, time_s: f64| match pattern {
+            Pattern::Wave(wave) => wave.sample(time_s).position_counts,
+            Pattern::Stream(stream) => stream.position_at(time_s),
+        };
+        match (self.motion, &self.pattern) {
             (Motion::Idle, _) => self.now.position_counts,
-            (Motion::Tracking, Some(wave)) => wave.sample(time_s).position_counts,
-            (_, Some(wave)) if time_s > self.profile.duration_s() => {
-                wave.sample(time_s - self.profile.duration_s())
-                    .position_counts
+            (Motion::Tracking, Some(pattern)) => pattern_at(pattern, time_s),
+            (_, Some(pattern)) if time_s > self.profile.duration_s() => {
+                pattern_at(pattern, time_s - self.profile.duration_s())
             }
             _ => self.profile.sample(time_s).position_counts,
         }
@@ -144,16 +183,21 @@ impl Reference {
         self.motion
     }
 
-    /// Where the reference comes to rest (a wave: its centre).
+    /// Where the reference comes to rest (a wave: its centre; a stream:
+    /// where it is now).
     pub fn target_counts(&self) -> f64 {
-        match self.wave {
-            Some(wave) => wave.center_counts,
+        match self.pattern {
+            Some(Pattern::Wave(wave)) => wave.center_counts,
+            Some(Pattern::Stream(_)) => self.now.position_counts,
             None => self.profile.end().position_counts,
         }
     }
 
     /// The wave approached or followed, if any.
     pub fn wave(&self) -> Option<&Waveform> {
-        self.wave.as_ref()
+        match &self.pattern {
+            Some(Pattern::Wave(wave)) => Some(wave),
+            _ => None,
+        }
     }
 }

@@ -22,6 +22,7 @@ use crate::selfcheck::{log_rt_report, run_self_check};
 use crate::supervision::Supervision;
 
 /// Commands waiting for the loop; more than a few means the loop is not ticking.
+const POINT_QUEUE: usize = 2048;
 const COMMAND_QUEUE: usize = 64;
 
 /// Samples waiting to be published: 4 s of ticks, so a main thread starved
@@ -166,6 +167,7 @@ impl<'a> Running<'a> {
         lines: Option<LineSupervisor>,
         mut supervision: Supervision,
     ) -> Result<Running<'a>> {
+        let mut body = body;
         let summary = ready_summary(instance, (config, config_source))?;
         let rt = config.rt_options();
         let counts_per_rev = body.backend().counts_per_rev();
@@ -183,11 +185,15 @@ impl<'a> Running<'a> {
             last_command_id: 0,
         };
         let tuning = usmd::tuning::Tuning::from_config(config);
+        // A streamed trajectory's points, two seconds at one a millisecond.
+        let (to_points, from_relay) = rtrb::RingBuffer::new(POINT_QUEUE);
+        body.attach_points(usmd::points::PointQueue::new(from_relay));
         let server = CommandServer::create(
             instance,
             to_loop,
             loop_view,
             (rules, tuning, config.loop_.period_ns),
+            to_points,
         )?;
         let (states, from_loop) = StateQueue::new(STATE_QUEUE);
         let loop_thread = spawn_loop_thread(

@@ -1,0 +1,143 @@
+//! Streamed trajectories through the real binaries: `usmctl track file
+//! --wait` follows a file's points to the end, a stream whose client dies
+//! runs dry, holds its last point and says so in an event, and bad files
+//! are refused in one line of words.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use nix::sys::signal::Signal;
+use usm_tests::{Background, Daemon, status_json, stderr, stdout, usmctl};
+
+fn temp(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("usm-e2e-{}-{name}", std::process::id()))
+}
+
+/// A sine of `amplitude_deg` at 1 Hz, one point a millisecond, for `seconds`.
+fn sine_file(name: &str, amplitude_deg: f64, seconds: f64) -> PathBuf {
+    let path = temp(name);
+    let mut text = String::from("time_s,position\n");
+    let points = (seconds * 1000.0) as usize;
+    for i in 0..=points {
+        let t = i as f64 * 1e-3;
+        let degrees = amplitude_deg * (std::f64::consts::TAU * t).sin();
+        text.push_str(&format!("{t:.3},{degrees:.5}deg\n"));
+    }
+    std::fs::write(&path, text).expect("write the points");
+    path
+}
+
+fn wait_for_status(instance: &str, done: impl Fn(&serde_json::Value) -> bool) -> serde_json::Value {
+    let mut status = status_json(instance);
+    for _ in 0..250 {
+        if done(&status) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+        status = status_json(instance);
+    }
+    status
+}
+
+#[test]
+fn a_file_is_followed_to_its_last_point() {
+    let daemon = Daemon::start("sfile", &[]);
+    let file = sine_file("sfile.csv", 5.0, 1.25);
+    let path = file.to_str().expect("temp paths are UTF-8");
+    let output = usmctl(&daemon.instance, &["track", "file", path, "--wait"]);
+    std::fs::remove_file(&file).ok();
+    assert!(output.status.success(), "{}", stderr(&output));
+    let text = stdout(&output);
+    assert!(text.starts_with("stream over: 1251 points"), "{text}");
+    assert!(text.contains("tracking error rms"), "{text}");
+    // The last point, 1.25 s into a 1 Hz sine of 5°, is the crest: 5° = 139 counts.
+    let status = wait_for_status(&daemon.instance, |s| s["on_target"] == true);
+    assert_eq!(status["motion"], "idle", "{status}");
+    assert_eq!(status["setpoint_counts"], 139, "{status}");
+    assert_eq!(status["stream_dry_count"], 0, "{status}");
+}
+
+#[test]
+fn a_stream_whose_client_dies_runs_dry_holds_and_says_so() {
+    let daemon = Daemon::start("sdry", &[]);
+    let file = sine_file("sdry.csv", 5.0, 10.0);
+    let path = file.to_str().expect("temp paths are UTF-8");
+    let mut streaming = Background::start(&daemon.instance, &["track", "file", path, "--wait"]);
+    let tracking = wait_for_status(&daemon.instance, |s| s["motion"] == "tracking");
+    assert_eq!(tracking["motion"], "tracking", "{tracking}");
+    std::thread::sleep(Duration::from_millis(300));
+    streaming.finish(Some(Signal::SIGKILL));
+    let status = wait_for_status(&daemon.instance, |s| s["stream_dry_count"] == 1);
+    std::fs::remove_file(&file).ok();
+    assert_eq!(status["stream_dry_count"], 1, "{status}");
+    assert_eq!(status["motion"], "idle", "{status}");
+    assert_eq!(status["reference_velocity_counts_per_s"], 0.0, "{status}");
+    let held = status["reference_counts"].as_f64().unwrap();
+    assert!(held.abs() <= 140.0, "held within the sine: {status}");
+    let later = wait_for_status(&daemon.instance, |s| s["on_target"] == true);
+    assert_eq!(
+        later["reference_counts"].as_f64().unwrap(),
+        held,
+        "it holds: {later}"
+    );
+    let events = usmctl(&daemon.instance, &["events"]);
+    assert!(
+        stdout(&events).contains("the streamed trajectory ran dry"),
+        "{}",
+        stdout(&events)
+    );
+}
+
+#[test]
+fn bad_point_files_are_refused_in_words() {
+    let daemon = Daemon::start("sbad", &[]);
+    for (name, text, words) in [
+        (
+            "later.csv",
+            "0,0deg\n0,1deg\n",
+            "is not later than the point before",
+        ),
+        ("unit.csv", "0,0deg\n0.1,1\n", "line 2"),
+        ("few.csv", "0,0deg\n", "at least two points"),
+        ("junk.csv", "0,0deg\nhello\n", "is not TIME,POSITION"),
+        ("far.csv", "0,0deg\n0.001,10rev\n", "outside"),
+    ] {
+        let file = temp(name);
+        std::fs::write(&file, text).unwrap();
+        let output = usmctl(
+            &daemon.instance,
+            &[
+                "track",
+                "file",
+                file.to_str().unwrap(),
+                "--wait",
+                "--timeout",
+                "1s",
+            ],
+        );
+        std::fs::remove_file(&file).ok();
+        let error = stderr(&output);
+        if name == "far.csv" {
+            // The first point is fine; the daemon refuses the second (and
+            // the loop holds the first): the stream runs dry.
+            assert!(!output.status.success(), "{name}: {}", stdout(&output));
+            assert!(
+                stdout(&output).contains("ran dry"),
+                "{name}: {}",
+                stdout(&output)
+            );
+            continue;
+        }
+        assert!(!output.status.success(), "{name} was accepted");
+        assert!(error.contains(words), "{name}: {error}");
+        assert_eq!(error.trim().lines().count(), 1, "{name}: {error}");
+    }
+    let missing = usmctl(&daemon.instance, &["track", "file"]);
+    assert!(
+        stderr(&missing).contains("POINTS.csv"),
+        "{}",
+        stderr(&missing)
+    );
+    let status = status_json(&daemon.instance);
+    assert_eq!(status["mode"], "enabled", "{status}");
+}
