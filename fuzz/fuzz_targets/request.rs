@@ -40,6 +40,7 @@ fuzz_target!(|data: &[u8]| {
         frequency_hz: f64_at(data, 65),
         offset: f64_at(data, 73),
         duration_s: f64_at(data, 81),
+        stream_id: u64::from(u32_at(data, 101)),
         waveform: u32_at(data, 89),
         offset_unit: u32_at(data, 93),
         offset_given: u32_at(data, 97) & 1,
