@@ -41,6 +41,26 @@ pub fn parse_duration(text: &str) -> Result<Duration, String> {
     }
 }
 
+/// A position with a unit, as clap's value parser (`36deg`, `1000counts`).
+pub fn parse_position(text: &str) -> Result<crate::Position, String> {
+    crate::Position::parse(text).map_err(|error| error.to_string())
+}
+
+/// A speed with its unit (`50deg/s`), as clap's value parser.
+pub fn parse_velocity(text: &str) -> Result<crate::Rate, String> {
+    crate::Rate::parse(crate::RateKind::Velocity, text).map_err(|error| error.to_string())
+}
+
+/// An acceleration with its unit (`500deg/s2`), as clap's value parser.
+pub fn parse_acceleration(text: &str) -> Result<crate::Rate, String> {
+    crate::Rate::parse(crate::RateKind::Acceleration, text).map_err(|error| error.to_string())
+}
+
+/// A jerk with its unit (`20000deg/s3`), as clap's value parser.
+pub fn parse_jerk(text: &str) -> Result<crate::Rate, String> {
+    crate::Rate::parse(crate::RateKind::Jerk, text).map_err(|error| error.to_string())
+}
+
 /// The frequencies a wave may have (the daemon refuses others).
 pub const WAVE_FREQUENCY_HZ: std::ops::RangeInclusive<f64> = 0.01..=50.0;
 

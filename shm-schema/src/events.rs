@@ -44,6 +44,23 @@ pub const PARAMETERS_CHANGED: u32 = 1;
 pub const STREAM_RAN_DRY: u32 = 2;
 
 impl ModeEvent {
+    /// An event of `kind` at `sample`'s tick, the mode going `from_mode` → the sample's.
+    pub fn at(sample: &crate::StateSample, from_mode: u32, kind: u32) -> ModeEvent {
+        ModeEvent {
+            tick: sample.tick,
+            timestamp_ns: sample.timestamp_ns,
+            position_counts: sample.position_counts,
+            setpoint_counts: sample.setpoint_counts,
+            last_command_id: sample.last_command_id,
+            from_mode,
+            to_mode: sample.mode,
+            fault_code: sample.fault_code,
+            schema_version: crate::SCHEMA_VERSION,
+            kind,
+            reserved: 0,
+        }
+    }
+
     /// What happened, in one line.
     pub fn describe(&self) -> String {
         if self.kind == STREAM_RAN_DRY {

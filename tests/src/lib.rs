@@ -210,6 +210,34 @@ pub fn status_json(instance: &str) -> serde_json::Value {
     serde_json::from_slice(&output.stdout).expect("status --json prints one JSON object")
 }
 
+/// Polls `status --json` until `done` holds, for at most 5 s; returns the
+/// last status either way (the caller asserts what it needed).
+pub fn wait_for_status(
+    instance: &str,
+    done: impl Fn(&serde_json::Value) -> bool,
+) -> serde_json::Value {
+    let mut status = status_json(instance);
+    for _ in 0..250 {
+        if done(&status) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+        status = status_json(instance);
+    }
+    status
+}
+
+/// Runs `usmctl args` and asserts it is refused in one line that contains
+/// `words`, without a panic.
+pub fn assert_refused(instance: &str, args: &[&str], words: &str) {
+    let output = usmctl(instance, args);
+    assert!(!output.status.success(), "{args:?} was accepted");
+    let error = stderr(&output);
+    assert!(error.contains(words), "{args:?}: {error}");
+    assert_eq!(error.trim().lines().count(), 1, "{args:?}: {error}");
+    assert!(!error.contains("panicked"), "{args:?}: {error}");
+}
+
 /// A `usmctl` left running in the background (record, replay); stopped on drop.
 pub struct Background {
     child: Option<Child>,

@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use usm_tests::{Background, Daemon, stderr, stdout, usmctl};
+use usm_tests::{Background, Daemon, assert_refused, stderr, stdout, usmctl};
 
 fn temp(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("usm-e2e-{}-{name}", std::process::id()))
@@ -75,12 +75,7 @@ fn bad_sets_are_refused_in_the_config_words_and_change_nothing() {
         (vec!["set", "law=fast"], "expected `eq3` or `strict`"),
         (vec!["set"], "required arguments were not provided"),
     ] {
-        let output = usmctl(&daemon.instance, &args);
-        assert!(!output.status.success(), "{args:?} was accepted");
-        let error = stderr(&output);
-        assert!(error.contains(words), "{args:?}: {error}");
-        assert_eq!(error.trim().lines().count(), 1, "{args:?}: {error}");
-        assert!(!error.contains("panicked"), "{args:?}: {error}");
+        assert_refused(&daemon.instance, &args, words);
     }
     let values = get_json(&daemon.instance);
     assert_eq!(values["controller"]["kp"], 3.0, "nothing changed: {values}");

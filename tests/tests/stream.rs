@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use nix::sys::signal::Signal;
-use usm_tests::{Background, Daemon, status_json, stderr, stdout, usmctl};
+use usm_tests::{Background, Daemon, status_json, stderr, stdout, usmctl, wait_for_status};
 
 fn temp(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("usm-e2e-{}-{name}", std::process::id()))
@@ -25,18 +25,6 @@ fn sine_file(name: &str, amplitude_deg: f64, seconds: f64) -> PathBuf {
     }
     std::fs::write(&path, text).expect("write the points");
     path
-}
-
-fn wait_for_status(instance: &str, done: impl Fn(&serde_json::Value) -> bool) -> serde_json::Value {
-    let mut status = status_json(instance);
-    for _ in 0..250 {
-        if done(&status) {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-        status = status_json(instance);
-    }
-    status
 }
 
 #[test]

@@ -2,22 +2,7 @@
 //! runs its cycles and reports the tracking error, `stop` ends a wave that
 //! runs until stopped, and bad waves are refused in one line of words.
 
-use std::time::Duration;
-
-use usm_tests::{Daemon, status_json, stderr, stdout, usmctl};
-
-/// Polls `status --json` until `done` holds (bounded: 5 s).
-fn wait_for_status(instance: &str, done: impl Fn(&serde_json::Value) -> bool) -> serde_json::Value {
-    let mut status = status_json(instance);
-    for _ in 0..250 {
-        if done(&status) {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-        status = status_json(instance);
-    }
-    status
-}
+use usm_tests::{Daemon, assert_refused, status_json, stderr, stdout, usmctl, wait_for_status};
 
 #[test]
 fn a_sine_runs_its_cycles_reports_its_error_and_comes_to_rest() {
@@ -153,12 +138,7 @@ fn bad_waves_are_refused_in_words() {
             "cannot be used with",
         ),
     ] {
-        let output = usmctl(&daemon.instance, &args);
-        assert!(!output.status.success(), "{args:?} was accepted");
-        let error = stderr(&output);
-        assert!(error.contains(words), "{args:?}: {error}");
-        assert_eq!(error.trim().lines().count(), 1, "{args:?}: {error}");
-        assert!(!error.contains("panicked"), "{args:?}: {error}");
+        assert_refused(&daemon.instance, &args, words);
     }
     let status = status_json(&daemon.instance);
     assert_eq!(status["motion"], "idle", "nothing moved: {status}");

@@ -9,12 +9,12 @@ use std::time::Duration;
 use anyhow::Result;
 use usm_client::{Axis, MoveProfile, format};
 use usm_shm_schema::cli::parse_duration;
-use usm_shm_schema::{InstanceName, Position, Rate, RateKind};
+use usm_shm_schema::{InstanceName, Position, Rate};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Target with a unit: 36deg, 36°, 0.628rad, 0.1rev, 1000counts, 1000cnt.
-    #[arg(value_parser = parse_position, allow_hyphen_values = true, value_name = "POS")]
+    #[arg(value_parser = usm_shm_schema::cli::parse_position, allow_hyphen_values = true, value_name = "POS")]
     position: Position,
 
     /// Move by POS from the present target instead of to POS.
@@ -22,16 +22,16 @@ pub struct Args {
     relative: bool,
 
     /// Speed limit, e.g. 50deg/s (default: [motion] velocity_deg_per_s).
-    #[arg(long, value_parser = velocity, allow_hyphen_values = true, value_name = "RATE")]
+    #[arg(long, value_parser = usm_shm_schema::cli::parse_velocity, allow_hyphen_values = true, value_name = "RATE")]
     velocity: Option<Rate>,
 
     /// Acceleration limit, e.g. 500deg/s2 (default: [motion] acceleration_deg_per_s2).
-    #[arg(long, value_parser = acceleration, allow_hyphen_values = true, value_name = "RATE")]
+    #[arg(long, value_parser = usm_shm_schema::cli::parse_acceleration, allow_hyphen_values = true, value_name = "RATE")]
     acceleration: Option<Rate>,
 
     /// Jerk limit, e.g. 20000deg/s3; an S-curve (default: [motion], whose
     /// shape may be a trapezoid).
-    #[arg(long, value_parser = jerk, allow_hyphen_values = true, value_name = "RATE")]
+    #[arg(long, value_parser = usm_shm_schema::cli::parse_jerk, allow_hyphen_values = true, value_name = "RATE")]
     jerk: Option<Rate>,
 
     /// Block until the daemon reports the axis on target, then print the
@@ -42,22 +42,6 @@ pub struct Args {
     /// Give up waiting after this long (e.g. 10s, 500ms).
     #[arg(long, default_value = "10s", value_parser = parse_duration, value_name = "TIME")]
     timeout: Duration,
-}
-
-fn parse_position(text: &str) -> Result<Position, String> {
-    Position::parse(text).map_err(|error| error.to_string())
-}
-
-fn velocity(text: &str) -> Result<Rate, String> {
-    Rate::parse(RateKind::Velocity, text).map_err(|error| error.to_string())
-}
-
-fn acceleration(text: &str) -> Result<Rate, String> {
-    Rate::parse(RateKind::Acceleration, text).map_err(|error| error.to_string())
-}
-
-fn jerk(text: &str) -> Result<Rate, String> {
-    Rate::parse(RateKind::Jerk, text).map_err(|error| error.to_string())
 }
 
 pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {

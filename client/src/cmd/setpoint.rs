@@ -14,7 +14,7 @@ const TOLERANCE_COUNTS: i64 = 1;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Target with a unit: 36deg, 36°, 0.628rad, 0.1rev, 1000counts, 1000cnt.
-    #[arg(value_parser = parse_position, allow_hyphen_values = true, value_name = "POS")]
+    #[arg(value_parser = usm_shm_schema::cli::parse_position, allow_hyphen_values = true, value_name = "POS")]
     position: Position,
 
     /// Move by POS from the present setpoint instead of to POS.
@@ -33,10 +33,6 @@ pub struct Args {
     /// How long the position must stay within ±1 count (e.g. 100ms).
     #[arg(long, default_value = "100ms", value_parser = parse_duration, value_name = "TIME")]
     hold: Duration,
-}
-
-fn parse_position(text: &str) -> Result<Position, String> {
-    Position::parse(text).map_err(|error| error.to_string())
 }
 
 pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {

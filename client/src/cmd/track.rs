@@ -35,7 +35,7 @@ pub struct Args {
     points: Option<std::path::PathBuf>,
 
     /// Half the peak-to-peak swing, with a unit: 10deg, 0.1rev, 200counts.
-    #[arg(long, value_parser = parse_position, allow_hyphen_values = true, value_name = "POS",
+    #[arg(long, value_parser = usm_shm_schema::cli::parse_position, allow_hyphen_values = true, value_name = "POS",
           required_if_eq_any([("shape", "sine"), ("shape", "triangle")]))]
     amplitude: Option<Position>,
 
@@ -45,7 +45,7 @@ pub struct Args {
     frequency: Option<f64>,
 
     /// The wave's centre (default: the present target).
-    #[arg(long, value_parser = parse_position, allow_hyphen_values = true, value_name = "POS")]
+    #[arg(long, value_parser = usm_shm_schema::cli::parse_position, allow_hyphen_values = true, value_name = "POS")]
     offset: Option<Position>,
 
     /// Run this many whole cycles, ending at the wave's lowest point.
@@ -64,10 +64,6 @@ pub struct Args {
     /// Give up waiting this long after the wave should have ended.
     #[arg(long, default_value = "10s", value_parser = parse_duration, value_name = "TIME")]
     timeout: Duration,
-}
-
-fn parse_position(text: &str) -> Result<Position, String> {
-    Position::parse(text).map_err(|error| error.to_string())
 }
 
 pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {

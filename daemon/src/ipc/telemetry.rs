@@ -80,19 +80,7 @@ impl TelemetryPublisher {
         if before.is_none_or(|count| count >= sample.stream_dry_count) {
             return;
         }
-        let event = ModeEvent {
-            tick: sample.tick,
-            timestamp_ns: sample.timestamp_ns,
-            position_counts: sample.position_counts,
-            setpoint_counts: sample.setpoint_counts,
-            last_command_id: sample.last_command_id,
-            from_mode: sample.mode,
-            to_mode: sample.mode,
-            fault_code: FaultCode::None.code(),
-            schema_version: usm_shm_schema::SCHEMA_VERSION,
-            kind: usm_shm_schema::events::STREAM_RAN_DRY,
-            reserved: 0,
-        };
+        let event = ModeEvent::at(sample, sample.mode, usm_shm_schema::events::STREAM_RAN_DRY);
         tracing::warn!("{}", event.describe());
         if !self.channels.events.send(event) {
             self.send_failures += 1;
@@ -120,19 +108,7 @@ impl TelemetryPublisher {
         if before == now {
             return;
         }
-        let event = ModeEvent {
-            tick: sample.tick,
-            timestamp_ns: sample.timestamp_ns,
-            position_counts: sample.position_counts,
-            setpoint_counts: sample.setpoint_counts,
-            last_command_id: sample.last_command_id,
-            from_mode: before.0,
-            to_mode: now.0,
-            fault_code: now.1,
-            schema_version: usm_shm_schema::SCHEMA_VERSION,
-            kind: 0,
-            reserved: 0,
-        };
+        let event = ModeEvent::at(sample, before.0, 0);
         if sample.fault() == Some(FaultCode::None) {
             tracing::info!("mode {}", event.describe());
         } else {
@@ -156,28 +132,13 @@ impl TelemetryPublisher {
         if before == gains {
             return;
         }
-        let (position_counts, setpoint_counts, last_command_id, mode) =
-            self.latest_state.map_or((0, 0, 0, 0), |s| {
-                (
-                    s.position_counts,
-                    s.setpoint_counts,
-                    s.last_command_id,
-                    s.mode,
-                )
-            });
-        let event = ModeEvent {
-            tick: snapshot.tick,
-            timestamp_ns: self.latest_state.map_or(0, |s| s.timestamp_ns),
-            position_counts,
-            setpoint_counts,
-            last_command_id,
-            from_mode: mode,
-            to_mode: mode,
-            fault_code: FaultCode::None.code(),
-            schema_version: usm_shm_schema::SCHEMA_VERSION,
-            kind: usm_shm_schema::events::PARAMETERS_CHANGED,
-            reserved: 0,
-        };
+        let latest = self.latest_state.unwrap_or_default();
+        let mut event = ModeEvent::at(
+            &latest,
+            latest.mode,
+            usm_shm_schema::events::PARAMETERS_CHANGED,
+        );
+        event.tick = snapshot.tick;
         tracing::info!(
             "{}: kp {} λ {} ρ {} φ* {}° limit {}° law {} dead-zone learning {} feed-forward {}",
             event.describe(),

@@ -18,9 +18,9 @@ use usm_control::motion::{Kinematic, MotionLimits, Profile};
 use usm_control::motor::MotorParams;
 use usm_shm_schema::StateSample;
 
-use super::scenario::{ScenarioError, run_script};
+use super::scenario::{ScenarioError, run_observed};
 use crate::loop_body::LoopCommand;
-use crate::runner::{StateSink, Tee};
+use crate::runner::StateSink;
 
 /// The window the peak speed is measured over, seconds.
 pub const SPEED_WINDOW_S: f64 = 0.05;
@@ -198,13 +198,12 @@ pub fn run_move_into<C: PositionController, S: StateSink>(
         profile.duration_s(),
         keep_samples,
     );
-    let Tee(observer, sink) = run_script(
-        motor,
-        controller,
-        period_ns,
+    let (observer, sink) = run_observed(
+        (motor, controller, period_ns),
         script,
         ticks,
-        Tee(observer, sink),
+        observer,
+        sink,
     )?;
     let run = MoveRun {
         metrics: observer.finish(),

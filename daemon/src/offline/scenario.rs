@@ -56,6 +56,25 @@ pub fn run_script<C: PositionController, S: StateSink>(
     Ok(runner.sink)
 }
 
+/// [`run_script`] with an `observer` (the run's figures) beside `sink`.
+pub fn run_observed<C: PositionController, O: StateSink, S: StateSink>(
+    (motor, controller, period_ns): (MotorParams, C, u32),
+    script: Vec<(u64, LoopCommand)>,
+    ticks: u64,
+    observer: O,
+    sink: S,
+) -> Result<(O, S), ScenarioError> {
+    let Tee(observer, sink) = run_script(
+        motor,
+        controller,
+        period_ns,
+        script,
+        ticks,
+        Tee(observer, sink),
+    )?;
+    Ok((observer, sink))
+}
+
 /// One step, its figures, and (if asked) every sample.
 #[derive(Debug, Clone)]
 pub struct StepRun {
@@ -115,13 +134,12 @@ pub fn run_step_into<C: PositionController, S: StateSink>(
         f64::from(period_ns) * 1e-9,
         keep_samples,
     );
-    let Tee(observer, sink) = run_script(
-        motor,
-        controller,
-        period_ns,
+    let (observer, sink) = run_observed(
+        (motor, controller, period_ns),
         script,
         ticks,
-        Tee(observer, sink),
+        observer,
+        sink,
     )?;
     let run = StepRun {
         metrics: observer.finish(),

@@ -9,9 +9,9 @@ use usm_control::motor::MotorParams;
 use usm_shm_schema::StateSample;
 use usm_shm_schema::tracking::TrackingError;
 
-use super::scenario::{ScenarioError, run_script};
+use super::scenario::{ScenarioError, run_observed};
 use crate::loop_body::LoopCommand;
-use crate::runner::{StateSink, Tee};
+use crate::runner::StateSink;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct TrackingMetrics {
@@ -104,13 +104,12 @@ pub fn run_track_into<C: PositionController, S: StateSink>(
         },
     )];
     let observer = TrackingObserver::new(&wave, period_s, keep_samples);
-    let Tee(observer, sink) = run_script(
-        motor,
-        controller,
-        period_ns,
+    let (observer, sink) = run_observed(
+        (motor, controller, period_ns),
         script,
         ticks,
-        Tee(observer, sink),
+        observer,
+        sink,
     )?;
     let run = TrackRun {
         metrics: observer.finish(),

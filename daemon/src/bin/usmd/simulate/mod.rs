@@ -11,7 +11,7 @@ use anyhow::{Context, Result};
 use serde_json::json;
 use usm_control::SelfTuningController;
 use usm_recording::{RecordingSink, RecordingStart, RecordingWriter};
-use usm_shm_schema::{Position, Rate, RateKind, StateSample};
+use usm_shm_schema::{Position, Rate, StateSample};
 use usmd::config::{Config, DEFAULT_PERIOD_NS};
 use usmd::offline::{SETTLE_BAND_COUNTS, run_step, run_step_into};
 
@@ -21,10 +21,10 @@ use crate::flags::{ControllerFlags, PlantFlags, describe, resolve};
 #[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Where the motor starts (held there by the loop), with a unit.
-    #[arg(long, default_value = "0.72deg", value_parser = parse_position, allow_hyphen_values = true, value_name = "POS")]
+    #[arg(long, default_value = "0.72deg", value_parser = usm_shm_schema::cli::parse_position, allow_hyphen_values = true, value_name = "POS")]
     pub from: Position,
     /// Step (or move) target, with a unit.
-    #[arg(long, default_value = "36deg", value_parser = parse_position, allow_hyphen_values = true, value_name = "POS")]
+    #[arg(long, default_value = "36deg", value_parser = usm_shm_schema::cli::parse_position, allow_hyphen_values = true, value_name = "POS")]
     pub to: Position,
     /// Length of the run (the command is applied at the second tick)
     /// [default: 1.5 s; a move: its profile and 0.5 s]; with --track, how
@@ -36,19 +36,19 @@ pub struct Args {
     #[arg(long = "move", conflicts_with = "track")]
     pub profiled_move: bool,
     /// Speed limit of the move, e.g. 50deg/s.
-    #[arg(long, requires = "profiled_move", value_parser = velocity, allow_hyphen_values = true, value_name = "RATE")]
+    #[arg(long, requires = "profiled_move", value_parser = usm_shm_schema::cli::parse_velocity, allow_hyphen_values = true, value_name = "RATE")]
     pub velocity: Option<Rate>,
     /// Acceleration limit of the move, e.g. 500deg/s2.
-    #[arg(long, requires = "profiled_move", value_parser = acceleration, allow_hyphen_values = true, value_name = "RATE")]
+    #[arg(long, requires = "profiled_move", value_parser = usm_shm_schema::cli::parse_acceleration, allow_hyphen_values = true, value_name = "RATE")]
     pub acceleration: Option<Rate>,
     /// Jerk limit of the move, e.g. 20000deg/s3 (an S-curve).
-    #[arg(long, requires = "profiled_move", value_parser = jerk, allow_hyphen_values = true, value_name = "RATE")]
+    #[arg(long, requires = "profiled_move", value_parser = usm_shm_schema::cli::parse_jerk, allow_hyphen_values = true, value_name = "RATE")]
     pub jerk: Option<Rate>,
     /// Follow a wave about --from instead of a step.
     #[arg(long, value_enum, value_name = "SHAPE")]
     pub track: Option<motion::ShapeArg>,
     /// The wave's amplitude, with a unit.
-    #[arg(long, requires = "track", default_value = "10deg", value_parser = parse_position, allow_hyphen_values = true, value_name = "POS")]
+    #[arg(long, requires = "track", default_value = "10deg", value_parser = usm_shm_schema::cli::parse_position, allow_hyphen_values = true, value_name = "POS")]
     pub amplitude: Position,
     /// The wave's frequency, e.g. 1hz.
     #[arg(long, requires = "track", default_value = "1Hz", value_parser = usm_shm_schema::cli::parse_frequency, value_name = "FREQ")]
@@ -66,22 +66,6 @@ pub struct Args {
     /// Record the run to this MCAP file (the format of `usmctl record`).
     #[arg(long, value_name = "FILE.mcap")]
     pub record: Option<PathBuf>,
-}
-
-fn parse_position(text: &str) -> Result<Position, String> {
-    Position::parse(text).map_err(|error| error.to_string())
-}
-
-fn velocity(text: &str) -> Result<Rate, String> {
-    Rate::parse(RateKind::Velocity, text).map_err(|error| error.to_string())
-}
-
-fn acceleration(text: &str) -> Result<Rate, String> {
-    Rate::parse(RateKind::Acceleration, text).map_err(|error| error.to_string())
-}
-
-fn jerk(text: &str) -> Result<Rate, String> {
-    Rate::parse(RateKind::Jerk, text).map_err(|error| error.to_string())
 }
 
 pub fn run(args: Args) -> Result<()> {
