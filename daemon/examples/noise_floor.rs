@@ -7,7 +7,10 @@
 //! hypervisor taking or slowing the vCPU, caches emptied by others), so it
 //! is the floor under usmd's execution-time percentiles in the same run.
 //!
-//! `cargo run --release --example noise_floor -- SECONDS [WORK_NS]`, as root.
+//! `cargo run --release --example noise_floor -- SECONDS [WORK_NS [TABLE_KIB]]`,
+//! as root. TABLE_KIB (default 16) spreads the same work over a larger
+//! table: more cache lines and pages touched per tick, as a tick with a
+//! larger working set touches (docs/benchmarks.md, the tail).
 
 use usm_shm_schema::StatsSample;
 use usmd::rt::{MonotonicClock, RtOptions, prepare_current_thread};
@@ -19,6 +22,11 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let seconds: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(10);
     let work_ns: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(700);
+    let table_kib: usize = args
+        .next()
+        .and_then(|a| a.parse().ok())
+        .filter(|kib| (1..=65_536).contains(kib))
+        .unwrap_or(16);
     match prepare_current_thread(&RtOptions::default()) {
         Ok(report) if report.problems.is_empty() => {}
         Ok(report) => eprintln!("noise_floor: not real-time: {}", report.problems.join("; ")),
@@ -28,7 +36,7 @@ fn main() {
         }
     }
     let mut clock = MonotonicClock::new(PERIOD_NS);
-    let mut work = Work::new();
+    let mut work = Work::new(table_kib);
     let units = work.calibrate(&clock, work_ns);
     let mut stats = StatsSample::default();
     let ticks = seconds * 1_000_000_000 / PERIOD_NS;
@@ -44,7 +52,7 @@ fn main() {
         h.quantile_ns(q).unwrap_or(0) as f64 / 1000.0
     };
     println!(
-        "{{\"ticks\":{},\"work_ns\":{work_ns},\"work_units\":{units},\"work_us\":{{\"p50\":{:.3},\"p99\":{:.3},\"p999\":{:.3},\"max\":{:.3}}},\"wakeup_latency_us\":{{\"p50\":{:.3},\"p99\":{:.3},\"p999\":{:.3},\"max\":{:.3}}}}}",
+        "{{\"ticks\":{},\"work_ns\":{work_ns},\"table_kib\":{table_kib},\"work_units\":{units},\"work_us\":{{\"p50\":{:.3},\"p99\":{:.3},\"p999\":{:.3},\"max\":{:.3}}},\"wakeup_latency_us\":{{\"p50\":{:.3},\"p99\":{:.3},\"p999\":{:.3},\"max\":{:.3}}}}}",
         stats.ticks,
         us(0.5, &stats.exec_time),
         us(0.99, &stats.exec_time),
@@ -65,9 +73,9 @@ struct Work {
 }
 
 impl Work {
-    fn new() -> Work {
+    fn new(table_kib: usize) -> Work {
         Work {
-            table: vec![1.0; 2048],
+            table: vec![1.0; table_kib * 1024 / 8],
             acc: 0.5,
         }
     }

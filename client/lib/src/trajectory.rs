@@ -109,6 +109,8 @@ pub enum StreamError {
     LeftClosedLoop { mode: String, fault: String },
     #[error("the stream did not end within {seconds} s of its last point")]
     NotOver { seconds: f64 },
+    #[error(transparent)]
+    Points(#[from] PointsError),
 }
 
 /// How a stream went.
@@ -132,6 +134,9 @@ impl Axis {
         wait: bool,
         timeout: Duration,
     ) -> Result<StreamReport, StreamError> {
+        if points.len() < 2 {
+            return Err(PointsError::TooFew(points.len()).into());
+        }
         let instance = self.instance().to_string();
         let first_sample = self.state()?;
         let per_unit = |p: &Position| p.value * p.unit.counts_per_unit(first_sample.counts_per_rev);
