@@ -1,11 +1,17 @@
 //! Following a streamed trajectory: time-stamped points interpolated
 //! linearly, taken from a [`PointSource`] as the stream's clock passes
 //! them. Three points are held (the segment the clock is in and one more),
-//! so the reference d ticks ahead is known without the source. When no
-//! point has come by the time the clock passes the last one, the stream
-//! has run dry: the reference holds that point and the stream is over.
+//! so the reference d ticks ahead is known without the source. The
+//! stream's clock starts when its second point has come (the client
+//! publishes them once the stream is accepted), at most
+//! [`START_WAIT_S`] after the first. When no point has come by the time the
+//! clock passes the last one, the stream has run dry: the reference holds
+//! that point and the stream is over.
 
 use super::profile::Kinematic;
+
+/// How long a stream waits at its first point for the second, seconds.
+pub const START_WAIT_S: f64 = 0.5;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StreamPoint {
@@ -49,6 +55,9 @@ pub struct StreamFollower {
     /// Once not `Following`, it stays so: a stream that ran dry never
     /// resumes (the clock has passed where its late points would put it).
     status: StreamStatus,
+    /// The time given to [`StreamFollower::sample`] at which the stream's
+    /// clock started (None: still waiting for the second point).
+    clock_start_s: Option<f64>,
 }
 
 impl StreamFollower {
@@ -59,6 +68,7 @@ impl StreamFollower {
             to: None,
             after: None,
             status: StreamStatus::Following,
+            clock_start_s: None,
         }
     }
 
@@ -72,6 +82,20 @@ impl StreamFollower {
         if self.status != StreamStatus::Following {
             return (hold, self.status);
         }
+        let clock_start_s = match self.clock_start_s {
+            Some(start) => start,
+            None => {
+                self.to = self.to.or_else(|| source.next_point());
+                if self.to.is_none() {
+                    if time_s >= START_WAIT_S {
+                        self.status = StreamStatus::Dry;
+                    }
+                    return (hold, self.status);
+                }
+                *self.clock_start_s.insert(time_s)
+            }
+        };
+        let time_s = time_s - clock_start_s;
         loop {
             if self.to.is_none() {
                 self.to = self.after.take().or_else(|| source.next_point());
@@ -114,6 +138,10 @@ impl StreamFollower {
     /// The position at stream time `time_s` as far as the points held
     /// tell (the last one held beyond them).
     pub fn position_at(&self, time_s: f64) -> f64 {
+        let Some(clock_start_s) = self.clock_start_s else {
+            return self.from.position_counts;
+        };
+        let time_s = time_s - clock_start_s;
         let mut from = self.from;
         for next in [self.to, self.after].into_iter().flatten() {
             if time_s < next.time_s {
@@ -151,6 +179,8 @@ mod tests {
     fn points_are_interpolated_and_a_dry_stream_holds_its_last_point() {
         let mut source = List(vec![point(0.1, 10.0), point(0.2, 30.0)]);
         let mut stream = StreamFollower::start(point(0.0, 0.0));
+        // The second point is there: the clock starts at once.
+        stream.sample(0.0, &mut source);
         let (now, status) = stream.sample(0.05, &mut source);
         assert_eq!(status, StreamStatus::Following);
         assert!((now.position_counts - 5.0).abs() < 1e-9);
@@ -171,12 +201,36 @@ mod tests {
     }
 
     #[test]
+    fn the_clock_starts_with_the_second_point_and_waits_no_longer_than_it_may() {
+        let mut late = List(vec![]);
+        let mut stream = StreamFollower::start(point(0.0, 0.0));
+        assert_eq!(stream.sample(0.1, &mut late).1, StreamStatus::Following);
+        late.0.push(point(0.1, 10.0));
+        // The clock starts at 0.2: 0.05 into the stream is half-way.
+        let (now, status) = stream.sample(0.2, &mut late);
+        assert_eq!(
+            (now.position_counts, status),
+            (0.0, StreamStatus::Following)
+        );
+        let (now, _) = stream.sample(0.25, &mut late);
+        assert!((now.position_counts - 5.0).abs() < 1e-9);
+        let mut never = StreamFollower::start(point(0.0, 7.0));
+        assert_eq!(
+            never.sample(0.4, &mut List(vec![])).1,
+            StreamStatus::Following
+        );
+        let (now, status) = never.sample(START_WAIT_S, &mut List(vec![]));
+        assert_eq!((now, status), (Kinematic::at_rest(7.0), StreamStatus::Dry));
+    }
+
+    #[test]
     fn a_last_point_ends_the_stream_without_running_dry() {
         let mut source = List(vec![StreamPoint {
             last: true,
             ..point(0.1, 10.0)
         }]);
         let mut stream = StreamFollower::start(point(0.0, 0.0));
+        stream.sample(0.0, &mut source);
         assert_eq!(stream.sample(0.05, &mut source).1, StreamStatus::Following);
         let (now, status) = stream.sample(0.2, &mut source);
         assert_eq!(status, StreamStatus::Ended);
