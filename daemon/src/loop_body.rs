@@ -134,6 +134,8 @@ pub struct LoopBody<B: Backend, C: PositionController = SelfTuningController> {
     reference: Reference,
     /// The controller's delay d: the law is fed the reference d ticks ahead.
     feedforward_periods: u32,
+    /// w(k+d) as this tick computed it, for the state sample.
+    ahead_counts: f64,
     on_target: OnTarget,
     on_target_now: bool,
     /// A streamed trajectory's points, from the command thread.
@@ -227,6 +229,7 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             fallback: false,
             reference: Reference::new(f64::from(settings.period_ns) * 1e-9),
             feedforward_periods,
+            ahead_counts: 0.0,
             on_target: OnTarget::new(
                 settings.on_target_window_counts,
                 settings.on_target_settle_periods,
@@ -371,6 +374,14 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
     fn freeze_reference(&mut self) {
         let now = self.reference.now().position_counts;
         self.reference.hold(now);
+        self.refresh_ahead();
+    }
+
+    /// w(k+d) of the reference as it is now, kept for the state sample so
+    /// that a tick samples the plan ahead once.
+    fn refresh_ahead(&mut self) -> f64 {
+        self.ahead_counts = self.reference.ahead_counts(self.feedforward_periods);
+        self.ahead_counts
     }
 
     /// The paper's step: the reference takes the target at once.
@@ -448,6 +459,7 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         self.last_u0 = 0.0;
         // Best effort: there is nothing left to do if the backend refuses now.
         let _ = self.backend.write(DriveCommand::OFF);
+        self.refresh_ahead();
         let timing = self.last_timing;
         self.describe(&timing, DriveCommand::OFF, out);
     }
@@ -468,11 +480,12 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             Mode::Enabled if self.fallback => {
                 self.controller.observe(position);
                 self.advance_reference();
+                self.refresh_ahead();
                 self.fixed_gain()
             }
             Mode::Enabled => {
                 self.advance_reference();
-                let ahead = self.reference.ahead_counts(self.feedforward_periods);
+                let ahead = self.refresh_ahead();
                 // A reference that moves (a profile, a wave) is fed forward
                 // along its course; a held one is the paper's setpoint.
                 let moving = self.reference.motion() != Motion::Idle;
@@ -495,6 +508,8 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             }
             Mode::Disabled | Mode::Fault => {
                 self.controller.observe(position);
+                // Held still: w(k+d) is where it rests, no plan is sampled.
+                self.refresh_ahead();
                 self.last_u0 = 0.0;
                 self.last_innovation = 0.0;
                 DriveCommand::OFF
@@ -542,7 +557,7 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             error_counts: self.setpoint_counts.saturating_sub(self.position_counts),
             reference_counts: reference.position_counts,
             reference_velocity_counts_per_s: reference.velocity_counts_per_s,
-            reference_ahead_counts: self.reference.ahead_counts(self.feedforward_periods),
+            reference_ahead_counts: self.ahead_counts,
             u0: self.last_u0,
             phase_deg: drive.phase_deg,
             theta: telemetry.theta,

@@ -117,6 +117,18 @@ impl Reference {
         }
         self.elapsed_periods += u64::from(periods);
         let time_s = self.elapsed_periods as f64 * self.period_s;
+        // A stream is sampled in place: it takes points from `source`.
+        if self.motion == Motion::Tracking
+            && let Some(Pattern::Stream(stream)) = &mut self.pattern
+        {
+            let (now, status) = stream.sample(time_s, source);
+            self.now = now;
+            if status != StreamStatus::Following {
+                self.dry_count += u32::from(status == StreamStatus::Dry);
+                self.hold(now.position_counts);
+            }
+            return self.now;
+        }
         match (self.motion, self.pattern) {
             (Motion::Tracking, Some(Pattern::Wave(wave))) => {
                 self.now = wave.sample(time_s);
@@ -127,15 +139,6 @@ impl Reference {
                     self.now.acceleration_counts_per_s2 = 0.0;
                     let limits = self.wave_limits;
                     self.start(Profile::stop(self.now, &limits), Motion::Stopping);
-                }
-            }
-            (Motion::Tracking, Some(Pattern::Stream(mut stream))) => {
-                let (now, status) = stream.sample(time_s, source);
-                self.now = now;
-                self.pattern = Some(Pattern::Stream(stream));
-                if status != StreamStatus::Following {
-                    self.dry_count += u32::from(status == StreamStatus::Dry);
-                    self.hold(now.position_counts);
                 }
             }
             (_, pattern) => {
