@@ -49,7 +49,10 @@ impl Backend for RiggedEncoder {
             Rig::Jammed(at) => at + (self.reads % 2) as i64,
             Rig::Offset(by) => honest + by,
         };
-        Ok(Reading { position_counts })
+        Ok(Reading {
+            position_counts,
+            inputs: Default::default(),
+        })
     }
 
     fn write(&mut self, command: DriveCommand) -> Result<(), BackendError> {

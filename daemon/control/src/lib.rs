@@ -5,6 +5,7 @@
 //! clock, no allocation after construction: the real-time loop and the
 //! offline simulator drive it alike, and this crate cannot name an I/O crate.
 
+mod axis_inputs;
 mod config;
 mod controller;
 mod dead_zone;
@@ -21,6 +22,7 @@ mod rls;
 mod state;
 mod trend;
 
+pub use axis_inputs::{AxisInputs, Switches};
 pub use config::{ControllerConfig, ControllerConfigError, LiveSettings, U0History};
 pub use controller::SelfTuningController;
 pub use dead_zone::DeadZoneLearner;

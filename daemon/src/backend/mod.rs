@@ -9,6 +9,7 @@ pub use fpga::{MmapBackend, MmapConfig};
 pub use sim::SimBackend;
 /// Defined with the controller, below both it and the backends.
 pub use usm_control::DriveCommand;
+pub use usm_control::{AxisInputs, Switches};
 
 use thiserror::Error;
 
@@ -17,6 +18,8 @@ use thiserror::Error;
 pub struct Reading {
     /// Unwrapped position, encoder counts.
     pub position_counts: i64,
+    /// The index latch and the switches, read in the same tick.
+    pub inputs: AxisInputs,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
@@ -62,6 +65,12 @@ pub trait Backend {
 
     /// Encoder counts per revolution.
     fn counts_per_rev(&self) -> u32;
+
+    /// Whether the backend has an index latch and switch inputs to home
+    /// with (a register block 1.0 has neither).
+    fn has_reference_inputs(&self) -> bool {
+        false
+    }
 
     /// Reads the encoder at the start of a tick. `elapsed_periods` control
     /// periods have passed since the previous read (1 unless deadlines were

@@ -1,6 +1,6 @@
 //! The simulated motor as a backend.
 
-use super::{Backend, BackendError, DriveCommand, Reading};
+use super::{AxisInputs, Backend, BackendError, DriveCommand, Reading};
 use usm_control::motor::{MotorParams, MotorParamsError, SimulatedMotor};
 
 pub struct SimBackend {
@@ -45,6 +45,7 @@ impl Backend for SimBackend {
             .advance(f64::from(elapsed_periods) * self.period_s, self.drive);
         Ok(Reading {
             position_counts: self.motor.encoder_counts(),
+            inputs: AxisInputs::default(),
         })
     }
 

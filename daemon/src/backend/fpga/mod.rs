@@ -17,7 +17,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use regs::*;
 
-use super::{Backend, BackendError, DriveCommand, HardwareFault, Reading};
+use super::{AxisInputs, Backend, BackendError, DriveCommand, HardwareFault, Reading};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct MmapConfig {
@@ -126,6 +126,7 @@ impl Backend for MmapBackend {
         let raw = self.map.registers().read(ENCODER_COUNT);
         Ok(Reading {
             position_counts: self.unwrap(raw),
+            inputs: AxisInputs::default(),
         })
     }
 
