@@ -33,6 +33,8 @@ enum Command {
     Move(cmd::r#move::Args),
     /// Slow to rest within the [motion] limits, then hold (the drive stays on).
     Stop,
+    /// Find the reference mark (index, home or limit switch) and set the position from it.
+    Home(cmd::home::Args),
     /// Follow the loop's wave generator: a sine or triangle about a centre.
     Track(cmd::track::Args),
     /// Change gains, the law or the motion defaults while the axis runs.
@@ -109,6 +111,7 @@ fn main() -> ExitCode {
         Command::Setpoint(args) => cmd::setpoint::run(&instance, args),
         Command::Move(args) => cmd::r#move::run(&instance, args),
         Command::Stop => cmd::stop::run(&instance),
+        Command::Home(args) => cmd::home::run(&instance, args),
         Command::Track(args) => cmd::track::run(&instance, args),
         Command::Set(args) => cmd::set::run(&instance, args),
         Command::Get(args) => cmd::get::run(&instance, args),

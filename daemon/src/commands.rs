@@ -11,7 +11,10 @@ use crate::loop_body::LoopCommand;
 use crate::motion_config::{MotionConfig, MoveRules};
 use crate::supervisor::SupervisorConfig;
 
+mod home;
 mod track;
+
+pub use home::{AxisView, HomingRules};
 
 /// Why a request was refused: a reason code, or the soft limit it crosses.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,6 +53,7 @@ pub struct CommandRules {
     pub min_position_counts: i64,
     pub max_position_counts: i64,
     pub moves: MoveRules,
+    pub homing: HomingRules,
 }
 
 impl CommandRules {
@@ -63,7 +67,13 @@ impl CommandRules {
             min_position_counts: supervisor.min_position_counts,
             max_position_counts: supervisor.max_position_counts,
             moves: motion.rules(counts_per_rev),
+            homing: HomingRules::default(),
         }
+    }
+
+    /// With `[homing]` as given.
+    pub fn with_homing(self, homing: HomingRules) -> CommandRules {
+        CommandRules { homing, ..self }
     }
 
     /// The soft limits applied to a target, as the loop applies them to
@@ -87,11 +97,25 @@ impl CommandRules {
         setpoint_counts: i64,
         id: u64,
     ) -> Result<LoopCommand, Refusal> {
+        self.validate_on(request, mode, setpoint_counts, &AxisView::default(), id)
+    }
+
+    /// [`validate`](Self::validate), on an axis whose referencing is `axis`.
+    pub fn validate_on(
+        &self,
+        request: &CommandRequest,
+        mode: Mode,
+        setpoint_counts: i64,
+        axis: &AxisView,
+        id: u64,
+    ) -> Result<LoopCommand, Refusal> {
         if request.schema_version != usm_shm_schema::SCHEMA_VERSION {
             return Err(RejectReason::SchemaMismatch.into());
         }
         let kind = CommandKind::from_code(request.kind).ok_or(RejectReason::UnknownCommand)?;
+        self.check_referencing(kind, request, axis)?;
         match kind {
+            CommandKind::Home => self.home(request, mode, id),
             CommandKind::Enable => match mode {
                 Mode::Fault => Err(RejectReason::InFault.into()),
                 _ => Ok(LoopCommand::Enable { id }),
@@ -150,6 +174,7 @@ impl CommandRules {
                         limit_counts: self.max_position_counts,
                     });
                 }
+                self.check_away_from_limit(target, axis)?;
                 Ok(match kind {
                     CommandKind::MoveAbsolute | CommandKind::MoveRelative => LoopCommand::Move {
                         id,

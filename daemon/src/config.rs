@@ -9,6 +9,7 @@ use thiserror::Error;
 
 use crate::backend::MmapConfig;
 use crate::backend::fpga::{GpioError, LineSpec};
+use crate::homing::{HomingConfig, HomingConfigError};
 use crate::motion_config::{MotionConfig, MotionConfigError};
 use crate::rt::{RtOptions, RtSetupError};
 use crate::supervisor::{SupervisorConfig, SupervisorConfigError};
@@ -89,6 +90,7 @@ pub struct Config {
     pub mmap: MmapSection,
     pub supervisor: SupervisorConfig,
     pub motion: MotionConfig,
+    pub homing: HomingConfig,
 }
 
 impl Default for Config {
@@ -102,6 +104,7 @@ impl Default for Config {
             mmap: MmapSection::default(),
             supervisor: SupervisorConfig::default(),
             motion: MotionConfig::default(),
+            homing: HomingConfig::default(),
         }
     }
 }
@@ -172,6 +175,8 @@ pub enum ConfigValueError {
     Supervisor(#[from] SupervisorConfigError),
     #[error(transparent)]
     Motion(#[from] MotionConfigError),
+    #[error(transparent)]
+    Homing(#[from] HomingConfigError),
     #[error("backend = \"mmap\" needs the FPGA device: set [mmap] device or give --device PATH")]
     NoDevice,
     #[error("mmap.{key} = {value} is not accepted: use {accepted}")]
@@ -231,6 +236,7 @@ impl Config {
         self.rt_options().validate()?;
         self.supervisor.validate()?;
         self.motion.validate()?;
+        self.homing.validate()?;
         let mmap = &self.mmap;
         for (key, value, range, accepted) in [
             (
@@ -265,6 +271,13 @@ impl Config {
             return Err(ConfigValueError::NoDevice);
         }
         Ok(self)
+    }
+
+    /// Whether absolute targets wait for homing: by default on hardware.
+    pub fn homing_required(&self) -> bool {
+        self.homing
+            .required
+            .unwrap_or(self.backend == BackendKind::Mmap)
     }
 
     /// Whether the loop starts in closed loop.

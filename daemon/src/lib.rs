@@ -6,6 +6,7 @@
 pub mod backend;
 pub mod commands;
 pub mod config;
+pub mod homing;
 pub mod ipc;
 pub mod loop_body;
 pub mod motion_config;

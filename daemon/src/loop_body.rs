@@ -3,7 +3,7 @@
 //! drive → fill the state sample. Nothing here knows about clocks, threads
 //! or IPC; the runner passes the timing in and publishes what comes out.
 
-use usm_shm_schema::{FaultCode, Mode, StateSample};
+use usm_shm_schema::{FaultCode, HomingFailure, HomingMethod, Mode, StateSample};
 
 use usm_control::motion::{Motion, MotionLimits, OnTarget, Reference, StreamPoint, Waveform};
 
@@ -14,6 +14,7 @@ use usm_control::{
 
 use crate::backend::{Backend, DriveCommand};
 use crate::config::Config;
+use crate::homing::{HomingPlan, Order, Referencing};
 use crate::points::PointQueue;
 use crate::published::{law_code, motion_code};
 use crate::supervisor::{EstimatorFault, Supervisor, SupervisorConfig, TickFacts};
@@ -76,6 +77,11 @@ pub enum LoopCommand {
         on_target_window_counts: f64,
         on_target_settle_periods: u32,
     },
+    /// Find the reference mark as `plan` says (`usmctl home`).
+    Home {
+        id: u64,
+        plan: HomingPlan,
+    },
 }
 
 impl LoopCommand {
@@ -91,7 +97,8 @@ impl LoopCommand {
             | LoopCommand::Stop { id, .. }
             | LoopCommand::Track { id, .. }
             | LoopCommand::TrackStream { id, .. }
-            | LoopCommand::Tune { id, .. } => id,
+            | LoopCommand::Tune { id, .. }
+            | LoopCommand::Home { id, .. } => id,
         }
     }
 }
@@ -140,6 +147,10 @@ pub struct LoopBody<B: Backend, C: PositionController = SelfTuningController> {
     on_target_now: bool,
     /// A streamed trajectory's points, from the command thread.
     points: PointQueue,
+    /// Homing, the offset it set, and the switches. Everything else here
+    /// is in the encoder's counts; the offset applies where positions come
+    /// in (commands) and go out (the state sample).
+    referencing: Referencing,
 }
 
 /// How a loop body runs, besides its backend and controller.
@@ -153,6 +164,8 @@ pub struct LoopSettings {
     pub phase_limit_deg: f64,
     pub on_target_window_counts: f64,
     pub on_target_settle_periods: u32,
+    /// Periods a switch level must hold to count.
+    pub debounce_periods: u32,
 }
 
 impl LoopSettings {
@@ -166,6 +179,7 @@ impl LoopSettings {
             phase_limit_deg: config.controller.phase_limit_deg,
             on_target_window_counts: config.motion.on_target_window_counts,
             on_target_settle_periods: config.motion.settle_periods(config.loop_.period_ns),
+            debounce_periods: config.homing.debounce_periods(config.loop_.period_ns),
         }
     }
 
@@ -179,6 +193,8 @@ impl LoopSettings {
             phase_limit_deg: usm_control::ControllerConfig::default().phase_limit_deg,
             on_target_window_counts: motion.on_target_window_counts,
             on_target_settle_periods: motion.settle_periods(u64::from(period_ns)),
+            debounce_periods: crate::homing::HomingConfig::default()
+                .debounce_periods(u64::from(period_ns)),
         }
     }
 }
@@ -236,6 +252,7 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             ),
             on_target_now: false,
             points: PointQueue::default(),
+            referencing: Referencing::new(settings.debounce_periods),
         }
     }
 
@@ -264,9 +281,15 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         self.reference.dry_count()
     }
 
-    /// The position the last tick read, counts.
+    /// The position the last tick read, the encoder's counts (the state
+    /// sample adds the homing offset).
     pub fn position_counts(&self) -> i64 {
         self.position_counts
+    }
+
+    /// Homing, its offset and the switches.
+    pub fn referencing(&self) -> &Referencing {
+        &self.referencing
     }
 
     pub fn backend(&self) -> &B {
@@ -284,37 +307,52 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
 
     /// Applies a command between ticks. Setpoints while the drive is not
     /// enabled are dropped (the command server refuses them already; this
-    /// covers one that crossed a disable in flight).
+    /// covers one that crossed a disable in flight), and so are targets
+    /// while homing or towards a limit being escaped.
     pub fn apply(&mut self, command: LoopCommand) {
-        let config = *self.supervisor.config();
-        // The command server refuses targets outside the soft limits; this
-        // keeps one that raced a limit change (or a relative sum) inside.
-        // The soft limits lie within ±POSITION_LIMIT_COUNTS (validated).
-        let limit =
-            |counts: i64| counts.clamp(config.min_position_counts, config.max_position_counts);
+        let enabled = self.mode == Mode::Enabled;
+        // Homing owns the reference: only stop, disable and tuning reach it.
+        let free = enabled && !self.referencing.homing();
         match command {
-            LoopCommand::SetpointAbsolute { counts, .. } if self.mode == Mode::Enabled => {
-                self.step_to(limit(counts));
+            LoopCommand::SetpointAbsolute { counts, .. } if free => {
+                let target = self.encoder_target(counts);
+                if !self.towards_escaped_limit(target) {
+                    self.step_to(target);
+                }
             }
-            LoopCommand::SetpointRelative { delta_counts, .. } if self.mode == Mode::Enabled => {
-                self.step_to(limit(self.setpoint_counts.saturating_add(delta_counts)));
+            LoopCommand::SetpointRelative { delta_counts, .. } if free => {
+                let from = self.referencing.to_operator(self.setpoint_counts);
+                let target = self.encoder_target(from.saturating_add(delta_counts));
+                if !self.towards_escaped_limit(target) {
+                    self.step_to(target);
+                }
             }
             LoopCommand::Move {
                 target_counts,
                 limits,
                 ..
-            } if self.mode == Mode::Enabled => {
-                self.setpoint_counts = limit(target_counts);
-                self.reference.move_to(self.setpoint_counts as f64, &limits);
-                self.on_target.clear();
+            } if free => {
+                let target = self.encoder_target(target_counts);
+                if !self.towards_escaped_limit(target) {
+                    self.setpoint_counts = target;
+                    self.reference.move_to(target as f64, &limits);
+                    self.on_target.clear();
+                }
             }
-            LoopCommand::Stop { limits, .. } if self.mode == Mode::Enabled => {
+            LoopCommand::Stop { limits, .. } if enabled => {
+                self.referencing.abort(HomingFailure::Stopped);
                 self.reference.stop(&limits);
                 self.take_rest_as_setpoint();
             }
-            LoopCommand::Track { wave, limits, .. } if self.mode == Mode::Enabled => {
+            // Waves and streams go both ways: not while escaping a limit.
+            LoopCommand::Track { wave, limits, .. } if free && !self.referencing.escaping() => {
                 // The command server keeps the whole wave inside the soft limits.
-                self.setpoint_counts = limit(wave.center_counts.round() as i64);
+                self.setpoint_counts = self.encoder_target(wave.center_counts.round() as i64);
+                let offset = self.referencing.offset_counts() as f64;
+                let wave = Waveform {
+                    center_counts: wave.center_counts - offset,
+                    ..wave
+                };
                 self.reference.track(wave, &limits);
                 self.on_target.clear();
             }
@@ -323,9 +361,14 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
                 first,
                 limits,
                 ..
-            } if self.mode == Mode::Enabled => {
-                self.points.follow(stream_id);
-                self.setpoint_counts = limit(first.position_counts.round() as i64);
+            } if free && !self.referencing.escaping() => {
+                let offset = self.referencing.offset_counts();
+                self.points.follow(stream_id, offset);
+                self.setpoint_counts = self.encoder_target(first.position_counts.round() as i64);
+                let first = StreamPoint {
+                    position_counts: first.position_counts - offset as f64,
+                    ..first
+                };
                 self.reference.track_stream(first, &limits);
                 self.on_target.clear();
             }
@@ -339,18 +382,29 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
                 self.phase_limit_deg = live.phase_limit_deg;
                 self.on_target = OnTarget::new(on_target_window_counts, on_target_settle_periods);
             }
+            // `here` needs no motion, so it is taken with the drive off too.
+            LoopCommand::Home { plan, .. }
+                if free || (self.mode == Mode::Disabled && plan.method == HomingMethod::Here) =>
+            {
+                let idle = self.reference.motion() == Motion::Idle;
+                let order = self.referencing.begin(plan, self.position_counts, idle);
+                self.follow(order);
+            }
             LoopCommand::Enable { .. } if self.mode == Mode::Disabled => {
                 self.mode = Mode::Enabled;
                 // Hold where the rotor is; never jump to a stale target.
                 self.step_to(self.position_counts);
                 self.supervisor.rearm();
                 self.fallback = false;
+                self.referencing.arm_escape(FaultCode::None);
             }
             LoopCommand::Disable { .. } if self.mode == Mode::Enabled => {
                 self.mode = Mode::Disabled;
+                self.referencing.abort(HomingFailure::Disabled);
                 self.freeze_reference();
             }
             LoopCommand::Reset { .. } if self.mode == Mode::Fault => {
+                self.referencing.arm_escape(self.fault);
                 self.mode = Mode::Disabled;
                 self.fault = FaultCode::None;
                 self.step_to(self.position_counts);
@@ -361,12 +415,50 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         self.last_command_id = self.last_command_id.max(command.id());
     }
 
+    /// An operator's target, kept within the soft limits (which count from
+    /// the reference), in the encoder's counts. The command server refuses
+    /// targets outside the limits; this keeps one that raced a limit change
+    /// (or a relative sum) inside.
+    fn encoder_target(&self, operator_counts: i64) -> i64 {
+        let config = self.supervisor.config();
+        // max/min rather than clamp: never a panic, whatever the limits.
+        let limited = operator_counts
+            .max(config.min_position_counts)
+            .min(config.max_position_counts);
+        self.referencing.to_encoder(limited)
+    }
+
+    fn towards_escaped_limit(&self, target_counts: i64) -> bool {
+        self.referencing
+            .blocks(target_counts as f64, self.position_counts)
+    }
+
+    /// Carries out what the homing sequence ordered.
+    fn follow(&mut self, order: Order) {
+        match order {
+            Order::MoveTo {
+                target_counts,
+                limits,
+            } => {
+                self.setpoint_counts = target_counts.round() as i64;
+                self.reference.move_to(target_counts, &limits);
+                self.on_target.clear();
+            }
+            Order::Stop { limits } => {
+                self.reference.stop(&limits);
+                self.setpoint_counts = self.reference.target_counts().round() as i64;
+            }
+            // Found or failed, the reference is at rest (or is stopped by
+            // the fault that failed it).
+            Order::Wait | Order::Referenced { .. } | Order::Failed(_) => {}
+        }
+    }
+
     /// The setpoint becomes where the reference will come to rest (a stop,
     /// or a wave's end), kept within the soft limits.
     fn take_rest_as_setpoint(&mut self) {
-        let config = self.supervisor.config();
         let rest = self.reference.target_counts().round() as i64;
-        self.setpoint_counts = rest.clamp(config.min_position_counts, config.max_position_counts);
+        self.setpoint_counts = self.encoder_target(self.referencing.to_operator(rest));
     }
 
     /// With the drive off the reference stops where it is: no move goes on
@@ -399,6 +491,11 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             Ok(reading) => {
                 let moved = reading.position_counts != self.position_counts;
                 self.position_counts = reading.position_counts;
+                self.referencing.sense(
+                    &reading.inputs,
+                    reading.position_counts,
+                    timing.elapsed_periods,
+                );
                 if !self.setpoint_known {
                     self.step_to(reading.position_counts);
                     self.setpoint_known = true;
@@ -438,12 +535,17 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         if self.mode != Mode::Enabled {
             return None;
         }
+        if let Some(fault) = self.referencing.limit_trip() {
+            return Some(fault);
+        }
         let facts = TickFacts {
-            position_counts: self.position_counts,
-            setpoint_counts: self.setpoint_counts,
+            position_counts: self.referencing.to_operator(self.position_counts),
+            setpoint_counts: self.referencing.to_operator(self.setpoint_counts),
             last_phase_deg: self.last_phase_deg,
             phase_limit_deg: self.phase_limit_deg,
             elapsed_periods: elapsed,
+            // Until the mark is found the soft limits mean nothing.
+            soft_limits: !self.referencing.homing(),
         };
         self.supervisor
             .check_enabled(&facts, moved)
@@ -478,12 +580,18 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         let position = self.position_counts as f64;
         match self.mode {
             Mode::Enabled if self.fallback => {
+                self.referencing.abort(HomingFailure::Fault);
                 self.controller.observe(position);
                 self.advance_reference();
                 self.refresh_ahead();
                 self.fixed_gain()
             }
             Mode::Enabled => {
+                if self.referencing.homing() {
+                    let idle = self.reference.motion() == Motion::Idle;
+                    let order = self.referencing.step(self.position_counts, idle);
+                    self.follow(order);
+                }
                 self.advance_reference();
                 let ahead = self.refresh_ahead();
                 // A reference that moves (a profile, a wave) is fed forward
@@ -537,6 +645,7 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         if self.mode != Mode::Fault {
             self.mode = Mode::Fault;
             self.fault = fault;
+            self.referencing.abort_on_fault(fault);
             self.freeze_reference();
         }
         DriveCommand::OFF
@@ -545,6 +654,8 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
     fn describe(&self, timing: &TickTiming, drive: DriveCommand, out: &mut StateSample) {
         let telemetry = self.controller.telemetry();
         let reference = self.reference.now();
+        let referencing = &self.referencing;
+        let offset = referencing.offset_counts();
         let (model_n, model_m, model_d) = telemetry.orders.map_or((0, 0, 0), |orders| {
             (orders.n() as u32, orders.m() as u32, orders.d() as u32)
         });
@@ -552,10 +663,10 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             seq: out.seq,
             tick: timing.tick,
             timestamp_ns: timing.timestamp_ns,
-            setpoint_counts: self.setpoint_counts,
-            position_counts: self.position_counts,
+            setpoint_counts: referencing.to_operator(self.setpoint_counts),
+            position_counts: referencing.to_operator(self.position_counts),
             error_counts: self.setpoint_counts.saturating_sub(self.position_counts),
-            reference_counts: reference.position_counts,
+            reference_counts: reference.position_counts + offset as f64,
             reference_velocity_counts_per_s: reference.velocity_counts_per_s,
             reference_ahead_counts: self.ahead_counts,
             u0: self.last_u0,
@@ -567,6 +678,7 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             last_command_id: self.last_command_id,
             estimator_resets: telemetry.estimator_resets,
             dead_zone_estimate_deg: telemetry.dead_zone_estimate_deg,
+            position_offset_counts: offset,
             samples_dropped: out.samples_dropped,
             wakeup_latency_ns: timing.wakeup_latency_ns,
             exec_time_ns: 0,
@@ -583,7 +695,11 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             motion: motion_code(self.reference.motion()).code(),
             on_target: u32::from(self.on_target_now),
             stream_dry_count: self.reference.dry_count(),
-            reserved: 0,
+            referenced: u32::from(referencing.referenced()),
+            homing: referencing.phase().code(),
+            homing_failure: referencing.failure().code(),
+            homing_attempts: referencing.attempts(),
+            switches: referencing.switch_bits(),
         };
     }
 }

@@ -15,6 +15,9 @@ pub struct PointQueue {
     from_server: Option<rtrb::Consumer<QueuedPoint>>,
     /// The stream being followed (0: none).
     active_stream: u64,
+    /// Operator position − encoder counts: points come as the operator
+    /// gives them, the reference takes encoder counts.
+    offset_counts: f64,
 }
 
 impl PointQueue {
@@ -22,11 +25,14 @@ impl PointQueue {
         PointQueue {
             from_server: Some(from_server),
             active_stream: 0,
+            offset_counts: 0.0,
         }
     }
 
-    pub fn follow(&mut self, stream_id: u64) {
+    /// Follows `stream_id`, whose points are `offset_counts` off the encoder's counts.
+    pub fn follow(&mut self, stream_id: u64, offset_counts: i64) {
         self.active_stream = stream_id;
+        self.offset_counts = offset_counts as f64;
     }
 }
 
@@ -36,7 +42,10 @@ impl PointSource for PointQueue {
         for _ in 0..MAX_SKIPPED {
             let (stream, point) = queue.pop().ok()?;
             if stream == self.active_stream {
-                return Some(point);
+                return Some(StreamPoint {
+                    position_counts: point.position_counts - self.offset_counts,
+                    ..point
+                });
             }
         }
         None

@@ -150,6 +150,8 @@ pub struct TickFacts {
     pub phase_limit_deg: f64,
     /// Periods since the previous tick (1 normally).
     pub elapsed_periods: u32,
+    /// Whether the soft limits are checked (not while homing looks for the mark).
+    pub soft_limits: bool,
 }
 
 /// A tripped check: its code, and the figure that tripped it.
@@ -229,7 +231,7 @@ impl Supervisor {
                 value: i64::from(missed),
             });
         }
-        if !config.allows(facts.position_counts) {
+        if facts.soft_limits && !config.allows(facts.position_counts) {
             return Some(Trip {
                 fault: FaultCode::SoftLimit,
                 value: facts.position_counts,
@@ -292,6 +294,7 @@ mod tests {
             last_phase_deg: phase,
             phase_limit_deg: 90.0,
             elapsed_periods: 1,
+            soft_limits: true,
         }
     }
 

@@ -40,6 +40,9 @@ wire_enum! {
         /// Follow the streamed trajectory `stream_id`, whose first point
         /// is at `value` counts; its points come on `…/trajectory`.
         TrackStream = 11,
+        /// Find the reference mark by the request's `method`, searching at
+        /// `velocity` (0: `[homing] search_velocity_deg_per_s`).
+        Home = 12,
     }
 }
 
@@ -53,7 +56,7 @@ wire_enum! {
 
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
-#[type_name("usm.v2.CommandRequest")]
+#[type_name("usm.v3.CommandRequest")]
 pub struct CommandRequest {
     pub value: f64,
     /// Limits of a profiled move, per second (squared, cubed) in their
@@ -83,7 +86,8 @@ pub struct CommandRequest {
     pub waveform: u32,
     pub offset_unit: u32,
     pub offset_given: u32,
-    pub reserved: u32,
+    /// [`crate::HomingMethod`] code of a [`CommandKind::Home`] (0: `[homing] method`).
+    pub method: u32,
 }
 
 impl CommandRequest {
@@ -106,7 +110,7 @@ impl CommandRequest {
             waveform: 0,
             offset_unit: 0,
             offset_given: 0,
-            reserved: 0,
+            method: 0,
         }
     }
 
@@ -158,6 +162,17 @@ impl CommandRequest {
         CommandRequest {
             stream_id,
             ..CommandRequest::new(CommandKind::TrackStream, first_counts, PositionUnit::Counts)
+        }
+    }
+
+    /// Homing by `method` (None: `[homing] method`) at `velocity` (None:
+    /// `[homing] search_velocity_deg_per_s`).
+    pub fn home(method: Option<crate::HomingMethod>, velocity: Option<Rate>) -> CommandRequest {
+        CommandRequest {
+            velocity: velocity.map_or(0.0, |r| r.value),
+            velocity_unit: velocity.map_or(0, |r| r.unit.code()),
+            method: method.map_or(0, |m| m.code()),
+            ..CommandRequest::new(CommandKind::Home, 0.0, PositionUnit::Counts)
         }
     }
 
@@ -223,6 +238,16 @@ wire_enum! {
         WaveAccelerationAboveLimit = 18,
         /// A streamed trajectory without a stream id.
         BadStream = 19,
+        /// An absolute target while `[homing] required` and the axis is not referenced.
+        NotReferenced = 20,
+        /// Homing is under way: only `stop` and `disable` are taken.
+        Homing = 21,
+        /// The target lies towards a limit switch the axis is on or escaping from.
+        IntoLimitSwitch = 22,
+        /// The backend has no index or switch inputs (a register block 1.0).
+        HomingUnavailable = 23,
+        /// A `home` method code this build does not know.
+        UnknownHomingMethod = 24,
     }
 }
 
@@ -262,13 +287,26 @@ impl RejectReason {
                 "the wave's peak acceleration is above [motion] max_acceleration_deg_per_s2"
             }
             BadStream => "a streamed trajectory needs a stream id other than 0",
+            NotReferenced => {
+                "the axis is not referenced, so an absolute position means nothing yet: run `usmctl home` first (relative moves and stop are taken)"
+            }
+            Homing => "homing is under way: wait for it, or `usmctl stop` it",
+            IntoLimitSwitch => {
+                "the target lies towards the limit switch the axis is on: only moves away from it are taken"
+            }
+            HomingUnavailable => {
+                "this backend has no index or switch inputs (register block 1.0): only `usmctl home --method here` works"
+            }
+            UnknownHomingMethod => {
+                "the homing method is not one of index, home-switch, limit-negative, limit-positive, here"
+            }
         }
     }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
-#[type_name("usm.v2.CommandReply")]
+#[type_name("usm.v3.CommandReply")]
 pub struct CommandReply {
     /// Id the loop reports in `StateSample::last_command_id` once applied; 0 if rejected.
     pub command_id: u64,
@@ -370,12 +408,12 @@ mod tests {
 
     #[test]
     fn reason_codes_round_trip_and_have_words() {
-        for code in 0..20 {
-            let reason = RejectReason::from_code(code).expect("codes 0..20 are defined");
+        for code in 0..25 {
+            let reason = RejectReason::from_code(code).expect("codes 0..25 are defined");
             assert_eq!(reason.code(), code);
             assert!(!reason.describe().is_empty());
         }
-        assert_eq!(RejectReason::from_code(20), None);
+        assert_eq!(RejectReason::from_code(25), None);
         let limited = CommandReply::outside_limits(-500);
         assert!(limited.reason_words().contains("-500 counts"));
         let reply = CommandReply {

@@ -14,7 +14,7 @@ pub const EVENT_HISTORY: usize = 16;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
-#[type_name("usm.v2.ModeEvent")]
+#[type_name("usm.v3.ModeEvent")]
 pub struct ModeEvent {
     /// Tick of the first sample in the new mode.
     pub tick: u64,
@@ -32,9 +32,12 @@ pub struct ModeEvent {
     /// 0: a change of mode or fault; 1: `usmctl set` changed the
     /// parameters at this tick (mode unchanged; `usmctl get` shows them);
     /// 2: a streamed trajectory ran dry and the reference holds its last
-    /// point (`position_counts` is where the rotor was).
+    /// point (`position_counts` is where the rotor was); 3: homing set the
+    /// reference (`position_counts` counts from it); 4: homing failed and
+    /// the axis is unreferenced (`detail`: the [`crate::HomingFailure`]).
     pub kind: u32,
-    pub reserved: u32,
+    /// What `kind` needs besides the rest (0 but for kind 4).
+    pub detail: u32,
 }
 
 /// [`ModeEvent::kind`] of a change of parameters.
@@ -42,6 +45,12 @@ pub const PARAMETERS_CHANGED: u32 = 1;
 
 /// [`ModeEvent::kind`] of a streamed trajectory that ran dry.
 pub const STREAM_RAN_DRY: u32 = 2;
+
+/// [`ModeEvent::kind`] of a homing that set the reference.
+pub const HOMED: u32 = 3;
+
+/// [`ModeEvent::kind`] of a homing that failed.
+pub const HOMING_FAILED: u32 = 4;
 
 impl ModeEvent {
     /// An event of `kind` at `sample`'s tick, the mode going `from_mode` → the sample's.
@@ -57,12 +66,28 @@ impl ModeEvent {
             fault_code: sample.fault_code,
             schema_version: crate::SCHEMA_VERSION,
             kind,
-            reserved: 0,
+            detail: 0,
         }
     }
 
     /// What happened, in one line.
     pub fn describe(&self) -> String {
+        if self.kind == HOMED {
+            return format!(
+                "tick {}: homed: the axis is referenced, position {} counts",
+                self.tick, self.position_counts
+            );
+        }
+        if self.kind == HOMING_FAILED {
+            let reason = crate::HomingFailure::from_code(self.detail).map_or_else(
+                || format!("unknown reason code {}", self.detail),
+                |f| f.describe().to_string(),
+            );
+            return format!(
+                "tick {}: homing failed, the axis is unreferenced: {reason}",
+                self.tick
+            );
+        }
         if self.kind == STREAM_RAN_DRY {
             return format!(
                 "tick {}: the streamed trajectory ran dry (no point came in time): holding its last point, setpoint {} counts, position {} counts",
@@ -114,7 +139,7 @@ mod tests {
             fault_code: FaultCode::SoftLimit.code(),
             schema_version: crate::SCHEMA_VERSION,
             kind: 0,
-            reserved: 0,
+            detail: 0,
         };
         let text = event.describe();
         assert!(

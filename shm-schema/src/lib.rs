@@ -14,6 +14,7 @@ pub mod command;
 pub mod doctor;
 pub mod domain;
 pub mod events;
+pub mod homing;
 pub mod iceoryx2_hidden;
 pub mod instance_dir;
 pub mod owner;
@@ -33,6 +34,7 @@ pub use command::{
 };
 pub use doctor::{Check, DoctorReport, DoctorSample, Verdict};
 pub use events::ModeEvent;
+pub use homing::{HomingFailure, HomingMethod, HomingPhase};
 pub use position::{Position, PositionError, PositionUnit};
 pub use rate::{Rate, RateError, RateKind};
 pub use services::{InstanceName, InstanceNameError, ServiceNames};
@@ -43,7 +45,7 @@ pub use stats::{LatencyHistogram, StatsSample};
 /// Version of the payload layouts in this crate. It is stored in every
 /// payload and is part of every iceoryx2 type name, so a client built against
 /// another version is refused by iceoryx2 and can say so in words.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// Encoder counts per motor revolution unless configured otherwise:
 /// 2500 pulses/rev, quadrature-decoded ×4 (0.036° per count).

@@ -19,7 +19,7 @@ pub const CONFIG_JSON_CAPACITY: usize = 8192;
 /// computation bit for bit from the next tick.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
-#[type_name("usm.v2.ControllerSnapshot")]
+#[type_name("usm.v3.ControllerSnapshot")]
 pub struct ControllerSnapshot {
     /// The snapshot is the state at the end of this tick.
     pub tick: u64,
@@ -96,7 +96,7 @@ impl Default for ControllerSnapshot {
 /// history, so a subscriber that comes later still gets it).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("usm.v2.InfoSample")]
+#[type_name("usm.v3.InfoSample")]
 pub struct InfoSample {
     /// The daemon's version, UTF-8, NUL-padded.
     pub daemon_version: [u8; 32],
@@ -151,7 +151,7 @@ impl InfoSample {
 /// One request the daemon answered, and its answer.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
-#[type_name("usm.v2.CommandLogEntry")]
+#[type_name("usm.v3.CommandLogEntry")]
 pub struct CommandLogEntry {
     /// CLOCK_MONOTONIC time the daemon answered, ns.
     pub answered_ns: u64,

@@ -108,6 +108,10 @@ wire_enum! {
         /// The estimator failed (θ or P not finite, trace(P) past its bound, b0's
         /// sign lost) with `estimator_fault = "trip"`.
         Estimator = 11,
+        /// The negative limit switch was hit.
+        LimitNegative = 12,
+        /// The positive limit switch was hit.
+        LimitPositive = 13,
     }
 }
 
@@ -140,6 +144,12 @@ impl FaultCode {
             FaultCode::Estimator => {
                 "the estimator failed (θ or P not finite, trace(P) past its bound, or b0's sign lost) and [supervisor] estimator_fault = \"trip\""
             }
+            FaultCode::LimitNegative => {
+                "limit switch: the negative limit switch was hit (after reset, only moves towards positive are taken)"
+            }
+            FaultCode::LimitPositive => {
+                "limit switch: the positive limit switch was hit (after reset, only moves towards negative are taken)"
+            }
         }
     }
 }
@@ -151,7 +161,7 @@ impl FaultCode {
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[serde(default)]
 #[repr(C)]
-#[type_name("usm.v2.StateSample")]
+#[type_name("usm.v3.StateSample")]
 pub struct StateSample {
     /// Grows by one per published sample; a gap means a subscriber missed samples.
     pub seq: u64,
@@ -169,7 +179,9 @@ pub struct StateSample {
     pub reference_counts: f64,
     pub reference_velocity_counts_per_s: f64,
     /// w(k+d): the reference d ticks ahead, which the law steered y(k+d)
-    /// to; what re-executing a recording feeds the controller.
+    /// to; what re-executing a recording feeds the controller. Unlike the
+    /// other positions it is in the encoder's own counts, as the controller
+    /// saw it: `position_counts − position_offset_counts` coordinates.
     pub reference_ahead_counts: f64,
     /// Controller output u0 before the dead-zone gain and the phase limit.
     pub u0: f64,
@@ -192,6 +204,9 @@ pub struct StateSample {
     pub samples_dropped: u64,
     /// Learned dead-zone compensation added to the phase, degrees (0 unless learning).
     pub dead_zone_estimate_deg: f64,
+    /// What homing added to the encoder's counts: every position here
+    /// (but `reference_ahead_counts`) is encoder counts + this.
+    pub position_offset_counts: i64,
     /// How late this tick woke after its deadline, nanoseconds.
     pub wakeup_latency_ns: u32,
     /// Time from wake-up to publishing this sample, nanoseconds.
@@ -217,7 +232,16 @@ pub struct StateSample {
     /// A streamed trajectory ran dry (no point came in time) and the
     /// reference holds its last point: the number of times so far.
     pub stream_dry_count: u32,
-    pub reserved: u32,
+    /// 1 once homing has set the position from a reference mark.
+    pub referenced: u32,
+    /// [`crate::HomingPhase`] code.
+    pub homing: u32,
+    /// [`crate::HomingFailure`] code of the last attempt (`None` if it succeeded).
+    pub homing_failure: u32,
+    /// Homing attempts finished so far, successful or not.
+    pub homing_attempts: u32,
+    /// [`crate::homing::switch_bits`].
+    pub switches: u32,
 }
 
 impl Default for StateSample {
@@ -242,6 +266,7 @@ impl Default for StateSample {
             estimator_resets: 0,
             samples_dropped: 0,
             dead_zone_estimate_deg: 0.0,
+            position_offset_counts: 0,
             wakeup_latency_ns: 0,
             exec_time_ns: 0,
             period_ns: 0,
@@ -257,7 +282,11 @@ impl Default for StateSample {
             motion: MotionCode::Idle.code(),
             on_target: 0,
             stream_dry_count: 0,
-            reserved: 0,
+            referenced: 0,
+            homing: 0,
+            homing_failure: 0,
+            homing_attempts: 0,
+            switches: 0,
         }
     }
 }
@@ -284,6 +313,18 @@ impl StateSample {
     pub fn is_on_target(&self) -> bool {
         self.on_target != 0
     }
+
+    pub fn is_referenced(&self) -> bool {
+        self.referenced != 0
+    }
+
+    pub fn homing(&self) -> Option<crate::HomingPhase> {
+        crate::HomingPhase::from_code(self.homing)
+    }
+
+    pub fn homing_failure(&self) -> Option<crate::HomingFailure> {
+        crate::HomingFailure::from_code(self.homing_failure)
+    }
 }
 
 #[cfg(test)]
@@ -292,8 +333,8 @@ mod tests {
 
     #[test]
     fn layout_has_no_padding() {
-        // 18 eight-byte fields + 8 θ entries + 16 four-byte fields.
-        assert_eq!(core::mem::size_of::<StateSample>(), 18 * 8 + 8 * 8 + 16 * 4);
+        // 19 eight-byte fields + 8 θ entries + 20 four-byte fields.
+        assert_eq!(core::mem::size_of::<StateSample>(), 19 * 8 + 8 * 8 + 20 * 4);
         assert_eq!(core::mem::align_of::<StateSample>(), 8);
     }
 

@@ -1,8 +1,11 @@
 //! How a state sample reads to a person and to a program.
 
 use serde_json::{Value, json};
+use usm_shm_schema::homing::switch_bits;
 use usm_shm_schema::position::counts_to_deg;
-use usm_shm_schema::{FaultCode, LawCode, Mode, MotionCode, StateSample};
+use usm_shm_schema::{
+    FaultCode, HomingFailure, HomingPhase, LawCode, Mode, MotionCode, StateSample,
+};
 
 pub fn mode_name(sample: &StateSample) -> String {
     match sample.mode() {
@@ -36,6 +39,46 @@ pub fn motion_name(sample: &StateSample) -> &'static str {
     MotionCode::from_code(sample.motion).map_or("unknown", MotionCode::name)
 }
 
+pub fn homing_name(sample: &StateSample) -> &'static str {
+    HomingPhase::from_code(sample.homing).map_or("unknown", HomingPhase::name)
+}
+
+/// The last homing's failure in words, None if it succeeded (or none ran).
+pub fn homing_failure_words(sample: &StateSample) -> Option<String> {
+    match sample.homing_failure() {
+        Some(HomingFailure::None) => None,
+        Some(failure) => Some(failure.describe().to_string()),
+        None => Some(format!("unknown reason code {}", sample.homing_failure)),
+    }
+}
+
+/// The pressed switches and the limits being escaped, in words.
+pub fn switches_text(sample: &StateSample) -> String {
+    let names = [
+        (switch_bits::LIMIT_NEGATIVE, "negative limit pressed"),
+        (switch_bits::LIMIT_POSITIVE, "positive limit pressed"),
+        (switch_bits::HOME, "home switch pressed"),
+        (
+            switch_bits::ESCAPING_NEGATIVE,
+            "escaping the negative limit",
+        ),
+        (
+            switch_bits::ESCAPING_POSITIVE,
+            "escaping the positive limit",
+        ),
+    ];
+    let on: Vec<&str> = names
+        .iter()
+        .filter(|(bit, _)| sample.switches & bit != 0)
+        .map(|(_, name)| *name)
+        .collect();
+    if on.is_empty() {
+        "none".to_string()
+    } else {
+        on.join(", ")
+    }
+}
+
 /// `status --json`: one object, units in the key names.
 pub fn to_json(instance: &str, sample: &StateSample) -> Value {
     json!({
@@ -59,6 +102,15 @@ pub fn to_json(instance: &str, sample: &StateSample) -> Value {
         "motion": motion_name(sample),
         "on_target": sample.is_on_target(),
         "stream_dry_count": sample.stream_dry_count,
+        "referenced": sample.is_referenced(),
+        "homing": homing_name(sample),
+        "homing_failure": homing_failure_words(sample),
+        "homing_attempts": sample.homing_attempts,
+        "position_offset_counts": sample.position_offset_counts,
+        "switches": switches_text(sample),
+        "limit_negative": sample.switches & switch_bits::LIMIT_NEGATIVE != 0,
+        "limit_positive": sample.switches & switch_bits::LIMIT_POSITIVE != 0,
+        "home_switch": sample.switches & switch_bits::HOME != 0,
         "u0": sample.u0,
         "phase_deg": sample.phase_deg,
         "model": {"n": sample.model_n, "m": sample.model_m, "d": sample.model_d},
@@ -109,6 +161,7 @@ pub fn to_text(instance: &str, sample: &StateSample) -> String {
          setpoint  {:>10} counts  {:>10.3}°\n\
          error     {:>10} counts\n\
          reference {:>10.2} counts  {:>10.3}°   {:.2}°/s   {}{}\n\
+         homing    {}   homing {}{}   switches {}\n\
          phase     {:>10.2}°        u0 {:.4}\n\
          model     n={} m={} d={} law {}   {}\n\
          estimator trace(P) {:.3e}   innovation {:+.3} counts   resets {}   dead-zone comp {:.2}°\n\
@@ -128,6 +181,15 @@ pub fn to_text(instance: &str, sample: &StateSample) -> String {
         } else {
             ""
         },
+        if sample.is_referenced() {
+            "referenced"
+        } else {
+            "not referenced"
+        },
+        homing_name(sample),
+        homing_failure_words(sample)
+            .map_or(String::new(), |words| format!(" (last failed: {words})")),
+        switches_text(sample),
         sample.phase_deg,
         sample.u0,
         sample.model_n,
@@ -173,6 +235,8 @@ mod tests {
             "motion",
             "on_target",
             "stream_dry_count",
+            "referenced",
+            "homing",
             "reference_counts",
             "theta",
             "overruns",

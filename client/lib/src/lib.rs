@@ -42,9 +42,13 @@
 //! `examples/move_and_watch.rs` is the same as a program:
 //! `cargo run -p usm-client --example move_and_watch -- default 36deg`.
 
+// `status --json` is one json! object with more keys than the default limit expands.
+#![recursion_limit = "256"]
+
 mod axis;
 pub mod connection;
 pub mod format;
+mod homing;
 mod parameters;
 pub mod replay;
 mod stream;
@@ -58,12 +62,14 @@ pub use axis::{
 pub use connection::{
     ConnectError, Connection, ExchangeError, POLL_INTERVAL, ParametersError, RESPONSE_TIMEOUT,
 };
+pub use homing::HomeTicket;
 pub use parameters::{Applied, SetError};
 pub use stream::StateStream;
 pub use trajectory::{Point, PointsError, StreamError, StreamReport, parse_points};
 pub use wait::{Settled, WaitError, WaitOptions};
 
 pub use usm_shm_schema::{
-    DoctorReport, FaultCode, InstanceName, Mode, ModeEvent, MotionCode, Position, PositionUnit,
-    Rate, RateKind, RejectReason, StateSample, StatsSample, WaveformCode,
+    DoctorReport, FaultCode, HomingFailure, HomingMethod, HomingPhase, InstanceName, Mode,
+    ModeEvent, MotionCode, Position, PositionUnit, Rate, RateKind, RejectReason, StateSample,
+    StatsSample, WaveformCode,
 };

@@ -51,6 +51,8 @@ pub enum WaitError {
     Exchange(#[from] ExchangeError),
     #[error("the axis left closed-loop control during the move: mode {mode}, fault: {fault}")]
     LeftClosedLoop { mode: String, fault: String },
+    #[error("homing failed, the axis is unreferenced: {words}")]
+    HomingFailed { words: String },
     #[error("did not {criterion} in {seconds:.1} s: {detail}")]
     NotSettled {
         /// What was waited for, in words.
@@ -59,6 +61,14 @@ pub enum WaitError {
         detail: String,
         last: Option<Box<StateSample>>,
     },
+}
+
+/// What one sample says of a wait.
+pub(crate) enum Verdict {
+    Continue,
+    /// Arrived; the time the arrival counts from, ns.
+    Arrived(u64),
+    Fail(WaitError),
 }
 
 impl Axis {
@@ -120,13 +130,37 @@ impl Axis {
     }
 
     /// Reads every state sample from the one that applied `ticket` on until
-    /// `arrived` gives the time the arrival counts from.
+    /// `arrived` gives the time the arrival counts from; the axis leaving
+    /// closed loop ends the wait.
     fn follow_until(
         &mut self,
         ticket: MoveTicket,
         timeout: Duration,
         criterion: &str,
         mut arrived: impl FnMut(&StateSample) -> Option<u64>,
+    ) -> Result<Settled, WaitError> {
+        self.follow_from(ticket.command_id, timeout, criterion, |sample| {
+            if sample.mode() != Some(Mode::Enabled) {
+                return Verdict::Fail(WaitError::LeftClosedLoop {
+                    mode: format::mode_name(sample),
+                    fault: format::fault_words(sample),
+                });
+            }
+            match arrived(sample) {
+                Some(at_ns) => Verdict::Arrived(at_ns),
+                None => Verdict::Continue,
+            }
+        })
+    }
+
+    /// Reads every state sample from the one that applied command
+    /// `command_id` on, until `judge` ends the wait.
+    pub(crate) fn follow_from(
+        &mut self,
+        command_id: u64,
+        timeout: Duration,
+        criterion: &str,
+        mut judge: impl FnMut(&StateSample) -> Verdict,
     ) -> Result<Settled, WaitError> {
         self.follow_state()?;
         let instance = self.instance().to_string();
@@ -142,21 +176,19 @@ impl Axis {
             }
             for sample in &samples {
                 last = Some(*sample);
-                if sample.last_command_id < ticket.command_id {
+                if sample.last_command_id < command_id {
                     continue;
                 }
                 let applied = *applied_ns.get_or_insert(sample.timestamp_ns);
-                if sample.mode() != Some(Mode::Enabled) {
-                    return Err(WaitError::LeftClosedLoop {
-                        mode: format::mode_name(sample),
-                        fault: format::fault_words(sample),
-                    });
-                }
-                if let Some(at_ns) = arrived(sample) {
-                    return Ok(Settled {
-                        seconds: at_ns.saturating_sub(applied) as f64 * 1e-9,
-                        sample: *sample,
-                    });
+                match judge(sample) {
+                    Verdict::Continue => {}
+                    Verdict::Arrived(at_ns) => {
+                        return Ok(Settled {
+                            seconds: at_ns.saturating_sub(applied) as f64 * 1e-9,
+                            sample: *sample,
+                        });
+                    }
+                    Verdict::Fail(error) => return Err(error),
                 }
             }
             if last_received.elapsed() > RESPONSE_TIMEOUT {

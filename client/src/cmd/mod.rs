@@ -6,6 +6,7 @@ pub mod doctor;
 pub mod enable;
 pub mod events;
 pub mod get;
+pub mod home;
 pub mod r#move;
 pub mod plot;
 pub mod record;

@@ -113,6 +113,7 @@ fn starting_point(recording: &Recording) -> Result<(ControllerSnapshot, usize), 
 /// What the law was fed: the reference d ticks ahead, which schema 1
 /// did not record (its loop fed the setpoint, with no profiles).
 fn law_target_counts(sample: &StateSample) -> f64 {
+    // Schema 3 keeps it in the encoder's counts, as the controller saw it.
     if sample.schema_version >= 2 {
         sample.reference_ahead_counts
     } else {
@@ -123,7 +124,11 @@ fn law_target_counts(sample: &StateSample) -> f64 {
 /// Drives the controller with one recorded tick; returns what it computed
 /// (None when the drive was off and the controller only observed).
 fn drive(controller: &mut SelfTuningController, sample: &StateSample) -> Option<ControlOutput> {
-    let position = sample.position_counts as f64;
+    // The controller runs in the encoder's counts; homing's offset is the
+    // operator's (0 before schema 3).
+    let position = sample
+        .position_counts
+        .saturating_sub(sample.position_offset_counts) as f64;
     if sample.mode() == Some(Mode::Enabled) {
         let moving = !matches!(sample.motion(), None | Some(MotionCode::Idle));
         Some(controller.next_control_output_along(position, law_target_counts(sample), moving))

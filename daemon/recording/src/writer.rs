@@ -99,17 +99,17 @@ impl RecordingWriter {
                     .map_err(|e| io_error(&shown, e))
             };
         let state_channel = channel(
-            "usm.v2.StateSample",
+            "usm.v3.StateSample",
             STATE_TOPIC,
             schema_json::<StateSample>(),
         )?;
         let snapshot_channel = channel(
-            "usm.v2.ControllerSnapshot",
+            "usm.v3.ControllerSnapshot",
             SNAPSHOT_TOPIC,
             schema_json::<ControllerSnapshot>(),
         )?;
         let command_channel = channel(
-            "usm.v2.CommandLogEntry",
+            "usm.v3.CommandLogEntry",
             COMMAND_TOPIC,
             schema_json::<CommandLogEntry>(),
         )?;

@@ -21,7 +21,7 @@ use usm_shm_schema::{
     ServiceNames, StateSample,
 };
 
-use crate::commands::CommandRules;
+use crate::commands::{AxisView, CommandRules};
 use crate::loop_body::LoopCommand;
 use crate::points::QueuedPoint;
 use crate::rt::MonotonicClock;
@@ -81,6 +81,7 @@ pub struct LoopView {
     pub mode: Mode,
     pub setpoint_counts: i64,
     pub last_command_id: u64,
+    pub axis: AxisView,
 }
 
 impl LoopView {
@@ -90,6 +91,7 @@ impl LoopView {
             mode: sample.mode().unwrap_or(Mode::Fault),
             setpoint_counts: sample.setpoint_counts,
             last_command_id: sample.last_command_id,
+            axis: AxisView::from_sample(sample),
         }
     }
 }
@@ -224,6 +226,7 @@ impl CommandDispatcher {
                     | CommandKind::Stop
                     | CommandKind::Track
                     | CommandKind::TrackStream
+                    | CommandKind::Home
             )
         );
         if setpoint && self.mode_change_in_flight() {
@@ -231,10 +234,13 @@ impl CommandDispatcher {
         }
         let id = self.next_id;
         let start_counts = self.target_after_handed_counts();
-        let command = match self
-            .rules
-            .validate(request, self.loop_view.mode, start_counts, id)
-        {
+        let command = match self.rules.validate_on(
+            request,
+            self.loop_view.mode,
+            start_counts,
+            &self.loop_view.axis,
+            id,
+        ) {
             Ok(command) => command,
             Err(refusal) => return refusal.reply(),
         };
@@ -554,6 +560,7 @@ mod tests {
             mode: Mode::Enabled,
             setpoint_counts,
             last_command_id: 0,
+            axis: AxisView::default(),
         };
         (CommandDispatcher::new(to_loop, rules, view), from_server)
     }
@@ -625,6 +632,7 @@ mod tests {
             mode: Mode::Enabled,
             setpoint_counts: 500,
             last_command_id: 4,
+            axis: AxisView::default(),
         });
         assert_eq!(target_of(server.answer(&by(1))), 451);
         server.flush_setpoint();
@@ -633,6 +641,7 @@ mod tests {
             mode: Mode::Enabled,
             setpoint_counts: 300,
             last_command_id: 6,
+            axis: AxisView::default(),
         });
         assert_eq!(target_of(server.answer(&by(1))), 301);
         assert_eq!(server.counters.superseded, 1);
@@ -704,6 +713,7 @@ mod tests {
             mode: Mode::Disabled,
             setpoint_counts: 0,
             last_command_id: 1,
+            axis: AxisView::default(),
         });
         assert_eq!(
             server.answer(&by(10)),
@@ -720,6 +730,7 @@ mod tests {
             mode: Mode::Enabled,
             setpoint_counts: -7,
             last_command_id: 2,
+            axis: AxisView::default(),
         });
         assert_eq!(target_of(server.answer(&by(10))), 3);
     }

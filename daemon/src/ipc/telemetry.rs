@@ -39,6 +39,8 @@ pub struct TelemetryPublisher {
     /// The gains of the last snapshot, to see a `usmctl set` in the next.
     last_gains: Option<usm_control::LiveSettings>,
     /// Streams that had run dry at the last sample.
+    /// Homing attempts finished, as the last sample said.
+    last_homing_attempts: Option<u32>,
     last_dry_count: Option<u32>,
     /// Law of the last sample: a switch to the fallback is logged.
     last_law: Option<u32>,
@@ -60,6 +62,7 @@ impl TelemetryPublisher {
             last_mode_fault: None,
             last_gains: None,
             last_dry_count: None,
+            last_homing_attempts: None,
             last_law: None,
             _node: node,
             send_failures: 0,
@@ -87,9 +90,32 @@ impl TelemetryPublisher {
         }
     }
 
+    /// Logs and publishes the end of a homing attempt: referenced, or the
+    /// reason it failed.
+    fn log_homing(&mut self, sample: &StateSample) {
+        let before = self.last_homing_attempts.replace(sample.homing_attempts);
+        if before.is_none_or(|attempts| attempts == sample.homing_attempts) {
+            return;
+        }
+        use usm_shm_schema::events::{HOMED, HOMING_FAILED};
+        let mut event;
+        if sample.is_referenced() {
+            event = ModeEvent::at(sample, sample.mode, HOMED);
+            tracing::info!("{}", event.describe());
+        } else {
+            event = ModeEvent::at(sample, sample.mode, HOMING_FAILED);
+            event.detail = sample.homing_failure;
+            tracing::warn!("{}", event.describe());
+        }
+        if !self.channels.events.send(event) {
+            self.send_failures += 1;
+        }
+    }
+
     /// Logs and publishes a change of mode or fault, with the fault's words.
     fn log_transition(&mut self, sample: &StateSample) {
         self.log_dry_stream(sample);
+        self.log_homing(sample);
         if self
             .last_law
             .replace(sample.law)

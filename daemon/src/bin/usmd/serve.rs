@@ -10,7 +10,7 @@ use usm_shm_schema::instance_dir::InstanceDir;
 use usm_shm_schema::{InfoSample, InstanceName, LatencyHistogram, StatsSample};
 use usmd::backend::fpga::{GpiocdevLines, spawn_line_supervisor};
 use usmd::backend::{Backend, MmapBackend, SimBackend};
-use usmd::commands::CommandRules;
+use usmd::commands::{AxisView, CommandRules, HomingRules};
 use usmd::config::{BackendKind, Config};
 use usmd::ipc::{CommandServer, DeadNodeSweep, LoopView, TelemetryPublisher};
 use usmd::loop_body::{LoopBody, LoopCommand};
@@ -177,12 +177,21 @@ impl<'a> Running<'a> {
         let status = Arc::new(LoopStatus::default());
         status.mode.store(body.mode().code(), Ordering::Relaxed);
         let (to_loop, from_server) = rtrb::RingBuffer::<LoopCommand>::new(COMMAND_QUEUE);
-        let rules = CommandRules::new(counts_per_rev, &config.supervisor, &config.motion);
+        let rules = CommandRules::new(counts_per_rev, &config.supervisor, &config.motion)
+            .with_homing(HomingRules {
+                config: config.homing,
+                required: config.homing_required(),
+                available: body.backend().has_reference_inputs(),
+            });
         // The loop as it starts, until its first sample comes through.
         let loop_view = LoopView {
             mode: body.mode(),
             setpoint_counts: body.position_counts(),
             last_command_id: 0,
+            axis: AxisView {
+                position_counts: body.position_counts(),
+                ..AxisView::default()
+            },
         };
         let tuning = usmd::tuning::Tuning::from_config(config);
         // A streamed trajectory's points, two seconds at one a millisecond.

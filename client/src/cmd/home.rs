@@ -1,0 +1,60 @@
+//! `usmctl home [--method M] [--velocity V] [--wait]`: find the reference
+//! mark and set the position from it; `--wait` returns once the axis is
+//! referenced, or fails with the reason it is not.
+
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::Result;
+use usm_client::{Axis, HomingMethod, format};
+use usm_shm_schema::cli::parse_duration;
+use usm_shm_schema::{InstanceName, Rate};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// index, home-switch, limit-negative, limit-positive or here (default: [homing] method).
+    #[arg(long, value_parser = parse_method, value_name = "METHOD")]
+    method: Option<HomingMethod>,
+
+    /// Search speed, e.g. 20deg/s (default: [homing] search_velocity_deg_per_s).
+    #[arg(long, value_parser = usm_shm_schema::cli::parse_velocity, value_name = "RATE")]
+    velocity: Option<Rate>,
+
+    /// Block until homing has ended; fail with its reason if it did not reference the axis.
+    #[arg(long)]
+    wait: bool,
+
+    /// Give up waiting after this long (e.g. 60s).
+    #[arg(long, default_value = "60s", value_parser = parse_duration, value_name = "TIME")]
+    timeout: Duration,
+}
+
+fn parse_method(text: &str) -> Result<HomingMethod, String> {
+    HomingMethod::from_name(text).ok_or_else(|| {
+        format!(
+            "'{text}' is not a homing method: use one of {}",
+            HomingMethod::NAMES
+        )
+    })
+}
+
+pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
+    let mut axis = Axis::open_instance(instance)?;
+    // Subscribe before sending, so the homing's first ticks are seen.
+    axis.follow_state()?;
+    let ticket = axis.home(args.method, args.velocity)?;
+    if !args.wait {
+        println!("homing accepted (command {})", ticket.command_id);
+        return Ok(ExitCode::SUCCESS);
+    }
+    let homed = axis.wait_homed(ticket, args.timeout)?;
+    let sample = homed.sample;
+    println!(
+        "referenced in {:.3} s: position {} counts ({:.3}°); positions are now the encoder's counts {:+}",
+        homed.seconds,
+        sample.position_counts,
+        format::deg(sample.position_counts, &sample),
+        sample.position_offset_counts,
+    );
+    Ok(ExitCode::SUCCESS)
+}
