@@ -113,7 +113,10 @@ impl CommandRules {
             return Err(RejectReason::SchemaMismatch.into());
         }
         let kind = CommandKind::from_code(request.kind).ok_or(RejectReason::UnknownCommand)?;
-        self.check_referencing(kind, request, axis)?;
+        // A disabled or faulted axis is refused for that first, in its words.
+        if mode == Mode::Enabled {
+            self.check_referencing(kind, request, axis)?;
+        }
         match kind {
             CommandKind::Home => self.home(request, mode, id),
             CommandKind::Enable => match mode {

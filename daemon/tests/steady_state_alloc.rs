@@ -15,6 +15,9 @@ use usm_control::motion::{StreamPoint, WaveShape, Waveform};
 use usm_control::motor::MotorParams;
 use usm_shm_schema::{InstanceName, StateSample};
 use usmd::ipc::TelemetryPublisher;
+use usm_control::motion::MotionLimits;
+use usm_shm_schema::HomingMethod;
+use usmd::homing::HomingPlan;
 use usmd::loop_body::LoopCommand;
 use usmd::motion_config::MotionConfig;
 use usmd::offline::simulated_loop;
@@ -62,6 +65,21 @@ static GLOBAL: CountingAllocator = CountingAllocator;
 
 const PERIOD_NS: u32 = 1_024_000;
 
+fn homing_plan(method: HomingMethod) -> HomingPlan {
+    let limits = MotionConfig::default().rules(10_000).default;
+    HomingPlan {
+        method,
+        search: MotionLimits {
+            velocity_counts_per_s: 2000.0,
+            ..limits
+        },
+        latch: limits,
+        search_range_counts: 11_000.0,
+        index_direction: 1.0,
+        offset_counts: 0,
+    }
+}
+
 #[test]
 fn a_steady_state_tick_allocates_nothing() {
     let instance = InstanceName::new(&format!("alloc-{}", std::process::id())).unwrap();
@@ -86,7 +104,10 @@ fn a_steady_state_tick_allocates_nothing() {
             .unwrap();
 
         let mut body = simulated_loop(
-            MotorParams::default(),
+            MotorParams {
+                index_at: Some(400),
+                ..MotorParams::default()
+            },
             ControllerConfig::default(),
             PERIOD_NS,
             true,
@@ -106,12 +127,14 @@ fn a_steady_state_tick_allocates_nothing() {
 
         let mut received = 0u64;
         let mut counted_ticks = 0u64;
-        for tick in 0..3000u64 {
+        for tick in 0..4000u64 {
             // Commands arrive while the motor moves: steps and profiled
             // moves back and forth, a move replaced mid-way, a stop,
             // waves (with the law's feed-forward) of both shapes, and new
             // gains (`usmctl set`) in the middle of one, and a streamed
-            // trajectory that runs dry.
+            // trajectory that runs dry; then homing: here, and on the
+            // index (a search, the latch, the stop and the return), then
+            // a move in the new reference.
             let id = tick + 1;
             let limits = MotionConfig::default().rules(10_000).default;
             let command = match tick {
@@ -165,6 +188,19 @@ fn a_steady_state_tick_allocates_nothing() {
                     on_target_window_counts: 2.0,
                     on_target_settle_periods: 10,
                 }),
+                2600 => Some(LoopCommand::Home {
+                    id,
+                    plan: homing_plan(HomingMethod::Here),
+                }),
+                2700 => Some(LoopCommand::Home {
+                    id,
+                    plan: homing_plan(HomingMethod::Index),
+                }),
+                3700 => Some(LoopCommand::Move {
+                    id,
+                    target_counts: 100,
+                    limits,
+                }),
                 _ => None,
             };
             if let Some(command) = command {
@@ -190,7 +226,7 @@ fn a_steady_state_tick_allocates_nothing() {
             }
         }
         assert!(
-            received >= 2500,
+            received >= 3500,
             "the subscriber saw only {received} samples"
         );
         assert_eq!(

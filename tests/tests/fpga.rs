@@ -20,6 +20,9 @@ fn setpoint_36deg_reaches_1000_counts_on_the_emulated_fpga() {
     assert_eq!(emulator.status()["drive_enabled"], false);
     let enabled = usmctl(&daemon.instance, &["enable"]);
     assert!(enabled.status.success(), "{}", stderr(&enabled));
+    // Hardware wants a reference before an absolute target: here will do.
+    let homed = usmctl(&daemon.instance, &["home", "--method", "here", "--wait"]);
+    assert!(homed.status.success(), "{}", stderr(&homed));
     let moved = usmctl(&daemon.instance, &["setpoint", "36deg", "--wait"]);
     assert!(moved.status.success(), "{}", stderr(&moved));
     assert_eq!(status_json(&daemon.instance)["position_counts"], 1000);
@@ -41,7 +44,7 @@ fn a_stopped_daemon_trips_the_watchdog_and_the_drive_goes_off() {
     let daemon = Daemon::start_on_emulator("hw-wd", &emulator);
     assert!(usmctl(&daemon.instance, &["enable"]).status.success());
     assert!(
-        usmctl(&daemon.instance, &["setpoint", "360deg"])
+        usmctl(&daemon.instance, &["setpoint", "--relative", "360deg"])
             .status
             .success()
     );

@@ -45,11 +45,18 @@ fn the_loop_thread_only_sleeps_on_the_fpga_backend() {
     if strace_missing() {
         return;
     }
-    let emulator = usm_tests::Emulator::start("strace-emu", &[]);
+    let emulator = usm_tests::Emulator::start("strace-emu", &["--index-at", "500"]);
     // The emulator's watchdog too: it runs at normal priority.
     let config = format!("[mmap]\nwatchdog_timeout_us = 1000000\n{NO_STALL_FAULTS}");
     let daemon = Daemon::start_on_emulator_with("strace-hw", &emulator, &config);
-    assert_the_loop_only_sleeps(&daemon, &[vec!["enable"]]);
+    // Homing on the index first: its search, latch and return too.
+    assert_the_loop_only_sleeps(
+        &daemon,
+        &[
+            vec!["enable"],
+            vec!["home", "--method", "index", "--wait"],
+        ],
+    );
 }
 
 /// Traces the loop thread while `first` and then the usual clients run.
