@@ -8,7 +8,7 @@ use serde::Deserialize;
 use thiserror::Error;
 
 use crate::backend::MmapConfig;
-use crate::backend::fpga::{GpioError, LineSpec};
+use crate::backend::fpga::{GpioError, LineSpec, LineSpecs};
 use crate::motion_config::{MotionConfig, MotionConfigError};
 use crate::rt::{RtOptions, RtSetupError};
 use crate::supervisor::{SupervisorConfig, SupervisorConfigError};
@@ -37,9 +37,6 @@ impl BackendKind {
     }
 }
 
-/// The configured (drive-enable, fault) GPIO lines; either may be absent.
-pub type SafetyLineSpecs = (Option<LineSpec>, Option<LineSpec>);
-
 /// The FPGA register block and its optional GPIO safety lines.
 #[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
@@ -53,10 +50,16 @@ pub struct MmapSection {
     /// The core turns the drive off when the loop has not kicked it for this long.
     pub watchdog_timeout_us: u32,
     pub drive_frequency_hz: u32,
-    /// GPIO output asserted while the drive may run, as CHIP:OFFSET.
+    /// GPIO output asserted while the drive may run, as CHIP:OFFSET or CHIP:NAME.
     pub enable_line: Option<String>,
-    /// GPIO input that, asserted, means fault / emergency stop, as CHIP:OFFSET.
+    /// GPIO input that, asserted, means fault / emergency stop, as CHIP:OFFSET or CHIP:NAME.
     pub fault_line: Option<String>,
+    /// GPIO input asserted while the negative limit switch is pressed.
+    pub limit_negative_line: Option<String>,
+    /// GPIO input asserted while the positive limit switch is pressed.
+    pub limit_positive_line: Option<String>,
+    /// GPIO input asserted while the home switch is pressed.
+    pub home_line: Option<String>,
 }
 
 impl Default for MmapSection {
@@ -69,6 +72,9 @@ impl Default for MmapSection {
             drive_frequency_hz: crate::backend::fpga::regs::DEFAULT_DRIVE_FREQUENCY_HZ,
             enable_line: None,
             fault_line: None,
+            limit_negative_line: None,
+            limit_positive_line: None,
+            home_line: None,
         }
     }
 }
@@ -284,17 +290,23 @@ impl Config {
         })
     }
 
-    /// The GPIO lines, if any is configured: (enable, fault).
-    pub fn safety_lines(&self) -> Result<Option<SafetyLineSpecs>, ConfigValueError> {
+    /// The GPIO lines (enable, fault, switches), if any is configured.
+    pub fn safety_lines(&self) -> Result<Option<LineSpecs>, ConfigValueError> {
         let parse = |key: &'static str, text: &Option<String>| {
             text.as_deref()
                 .map(LineSpec::parse)
                 .transpose()
                 .map_err(|cause| ConfigValueError::Line { key, cause })
         };
-        let enable = parse("enable_line", &self.mmap.enable_line)?;
-        let fault = parse("fault_line", &self.mmap.fault_line)?;
-        Ok((enable.is_some() || fault.is_some()).then_some((enable, fault)))
+        let mmap = &self.mmap;
+        let specs = LineSpecs {
+            enable: parse("enable_line", &mmap.enable_line)?,
+            fault: parse("fault_line", &mmap.fault_line)?,
+            limit_negative: parse("limit_negative_line", &mmap.limit_negative_line)?,
+            limit_positive: parse("limit_positive_line", &mmap.limit_positive_line)?,
+            home: parse("home_line", &mmap.home_line)?,
+        };
+        Ok((!specs.is_empty()).then_some(specs))
     }
 
     /// The configuration as JSON (for the info service and recordings).

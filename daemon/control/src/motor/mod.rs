@@ -14,12 +14,16 @@
 //!   by the stator and stays put until the drive clears the dead-zone;
 //! * optional constant load and stator heating (ω_max falls, φ_dz grows);
 //! * a quadrature encoder that floors the angle to whole counts, with
-//!   optional Gaussian read noise from a seeded generator.
+//!   optional Gaussian read noise from a seeded generator;
+//! * optional reference marks beside it ([`MarkSensor`]): an index once per
+//!   revolution, limit and home switches, contact bounce.
 
+mod marks;
 mod noise;
 mod params;
 mod thermal;
 
+pub use marks::{MarkSensor, index_crossings};
 pub use params::{
     MotorParams, MotorParamsError, POSITION_LIMIT_COUNTS, USR30_COUNTS_PER_REV, steady_speed,
 };
@@ -317,5 +321,43 @@ mod tests {
         };
         let error = SimulatedMotor::new(bad).unwrap_err().to_string();
         assert!(error.contains("dead_zone_deg = 95") && error.contains("[0, 90)"));
+    }
+
+    #[test]
+    fn bad_marks_are_refused_in_one_line() {
+        for (bad, words) in [
+            (
+                MotorParams {
+                    limits: Some([100, 100]),
+                    ..MotorParams::default()
+                },
+                "motor.limits = [100, 100] is not accepted: use [NEG, POS] with NEG < POS",
+            ),
+            (
+                MotorParams {
+                    bounce_ms: f64::NAN,
+                    ..MotorParams::default()
+                },
+                "motor.bounce_ms = NaN is not accepted: use a value in [0, 1000]",
+            ),
+            (
+                MotorParams {
+                    bounce_ms: 1000.5,
+                    ..MotorParams::default()
+                },
+                "motor.bounce_ms = 1000.5",
+            ),
+        ] {
+            let error = SimulatedMotor::new(bad).unwrap_err().to_string();
+            assert!(error.contains(words) && !error.contains('\n'), "{error}");
+        }
+        let good = MotorParams {
+            index_at: Some(-3),
+            limits: Some([-10, 10]),
+            home_switch: Some(0),
+            bounce_ms: 1000.0,
+            ..MotorParams::default()
+        };
+        assert_eq!(good.validate(), Ok(()));
     }
 }

@@ -47,6 +47,18 @@ pub struct MotorParams {
     pub speed_loss_per_k: f64,
     /// Growth of the dead-zone per kelvin of rise, fraction. Default 0.015 (+45 % at 30 K).
     pub dead_zone_growth_per_k: f64,
+    /// Encoder count of the index mark, once per revolution at `index_at +
+    /// k·counts_per_rev`. Default none (no index).
+    pub index_at: Option<i64>,
+    /// Limit switches `[NEG, POS]`, encoder counts: the negative one pressed
+    /// at or below NEG, the positive one at or above POS. Default none.
+    pub limits: Option<[i64; 2]>,
+    /// Home switch, encoder counts: pressed at or above it (it tells which
+    /// side of it the axis is on). Default none.
+    pub home_switch: Option<i64>,
+    /// Contact bounce after a switch changes, milliseconds: the level read
+    /// is pseudo-random (seeded from `seed`) for this long. Default 0.
+    pub bounce_ms: f64,
 }
 
 /// The USR30's encoder: 2500 lines × 4 (the daemon publishes the same
@@ -73,6 +85,10 @@ impl Default for MotorParams {
             thermal_rise_full_drive_k: 60.0,
             speed_loss_per_k: 0.004,
             dead_zone_growth_per_k: 0.015,
+            index_at: None,
+            limits: None,
+            home_switch: None,
+            bounce_ms: 0.0,
         }
     }
 }
@@ -95,6 +111,14 @@ pub enum MotorParamsError {
     InitialPosition(i64),
     #[error("motor.load_fraction = {0} is not accepted: use a value in [-1, 1]")]
     Load(f64),
+    #[error(
+        "motor.limits = [{}, {}] is not accepted: use [NEG, POS] with NEG < POS",
+        .0[0],
+        .0[1]
+    )]
+    Limits([i64; 2]),
+    #[error("motor.bounce_ms = {0} is not accepted: use a value in [0, 1000]")]
+    Bounce(f64),
     #[error("motor.{key} = {value} is not accepted: use {accepted}")]
     Thermal {
         key: &'static str,
@@ -130,6 +154,14 @@ impl MotorParams {
         }
         if !(self.load_fraction.is_finite() && self.load_fraction.abs() <= 1.0) {
             return Err(E::Load(self.load_fraction));
+        }
+        if let Some([negative, positive]) = self.limits
+            && negative >= positive
+        {
+            return Err(E::Limits([negative, positive]));
+        }
+        if !(0.0..=1000.0).contains(&self.bounce_ms) {
+            return Err(E::Bounce(self.bounce_ms));
         }
         for (key, value, accepted, ok) in [
             (

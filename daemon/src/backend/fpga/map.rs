@@ -141,6 +141,12 @@ impl RegisterMap {
     /// Creates (or truncates) a one-page register file with the ID, version
     /// and reset values a fresh core has: how the emulator makes its device.
     pub fn create_file(path: &Path) -> Result<RegisterMap, MapError> {
+        RegisterMap::create_file_version(path, super::regs::VERSION_VALUE)
+    }
+
+    /// [`create_file`](Self::create_file) with another VERSION (the
+    /// emulator's `--register-version 1.0` plays an older core).
+    pub fn create_file_version(path: &Path, version: u32) -> Result<RegisterMap, MapError> {
         let shown = path.display().to_string();
         let file = OpenOptions::new()
             .read(true)
@@ -160,7 +166,7 @@ impl RegisterMap {
         // Mapped without the identity check, which a blank file would fail.
         let map = RegisterMap::map_page(file, 0, path)?;
         let registers = map.registers();
-        registers.write(super::regs::VERSION, super::regs::VERSION_VALUE);
+        registers.write(super::regs::VERSION, version);
         registers.write(
             super::regs::DRIVE_FREQUENCY_HZ,
             super::regs::DEFAULT_DRIVE_FREQUENCY_HZ,
@@ -207,6 +213,11 @@ impl RegisterMap {
 
     pub fn device(&self) -> &Path {
         &self.device
+    }
+
+    /// The block's minor version (its major was checked at open).
+    pub fn version_minor(&self) -> u32 {
+        self.registers().read(VERSION) & 0xFFFF
     }
 
     fn check_identity(&self) -> Result<(), MapError> {

@@ -1,19 +1,23 @@
 //! The hardware backend: the FPGA encoder/drive core's registers, memory
-//! mapped. Per tick it reads STATUS and ENCODER_COUNT and writes
-//! PHASE_COMMAND and WATCHDOG_KICK (CONTROL only when the drive is switched):
-//! volatile 32-bit accesses to mapped memory, no system call.
+//! mapped. Per tick it reads STATUS and ENCODER_COUNT (and on a 1.1 block
+//! INDEX_EVENTS, INDEX_COUNT and INPUTS) and writes PHASE_COMMAND and
+//! WATCHDOG_KICK (CONTROL only when the drive is switched): volatile 32-bit
+//! accesses to mapped memory, no system call.
 
 pub mod emulator;
 mod gpio;
 mod map;
 pub mod regs;
 
-pub use gpio::{GpioError, GpiocdevLines, LineSpec, SafetyLines, spawn_line_supervisor};
+pub use gpio::{
+    GpioError, GpiocdevLines, LineFlags, LineId, LineSpec, LineSpecs, SafetyLines,
+    spawn_line_supervisor,
+};
 pub use map::{MapError, RegisterMap};
 
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
 use regs::*;
 
@@ -43,6 +47,17 @@ pub struct MmapBackend {
     external_fault: Option<Arc<AtomicBool>>,
     /// Read by the GPIO supervisor to drive the enable line.
     drive_wanted: Option<Arc<AtomicBool>>,
+    /// The block is 1.1 or later: it has INDEX_COUNT, INDEX_EVENTS, INPUTS.
+    reference_inputs: bool,
+    version_minor: u32,
+    /// INDEX_EVENTS when the block was opened (events are counted from there)
+    /// and at the last read.
+    index_events_at_open: u32,
+    last_index_events: u32,
+    /// The index part of the last reading, kept until a new pulse.
+    inputs: AxisInputs,
+    /// Switch levels from GPIO lines, INPUTS bits, kept by the supervisor.
+    gpio_switches: Option<Arc<AtomicU32>>,
 }
 
 impl MmapBackend {
@@ -57,6 +72,14 @@ impl MmapBackend {
         registers.write(DRIVE_FREQUENCY_HZ, config.drive_frequency_hz);
         registers.write(WATCHDOG_TIMEOUT_US, config.watchdog_timeout_us);
         registers.write(CONTROL, CONTROL_FAULT_CLEAR);
+        let version_minor = map.version_minor();
+        let reference_inputs = version_minor >= MINOR_REFERENCE_INPUTS;
+        // On 1.0 the offset is reserved: never read.
+        let index_events_at_open = if reference_inputs {
+            registers.read(INDEX_EVENTS)
+        } else {
+            0
+        };
         Ok(MmapBackend {
             map,
             counts_per_rev: config.counts_per_rev,
@@ -66,7 +89,25 @@ impl MmapBackend {
             control: 0,
             external_fault: None,
             drive_wanted: None,
+            reference_inputs,
+            version_minor,
+            index_events_at_open,
+            last_index_events: index_events_at_open,
+            inputs: AxisInputs::default(),
+            gpio_switches: None,
         })
+    }
+
+    /// Connects the switch levels the GPIO supervisor reads (INPUTS bits),
+    /// ORed into every reading's switches, on a 1.0 block too.
+    pub fn with_gpio_switches(mut self, switches: Arc<AtomicU32>) -> MmapBackend {
+        self.gpio_switches = Some(switches);
+        self
+    }
+
+    /// The block's register map minor version (major 1).
+    pub fn version_minor(&self) -> u32 {
+        self.version_minor
     }
 
     /// Connects the GPIO supervisor's flags (fault in, drive wanted out).
@@ -105,6 +146,12 @@ impl Backend for MmapBackend {
         self.counts_per_rev
     }
 
+    /// The block is 1.1: an index latch and switch inputs (GPIO switch
+    /// lines alone give no index, so they do not count).
+    fn has_reference_inputs(&self) -> bool {
+        self.reference_inputs
+    }
+
     fn read(&mut self, _elapsed_periods: u32) -> Result<Reading, BackendError> {
         let status = self.map.registers().read(STATUS);
         if status & STATUS_WATCHDOG_TRIPPED != 0 {
@@ -124,9 +171,30 @@ impl Backend for MmapBackend {
             return Err(BackendError::Hardware(HardwareFault::EmergencyStop));
         }
         let raw = self.map.registers().read(ENCODER_COUNT);
+        let position_counts = self.unwrap(raw);
+        let mut switch_bits = 0;
+        if self.reference_inputs {
+            let registers = self.map.registers();
+            // EVENTS before COUNT: the core writes COUNT first, so a changed
+            // event count comes with its own latch or a newer one, never an
+            // older one.
+            let events = registers.read(INDEX_EVENTS);
+            let index_raw = registers.read(INDEX_COUNT);
+            switch_bits = registers.read(INPUTS);
+            if events != self.last_index_events {
+                self.last_index_events = events;
+                self.inputs.index_events = events.wrapping_sub(self.index_events_at_open);
+                self.inputs.index_position_counts =
+                    position_counts + i64::from(index_raw.wrapping_sub(raw) as i32);
+            }
+        }
+        if let Some(gpio) = &self.gpio_switches {
+            switch_bits |= gpio.load(Ordering::Relaxed);
+        }
+        self.inputs.switches = register_to_switches(switch_bits);
         Ok(Reading {
-            position_counts: self.unwrap(raw),
-            inputs: AxisInputs::default(),
+            position_counts,
+            inputs: self.inputs,
         })
     }
 

@@ -5,6 +5,8 @@
 
 use std::marker::PhantomData;
 
+use crate::backend::Switches;
+
 /// Size of the register page.
 pub const BLOCK_BYTES: usize = 4096;
 
@@ -26,11 +28,27 @@ pub const DRIVE_FREQUENCY_HZ: usize = 0x018;
 pub const WATCHDOG_TIMEOUT_US: usize = 0x01C;
 /// `WATCHDOG_KICK`, read-write: writing a value different from the last restarts the watchdog.
 pub const WATCHDOG_KICK: usize = 0x020;
+/// `INDEX_COUNT`, read-only, since 1.1: the raw ENCODER_COUNT latched at the last index pulse.
+pub const INDEX_COUNT: usize = 0x024;
+/// `INDEX_EVENTS`, read-only, since 1.1: index pulses seen, wraps at 2³².
+/// The core writes INDEX_COUNT before it.
+pub const INDEX_EVENTS: usize = 0x028;
+/// `INPUTS`, read-only, since 1.1: the `INPUTS_*` switch levels, 1 = pressed.
+pub const INPUTS: usize = 0x02C;
 
 pub const ID_VALUE: u32 = u32::from_le_bytes(*b"USM1");
 pub const VERSION_MAJOR: u32 = 1;
-pub const VERSION_MINOR: u32 = 0;
-pub const VERSION_VALUE: u32 = (VERSION_MAJOR << 16) | VERSION_MINOR;
+/// The map this usmd writes (the emulator) and reads in full; usmd also
+/// drives any other minor of major 1, reading only what 1.0 had below 1.1.
+pub const VERSION_MINOR: u32 = 1;
+pub const VERSION_VALUE: u32 = version_value(VERSION_MAJOR, VERSION_MINOR);
+/// The first minor with INDEX_COUNT, INDEX_EVENTS and INPUTS.
+pub const MINOR_REFERENCE_INPUTS: u32 = 1;
+
+/// The VERSION register for a major and minor.
+pub const fn version_value(major: u32, minor: u32) -> u32 {
+    (major << 16) | (minor & 0xFFFF)
+}
 
 pub const CONTROL_DRIVE_ENABLE: u32 = 1 << 0;
 pub const CONTROL_WATCHDOG_ENABLE: u32 = 1 << 1;
@@ -46,6 +64,35 @@ pub const STATUS_WATCHDOG_TRIPPED: u32 = 1 << 2;
 /// Latched: any other fault of the power stage (over-current, over-temperature).
 pub const STATUS_DRIVE_FAULT: u32 = 1 << 3;
 pub const STATUS_LATCHED: u32 = STATUS_ENCODER_FAULT | STATUS_WATCHDOG_TRIPPED | STATUS_DRIVE_FAULT;
+
+/// The negative limit switch is pressed.
+pub const INPUTS_LIMIT_NEGATIVE: u32 = 1 << 0;
+/// The positive limit switch is pressed.
+pub const INPUTS_LIMIT_POSITIVE: u32 = 1 << 1;
+/// The home switch is pressed.
+pub const INPUTS_HOME: u32 = 1 << 2;
+
+/// Switch levels → INPUTS bits.
+pub fn switches_to_register(switches: Switches) -> u32 {
+    (if switches.limit_negative {
+        INPUTS_LIMIT_NEGATIVE
+    } else {
+        0
+    }) | (if switches.limit_positive {
+        INPUTS_LIMIT_POSITIVE
+    } else {
+        0
+    }) | (if switches.home { INPUTS_HOME } else { 0 })
+}
+
+/// INPUTS bits → switch levels (other bits ignored).
+pub fn register_to_switches(value: u32) -> Switches {
+    Switches {
+        limit_negative: value & INPUTS_LIMIT_NEGATIVE != 0,
+        limit_positive: value & INPUTS_LIMIT_POSITIVE != 0,
+        home: value & INPUTS_HOME != 0,
+    }
+}
 
 /// The paper's 51.5 kHz.
 pub const DEFAULT_DRIVE_FREQUENCY_HZ: u32 = 51_500;
@@ -119,6 +166,16 @@ mod tests {
         assert_eq!(register_to_phase(phase_to_register(120.0)), 90.0);
         assert_eq!(register_to_phase(phase_to_register(f64::NAN)), 0.0);
         assert_eq!(phase_to_register(-1.0), 0xFFFF_0000);
+    }
+
+    #[test]
+    fn inputs_bits_round_trip() {
+        for bits in 0..8 {
+            assert_eq!(switches_to_register(register_to_switches(bits)), bits);
+        }
+        let home = register_to_switches(INPUTS_HOME | 0xF0);
+        assert!(home.home && !home.limit_negative && !home.limit_positive);
+        assert_eq!(VERSION_VALUE, 0x0001_0001);
     }
 
     #[test]

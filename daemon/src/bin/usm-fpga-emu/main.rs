@@ -12,7 +12,7 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use usm_control::motor::MotorParams;
 use usmd::backend::fpga::RegisterMap;
-use usmd::backend::fpga::emulator::{FpgaEmulator, RegisterState};
+use usmd::backend::fpga::emulator::{EmulatorOptions, FpgaEmulator, RegisterState, index_at_raw};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -36,9 +36,52 @@ struct Cli {
     /// How often the core is stepped, µs.
     #[arg(long, default_value_t = 100, value_name = "US", value_parser = clap::value_parser!(u64).range(10..=10_000))]
     step_us: u64,
-    /// TOML file whose [motor] section is the emulated motor.
+    /// TOML file whose [motor] section is the emulated motor (its index,
+    /// limits and home switch in the emulator's unwrapped raw counts:
+    /// --initial-count plus the travel).
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
+    /// The index pulse, once per revolution: at this raw ENCODER_COUNT near
+    /// the start, and every counts_per_rev from there. Overrides [motor] index_at.
+    #[arg(long, value_name = "COUNT")]
+    index_at: Option<u32>,
+    /// Limit switches at NEG,POS (unwrapped raw counts: --initial-count plus
+    /// the travel): pressed at or below NEG, at or above POS. Overrides [motor] limits.
+    #[arg(long, value_name = "NEG,POS", value_parser = parse_limits, allow_hyphen_values = true)]
+    limits: Option<[i64; 2]>,
+    /// Home switch, pressed at or above this unwrapped raw count. Overrides
+    /// [motor] home_switch.
+    #[arg(long, value_name = "COUNT", allow_hyphen_values = true)]
+    home_switch: Option<i64>,
+    /// Contact bounce after a switch changes, ms (0 to 1000), sampled every
+    /// step. Overrides [motor] bounce_ms.
+    #[arg(long, value_name = "MS", value_parser = parse_bounce)]
+    bounce: Option<f64>,
+    /// The register map to play: 1.1 (index and switches) or 1.0 (an older
+    /// core: VERSION 1.0, INDEX_* and INPUTS stay 0).
+    #[arg(long, default_value = "1.1", value_name = "VERSION", value_parser = ["1.0", "1.1"])]
+    register_version: String,
+}
+
+/// `NEG,POS`, NEG < POS.
+fn parse_limits(text: &str) -> Result<[i64; 2], String> {
+    let refuse =
+        || format!("'{text}' is not accepted: use NEG,POS with NEG < POS, e.g. -5000,5000");
+    let (negative, positive) = text.split_once(',').ok_or_else(refuse)?;
+    let negative: i64 = negative.trim().parse().map_err(|_| refuse())?;
+    let positive: i64 = positive.trim().parse().map_err(|_| refuse())?;
+    if negative >= positive {
+        return Err(refuse());
+    }
+    Ok([negative, positive])
+}
+
+/// Milliseconds, 0 to 1000.
+fn parse_bounce(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(ms) if (0.0..=1000.0).contains(&ms) => Ok(ms),
+        _ => Err(format!("'{text}' is not accepted: use 0 to 1000 (ms)")),
+    }
 }
 
 fn main() -> ExitCode {
@@ -78,7 +121,7 @@ fn status(cli: &Cli) -> Result<()> {
         println!("{}", serde_json::to_string(&state)?);
     } else {
         println!(
-            "{}: version {}.{}, drive {} (requested {}), watchdog {}{} ({} µs, kick {}), encoder {}{}, phase {:.3}°, {} Hz",
+            "{}: version {}.{}, drive {} (requested {}), watchdog {}{} ({} µs, kick {}), encoder {}{}, phase {:.3}°, {} Hz, index {} ({} pulses), limits {}/{}, home {}",
             cli.file.display(),
             state.version_major,
             state.version_minor,
@@ -103,23 +146,48 @@ fn status(cli: &Cli) -> Result<()> {
             state.encoder_count,
             if state.encoder_fault { " FAULT" } else { "" },
             state.phase_deg,
-            state.drive_frequency_hz
+            state.drive_frequency_hz,
+            state.index_count,
+            state.index_events,
+            pressed(state.limit_negative),
+            pressed(state.limit_positive),
+            pressed(state.home_switch)
         );
     }
     Ok(())
 }
 
+fn pressed(level: bool) -> &'static str {
+    if level { "pressed" } else { "free" }
+}
+
 fn run(cli: &Cli) -> Result<()> {
-    let motor = match &cli.config {
+    let mut motor = match &cli.config {
         Some(path) => usmd::config::Config::load(path)?.motor,
         None => MotorParams::default(),
+    };
+    if let Some(index_raw) = cli.index_at {
+        motor.index_at = Some(index_at_raw(index_raw, cli.initial_count));
+    }
+    if let Some(limits) = cli.limits {
+        motor.limits = Some(limits);
+    }
+    if let Some(home) = cli.home_switch {
+        motor.home_switch = Some(home);
+    }
+    if let Some(bounce_ms) = cli.bounce {
+        motor.bounce_ms = bounce_ms;
+    }
+    let options = EmulatorOptions {
+        initial_count: cli.initial_count,
+        version_minor: if cli.register_version == "1.0" { 0 } else { 1 },
     };
     let stop = Arc::new(AtomicBool::new(false));
     for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(signal, Arc::clone(&stop))
             .context("cannot install signal handlers")?;
     }
-    let mut emulator = FpgaEmulator::create(&cli.file, motor, cli.initial_count)?;
+    let mut emulator = FpgaEmulator::create_with(&cli.file, motor, options)?;
     eprintln!(
         "emulating the FPGA core at {} (Ctrl-C to stop)",
         cli.file.display()

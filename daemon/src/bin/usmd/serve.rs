@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result};
 use usm_shm_schema::instance_dir::InstanceDir;
 use usm_shm_schema::{InfoSample, InstanceName, LatencyHistogram, StatsSample};
-use usmd::backend::fpga::{GpiocdevLines, spawn_line_supervisor};
+use usmd::backend::fpga::{GpiocdevLines, LineFlags, spawn_line_supervisor};
 use usmd::backend::{Backend, MmapBackend, SimBackend};
 use usmd::commands::CommandRules;
 use usmd::config::{BackendKind, Config};
@@ -78,8 +78,14 @@ pub fn run(cli: RunArgs) -> Result<()> {
             let (_instance_dir, start_enabled) = survey_instance(&instance, &config)?;
             let (backend, lines) = start_safety_lines(backend, &config)?;
             tracing::info!(
-                "FPGA block at {} checked (ID USM1, version 1.x)",
-                backend.device().display()
+                "FPGA block at {} checked (ID USM1, version 1.{}{})",
+                backend.device().display(),
+                backend.version_minor(),
+                if backend.has_reference_inputs() {
+                    ""
+                } else {
+                    ": no index latch or switch inputs in the block"
+                }
             );
             let body = LoopBody::from_config(backend, &config, start_enabled)?;
             serve(
@@ -99,29 +105,25 @@ type LineSupervisor = (
     Arc<AtomicBool>,
 );
 
-/// The GPIO safety lines, if configured: the backend learns of a fault
-/// through a flag a thread of their own keeps, and drives the enable line
-/// through another.
+/// The GPIO safety and switch lines, if configured: the backend learns of a
+/// fault and of the switch levels through flags a thread of their own keeps,
+/// and drives the enable line through another.
 fn start_safety_lines(
     backend: MmapBackend,
     config: &Config,
 ) -> Result<(MmapBackend, Option<LineSupervisor>)> {
-    let Some((enable, fault)) = config.safety_lines()? else {
+    let Some(specs) = config.safety_lines()? else {
         return Ok((backend, None));
     };
-    let requested = GpiocdevLines::request(enable.as_ref(), fault.as_ref())?;
-    let (fault_flag, wanted) = (
-        Arc::new(AtomicBool::new(false)),
-        Arc::new(AtomicBool::new(false)),
-    );
-    let backend = backend.with_safety_lines(Arc::clone(&fault_flag), Arc::clone(&wanted));
-    let lines_stop = Arc::new(AtomicBool::new(false));
-    let handle = spawn_line_supervisor(
-        Box::new(requested),
-        wanted,
-        fault_flag,
-        Arc::clone(&lines_stop),
-    )?;
+    let requested = GpiocdevLines::request(&specs)?;
+    let flags = LineFlags::default();
+    let mut backend =
+        backend.with_safety_lines(Arc::clone(&flags.fault), Arc::clone(&flags.drive_wanted));
+    if specs.has_switches() {
+        backend = backend.with_gpio_switches(Arc::clone(&flags.switches));
+    }
+    let lines_stop = Arc::clone(&flags.stop);
+    let handle = spawn_line_supervisor(Box::new(requested), flags)?;
     Ok((backend, Some((handle, lines_stop))))
 }
 
