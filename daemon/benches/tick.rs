@@ -165,8 +165,9 @@ fn iceoryx2_publish(c: &mut Criterion) {
     drop(publisher);
 }
 
-/// The mmap backend's share of a tick: STATUS and ENCODER_COUNT read,
-/// PHASE_COMMAND and WATCHDOG_KICK written, on a register file in /dev/shm.
+/// The mmap backend's share of a tick: STATUS, ENCODER_COUNT and (a 1.1
+/// block) INDEX_EVENTS, INDEX_COUNT and INPUTS read, PHASE_COMMAND and
+/// WATCHDOG_KICK written, on a register file in /dev/shm.
 fn mmap_backend_tick(c: &mut Criterion) {
     use usmd::backend::fpga::RegisterMap;
     use usmd::backend::{Backend, DriveCommand, MmapBackend, MmapConfig};
@@ -182,7 +183,7 @@ fn mmap_backend_tick(c: &mut Criterion) {
     .unwrap();
     let mut phase = 0.0;
     c.bench_function(
-        "mmap_backend read + write (4 volatile 32-bit accesses)",
+        "mmap_backend read + write (7 volatile 32-bit accesses, map 1.1)",
         |b| {
             b.iter(|| {
                 let reading = backend.read(1).unwrap();

@@ -374,6 +374,38 @@ mod tests {
     }
 
     #[test]
+    fn marks_and_switch_lines_parse_and_round_trip() {
+        let config = Config::parse(
+            "[motor]\nindex_at = 1234\nlimits = [-5000, 5000]\nhome_switch = -20\nbounce_ms = 2.5\n\
+             [mmap]\nlimit_negative_line = \"gpiochip0:LIMIT_N\"\nhome_line = \"/dev/gpiochip1:7\"\n",
+            "t",
+        )
+        .unwrap();
+        assert_eq!(config.motor.index_at, Some(1234));
+        assert_eq!(config.motor.limits, Some([-5000, 5000]));
+        assert_eq!(config.motor.home_switch, Some(-20));
+        assert_eq!(Config::from_json(&config.to_json()).unwrap(), config);
+        let lines = config.safety_lines().unwrap().unwrap();
+        assert!(lines.has_switches() && lines.enable.is_none() && lines.limit_positive.is_none());
+        assert_eq!(lines.home.unwrap().to_string(), "/dev/gpiochip1:7");
+        for (text, words) in [
+            (
+                "[mmap]\nhome_line = \"gpiochip0\"\n",
+                "mmap.home_line: GPIO line 'gpiochip0' is not accepted: use CHIP:OFFSET or CHIP:NAME",
+            ),
+            (
+                "[motor]\nlimits = [10, -10]\n",
+                "motor.limits = [10, -10] is not accepted: use [NEG, POS] with NEG < POS",
+            ),
+            ("[motor]\nlimits = [1]\n", "line 2"),
+        ] {
+            let error = Config::parse(text, "t").unwrap_err();
+            let error = usm_shm_schema::cli::error_line(&error);
+            assert!(error.contains(words) && !error.contains('\n'), "{error}");
+        }
+    }
+
+    #[test]
     fn keys_override_defaults() {
         let config = Config::parse(
             "start_enabled = false\n[loop]\npriority = 50\ncpu = 1\n[controller]\nn = 3\nlaw = \"strict\"\n[motor]\ndead_zone_deg = 4.0\n",

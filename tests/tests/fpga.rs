@@ -240,3 +240,69 @@ fn a_device_the_user_may_not_open_is_refused() {
     );
     assert_eq!(error.trim().lines().count(), 1, "{error}");
 }
+
+#[test]
+fn the_emulator_latches_the_index_a_move_passes_and_shows_the_home_switch() {
+    let emulator = Emulator::start(
+        "emu-marks",
+        &[
+            "--index-at",
+            "500",
+            "--limits=-100000,100000",
+            "--home-switch",
+            "200",
+        ],
+    );
+    let status = emulator.status();
+    assert_eq!(status["version_minor"], 1);
+    assert_eq!(status["index_events"], 0);
+    assert_eq!(status["home_switch"], false);
+    let daemon = Daemon::start_on_emulator("hw-marks", &emulator);
+    assert!(usmctl(&daemon.instance, &["enable"]).status.success());
+    let moved = usmctl(&daemon.instance, &["setpoint", "36deg", "--wait"]);
+    assert!(moved.status.success(), "{}", stderr(&moved));
+    let status = emulator.status();
+    assert_eq!(status["index_events"], 1, "{status}");
+    assert_eq!(status["index_count"], 500, "{status}");
+    assert_eq!(status["home_switch"], true, "{status}");
+    assert_eq!(status["limit_negative"], false);
+    assert_eq!(status["limit_positive"], false);
+}
+
+#[test]
+fn usmd_still_drives_a_1_0_block() {
+    let emulator = Emulator::start(
+        "emu-v10",
+        &["--register-version", "1.0", "--index-at", "500"],
+    );
+    let status = emulator.status();
+    assert_eq!(status["version_minor"], 0);
+    let daemon = Daemon::start_on_emulator("hw-v10", &emulator);
+    assert!(usmctl(&daemon.instance, &["enable"]).status.success());
+    let moved = usmctl(&daemon.instance, &["setpoint", "36deg", "--wait"]);
+    assert!(moved.status.success(), "{}", stderr(&moved));
+    assert_eq!(status_json(&daemon.instance)["position_counts"], 1000);
+    // The new registers are not there: they stay 0.
+    let status = emulator.status();
+    assert_eq!(status["index_events"], 0);
+    assert_eq!(status["index_count"], 0);
+}
+
+#[test]
+fn bad_mark_flags_are_refused_in_one_line() {
+    let file = std::env::temp_dir().join(format!("{}.regs", unique_instance("emu-bad")));
+    for (flags, expected) in [
+        (&["--limits", "5,3"][..], "use NEG,POS with NEG < POS"),
+        (&["--bounce", "2000"][..], "use 0 to 1000 (ms)"),
+        (&["--register-version", "2.0"][..], "1.0, 1.1"),
+    ] {
+        let mut command = Command::new(usm_tests::emulator_path());
+        command.arg("--file").arg(&file).args(flags);
+        let output = run_bounded(command);
+        assert_eq!(output.status.code(), Some(2), "{flags:?}");
+        let error = stderr(&output);
+        assert!(error.contains(expected), "{flags:?}: {error}");
+        assert_eq!(error.trim().lines().count(), 1, "{flags:?}: {error}");
+    }
+    assert!(!file.exists(), "a refused emulator created its file");
+}

@@ -13,9 +13,8 @@ pub struct SimBackend {
 
 impl SimBackend {
     pub fn new(motor: SimulatedMotor, period_s: f64) -> SimBackend {
-        // The rotor starts mid-count at the initial position: its encoder
-        // count there, read without noise (the noise generator is the motor's).
-        let marks = MarkSensor::new(motor.params(), motor.params().initial_position_counts);
+        // The marks follow the rotor, not the encoder's read noise.
+        let marks = MarkSensor::new(motor.params(), motor.rotor_counts());
         SimBackend {
             motor,
             marks,
@@ -53,10 +52,9 @@ impl Backend for SimBackend {
     fn read(&mut self, elapsed_periods: u32) -> Result<Reading, BackendError> {
         let dt_s = f64::from(elapsed_periods) * self.period_s;
         self.motor.advance(dt_s, self.drive);
-        let position_counts = self.motor.encoder_counts();
         Ok(Reading {
-            position_counts,
-            inputs: self.marks.sense(position_counts, dt_s),
+            position_counts: self.motor.encoder_counts(),
+            inputs: self.marks.sense(self.motor.rotor_counts(), dt_s),
         })
     }
 
@@ -113,6 +111,20 @@ mod tests {
             (2, 250)
         );
         assert!(!reading.inputs.switches.home);
+    }
+
+    #[test]
+    fn read_noise_does_not_fire_the_index() {
+        // The rotor rests mid-count 0, the mark's edge one count above it.
+        let params = MotorParams {
+            index_at: Some(1),
+            encoder_noise_counts: 3.0,
+            ..MotorParams::default()
+        };
+        let mut backend = SimBackend::from_params(params, 1_024_000).unwrap();
+        let readings: Vec<Reading> = (0..1_000).map(|_| backend.read(1).unwrap()).collect();
+        assert!(readings.iter().any(|r| r.position_counts >= 1));
+        assert!(readings.iter().all(|r| r.inputs.index_events == 0));
     }
 
     #[test]

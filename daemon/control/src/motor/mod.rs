@@ -173,6 +173,13 @@ impl SimulatedMotor {
         (self.angle_counts + noise).floor() as i64
     }
 
+    /// The rotor's angle floored to whole counts: what the encoder reads
+    /// without its read noise (the reference marks follow this; it draws
+    /// nothing from the noise generator).
+    pub fn rotor_counts(&self) -> i64 {
+        self.angle_counts.floor() as i64
+    }
+
     /// Rotor angle, degrees (not quantised).
     pub fn angle_deg(&self) -> f64 {
         self.angle_counts * 360.0 / f64::from(self.params.counts_per_rev)

@@ -172,7 +172,10 @@ impl FpgaEmulator {
             RegisterMap::create_file_version(path, version_value(VERSION_MAJOR, version_minor))?;
         let registers = map.registers();
         registers.write(ENCODER_COUNT, initial_count);
-        let marks = MarkSensor::new(motor.params(), i64::from(initial_count));
+        let marks = MarkSensor::new(
+            motor.params(),
+            i64::from(initial_count) + motor.rotor_counts(),
+        );
         let reference_inputs = version_minor >= MINOR_REFERENCE_INPUTS;
         if reference_inputs {
             registers.write(INPUTS, switches_to_register(marks.inputs().switches));
@@ -227,9 +230,11 @@ impl FpgaEmulator {
         let count = self.initial_count.wrapping_add(motor_counts as u32);
         registers.write(ENCODER_COUNT, count);
         if self.reference_inputs {
-            let inputs = self
-                .marks
-                .sense(i64::from(self.initial_count) + motor_counts, dt_s);
+            // The marks follow the rotor, not the encoder's read noise.
+            let inputs = self.marks.sense(
+                i64::from(self.initial_count) + self.motor.rotor_counts(),
+                dt_s,
+            );
             // COUNT before EVENTS, as the core does: a reader that sees the
             // new event count sees its latch.
             if inputs.index_events != self.index_events {
