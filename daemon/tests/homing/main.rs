@@ -14,7 +14,6 @@ use usm_shm_schema::{
 use usmd::backend::SimBackend;
 use usmd::homing::{Direction, HomingConfig};
 
-const REV: i64 = 10_000;
 
 fn sim(motor: MotorParams) -> SimBackend {
     SimBackend::from_params(motor, harness::PERIOD_NS).expect("the motor is valid")
