@@ -11,13 +11,13 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use iceoryx2::prelude::{NodeBuilder, ServiceName, ipc};
 use usm_control::ControllerConfig;
+use usm_control::motion::MotionLimits;
 use usm_control::motion::{StreamPoint, WaveShape, Waveform};
 use usm_control::motor::MotorParams;
-use usm_shm_schema::{InstanceName, StateSample};
-use usmd::ipc::TelemetryPublisher;
-use usm_control::motion::MotionLimits;
 use usm_shm_schema::HomingMethod;
+use usm_shm_schema::{InstanceName, StateSample};
 use usmd::homing::HomingPlan;
+use usmd::ipc::TelemetryPublisher;
 use usmd::loop_body::LoopCommand;
 use usmd::motion_config::MotionConfig;
 use usmd::offline::simulated_loop;
@@ -240,7 +240,11 @@ fn a_steady_state_tick_allocates_nothing() {
         let stats = publisher.latest_stats.expect("statistics handed over");
         assert!(stats.ticks > 1000, "{}", stats.ticks);
         assert_eq!(stats.wakeup_latency.total(), stats.ticks);
-        assert_eq!(runner.stats().ticks, 3000);
+        assert_eq!(runner.stats().ticks, 4000);
         assert_eq!(runner.body.stream_dry_count(), 1, "the stream ran dry");
+        let referencing = runner.body.referencing();
+        assert!(referencing.referenced(), "homed on the index");
+        assert_eq!(referencing.attempts(), 2, "here, then the index");
+        assert_eq!(referencing.offset_counts(), -400, "the mark at 400 reads 0");
     }
 }

@@ -60,7 +60,11 @@ fn a_limit_switch_trips_by_name_and_only_a_move_away_is_taken_after_reset() {
     ok(instance, &["enable"]);
     assert_eq!(status_json(instance)["mode"], "enabled");
     assert_refused(instance, &["move", "200deg"], "limit switch");
-    assert_refused(instance, &["setpoint", "--relative", "1deg"], "limit switch");
+    assert_refused(
+        instance,
+        &["setpoint", "--relative", "1deg"],
+        "limit switch",
+    );
     let back = ok(instance, &["move", "0deg", "--wait"]);
     assert!(back.contains("on target"), "{back}");
     let status = status_json(instance);
@@ -76,7 +80,11 @@ fn a_register_block_1_0_homes_only_here() {
     let daemon = Daemon::start_on_emulator("hw-v10", &emulator);
     let instance = &daemon.instance;
     ok(instance, &["enable"]);
-    assert_refused(instance, &["home", "--method", "index"], "register block 1.0");
+    assert_refused(
+        instance,
+        &["home", "--method", "index"],
+        "register block 1.0",
+    );
     ok(instance, &["home", "--method", "here", "--wait"]);
     ok(instance, &["setpoint", "36deg", "--wait"]);
     assert_eq!(status_json(instance)["position_counts"], 1000);
@@ -93,8 +101,15 @@ fn homing_interrupted_by_a_disable_says_so_and_leaves_the_axis_unreferenced() {
     let mut homing = Background::start(instance, &["home", "--method", "index", "--wait"]);
     let status = wait_for_status(instance, |s| s["homing"] == "searching");
     assert_eq!(status["homing"], "searching", "{status}");
-    assert_eq!(status["referenced"], false, "homing drops the old reference");
-    assert_refused(instance, &["move", "--relative", "1deg"], "homing is under way");
+    assert_eq!(
+        status["referenced"], false,
+        "homing drops the old reference"
+    );
+    assert_refused(
+        instance,
+        &["move", "--relative", "1deg"],
+        "homing is under way",
+    );
     ok(instance, &["disable"]);
     let exit = homing.finish(None);
     assert!(!exit.success());

@@ -52,10 +52,7 @@ fn the_loop_thread_only_sleeps_on_the_fpga_backend() {
     // Homing on the index first: its search, latch and return too.
     assert_the_loop_only_sleeps(
         &daemon,
-        &[
-            vec!["enable"],
-            vec!["home", "--method", "index", "--wait"],
-        ],
+        &[vec!["enable"], vec!["home", "--method", "index", "--wait"]],
     );
 }
 

@@ -154,7 +154,24 @@ impl Rls {
         // the directions rest does not excite). While moving, P is scaled
         // down instead, keeping the directions the move has taught it;
         // resetting there (e.g. seconds at the ±90° limit) scatters θ.
-        if trace > self.config.p_trace_max {
+        // Rounding can cost a large, badly conditioned P its positive
+        // definiteness (a slow, unexciting move winds it up): φᵀPφ below 0
+        // (beyond rounding) or a diagonal entry at or below 0 is the sign.
+        // Its gain is then garbage, so θ keeps its value from before this
+        // step and P restarts at P0.
+        let mut definite = denominator >= self.config.forgetting * (1.0 - 1e-9);
+        for (i, column) in p.iter().enumerate() {
+            definite &= column[i] > 0.0;
+        }
+        if !definite {
+            theta.copy_from_slice(&self.theta.as_slice()[..N]);
+            for (col, column) in p.iter_mut().enumerate() {
+                for (row, value) in column.iter_mut().enumerate() {
+                    *value = if row == col { self.config.p0 } else { 0.0 };
+                }
+            }
+            self.covariance_resets += 1;
+        } else if trace > self.config.p_trace_max {
             if at_rest {
                 for (col, column) in p.iter_mut().enumerate() {
                     for (row, value) in column.iter_mut().enumerate() {
@@ -356,6 +373,35 @@ mod tests {
         let moving = grown(false);
         assert_eq!(moving.covariance_resets(), 0);
         assert!(moving.p_trace() <= 100.0 + 1e-9 && moving.p_trace() > 90.0);
+    }
+
+    #[test]
+    fn a_covariance_that_lost_positive_definiteness_restarts_and_keeps_theta() {
+        let config = RlsConfig::default();
+        let mut rls = Rls::new(config, Vector::repeat(0.5), 2);
+        // What rounding left of a wound-up P: indefinite, a negative
+        // diagonal after the step (seen on a 2°/s back-off of homing).
+        let mut covariance = [[0.0; THETA_CAPACITY]; THETA_CAPACITY];
+        covariance[0][0] = 1.0e4;
+        covariance[1][1] = -2.0e4;
+        covariance[0][1] = 3.0e3;
+        covariance[1][0] = 3.0e3;
+        rls.restore(&Vector::repeat(0.5), &covariance, 0);
+        let mut phi = Vector::zeros();
+        phi[0] = 1.0;
+        phi[1] = 1.0;
+        let update = rls.update(&phi, 100.0, false);
+        assert!(!update.reset);
+        assert_eq!(rls.covariance_resets(), 1);
+        assert_eq!(&rls.theta().as_slice()[..2], &[0.5, 0.5], "θ kept");
+        assert!(
+            (rls.p_trace() - 2.0 * config.p0).abs() < 1e-9,
+            "P back at P0"
+        );
+        // A healthy P is left to the ordinary step.
+        let update = rls.update(&phi, 1.0, false);
+        assert!(!update.reset);
+        assert_eq!(rls.covariance_resets(), 1);
     }
 
     #[test]

@@ -79,7 +79,13 @@ impl<B: Backend> Axis<B> {
         let view = AxisView::from_sample(&self.sample);
         let command = self
             .rules
-            .validate_on(&request, mode, self.sample.setpoint_counts, &view, self.next_id)
+            .validate_on(
+                &request,
+                mode,
+                self.sample.setpoint_counts,
+                &view,
+                self.next_id,
+            )
             .map_err(|refusal| match refusal {
                 Refusal::Reason(reason) => reason,
                 Refusal::OutsideLimits { .. } => RejectReason::OutsideLimits,
@@ -91,7 +97,11 @@ impl<B: Backend> Axis<B> {
     }
 
     /// Ticks until `done` holds (true) or `max_ticks` pass (false).
-    pub fn run_until(&mut self, max_ticks: u64, mut done: impl FnMut(&StateSample) -> bool) -> bool {
+    pub fn run_until(
+        &mut self,
+        max_ticks: u64,
+        mut done: impl FnMut(&StateSample) -> bool,
+    ) -> bool {
         for _ in 0..max_ticks {
             if done(&self.tick()) {
                 return true;

@@ -8,12 +8,9 @@ mod harness;
 
 use harness::{Axis, quick_homing};
 use usm_control::motor::MotorParams;
-use usm_shm_schema::{
-    CommandRequest, FaultCode, HomingFailure, HomingMethod, Mode, RejectReason,
-};
+use usm_shm_schema::{CommandRequest, FaultCode, HomingFailure, HomingMethod, Mode, RejectReason};
 use usmd::backend::SimBackend;
 use usmd::homing::{Direction, HomingConfig};
-
 
 fn sim(motor: MotorParams) -> SimBackend {
     SimBackend::from_params(motor, harness::PERIOD_NS).expect("the motor is valid")
@@ -46,11 +43,18 @@ fn the_index_is_found_from_either_side_and_lands_at_the_offset() {
         (3000, Direction::Positive, 12_345),
         (3000, Direction::Negative, 2345),
     ] {
-        let config = HomingConfig { direction, ..config };
+        let config = HomingConfig {
+            direction,
+            ..config
+        };
         let mut axis = Axis::new(sim(motor_with_index(12_345, start)), config, false);
         let homed = axis.home(HomingMethod::Index);
         assert!(homed.is_referenced(), "{homed:?}");
-        assert_eq!(mark_counts(&homed, &config), expected_mark, "from {start} {direction:?}");
+        assert_eq!(
+            mark_counts(&homed, &config),
+            expected_mark,
+            "from {start} {direction:?}"
+        );
         // It returned to the mark, which reads as the offset.
         assert!(
             (homed.position_counts - 500).abs() <= 1,
@@ -86,7 +90,8 @@ fn twenty_homings_from_random_starts_give_the_same_reference() {
             // going up, finds this turn's mark), from wherever homing left it.
             let start = 7000 - 100 - (next(&mut seed) % 9800) as i64;
             let from = axis.sample.position_counts - axis.sample.position_offset_counts;
-            axis.move_by(start - from).expect("a relative move is taken");
+            axis.move_by(start - from)
+                .expect("a relative move is taken");
             let homed = axis.home(method);
             assert!(homed.is_referenced(), "{method:?}: {homed:?}");
             marks.push(mark_counts(&homed, &config));
@@ -141,7 +146,11 @@ fn the_limit_methods_latch_where_their_switch_releases() {
     let homed = axis.home(HomingMethod::LimitNegative);
     assert!(homed.is_referenced(), "{homed:?}");
     assert_eq!(mark_counts(&homed, &config), -3999);
-    assert_eq!(homed.fault_code, FaultCode::None.code(), "the sought limit does not trip");
+    assert_eq!(
+        homed.fault_code,
+        FaultCode::None.code(),
+        "the sought limit does not trip"
+    );
     let homed = axis.home(HomingMethod::LimitPositive);
     assert!(homed.is_referenced(), "{homed:?}");
     assert_eq!(mark_counts(&homed, &config), 3999);
@@ -157,7 +166,12 @@ fn a_limit_hit_at_speed_trips_names_it_and_only_moves_away_are_taken() {
     let hit = axis.move_to(6000).expect("inside the soft limits");
     assert_eq!(hit.mode, Mode::Fault.code());
     assert_eq!(hit.fault(), Some(FaultCode::LimitPositive));
-    assert!(hit.fault().unwrap().describe().contains("positive limit switch"));
+    assert!(
+        hit.fault()
+            .unwrap()
+            .describe()
+            .contains("positive limit switch")
+    );
     assert_eq!(hit.phase_deg, 0.0, "the drive is off");
     let tripped_at = hit.position_counts;
     assert!(tripped_at >= 4000, "tripped at {tripped_at}");
@@ -167,7 +181,11 @@ fn a_limit_hit_at_speed_trips_names_it_and_only_moves_away_are_taken() {
     axis.tick();
     axis.send(CommandRequest::enable()).expect("enable");
     axis.tick();
-    assert_eq!(axis.sample.mode, Mode::Enabled.code(), "the limit does not trip again");
+    assert_eq!(
+        axis.sample.mode,
+        Mode::Enabled.code(),
+        "the limit does not trip again"
+    );
     assert_eq!(
         axis.move_to(axis.sample.position_counts + 100),
         Err(RejectReason::IntoLimitSwitch)
@@ -197,7 +215,9 @@ fn absolute_targets_wait_for_homing_where_it_is_required() {
     axis.send(CommandRequest::stop()).expect("stop is taken");
     let homed = axis.home(HomingMethod::Index);
     assert!(homed.is_referenced());
-    let there = axis.move_to(1000).expect("referenced: absolute moves are taken");
+    let there = axis
+        .move_to(1000)
+        .expect("referenced: absolute moves are taken");
     assert!((there.position_counts - 1000).abs() <= 1, "{there:?}");
 }
 
