@@ -262,7 +262,11 @@ fn the_emulator_latches_the_index_a_move_passes_and_shows_the_home_switch() {
     assert_eq!(status["home_switch"], false);
     let daemon = Daemon::start_on_emulator("hw-marks", &emulator);
     assert!(usmctl(&daemon.instance, &["enable"]).status.success());
-    let moved = usmctl(&daemon.instance, &["setpoint", "36deg", "--wait"]);
+    // Not referenced: a relative setpoint is taken.
+    let moved = usmctl(
+        &daemon.instance,
+        &["setpoint", "--relative", "36deg", "--wait"],
+    );
     assert!(moved.status.success(), "{}", stderr(&moved));
     let status = emulator.status();
     assert_eq!(status["index_events"], 1, "{status}");
@@ -282,6 +286,14 @@ fn usmd_still_drives_a_1_0_block() {
     assert_eq!(status["version_minor"], 0);
     let daemon = Daemon::start_on_emulator("hw-v10", &emulator);
     assert!(usmctl(&daemon.instance, &["enable"]).status.success());
+    // No index or switches to home with: only `here`.
+    usm_tests::assert_refused(
+        &daemon.instance,
+        &["home", "--method", "index"],
+        "register block 1.0",
+    );
+    let homed = usmctl(&daemon.instance, &["home", "--method", "here", "--wait"]);
+    assert!(homed.status.success(), "{}", stderr(&homed));
     let moved = usmctl(&daemon.instance, &["setpoint", "36deg", "--wait"]);
     assert!(moved.status.success(), "{}", stderr(&moved));
     assert_eq!(status_json(&daemon.instance)["position_counts"], 1000);

@@ -75,22 +75,6 @@ fn a_limit_switch_trips_by_name_and_only_a_move_away_is_taken_after_reset() {
 }
 
 #[test]
-fn a_register_block_1_0_homes_only_here() {
-    let emulator = Emulator::start("emu-v10", &["--register-version", "1.0"]);
-    let daemon = Daemon::start_on_emulator("hw-v10", &emulator);
-    let instance = &daemon.instance;
-    ok(instance, &["enable"]);
-    assert_refused(
-        instance,
-        &["home", "--method", "index"],
-        "register block 1.0",
-    );
-    ok(instance, &["home", "--method", "here", "--wait"]);
-    ok(instance, &["setpoint", "36deg", "--wait"]);
-    assert_eq!(status_json(instance)["position_counts"], 1000);
-}
-
-#[test]
 fn homing_interrupted_by_a_disable_says_so_and_leaves_the_axis_unreferenced() {
     // No index at all: the search would run its whole range.
     let emulator = Emulator::start("emu-nohome", &[]);
