@@ -37,6 +37,9 @@ _usmctl() {
             usmctl,help)
                 cmd="usmctl__subcmd__help"
                 ;;
+            usmctl,home)
+                cmd="usmctl__subcmd__home"
+                ;;
             usmctl,move)
                 cmd="usmctl__subcmd__move"
                 ;;
@@ -97,6 +100,9 @@ _usmctl() {
             usmctl__subcmd__help,help)
                 cmd="usmctl__subcmd__help__subcmd__help"
                 ;;
+            usmctl__subcmd__help,home)
+                cmd="usmctl__subcmd__help__subcmd__home"
+                ;;
             usmctl__subcmd__help,move)
                 cmd="usmctl__subcmd__help__subcmd__move"
                 ;;
@@ -143,7 +149,7 @@ _usmctl() {
 
     case "${cmd}" in
         usmctl)
-            opts="-h -V --instance --help --version setpoint move stop track set get status watch stats doctor enable disable reset events record replay plot recover completions help"
+            opts="-h -V --instance --help --version setpoint move stop home track set get status watch stats doctor enable disable reset events record replay plot recover completions help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 1 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -269,7 +275,7 @@ _usmctl() {
             return 0
             ;;
         usmctl__subcmd__help)
-            opts="setpoint move stop track set get status watch stats doctor enable disable reset events record replay plot recover completions help"
+            opts="setpoint move stop home track set get status watch stats doctor enable disable reset events record replay plot recover completions help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -367,6 +373,20 @@ _usmctl() {
             return 0
             ;;
         usmctl__subcmd__help__subcmd__help)
+            opts=""
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
+        usmctl__subcmd__help__subcmd__home)
             opts=""
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
@@ -555,6 +575,36 @@ _usmctl() {
                 return 0
             fi
             case "${prev}" in
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
+        usmctl__subcmd__home)
+            opts="-h --method --velocity --wait --timeout --instance --help"
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                --method)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --velocity)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --timeout)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --instance)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
                 *)
                     COMPREPLY=()
                     ;;

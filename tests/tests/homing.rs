@@ -7,6 +7,10 @@ use usm_tests::{
     wait_for_status,
 };
 
+fn position_counts(status: &serde_json::Value) -> i64 {
+    status["position_counts"].as_i64().unwrap_or(i64::MAX)
+}
+
 fn ok(instance: &str, args: &[&str]) -> String {
     let output = usmctl(instance, args);
     assert!(output.status.success(), "{args:?}: {}", stderr(&output));
@@ -33,8 +37,9 @@ fn an_absolute_move_waits_for_homing_on_the_index_then_reaches_its_target() {
     let moved = ok(instance, &["move", "36deg", "--wait"]);
     assert!(moved.contains("on target"), "{moved}");
     let status = status_json(instance);
-    assert_eq!(status["position_counts"], 1000, "{status}");
-    assert_eq!(emulator.status()["encoder_count"], 3345);
+    assert!((position_counts(&status) - 1000).abs() <= 1, "{status}");
+    let encoder = emulator.status()["encoder_count"].as_i64().unwrap_or_default();
+    assert!((encoder - 3345).abs() <= 1, "encoder at {encoder}");
     let events = ok(instance, &["events"]);
     assert!(events.contains("homed"), "{events}");
 }
@@ -67,8 +72,9 @@ fn a_limit_switch_trips_by_name_and_only_a_move_away_is_taken_after_reset() {
     );
     let back = ok(instance, &["move", "0deg", "--wait"]);
     assert!(back.contains("on target"), "{back}");
+    // On target: within `[motion] on_target_window_counts` (1).
     let status = status_json(instance);
-    assert_eq!(status["position_counts"], 0);
+    assert!(position_counts(&status).abs() <= 1, "{status}");
     assert_eq!(status["switches"], "none", "{status}");
     let events = ok(instance, &["events"]);
     assert!(events.contains("positive limit switch"), "{events}");
