@@ -2,6 +2,7 @@
 //! emulated FPGA core with an index and switches, `usmd --backend mmap`,
 //! and `usmctl home`, `move`, `status`, `events`, `reset`.
 
+use nix::sys::signal::Signal;
 use usm_tests::{
     Background, Daemon, Emulator, assert_refused, status_json, stderr, stdout, usmctl,
     wait_for_status,
@@ -38,10 +39,35 @@ fn an_absolute_move_waits_for_homing_on_the_index_then_reaches_its_target() {
     assert!(moved.contains("on target"), "{moved}");
     let status = status_json(instance);
     assert!((position_counts(&status) - 1000).abs() <= 1, "{status}");
-    let encoder = emulator.status()["encoder_count"].as_i64().unwrap_or_default();
+    let encoder = emulator.status()["encoder_count"]
+        .as_i64()
+        .unwrap_or_default();
     assert!((encoder - 3345).abs() <= 1, "encoder at {encoder}");
     let events = ok(instance, &["events"]);
     assert!(events.contains("homed"), "{events}");
+}
+
+#[test]
+fn homing_across_the_32_bit_wrap_finds_the_mark_past_it() {
+    // Raw count 2³² - 1000 at power-up; the index at raw 200, past the wrap.
+    let emulator = Emulator::start(
+        "emu-home-wrap",
+        &["--initial-count", "4294966296", "--index-at", "200"],
+    );
+    let daemon = Daemon::start_on_emulator("hw-home-wrap", &emulator);
+    let instance = &daemon.instance;
+    ok(instance, &["enable"]);
+    assert_eq!(position_counts(&status_json(instance)), -1000);
+    ok(instance, &["home", "--method", "index", "--wait"]);
+    let status = status_json(instance);
+    assert_eq!(status["referenced"], true, "{status}");
+    // A wrap mistake would put the mark about 2³² counts away.
+    assert_eq!(status["position_offset_counts"], -200, "{status}");
+    ok(instance, &["move", "36deg", "--wait"]);
+    let encoder = emulator.status()["encoder_count"]
+        .as_i64()
+        .unwrap_or_default();
+    assert!((encoder - 1200).abs() <= 1, "encoder at {encoder}");
 }
 
 #[test]
@@ -112,6 +138,40 @@ fn homing_interrupted_by_a_disable_says_so_and_leaves_the_axis_unreferenced() {
     assert_eq!(status["referenced"], false);
     let events = ok(instance, &["events"]);
     assert!(events.contains("homing failed"), "{events}");
+}
+
+#[test]
+fn a_daemon_restarted_during_homing_comes_back_unreferenced() {
+    let emulator = Emulator::start("emu-restart", &[]);
+    let mut daemon = Daemon::start_on_emulator("hw-restart", &emulator);
+    let instance = daemon.instance.clone();
+    ok(&instance, &["enable"]);
+    ok(&instance, &["home", "--method", "here", "--wait"]);
+    let mut homing = Background::start(&instance, &["home", "--method", "index", "--wait"]);
+    let status = wait_for_status(&instance, |s| s["homing"] == "searching");
+    assert_eq!(status["homing"], "searching", "{status}");
+    assert!(daemon.stop_with(Signal::SIGTERM).success());
+    assert!(!homing.finish(None).success());
+    let words = homing.stderr();
+    assert!(words.contains("stopped answering during homing"), "{words}");
+    assert_eq!(words.trim().lines().count(), 1, "{words}");
+    // As systemd would restart it: the same instance, the same block.
+    let config = usm_tests::config_file("hw-restart2", "[mmap]\nwatchdog_timeout_us = 200000\n");
+    let again = Daemon::start_on(
+        &instance,
+        &[
+            "--backend",
+            "mmap",
+            "--device",
+            emulator.file_str(),
+            "--config",
+            config.to_str().expect("temp paths are UTF-8"),
+        ],
+    );
+    let status = status_json(&again.instance);
+    assert_eq!(status["referenced"], false, "{status}");
+    assert_eq!(status["homing"], "idle");
+    let _ = std::fs::remove_file(&config);
 }
 
 #[test]

@@ -5,8 +5,8 @@
 use std::process::ExitCode;
 use std::time::Duration;
 
-use anyhow::Result;
-use usm_client::{Axis, HomingMethod, format};
+use anyhow::{Result, bail};
+use usm_client::{Axis, ExchangeError, HomingMethod, WaitError, format};
 use usm_shm_schema::cli::parse_duration;
 use usm_shm_schema::{InstanceName, Rate};
 
@@ -47,14 +47,26 @@ pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
         println!("homing accepted (command {})", ticket.command_id);
         return Ok(ExitCode::SUCCESS);
     }
-    let homed = axis.wait_homed(ticket, args.timeout)?;
+    let homed = match axis.wait_homed(ticket, args.timeout) {
+        Ok(homed) => homed,
+        Err(WaitError::Exchange(ExchangeError::Timeout(_))) => bail!(
+            "usmd on instance '{instance}' stopped answering during homing (stopped or restarted?): \
+             a daemon that starts again starts unreferenced; run `usmctl home` again"
+        ),
+        Err(error @ WaitError::NotSettled { .. }) => {
+            bail!("{error}; homing goes on in the daemon (`usmctl stop` ends it)")
+        }
+        Err(error) => return Err(error.into()),
+    };
     let sample = homed.sample;
+    let offset = sample.position_offset_counts;
     println!(
-        "referenced in {:.3} s: position {} counts ({:.3}°); positions are now the encoder's counts {:+}",
+        "referenced in {:.3} s: position {} counts ({:.3}°); position = encoder count {} {}",
         homed.seconds,
         sample.position_counts,
         format::deg(sample.position_counts, &sample),
-        sample.position_offset_counts,
+        if offset < 0 { '-' } else { '+' },
+        offset.unsigned_abs(),
     );
     Ok(ExitCode::SUCCESS)
 }

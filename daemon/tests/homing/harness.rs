@@ -33,22 +33,29 @@ pub fn quick_homing() -> HomingConfig {
 impl<B: Backend> Axis<B> {
     /// Enabled from the first tick; `required`: absolute targets wait for homing.
     pub fn new(backend: B, homing: HomingConfig, required: bool) -> Axis<B> {
+        Axis::with_supervisor(backend, homing, required, SupervisorConfig::default())
+    }
+
+    /// As [`Axis::new`], with these soft limits and trips.
+    pub fn with_supervisor(
+        backend: B,
+        homing: HomingConfig,
+        required: bool,
+        supervisor: SupervisorConfig,
+    ) -> Axis<B> {
         let counts_per_rev = backend.counts_per_rev();
         let available = backend.has_reference_inputs();
         let mut settings = LoopSettings::new(PERIOD_NS, true);
         settings.debounce_periods = homing.debounce_periods(u64::from(PERIOD_NS));
+        settings.supervisor = supervisor;
         let controller =
             SelfTuningController::new(ControllerConfig::default()).expect("the defaults are valid");
-        let rules = CommandRules::new(
-            counts_per_rev,
-            &SupervisorConfig::default(),
-            &MotionConfig::default(),
-        )
-        .with_homing(HomingRules {
-            config: homing,
-            required,
-            available,
-        });
+        let rules = CommandRules::new(counts_per_rev, &supervisor, &MotionConfig::default())
+            .with_homing(HomingRules {
+                config: homing,
+                required,
+                available,
+            });
         let mut axis = Axis {
             body: LoopBody::new(backend, controller, settings),
             rules,

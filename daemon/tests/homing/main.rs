@@ -279,3 +279,52 @@ fn homing_that_fails_says_why_and_leaves_the_axis_unreferenced() {
     assert_eq!(hit.homing_failure(), Some(HomingFailure::HitPositiveLimit));
     assert_eq!(hit.fault(), Some(FaultCode::LimitPositive));
 }
+
+#[test]
+fn while_homing_the_setpoint_is_where_the_search_goes() {
+    let mut axis = Axis::new(sim(MotorParams::default()), quick_homing(), false);
+    axis.move_to(1000).expect("taken");
+    axis.send(CommandRequest::home(
+        Some(HomingMethod::LimitNegative),
+        None,
+    ))
+    .expect("taken");
+    let searching = axis.tick();
+    assert_eq!(
+        searching.homing(),
+        Some(usm_shm_schema::HomingPhase::Searching)
+    );
+    assert!(
+        searching.setpoint_counts < -5000,
+        "the search's end, not the last move's target: {searching:?}"
+    );
+}
+
+#[test]
+fn the_soft_limits_count_from_the_reference() {
+    let supervisor = usmd::supervisor::SupervisorConfig {
+        min_position_counts: -3000,
+        max_position_counts: 3000,
+        ..Default::default()
+    };
+    let mut axis = Axis::with_supervisor(
+        sim(motor_with_index(12_345, 0)),
+        quick_homing(),
+        false,
+        supervisor,
+    );
+    let homed = axis.home(HomingMethod::Index);
+    assert_eq!(homed.position_offset_counts, -2345, "{homed:?}");
+    assert_eq!(axis.move_to(3001), Err(RejectReason::OutsideLimits));
+    // 3000 from the mark is encoder count 5345: past the limit if the
+    // limits counted from power-up, inside them from the reference.
+    let there = axis.move_to(3000).expect("inside the soft limits");
+    assert_eq!(there.mode, Mode::Enabled.code(), "{there:?}");
+    assert!((there.position_counts - 3000).abs() <= 1, "{there:?}");
+    let encoder_counts = there.position_counts - there.position_offset_counts;
+    assert!(
+        (encoder_counts - 5345).abs() <= 1,
+        "encoder at {encoder_counts}"
+    );
+    assert_eq!(axis.move_to(-3001), Err(RejectReason::OutsideLimits));
+}
