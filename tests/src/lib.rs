@@ -360,6 +360,9 @@ pub struct Daemon {
     log_path: PathBuf,
 }
 
+/// The configuration of [`Daemon::start_on_emulator`].
+pub const EMULATOR_CONFIG: &str = "[mmap]\nwatchdog_timeout_us = 200000\n";
+
 impl Daemon {
     /// Starts `usmd --instance <unique> <extra…>` and waits until it serves.
     pub fn start(tag: &str, extra: &[&str]) -> Daemon {
@@ -373,12 +376,18 @@ impl Daemon {
     /// hardware watchdog of 200 ms: generous for a shared VM, where a tick
     /// can stall for several ms.
     pub fn start_on_emulator(tag: &str, emulator: &Emulator) -> Daemon {
-        Daemon::start_on_emulator_with(tag, emulator, "[mmap]\nwatchdog_timeout_us = 200000\n")
+        Daemon::start_on_emulator_with(tag, emulator, EMULATOR_CONFIG)
     }
 
     /// As [`Daemon::start_on_emulator`], with this configuration file.
     pub fn start_on_emulator_with(tag: &str, emulator: &Emulator, toml: &str) -> Daemon {
-        let config = config_file(tag, toml);
+        Daemon::start_on_emulator_as(&unique_instance(tag), emulator, toml)
+    }
+
+    /// As [`Daemon::start_on_emulator_with`], on a given instance (e.g. a
+    /// restart on the one a stopped daemon served).
+    pub fn start_on_emulator_as(instance: &str, emulator: &Emulator, toml: &str) -> Daemon {
+        let config = config_file(instance, toml);
         let args = [
             "--backend",
             "mmap",
@@ -387,7 +396,7 @@ impl Daemon {
             "--config",
             config.to_str().expect("temp paths are UTF-8"),
         ];
-        let daemon = Daemon::start(tag, &args);
+        let daemon = Daemon::start_on(instance, &args);
         // Read once at start; the daemon no longer needs it.
         let _ = std::fs::remove_file(&config);
         daemon

@@ -156,22 +156,10 @@ fn a_daemon_restarted_during_homing_comes_back_unreferenced() {
     assert!(words.contains("stopped answering during homing"), "{words}");
     assert_eq!(words.trim().lines().count(), 1, "{words}");
     // As systemd would restart it: the same instance, the same block.
-    let config = usm_tests::config_file("hw-restart2", "[mmap]\nwatchdog_timeout_us = 200000\n");
-    let again = Daemon::start_on(
-        &instance,
-        &[
-            "--backend",
-            "mmap",
-            "--device",
-            emulator.file_str(),
-            "--config",
-            config.to_str().expect("temp paths are UTF-8"),
-        ],
-    );
+    let again = Daemon::start_on_emulator_as(&instance, &emulator, usm_tests::EMULATOR_CONFIG);
     let status = status_json(&again.instance);
     assert_eq!(status["referenced"], false, "{status}");
     assert_eq!(status["homing"], "idle");
-    let _ = std::fs::remove_file(&config);
 }
 
 #[test]

@@ -131,24 +131,20 @@ impl<B: Backend> Axis<B> {
 
     /// A profiled move (operator counts) and the ticks until it is on target.
     pub fn move_to(&mut self, target_counts: i64) -> Result<StateSample, RejectReason> {
-        let request = CommandRequest::new(
-            usm_shm_schema::CommandKind::MoveAbsolute,
-            target_counts as f64,
-            usm_shm_schema::PositionUnit::Counts,
-        );
-        self.send(request)?;
-        self.tick();
-        let arrived = self.run_until(100_000, |s| s.is_on_target() || s.mode != 1);
-        assert!(arrived, "the move did not end: {:?}", self.sample);
-        Ok(self.sample)
+        self.move_and_settle(usm_shm_schema::CommandKind::MoveAbsolute, target_counts)
     }
 
     pub fn move_by(&mut self, delta_counts: i64) -> Result<StateSample, RejectReason> {
-        let request = CommandRequest::new(
-            usm_shm_schema::CommandKind::MoveRelative,
-            delta_counts as f64,
-            usm_shm_schema::PositionUnit::Counts,
-        );
+        self.move_and_settle(usm_shm_schema::CommandKind::MoveRelative, delta_counts)
+    }
+
+    fn move_and_settle(
+        &mut self,
+        kind: usm_shm_schema::CommandKind,
+        counts: i64,
+    ) -> Result<StateSample, RejectReason> {
+        let request =
+            CommandRequest::new(kind, counts as f64, usm_shm_schema::PositionUnit::Counts);
         self.send(request)?;
         self.tick();
         let arrived = self.run_until(100_000, |s| s.is_on_target() || s.mode != 1);
