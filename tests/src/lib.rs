@@ -152,6 +152,8 @@ impl Drop for Emulator {
 }
 
 /// Runs a command to completion, killing it (and failing) if it hangs.
+/// Its output is drained as it comes: a child that writes more than a pipe
+/// holds would otherwise wait for a reader that waits for it.
 pub fn run_bounded(mut command: Command) -> Output {
     let mut child = command
         .stdin(Stdio::null())
@@ -159,20 +161,43 @@ pub fn run_bounded(mut command: Command) -> Output {
         .stderr(Stdio::piped())
         .spawn()
         .expect("spawn");
+    let drain = |pipe: Option<Box<dyn std::io::Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut bytes = Vec::new();
+            if let Some(mut pipe) = pipe {
+                let _ = pipe.read_to_end(&mut bytes);
+            }
+            bytes
+        })
+    };
+    let stdout = drain(child.stdout.take().map(|p| Box::new(p) as _));
+    let stderr = drain(child.stderr.take().map(|p| Box::new(p) as _));
     let start = Instant::now();
-    loop {
-        if let Some(_status) = child.try_wait().expect("try_wait") {
-            return child.wait_with_output().expect("output");
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("try_wait") {
+            break status;
         }
         if start.elapsed() > HANG_LIMIT {
             let _ = child.kill();
-            let output = child.wait_with_output().expect("output");
+            let _ = child.wait();
+            // A grandchild may still hold the pipe: read it only if it closed.
+            std::thread::sleep(Duration::from_millis(200));
+            let stderr = if stderr.is_finished() {
+                stderr.join().unwrap_or_default()
+            } else {
+                b"(still open)".to_vec()
+            };
             panic!(
                 "{command:?} hung for {HANG_LIMIT:?}; stderr: {}",
-                String::from_utf8_lossy(&output.stderr)
+                String::from_utf8_lossy(&stderr)
             );
         }
         std::thread::sleep(Duration::from_millis(5));
+    };
+    Output {
+        status,
+        stdout: stdout.join().unwrap_or_default(),
+        stderr: stderr.join().unwrap_or_default(),
     }
 }
 

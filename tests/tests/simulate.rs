@@ -196,3 +196,28 @@ fn reproduce_tracking_beats_the_pid_baseline_on_the_sine() {
     let paper = row["paper"]["rms_counts"].as_f64().unwrap();
     assert!(ours <= 2.0 && 2.0 * ours <= pid && pid <= paper, "{row}");
 }
+
+#[test]
+fn reproduce_family_lists_every_motor_and_a_summary() {
+    let output = usmd(&["reproduce", "family", "--json"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let report: serde_json::Value = serde_json::from_str(&stdout(&output)).expect("one JSON line");
+    let members = report["members"].as_array().expect("members");
+    assert!(members.len() >= 30, "{} motors", members.len());
+    assert!(members[0]["member"]["motor"]["lag_ms"].is_number());
+    for controller in ["default", "pid", "paper"] {
+        let tally = &report["summary"][controller];
+        assert!(tally["all"].as_u64().is_some(), "{report}");
+    }
+    let text = usmd(&["reproduce", "family"]);
+    let lines = stdout(&text);
+    assert!(
+        lines
+            .lines()
+            .any(|l| l.starts_with("default") && l.contains("all targets")),
+        "{lines}"
+    );
+    let bad = usmd(&["reproduce", "family", "--seed", "many"]);
+    assert!(!bad.status.success());
+    assert!(stderr(&bad).contains("--seed"), "{}", stderr(&bad));
+}

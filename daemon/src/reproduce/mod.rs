@@ -8,6 +8,7 @@
 //! counts).
 
 pub mod dead_zone;
+pub mod family;
 pub mod figures;
 pub mod kp;
 pub mod pid_tuning;

@@ -2,6 +2,7 @@
 //! loop offline (`simulate`, `reproduce`).
 
 mod cli;
+mod family;
 mod figures;
 mod flags;
 mod logging;

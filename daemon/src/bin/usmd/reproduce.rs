@@ -3,7 +3,7 @@
 use anyhow::Result;
 use serde::Serialize;
 use usmd::config::Config;
-use usmd::reproduce::{PERIOD_NS, dead_zone, kp, standstill, table2, thermal, tracking};
+use usmd::reproduce::{PERIOD_NS, dead_zone, family, kp, standstill, table2, thermal, tracking};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -42,6 +42,16 @@ pub enum What {
     Tracking {
         #[arg(long)]
         json: bool,
+    },
+    /// One configuration on a family of motors (speed, dead-zone, lag, load,
+    /// noise, heat, a USR60-class motor): the default against the PID tuned
+    /// on the nominal motor and the paper.
+    Family {
+        #[arg(long)]
+        json: bool,
+        /// Seed the family is drawn with.
+        #[arg(long, default_value_t = family::FAMILY_SEED)]
+        seed: u64,
     },
     /// Every figure of docs/reproduction.md, as PNG files in DIR.
     Figures {
@@ -90,6 +100,10 @@ pub fn run(args: Args) -> Result<()> {
         What::Tracking { json } => {
             let report = tracking::reproduce(motor, &base)?;
             print_report(&report, json, print_tracking)
+        }
+        What::Family { json, seed } => {
+            let report = family::reproduce(&base, seed)?;
+            print_report(&report, json, crate::family::print)
         }
         What::Figures { out } => crate::figures::write_all(motor, &base, &out),
         What::Standstill { json, rest } => {

@@ -1,0 +1,60 @@
+//! The family of motors that `usmd reproduce family` runs: drawn the same
+//! way every time, spanning the ranges it claims, and run deterministically.
+
+use usm_control::ControllerConfig;
+use usm_control::motor::MotorParams;
+use usmd::reproduce::family::{self, FAMILY_SEED, members};
+
+#[test]
+fn the_family_spans_its_ranges_and_is_drawn_the_same_every_time() {
+    let family = members(FAMILY_SEED);
+    assert!(family.len() >= 30, "{} members", family.len());
+    let again = members(FAMILY_SEED);
+    for (one, other) in family.iter().zip(&again) {
+        assert_eq!(one.motor, other.motor);
+        assert!(one.motor.validate().is_ok(), "{one:?}");
+    }
+    assert_ne!(members(FAMILY_SEED + 1)[20].motor, family[20].motor);
+    let range = |value: fn(&MotorParams) -> f64| {
+        family
+            .iter()
+            .map(|m| value(&m.motor))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), v| {
+                (low.min(v), high.max(v))
+            })
+    };
+    assert_eq!(range(|m| m.max_speed_deg_per_s), (100.0, 300.0));
+    assert_eq!(range(|m| m.dead_zone_deg), (1.0, 10.0));
+    assert_eq!(range(|m| m.lag_ms), (1.0, 8.0));
+    assert_eq!(range(|m| m.load_fraction), (-0.3, 0.3));
+    assert_eq!(range(|m| m.encoder_noise_counts), (0.0, 0.5));
+    assert!(family.iter().any(|m| m.motor.thermal_drift));
+    assert!(family.iter().any(|m| !m.motor.thermal_drift));
+    assert!(family.iter().any(|m| m.label == "USR60-class"));
+    // Each member has its own noise seed.
+    assert_eq!(family[5].motor.seed, 6);
+}
+
+#[test]
+fn the_family_runs_deterministically() {
+    let base = ControllerConfig::default();
+    let one = serde_json::to_string(&family::reproduce(&base, FAMILY_SEED).unwrap()).unwrap();
+    let two = serde_json::to_string(&family::reproduce(&base, FAMILY_SEED).unwrap()).unwrap();
+    assert_eq!(one, two);
+    let report: serde_json::Value = serde_json::from_str(&one).unwrap();
+    let members = report["members"].as_array().unwrap();
+    assert_eq!(report["summary"]["motors"], members.len());
+    // Every motor has six steps, a move and a sine for each controller.
+    for member in members {
+        for controller in ["default", "pid", "paper"] {
+            assert_eq!(member[controller]["steps"].as_array().unwrap().len(), 6);
+            assert!(member[controller]["profiled"].is_object());
+        }
+    }
+    // The nominal motor under the default configuration ends every step on
+    // target, as the paper's reproduction shows it.
+    let nominal = &members[0]["default"];
+    for step in nominal["steps"].as_array().unwrap() {
+        assert_eq!(step["final_error_counts"], 0, "{step}");
+    }
+}
