@@ -208,23 +208,7 @@ impl CommandRules {
     /// jerk given makes the move an S-curve whatever the default shape.
     fn move_limits(&self, request: &CommandRequest) -> Result<MotionLimits, Refusal> {
         let rules = &self.moves;
-        let rate = |value: f64, unit: u32, max: f64, above: RejectReason| {
-            if value == 0.0 {
-                return Ok(None);
-            }
-            let unit = PositionUnit::from_code(unit).ok_or(RejectReason::UnknownUnit)?;
-            let counts = value * unit.counts_per_unit(self.counts_per_rev);
-            if !(counts.is_finite() && counts > 0.0) {
-                return Err(RejectReason::BadRate.into());
-            }
-            if counts > max * (1.0 + 1e-12) {
-                return Err(Refusal::AboveLimit {
-                    reason: above,
-                    limit: max,
-                });
-            }
-            Ok(Some(counts))
-        };
+        let rate = |value, unit, max, above| self.rate_counts(value, unit, max, above);
         let velocity = rate(
             request.velocity,
             request.velocity_unit,
@@ -250,6 +234,37 @@ impl CommandRules {
             jerk_counts_per_s3: jerk.or(rules.default.jerk_counts_per_s3),
         })
     }
+
+    /// A rate a request gives, in counts (None: 0, the default is meant),
+    /// positive, finite and at most `max`.
+    fn rate_counts(
+        &self,
+        value: f64,
+        unit: u32,
+        max: f64,
+        above: RejectReason,
+    ) -> Result<Option<f64>, Refusal> {
+        if value == 0.0 {
+            return Ok(None);
+        }
+        let unit = PositionUnit::from_code(unit).ok_or(RejectReason::UnknownUnit)?;
+        let counts = value * unit.counts_per_unit(self.counts_per_rev);
+        if !(counts.is_finite() && counts > 0.0) {
+            return Err(RejectReason::BadRate.into());
+        }
+        at_most(counts, max, above).map(Some)
+    }
+}
+
+/// `counts`, or the refusal naming `max` when it is above it.
+fn at_most(counts: f64, max: f64, above: RejectReason) -> Result<f64, Refusal> {
+    if counts > max * (1.0 + 1e-12) {
+        return Err(Refusal::AboveLimit {
+            reason: above,
+            limit: max,
+        });
+    }
+    Ok(counts)
 }
 
 /// A position in whole counts, or the reason it is refused.

@@ -315,15 +315,13 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         let free = enabled && !self.referencing.homing();
         match command {
             LoopCommand::SetpointAbsolute { counts, .. } if free => {
-                let target = self.encoder_target(counts);
-                if !self.towards_escaped_limit(target) {
+                if let Some(target) = self.allowed_target(counts) {
                     self.step_to(target);
                 }
             }
             LoopCommand::SetpointRelative { delta_counts, .. } if free => {
                 let from = self.referencing.to_operator(self.setpoint_counts);
-                let target = self.encoder_target(from.saturating_add(delta_counts));
-                if !self.towards_escaped_limit(target) {
+                if let Some(target) = self.allowed_target(from.saturating_add(delta_counts)) {
                     self.step_to(target);
                 }
             }
@@ -332,8 +330,7 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
                 limits,
                 ..
             } if free => {
-                let target = self.encoder_target(target_counts);
-                if !self.towards_escaped_limit(target) {
+                if let Some(target) = self.allowed_target(target_counts) {
                     self.setpoint_counts = target;
                     self.reference.move_to(target as f64, &limits);
                     self.on_target.clear();
@@ -428,9 +425,11 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         self.referencing.to_encoder(limited)
     }
 
-    fn towards_escaped_limit(&self, target_counts: i64) -> bool {
-        self.referencing
-            .blocks(target_counts as f64, self.position_counts)
+    /// [`Self::encoder_target`], unless it lies towards a limit being escaped.
+    fn allowed_target(&self, operator_counts: i64) -> Option<i64> {
+        let target = self.encoder_target(operator_counts);
+        let blocked = self.referencing.blocks(target as f64, self.position_counts);
+        (!blocked).then_some(target)
     }
 
     /// Carries out what the homing sequence ordered.

@@ -158,9 +158,14 @@ impl MotionConfig {
 
     /// The settling time in whole control periods (at least one).
     pub fn settle_periods(&self, period_ns: u64) -> u32 {
-        let periods = (self.on_target_settle_ms * 1e6 / period_ns.max(1) as f64).ceil();
-        periods.clamp(1.0, f64::from(u32::MAX)) as u32
+        whole_periods(self.on_target_settle_ms, period_ns).max(1)
     }
+}
+
+/// Control periods that `ms` lasts, rounded up (saturating at `u32::MAX`).
+pub fn whole_periods(ms: f64, period_ns: u64) -> u32 {
+    let periods = (ms * 1e6 / period_ns.max(1) as f64).ceil();
+    periods.clamp(0.0, f64::from(u32::MAX)) as u32
 }
 
 #[cfg(test)]

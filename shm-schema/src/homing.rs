@@ -127,6 +127,18 @@ pub mod switch_bits {
     /// After a trip at the negative limit: only moves towards positive are taken.
     pub const ESCAPING_NEGATIVE: u32 = 1 << 3;
     pub const ESCAPING_POSITIVE: u32 = 1 << 4;
+
+    /// A limit is being escaped: waves and streams, which go both ways, wait.
+    pub fn escaping(bits: u32) -> bool {
+        bits & (ESCAPING_NEGATIVE | ESCAPING_POSITIVE) != 0
+    }
+
+    /// A target lies towards a limit being escaped (either side's counts,
+    /// as long as target and position are in the same ones).
+    pub fn blocks(bits: u32, target_counts: f64, position_counts: f64) -> bool {
+        (bits & ESCAPING_NEGATIVE != 0 && target_counts < position_counts)
+            || (bits & ESCAPING_POSITIVE != 0 && target_counts > position_counts)
+    }
 }
 
 #[cfg(test)]

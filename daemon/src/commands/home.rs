@@ -4,9 +4,9 @@
 //! tripped limit switch takes only moves away from it.
 
 use usm_shm_schema::homing::switch_bits;
-use usm_shm_schema::{CommandKind, CommandRequest, HomingMethod, Mode, PositionUnit, RejectReason};
+use usm_shm_schema::{CommandKind, CommandRequest, HomingMethod, Mode, RejectReason};
 
-use super::{CommandRules, Refusal};
+use super::{CommandRules, Refusal, at_most};
 use crate::homing::{HomingConfig, HomingPlan};
 use crate::loop_body::LoopCommand;
 
@@ -51,7 +51,7 @@ impl AxisView {
     }
 
     fn escaping(&self) -> bool {
-        self.switches & (switch_bits::ESCAPING_NEGATIVE | switch_bits::ESCAPING_POSITIVE) != 0
+        switch_bits::escaping(self.switches)
     }
 }
 
@@ -98,11 +98,11 @@ impl CommandRules {
         target_counts: i64,
         axis: &AxisView,
     ) -> Result<(), Refusal> {
-        let towards_negative = target_counts < axis.position_counts;
-        let towards_positive = target_counts > axis.position_counts;
-        if (towards_negative && axis.switches & switch_bits::ESCAPING_NEGATIVE != 0)
-            || (towards_positive && axis.switches & switch_bits::ESCAPING_POSITIVE != 0)
-        {
+        if switch_bits::blocks(
+            axis.switches,
+            target_counts as f64,
+            axis.position_counts as f64,
+        ) {
             return Err(RejectReason::IntoLimitSwitch.into());
         }
         Ok(())
@@ -134,29 +134,17 @@ impl CommandRules {
         }
         let counts_per_deg = f64::from(self.counts_per_rev) / 360.0;
         let max = self.moves.velocity_max_counts_per_s;
-        let within = |counts: f64| {
-            if counts > max * (1.0 + 1e-12) {
-                Err(Refusal::AboveLimit {
-                    reason: RejectReason::VelocityAboveLimit,
-                    limit: max,
-                })
-            } else {
-                Ok(counts)
-            }
-        };
-        let search_counts = if request.velocity == 0.0 {
-            config.search_velocity_deg_per_s * counts_per_deg
-        } else {
-            let unit =
-                PositionUnit::from_code(request.velocity_unit).ok_or(RejectReason::UnknownUnit)?;
-            let counts = request.velocity * unit.counts_per_unit(self.counts_per_rev);
-            if !(counts.is_finite() && counts > 0.0) {
-                return Err(RejectReason::BadRate.into());
-            }
-            counts
-        };
-        let search_counts = within(search_counts)?;
-        let latch_counts = within(config.latch_velocity_deg_per_s * counts_per_deg)?;
+        let above = RejectReason::VelocityAboveLimit;
+        let search_counts =
+            match self.rate_counts(request.velocity, request.velocity_unit, max, above)? {
+                Some(counts) => counts,
+                None => at_most(
+                    config.search_velocity_deg_per_s * counts_per_deg,
+                    max,
+                    above,
+                )?,
+            };
+        let latch_counts = at_most(config.latch_velocity_deg_per_s * counts_per_deg, max, above)?;
         let profile = |velocity: f64| usm_control::motion::MotionLimits {
             velocity_counts_per_s: velocity,
             ..self.moves.default

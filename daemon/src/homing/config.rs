@@ -144,8 +144,7 @@ impl HomingConfig {
 
     /// Control periods a switch level must hold to count (0: at once).
     pub fn debounce_periods(&self, period_ns: u64) -> u32 {
-        let periods = (self.debounce_ms * 1e6 / period_ns.max(1) as f64).ceil();
-        periods.clamp(0.0, f64::from(u32::MAX)) as u32
+        crate::motion_config::whole_periods(self.debounce_ms, period_ns)
     }
 }
 

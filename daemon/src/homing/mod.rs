@@ -99,14 +99,12 @@ impl Referencing {
 
     /// Whether a target (encoder counts) lies towards a limit being escaped.
     pub fn blocks(&self, target_counts: f64, position_counts: i64) -> bool {
-        let position = position_counts as f64;
-        (self.escaping_negative && target_counts < position)
-            || (self.escaping_positive && target_counts > position)
+        switch_bits::blocks(self.switch_bits(), target_counts, position_counts as f64)
     }
 
     /// A limit is being escaped: waves and streams, which go both ways, wait.
     pub fn escaping(&self) -> bool {
-        self.escaping_negative || self.escaping_positive
+        switch_bits::escaping(self.switch_bits())
     }
 
     pub fn homing(&self) -> bool {

@@ -12,7 +12,7 @@ use usm_control::{ControllerConfig, PidController, PositionController, SelfTunin
 use super::PERIOD_NS;
 use super::pid_tuning::{TunedPid, tune_on_cold_motor};
 use super::table2::ReproduceError;
-use super::tracking::{self, wave};
+use super::tracking::{self, Tracked, tracked, wave};
 use crate::motion_config::MotionConfig;
 use crate::offline::{run_move_into, run_step};
 use crate::runner::NullSink;
@@ -78,10 +78,9 @@ impl Draw {
 /// motor, and [`RANDOM_MEMBERS`] drawn across all ranges with `seed`.
 pub fn members(seed: u64) -> Vec<Member> {
     let nominal = MotorParams::default();
-    let with = |label, motor: MotorParams| (label, motor);
     let mut named = vec![
-        with("nominal", nominal),
-        with(
+        ("nominal", nominal),
+        (
             "fastest, narrowest dead-zone, shortest lag",
             MotorParams {
                 max_speed_deg_per_s: 300.0,
@@ -90,7 +89,7 @@ pub fn members(seed: u64) -> Vec<Member> {
                 ..nominal
             },
         ),
-        with(
+        (
             "slowest, widest dead-zone",
             MotorParams {
                 max_speed_deg_per_s: 100.0,
@@ -98,35 +97,35 @@ pub fn members(seed: u64) -> Vec<Member> {
                 ..nominal
             },
         ),
-        with(
+        (
             "longest lag",
             MotorParams {
                 lag_ms: 8.0,
                 ..nominal
             },
         ),
-        with(
+        (
             "opposing load +30 %",
             MotorParams {
                 load_fraction: 0.3,
                 ..nominal
             },
         ),
-        with(
+        (
             "aiding load -30 %",
             MotorParams {
                 load_fraction: -0.3,
                 ..nominal
             },
         ),
-        with(
+        (
             "encoder noise 0.5 counts",
             MotorParams {
                 encoder_noise_counts: 0.5,
                 ..nominal
             },
         ),
-        with(
+        (
             "thermal drift",
             MotorParams {
                 thermal_drift: true,
@@ -134,7 +133,7 @@ pub fn members(seed: u64) -> Vec<Member> {
             },
         ),
         // Slower, a heavier rotor (a longer lag) and a wider dead-zone.
-        with(
+        (
             "USR60-class",
             MotorParams {
                 max_speed_deg_per_s: 110.0,
@@ -149,7 +148,7 @@ pub fn members(seed: u64) -> Vec<Member> {
         let noisy = draw.unit() < 0.5;
         let noise = draw.within(0.0, 0.5);
         let thermal = draw.unit() < 0.5;
-        named.push(with(
+        named.push((
             "drawn",
             MotorParams {
                 max_speed_deg_per_s: draw.within(100.0, 300.0),
@@ -218,8 +217,7 @@ impl Met {
 pub struct Outcome {
     pub steps: Vec<StepResult>,
     pub profiled: MoveResult,
-    pub sine_rms_counts: Option<f64>,
-    pub sine_max_counts: f64,
+    pub sine: Tracked,
     /// Worst settle ratio of the 980-count steps; None if one never settled.
     pub settle_ratio_980: Option<f64>,
     pub met: Met,
@@ -261,7 +259,8 @@ impl Outcome {
                 .settle_ratio_980
                 .is_some_and(|r| r <= SETTLE_RATIO_TARGET),
             sine: self
-                .sine_rms_counts
+                .sine
+                .rms_counts
                 .is_some_and(|rms| rms <= SINE_RMS_TARGET_COUNTS),
         };
     }
@@ -370,12 +369,10 @@ pub fn outcome<C: PositionController>(
         wave(&member.motor, SINE_AMPLITUDE_DEG, SINE_FREQUENCY_HZ),
         false,
     )?;
-    let rms = sine.metrics.tracking_rms_counts;
     let mut outcome = Outcome {
         steps,
         profiled,
-        sine_rms_counts: rms.is_finite().then_some(rms),
-        sine_max_counts: sine.metrics.tracking_max_counts,
+        sine: tracked(&sine),
         settle_ratio_980: None,
         met: Met::default(),
     };

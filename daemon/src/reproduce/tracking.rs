@@ -79,7 +79,8 @@ pub fn track<C: PositionController>(
     Ok(run)
 }
 
-fn tracked(run: &TrackRun) -> Tracked {
+/// The RMS and maximum of a wave run.
+pub fn tracked(run: &TrackRun) -> Tracked {
     let m = run.metrics;
     Tracked {
         rms_counts: m

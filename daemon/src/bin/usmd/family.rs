@@ -14,7 +14,8 @@ fn cell(outcome: &Outcome) -> String {
         .settle_ratio_980
         .map_or("never".to_string(), |r| format!("{r:.2}"));
     let rms = outcome
-        .sine_rms_counts
+        .sine
+        .rms_counts
         .map_or("—".to_string(), |r| format!("{r:.2}"));
     let mark = if outcome.met.all() { ' ' } else { '*' };
     format!("{error:>3} {overshoot:>3} {ratio:>5} {rms:>5}{mark}")
