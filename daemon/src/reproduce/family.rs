@@ -6,7 +6,7 @@
 
 use serde::Serialize;
 use usm_control::motion::{Kinematic, MotionLimits, Profile};
-use usm_control::motor::MotorParams;
+use usm_control::motor::{MotorParams, XorShift64};
 use usm_control::{ControllerConfig, PidController, PositionController, SelfTuningController};
 
 use super::PERIOD_NS;
@@ -58,20 +58,9 @@ impl Member {
     }
 }
 
-/// A small deterministic generator (xorshift64), uniform in [0, 1).
-struct Draw(u64);
-
-impl Draw {
-    fn unit(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    fn within(&mut self, low: f64, high: f64) -> f64 {
-        low + (high - low) * self.unit()
-    }
+/// Uniform in [low, high).
+fn within(draw: &mut XorShift64, low: f64, high: f64) -> f64 {
+    low + (high - low) * draw.unit()
 }
 
 /// The nominal motor, the named extremes of each range, a USR60-class
@@ -143,18 +132,18 @@ pub fn members(seed: u64) -> Vec<Member> {
             },
         ),
     ];
-    let mut draw = Draw(seed.max(1));
+    let mut draw = XorShift64::new(seed);
     for _ in 0..RANDOM_MEMBERS {
         let noisy = draw.unit() < 0.5;
-        let noise = draw.within(0.0, 0.5);
+        let noise = within(&mut draw, 0.0, 0.5);
         let thermal = draw.unit() < 0.5;
         named.push((
             "drawn",
             MotorParams {
-                max_speed_deg_per_s: draw.within(100.0, 300.0),
-                dead_zone_deg: draw.within(1.0, 10.0),
-                lag_ms: draw.within(1.0, 8.0),
-                load_fraction: draw.within(-0.3, 0.3),
+                max_speed_deg_per_s: within(&mut draw, 100.0, 300.0),
+                dead_zone_deg: within(&mut draw, 1.0, 10.0),
+                lag_ms: within(&mut draw, 1.0, 8.0),
+                load_fraction: within(&mut draw, -0.3, 0.3),
                 encoder_noise_counts: if noisy { noise } else { 0.0 },
                 thermal_drift: thermal,
                 ..nominal

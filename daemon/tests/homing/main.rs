@@ -7,7 +7,7 @@
 mod harness;
 
 use harness::{Axis, quick_homing};
-use usm_control::motor::MotorParams;
+use usm_control::motor::{MotorParams, XorShift64};
 use usm_shm_schema::{CommandRequest, FaultCode, HomingFailure, HomingMethod, Mode, RejectReason};
 use usmd::backend::SimBackend;
 use usmd::homing::{Direction, HomingConfig};
@@ -65,18 +65,10 @@ fn the_index_is_found_from_either_side_and_lands_at_the_offset() {
     }
 }
 
-/// A small deterministic generator for the start positions.
-fn next(seed: &mut u64) -> u64 {
-    *seed ^= *seed << 13;
-    *seed ^= *seed >> 7;
-    *seed ^= *seed << 17;
-    *seed
-}
-
 #[test]
 fn twenty_homings_from_random_starts_give_the_same_reference() {
     let config = quick_homing();
-    let mut seed = 0x5eed_u64;
+    let mut starts = XorShift64::new(0x5eed);
     for method in [HomingMethod::Index, HomingMethod::HomeSwitch] {
         let motor = MotorParams {
             index_at: Some(7000),
@@ -88,7 +80,7 @@ fn twenty_homings_from_random_starts_give_the_same_reference() {
         for _ in 0..20 {
             // Anywhere in the turn below the mark (where the index search,
             // going up, finds this turn's mark), from wherever homing left it.
-            let start = 7000 - 100 - (next(&mut seed) % 9800) as i64;
+            let start = 7000 - 100 - (starts.next_u64() % 9800) as i64;
             let from = axis.sample.position_counts - axis.sample.position_offset_counts;
             axis.move_by(start - from)
                 .expect("a relative move is taken");

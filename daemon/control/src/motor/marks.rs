@@ -3,6 +3,7 @@
 //! contact bounce. Pure and deterministic (no I/O, no allocation); its
 //! pseudo-random bounce has a generator of its own, never the motor's noise.
 
+use super::noise::XorShift64;
 use super::params::MotorParams;
 use crate::axis_inputs::{AxisInputs, Switches};
 
@@ -29,7 +30,7 @@ pub struct MarkSensor {
     true_levels: [bool; 3],
     /// Bounce time left per switch, in `true_levels`' order, seconds.
     bounce_left_s: [f64; 3],
-    rng: u64,
+    rng: XorShift64,
     inputs: AxisInputs,
 }
 
@@ -50,7 +51,7 @@ impl MarkSensor {
             last_counts: initial_counts,
             true_levels: [false; 3],
             bounce_left_s: [0.0; 3],
-            rng: bounce_seed(params.seed),
+            rng: XorShift64::new(bounce_seed(params.seed)),
             inputs: AxisInputs::default(),
         };
         sensor.true_levels = sensor.levels_at(initial_counts);
@@ -101,14 +102,9 @@ impl MarkSensor {
         ]
     }
 
-    /// xorshift64: one pseudo-random level.
+    /// One pseudo-random level.
     fn next_bit(&mut self) -> bool {
-        let mut x = self.rng;
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        self.rng = x;
-        x >> 63 != 0
+        self.rng.next_u64() >> 63 != 0
     }
 }
 

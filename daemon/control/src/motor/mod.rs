@@ -24,6 +24,7 @@ mod params;
 mod thermal;
 
 pub use marks::{MarkSensor, index_crossings};
+pub use noise::XorShift64;
 pub use params::{
     MotorParams, MotorParamsError, POSITION_LIMIT_COUNTS, USR30_COUNTS_PER_REV, steady_speed,
 };

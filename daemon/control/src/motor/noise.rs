@@ -1,5 +1,6 @@
-//! Seeded Gaussian noise: SplitMix64 with Box–Muller. Small, fast, and the
-//! same numbers on every machine, so simulated runs repeat exactly.
+//! Seeded generators: Gaussian noise (SplitMix64 with Box–Muller) and a
+//! xorshift64 for bits and draws. Small, fast, and the same numbers on
+//! every machine, so simulated runs repeat exactly.
 
 #[derive(Debug, Clone)]
 pub struct NormalNoise {
@@ -25,5 +26,32 @@ impl NormalNoise {
     pub fn sample(&mut self) -> f64 {
         let radius = (-2.0 * self.uniform().ln()).sqrt();
         radius * (core::f64::consts::TAU * self.uniform()).cos()
+    }
+}
+
+/// xorshift64 (13, 7, 17): switch bounce, the family's draws, test starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct XorShift64 {
+    state: u64,
+}
+
+impl XorShift64 {
+    /// A generator from `seed`; 0 (the fixed point) becomes 1.
+    pub fn new(seed: u64) -> XorShift64 {
+        XorShift64 { state: seed.max(1) }
+    }
+
+    pub fn next_u64(&mut self) -> u64 {
+        let mut x = self.state;
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        self.state = x;
+        x
+    }
+
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
 }
