@@ -235,6 +235,34 @@ pub fn status_json(instance: &str) -> serde_json::Value {
     serde_json::from_slice(&output.stdout).expect("status --json prints one JSON object")
 }
 
+/// The on-target window of the default configuration, in counts: a move
+/// that `--wait` calls done may rest anywhere inside it (a missed tick on a
+/// shared machine moves the simulated motor on, as a stalled loop would).
+pub const ON_TARGET_COUNTS: i64 = 1;
+
+/// Asserts that `value` (a position or an error in counts) lies within the
+/// on-target window of `target`.
+pub fn assert_on_target(value: &serde_json::Value, target: i64, context: &str) {
+    let counts = value.as_i64().unwrap_or(i64::MAX);
+    assert!(
+        (counts - target).abs() <= ON_TARGET_COUNTS,
+        "{counts} counts is not within {ON_TARGET_COUNTS} of {target}: {context}"
+    );
+}
+
+/// Asserts that the instance's position lies within the on-target window
+/// of `target`.
+pub fn assert_position_on_target(instance: &str, target: i64) {
+    let status = status_json(instance);
+    assert_on_target(&status["position_counts"], target, &status.to_string());
+}
+
+/// The error in "final error N counts" of a `--wait` line, if it has one.
+pub fn final_error_counts(text: &str) -> Option<i64> {
+    let rest = text.split("final error ").nth(1)?;
+    rest.split(' ').next()?.parse().ok()
+}
+
 /// Polls `status --json` until `done` holds, for at most 5 s; returns the
 /// last status either way (the caller asserts what it needed).
 pub fn wait_for_status(

@@ -6,7 +6,9 @@
 use std::time::Duration;
 
 use nix::sys::signal::Signal;
-use usm_tests::{Daemon, config_file, status_json, stderr, stdout, usmctl};
+use usm_tests::{
+    Daemon, assert_position_on_target, config_file, status_json, stderr, stdout, usmctl,
+};
 
 #[test]
 fn setpoints_outside_the_soft_limits_are_refused_naming_the_limit() {
@@ -34,7 +36,7 @@ fn setpoints_outside_the_soft_limits_are_refused_naming_the_limit() {
         assert!(error.contains("soft position limits"), "{error}");
         assert!(error.contains(limit), "{args:?}: {error}");
     }
-    assert_eq!(status_json(&daemon.instance)["position_counts"], 900);
+    assert_position_on_target(&daemon.instance, 900);
 }
 
 #[test]

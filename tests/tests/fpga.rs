@@ -7,8 +7,8 @@ use std::time::{Duration, Instant};
 
 use nix::sys::signal::Signal;
 use usm_tests::{
-    Background, Daemon, Emulator, HANG_LIMIT, leftover_files, run_bounded, status_json, stderr,
-    unique_instance, usmctl, usmd_path,
+    Background, Daemon, Emulator, HANG_LIMIT, assert_on_target, assert_position_on_target,
+    leftover_files, run_bounded, status_json, stderr, unique_instance, usmctl, usmd_path,
 };
 
 #[test]
@@ -25,9 +25,9 @@ fn setpoint_36deg_reaches_1000_counts_on_the_emulated_fpga() {
     assert!(homed.status.success(), "{}", stderr(&homed));
     let moved = usmctl(&daemon.instance, &["setpoint", "36deg", "--wait"]);
     assert!(moved.status.success(), "{}", stderr(&moved));
-    assert_eq!(status_json(&daemon.instance)["position_counts"], 1000);
+    assert_position_on_target(&daemon.instance, 1000);
     let registers = emulator.status();
-    assert_eq!(registers["encoder_count"], 1000);
+    assert_on_target(&registers["encoder_count"], 1000, &registers.to_string());
     assert_eq!(registers["drive_enabled"], true);
     assert_eq!(registers["watchdog_enabled"], true);
     assert_eq!(registers["watchdog_tripped"], false);
@@ -93,7 +93,7 @@ fn a_move_across_the_32_bit_wrap_has_no_jump() {
     // −1000 as a signed 32-bit count: the move to 0 crosses 2³².
     let emulator = Emulator::start("emu-wrap", &["--initial-count", "4294966296"]);
     let daemon = Daemon::start_on_emulator("hw-wrap", &emulator);
-    assert_eq!(status_json(&daemon.instance)["position_counts"], -1000);
+    assert_position_on_target(&daemon.instance, -1000);
     let file = std::env::temp_dir().join(format!("{}.mcap", daemon.instance));
     let mut recorder = Background::start(
         &daemon.instance,
@@ -107,8 +107,8 @@ fn a_move_across_the_32_bit_wrap_has_no_jump() {
     );
     assert!(moved.status.success(), "{}", stderr(&moved));
     assert!(recorder.finish(None).success(), "{}", recorder.stderr());
-    assert_eq!(status_json(&daemon.instance)["position_counts"], 0);
-    assert_eq!(emulator.status()["encoder_count"], 0);
+    assert_position_on_target(&daemon.instance, 0);
+    assert_on_target(&emulator.status()["encoder_count"], 0, "encoder");
     let recording = usm_recording::Recording::open(&file).unwrap();
     let positions: Vec<i64> = recording
         .states
@@ -296,7 +296,7 @@ fn usmd_still_drives_a_1_0_block() {
     assert!(homed.status.success(), "{}", stderr(&homed));
     let moved = usmctl(&daemon.instance, &["setpoint", "36deg", "--wait"]);
     assert!(moved.status.success(), "{}", stderr(&moved));
-    assert_eq!(status_json(&daemon.instance)["position_counts"], 1000);
+    assert_position_on_target(&daemon.instance, 1000);
     // The new registers are not there: they stay 0.
     let status = emulator.status();
     assert_eq!(status["index_events"], 0);

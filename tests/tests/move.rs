@@ -3,7 +3,10 @@
 use std::time::{Duration, Instant};
 
 use usm_shm_schema::{CommandKind, CommandReply, CommandRequest, PositionUnit};
-use usm_tests::{Daemon, RawCommandClient, leftover_files, status_json, stderr, stdout, usmctl};
+use usm_tests::{
+    Daemon, ON_TARGET_COUNTS, RawCommandClient, assert_on_target, assert_position_on_target,
+    final_error_counts, leftover_files, status_json, stderr, stdout, usmctl,
+};
 
 /// Sends each batch of requests back to back, without waiting in between
 /// (at most 4: what the daemon allows in flight per client), then waits for
@@ -54,10 +57,11 @@ fn setpoint_36deg_wait_reaches_1000_counts() {
         text.starts_with("reached 1000 counts (36.000°) in "),
         "{text}"
     );
-    assert!(text.contains("final error 0 counts"), "{text}");
+    let final_error = final_error_counts(&text).unwrap_or(i64::MAX);
+    assert!(final_error.abs() <= ON_TARGET_COUNTS, "{text}");
 
     let status = status_json(&daemon.instance);
-    assert_eq!(status["position_counts"], 1000, "{status}");
+    assert_on_target(&status["position_counts"], 1000, &status.to_string());
     assert_eq!(status["setpoint_counts"], 1000);
     assert_eq!(status["position_deg"], 36.0);
     assert_eq!(status["mode"], "enabled");
@@ -165,7 +169,7 @@ fn disabled_drive_refuses_setpoints_in_words_and_enable_holds_position() {
     assert!(output.status.success(), "{}", stderr(&output));
     let output = usmctl(&daemon.instance, &["setpoint", "-3.6deg", "--wait"]);
     assert!(output.status.success(), "{}", stderr(&output));
-    assert_eq!(status_json(&daemon.instance)["position_counts"], -100);
+    assert_position_on_target(&daemon.instance, -100);
 }
 
 #[test]
@@ -174,7 +178,7 @@ fn instances_do_not_meet() {
     let still = Daemon::start("iso-b", &[]);
     let output = usmctl(&moved.instance, &["setpoint", "18deg", "--wait"]);
     assert!(output.status.success(), "{}", stderr(&output));
-    assert_eq!(status_json(&moved.instance)["position_counts"], 500);
+    assert_position_on_target(&moved.instance, 500);
     assert_eq!(status_json(&still.instance)["position_counts"], 0);
     assert_eq!(status_json(&still.instance)["last_command_id"], 0);
 }

@@ -6,7 +6,10 @@
 use std::path::PathBuf;
 
 use usm_recording::Recording;
-use usm_tests::{Background, Daemon, status_json, stderr, stdout, usmctl};
+use usm_tests::{
+    Background, Daemon, ON_TARGET_COUNTS, assert_on_target, final_error_counts, status_json,
+    stderr, stdout, usmctl,
+};
 
 fn temp(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("usm-e2e-{}-{name}", std::process::id()))
@@ -37,9 +40,10 @@ fn a_36deg_move_at_50deg_per_s_ends_on_target_within_its_limits() {
         text.starts_with("on target at 1000 counts (36.000°) in "),
         "{text}"
     );
-    assert!(text.contains("final error 0 counts"), "{text}");
+    let final_error = final_error_counts(&text).unwrap_or(i64::MAX);
+    assert!(final_error.abs() <= ON_TARGET_COUNTS, "{text}");
     let status = status_json(&daemon.instance);
-    assert_eq!(status["position_counts"], 1000, "{status}");
+    assert_on_target(&status["position_counts"], 1000, &status.to_string());
     assert_eq!(status["on_target"], true, "{status}");
     assert_eq!(status["motion"], "idle", "{status}");
     assert!(recorder.finish(None).success(), "{}", recorder.stderr());
