@@ -5,6 +5,7 @@
 
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
+use std::time::{Duration, SystemTime};
 
 use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeDetails, NodeState, NodeView};
@@ -43,6 +44,7 @@ pub fn is_daemon_node(details: &Option<NodeDetails>) -> bool {
 /// dead usmd's nodes to the next usmd, which reads them and starts in safe
 /// mode.
 pub(crate) fn remove_dead_clients(instance: &InstanceName) {
+    remove_unfinished_segments(Path::new(SHM_DIR), instance, UNFINISHED_AFTER);
     let _ = Node::<ipc::Service>::list(&instance.iceoryx2_config(), |state| {
         if let NodeState::Dead(view) = state
             && !is_daemon_node(view.details())
@@ -72,6 +74,70 @@ pub fn dead_daemon(instance: &InstanceName) -> Option<u32> {
         CallbackProgression::Continue
     });
     dead.filter(|_| !alive)
+}
+
+/// Where POSIX shared memory lives on Linux.
+const SHM_DIR: &str = "/dev/shm";
+
+/// A segment still empty this long after it was made has lost its maker:
+/// iceoryx2 sizes a segment microseconds after creating it.
+const UNFINISHED_AFTER: Duration = Duration::from_millis(250);
+
+/// Removes the instance's shared-memory segments that a process died in
+/// the middle of creating: still of length 0 once `after` has passed since
+/// they were made (a younger one is waited for, once, at most `after`).
+/// iceoryx2 0.10, cleaning a dead node's ports, opens each of its
+/// connections and waits without end for one of length 0 to be sized (its
+/// `MappingSizeIsZero` case has no timeout): a `usmctl` killed between
+/// creating and sizing one hung every later client of the instance.
+/// Returns how many were removed.
+fn remove_unfinished_segments(dir: &Path, instance: &InstanceName, after: Duration) -> usize {
+    let (removed, youngest) = remove_empty_segments_older_than(dir, instance, after);
+    match youngest {
+        Some(age) => {
+            std::thread::sleep(after.saturating_sub(age));
+            removed + remove_empty_segments_older_than(dir, instance, after).0
+        }
+        None => removed,
+    }
+}
+
+/// One pass of [`remove_unfinished_segments`]: how many were removed, and
+/// the age of the youngest empty segment left because it was too young.
+fn remove_empty_segments_older_than(
+    dir: &Path,
+    instance: &InstanceName,
+    after: Duration,
+) -> (usize, Option<Duration>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return (0, None);
+    };
+    let prefix = instance.file_prefix();
+    let now = SystemTime::now();
+    let (mut removed, mut youngest) = (0, None::<Duration>);
+    for entry in entries.flatten() {
+        if !entry.file_name().to_string_lossy().starts_with(&prefix) {
+            continue;
+        }
+        let Ok(metadata) = entry.metadata() else {
+            continue;
+        };
+        if !metadata.is_file() || metadata.len() != 0 {
+            continue;
+        }
+        // A clock step backwards makes it look new: it waits one round.
+        let age = metadata
+            .modified()
+            .ok()
+            .and_then(|modified| now.duration_since(modified).ok())
+            .unwrap_or(Duration::ZERO);
+        if age < after {
+            youngest = Some(youngest.map_or(age, |y| y.min(age)));
+        } else if std::fs::remove_file(entry.path()).is_ok() {
+            removed += 1;
+        }
+    }
+    (removed, youngest)
 }
 
 /// Where iceoryx2 keeps the instance's node files (monitors, and one
@@ -113,6 +179,26 @@ pub fn remove_dead_node_files(instance: &InstanceName, node_id: u128) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_the_instances_empty_segments_are_removed_once_old_enough() {
+        let instance = InstanceName::new(&format!("unfinished-{}", std::process::id())).unwrap();
+        let dir = std::env::temp_dir().join(format!("usm-unfinished-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let prefix = instance.file_prefix();
+        let empty = dir.join(format!("{prefix}1_2.connection"));
+        let sized = dir.join(format!("{prefix}3_4.connection"));
+        let foreign = dir.join("usm_another_5_6.connection");
+        std::fs::write(&empty, b"").unwrap();
+        std::fs::write(&sized, b"data").unwrap();
+        std::fs::write(&foreign, b"").unwrap();
+        // Too young at first: waited for, then removed.
+        let removed = remove_unfinished_segments(&dir, &instance, Duration::from_millis(50));
+        assert_eq!(removed, 1);
+        assert!(!empty.exists());
+        assert!(sized.exists() && foreign.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn a_dead_nodes_files_are_removed_and_no_others() {
