@@ -94,6 +94,12 @@ impl Tuning {
                         why: "the model and the estimator's start are fixed when the loop starts; change [controller] in the config file and restart usmd",
                     });
                 }
+                "braking" => {
+                    return Err(TuningError::NotLive {
+                        key: key.to_string(),
+                        why: "braking is chosen as the loop starts; change [controller] braking in the config file and restart usmd",
+                    });
+                }
                 "max_velocity_deg_per_s"
                 | "max_acceleration_deg_per_s2"
                 | "max_jerk_deg_per_s3" => {

@@ -57,8 +57,11 @@ fn paper_step_ends_on_target_without_overshoot() {
 
 #[test]
 fn kp_2_stalls_short_of_the_target() {
+    // The paper's controller: no dead-zone learning, no braking.
     let config = ControllerConfig {
         kp: 2.0,
+        dead_zone_learning: false,
+        braking: false,
         ..ControllerConfig::default()
     };
     let samples = run_step(config, 20, 1000, 3000);

@@ -1,9 +1,10 @@
 //! The family of motors that `usmd reproduce family` runs: drawn the same
 //! way every time, spanning the ranges it claims, and run deterministically.
 
-use usm_control::ControllerConfig;
 use usm_control::motor::MotorParams;
+use usm_control::{ControllerConfig, SelfTuningController};
 use usmd::reproduce::family::{self, FAMILY_SEED, members};
+use usmd::reproduce::table2::ReproduceError;
 
 #[test]
 fn the_family_spans_its_ranges_and_is_drawn_the_same_every_time() {
@@ -57,4 +58,40 @@ fn the_family_runs_deterministically() {
     for step in nominal["steps"].as_array().unwrap() {
         assert_eq!(step["final_error_counts"], 0, "{step}");
     }
+}
+
+/// Where the default configuration stands on the extremes it now holds:
+/// braking keeps the longest lag's rotor from running past the target (13
+/// counts before it), and dead-zone learning ends the loaded steps on
+/// target (6 counts short before it).
+#[test]
+fn the_default_brakes_ahead_of_the_longest_lag_and_ends_loaded_steps_on_target() {
+    let family = members(FAMILY_SEED);
+    let default = || -> Result<SelfTuningController, ReproduceError> {
+        Ok(SelfTuningController::new(ControllerConfig::default())?)
+    };
+    let longest_lag = family::outcome(&family[3], default).unwrap();
+    assert_eq!(family[3].label, "longest lag");
+    assert!(longest_lag.worst_overshoot_counts() <= 1, "{longest_lag:?}");
+    assert_eq!(longest_lag.worst_error_counts(), 0, "{longest_lag:?}");
+    assert!(longest_lag.met.settle, "{longest_lag:?}");
+    for loaded in [&family[4], &family[5]] {
+        assert!(loaded.label.contains("load"), "{}", loaded.label);
+        let outcome = family::outcome(loaded, default).unwrap();
+        assert_eq!(
+            outcome.worst_error_counts(),
+            0,
+            "{}: {outcome:?}",
+            loaded.label
+        );
+    }
+    // Without braking the longest lag overshoots as before.
+    let unbraked = || -> Result<SelfTuningController, ReproduceError> {
+        Ok(SelfTuningController::new(ControllerConfig {
+            braking: false,
+            ..ControllerConfig::default()
+        })?)
+    };
+    let before = family::outcome(&family[3], unbraked).unwrap();
+    assert!(before.worst_overshoot_counts() >= 10, "{before:?}");
 }

@@ -19,7 +19,7 @@ pub const CONFIG_JSON_CAPACITY: usize = 8192;
 /// computation bit for bit from the next tick.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
-#[type_name("usm.v3.ControllerSnapshot")]
+#[type_name("usm.v4.ControllerSnapshot")]
 pub struct ControllerSnapshot {
     /// The snapshot is the state at the end of this tick.
     pub tick: u64,
@@ -46,6 +46,15 @@ pub struct ControllerSnapshot {
     pub rho: f64,
     pub phase_bias_deg: f64,
     pub phase_limit_deg: f64,
+    /// The motor's speed lag as measured, ticks, and the run it is being
+    /// measured on: where it began, where its line was taken from, its
+    /// direction (±1), and its ticks so far (valid when `lag_run_active`).
+    pub lag_ticks: f64,
+    pub lag_run_start_counts: f64,
+    pub lag_run_line_counts: f64,
+    pub lag_run_direction: f64,
+    pub lag_run_ticks: u32,
+    pub lag_run_active: u32,
     pub ticks_at_rest: u32,
     pub dead_zone_ticks_without_motion: u32,
     /// 1 once the first measurement has filled the histories.
@@ -80,6 +89,12 @@ impl Default for ControllerSnapshot {
             rho: 0.0,
             phase_bias_deg: 0.0,
             phase_limit_deg: 0.0,
+            lag_ticks: 0.0,
+            lag_run_start_counts: 0.0,
+            lag_run_line_counts: 0.0,
+            lag_run_direction: 0.0,
+            lag_run_ticks: 0,
+            lag_run_active: 0,
             ticks_at_rest: 0,
             dead_zone_ticks_without_motion: 0,
             primed: 0,
@@ -96,7 +111,7 @@ impl Default for ControllerSnapshot {
 /// history, so a subscriber that comes later still gets it).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("usm.v3.InfoSample")]
+#[type_name("usm.v4.InfoSample")]
 pub struct InfoSample {
     /// The daemon's version, UTF-8, NUL-padded.
     pub daemon_version: [u8; 32],
@@ -151,7 +166,7 @@ impl InfoSample {
 /// One request the daemon answered, and its answer.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
-#[type_name("usm.v3.CommandLogEntry")]
+#[type_name("usm.v4.CommandLogEntry")]
 pub struct CommandLogEntry {
     /// CLOCK_MONOTONIC time the daemon answered, ns.
     pub answered_ns: u64,

@@ -20,10 +20,27 @@ fn the_paper_step_ends_on_target_with_kp_3_and_short_with_kp_2() {
     for key in ["response_time_s", "rise_time_s", "ticks"] {
         assert!(three[key].is_number(), "{key} missing: {three}");
     }
+    // The paper's controller (no dead-zone learning) stalls with Kp = 2;
+    // the default, which learns the dead-zone, does not.
     let two = json_of(&[
-        "simulate", "--from", "0.72deg", "--to", "36deg", "--kp", "2", "--json",
+        "simulate",
+        "--from",
+        "0.72deg",
+        "--to",
+        "36deg",
+        "--kp",
+        "2",
+        "--dead-zone-learning",
+        "off",
+        "--braking",
+        "off",
+        "--json",
     ]);
     assert_ne!(two["final_error_counts"], 0, "{two}");
+    let learning = json_of(&[
+        "simulate", "--from", "0.72deg", "--to", "36deg", "--kp", "2", "--json",
+    ]);
+    assert_eq!(learning["final_error_counts"], 0, "{learning}");
 }
 
 #[test]

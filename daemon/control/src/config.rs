@@ -70,6 +70,10 @@ pub struct ControllerConfig {
     /// departure from the input the identified model needs to follow it,
     /// rather than u0 itself (see `law`). No effect on the paper's step.
     pub feedforward: bool,
+    /// On a held reference (a step), turn the drive off once the identified
+    /// model says the rotor would coast onto the target (see `brake`): the
+    /// lag no longer carries it past. Set as the loop starts.
+    pub braking: bool,
 }
 
 /// The settings that may change while the loop runs (`usmctl set`): the
@@ -153,8 +157,9 @@ impl Default for ControllerConfig {
             theta0_pole: 0.5,
             theta0_b0: 0.1,
             b0_min: 1.0e-3,
-            dead_zone_learning: false,
+            dead_zone_learning: true,
             feedforward: true,
+            braking: true,
         }
     }
 }

@@ -7,8 +7,10 @@
 //! for, the default; or u0 as the law computed it before the ±90° limit,
 //! which is the paper taken literally and what reproduces its Table 2.
 
+use crate::brake::should_coast;
 use crate::config::{ControllerConfig, ControllerConfigError, LiveSettings, U0History};
 use crate::dead_zone::DeadZoneLearner;
+use crate::lag::LagEstimator;
 use crate::law::{LawInputs, control_input};
 use crate::orders::{MAX_N, ModelOrders};
 use crate::position_controller::{ActiveLaw, ControlOutput, Health, PositionController, Telemetry};
@@ -39,6 +41,8 @@ pub struct SelfTuningController {
     ticks_at_rest: u32,
     /// The course of the reference fed to the law, for its feed-forward.
     trend: ReferenceTrend,
+    /// The motor's speed lag, for braking on a held reference.
+    lag: LagEstimator,
 }
 
 impl SelfTuningController {
@@ -63,6 +67,7 @@ impl SelfTuningController {
             dead_zone: DeadZoneLearner::default(),
             ticks_at_rest: 0,
             trend: ReferenceTrend::default(),
+            lag: LagEstimator::default(),
         })
     }
 
@@ -141,7 +146,12 @@ impl SelfTuningController {
         // A non-finite u0 (only from a non-finite setpoint, which callers
         // refuse) must not poison the history.
         let u0 = if u0.is_finite() { u0 } else { 0.0 };
-        let phase_deg = self.phase(u0);
+        let mut course = [position_counts; HISTORY + 1];
+        course[1..].copy_from_slice(&self.y_past);
+        let coasting = self.config.braking
+            && !moving
+            && should_coast(self.lag.lag_ticks(), &course, setpoint_counts);
+        let phase_deg = if coasting { 0.0 } else { self.phase(u0) };
         let remembered = match self.config.u0_history {
             U0History::Applied => (phase_deg - self.config.phase_bias_deg) / self.config.kp,
             U0History::Commanded => u0,
@@ -152,12 +162,19 @@ impl SelfTuningController {
         let phase_deg = if self.config.dead_zone_learning {
             let error = setpoint_counts - position_counts;
             let limit = self.config.phase_limit_deg;
-            self.dead_zone
-                .compensate(position_counts, error, phase_deg)
-                .clamp(-limit, limit)
+            // The learner follows the motion while coasting, but the drive
+            // stays off.
+            let compensated = self.dead_zone.compensate(position_counts, error, phase_deg);
+            if coasting {
+                0.0
+            } else {
+                compensated.clamp(-limit, limit)
+            }
         } else {
             phase_deg
         };
+        self.lag
+            .observe(&course, phase_deg, self.config.phase_limit_deg);
         ControlOutput {
             u0,
             phase_deg,
@@ -203,6 +220,7 @@ impl SelfTuningController {
         self.prime(position_counts);
         self.push_history(position_counts, 0.0);
         self.dead_zone.observe_without_drive(position_counts);
+        self.lag.interrupt();
     }
 
     /// Learned dead-zone compensation, degrees.
@@ -244,6 +262,7 @@ impl SelfTuningController {
             ticks_at_rest: self.ticks_at_rest,
             primed: self.primed,
             dead_zone: self.dead_zone.save(),
+            lag: self.lag.save(),
             reference_past: self.trend.ahead_counts(),
             live: self.config.live(),
         }
@@ -263,6 +282,7 @@ impl SelfTuningController {
         self.y_past = state.y_past;
         self.u0_past = state.u0_past;
         self.dead_zone.load(&state.dead_zone);
+        self.lag.load(&state.lag);
         self.trend = ReferenceTrend::from_ahead_counts(state.reference_past);
         self.retune(&state.live);
     }

@@ -6,12 +6,14 @@
 //! offline simulator drive it alike, and this crate cannot name an I/O crate.
 
 mod axis_inputs;
+mod brake;
 mod config;
 mod controller;
 mod dead_zone;
 mod diophantine;
 mod drive;
 mod fallback;
+mod lag;
 mod law;
 pub mod motion;
 pub mod motor;
@@ -34,5 +36,5 @@ pub use orders::{MAX_D, MAX_M, MAX_N, ModelOrders, ModelOrdersError};
 pub use pid::{PidConfig, PidConfigError, PidController};
 pub use position_controller::{ActiveLaw, ControlOutput, Health, PositionController, Telemetry};
 pub use rls::{Rls, RlsConfig, RlsUpdate, THETA_CAPACITY, Vector};
-pub use state::{ControllerState, DeadZoneState, HISTORY_LEN, REFERENCE_PAST_LEN};
+pub use state::{ControllerState, DeadZoneState, HISTORY_LEN, LagState, REFERENCE_PAST_LEN};
 pub use trend::ReferenceTrend;

@@ -3,6 +3,7 @@
 //! The daemon converts it to the published `ControllerSnapshot` at its edge.
 
 use crate::config::LiveSettings;
+pub use crate::lag::LagState;
 use crate::orders::{MAX_D, MAX_M, MAX_N};
 use crate::rls::THETA_CAPACITY;
 
@@ -33,6 +34,8 @@ pub struct ControllerState {
     /// The first measurement has filled the histories.
     pub primed: bool,
     pub dead_zone: DeadZoneState,
+    /// The lag estimator's (for braking on a held reference).
+    pub lag: LagState,
     /// w(k+d), w(k+d−1), … as fed to the law: the course its feed-forward reads.
     pub reference_past: [f64; REFERENCE_PAST_LEN],
     /// The gains and law in force (they change with `usmctl set`).

@@ -4,7 +4,7 @@
 //! recording is re-executed from one.
 
 use usm_control::{
-    ControllerState, DeadZoneState, HISTORY_LEN, Law, LiveSettings, REFERENCE_PAST_LEN,
+    ControllerState, DeadZoneState, HISTORY_LEN, LagState, Law, LiveSettings, REFERENCE_PAST_LEN,
 };
 use usm_shm_schema::ControllerSnapshot;
 use usm_shm_schema::snapshot::HISTORY_CAPACITY;
@@ -29,6 +29,12 @@ pub fn to_snapshot(state: &ControllerState, tick: u64, seq: u64) -> ControllerSn
         dead_zone_has_last_position: u32::from(dead_zone.last_position.is_some()),
         dead_zone_last_position: dead_zone.last_position.unwrap_or(0.0),
         dead_zone_last_error_sign: dead_zone.last_error_sign,
+        lag_ticks: state.lag.lag_ticks,
+        lag_run_start_counts: state.lag.run_start_counts,
+        lag_run_line_counts: state.lag.run_line_counts,
+        lag_run_direction: state.lag.run_direction,
+        lag_run_ticks: state.lag.run_ticks.unwrap_or(0),
+        lag_run_active: u32::from(state.lag.run_ticks.is_some()),
         kp: state.live.kp,
         lambda: state.live.lambda,
         rho: state.live.forgetting,
@@ -73,6 +79,13 @@ pub fn to_state(snapshot: &ControllerSnapshot) -> ControllerState {
                 .then_some(snapshot.dead_zone_last_position),
             last_error_sign: snapshot.dead_zone_last_error_sign,
             ticks_without_motion: snapshot.dead_zone_ticks_without_motion,
+        },
+        lag: LagState {
+            lag_ticks: snapshot.lag_ticks,
+            run_ticks: (snapshot.lag_run_active != 0).then_some(snapshot.lag_run_ticks),
+            run_start_counts: snapshot.lag_run_start_counts,
+            run_line_counts: snapshot.lag_run_line_counts,
+            run_direction: snapshot.lag_run_direction,
         },
     }
 }

@@ -99,17 +99,17 @@ impl RecordingWriter {
                     .map_err(|e| io_error(&shown, e))
             };
         let state_channel = channel(
-            "usm.v3.StateSample",
+            "usm.v4.StateSample",
             STATE_TOPIC,
             schema_json::<StateSample>(),
         )?;
         let snapshot_channel = channel(
-            "usm.v3.ControllerSnapshot",
+            "usm.v4.ControllerSnapshot",
             SNAPSHOT_TOPIC,
             schema_json::<ControllerSnapshot>(),
         )?;
         let command_channel = channel(
-            "usm.v3.CommandLogEntry",
+            "usm.v4.CommandLogEntry",
             COMMAND_TOPIC,
             schema_json::<CommandLogEntry>(),
         )?;

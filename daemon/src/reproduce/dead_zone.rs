@@ -49,8 +49,10 @@ pub fn reproduce(
         ("self-tuning, fixed Kp = 3 (the paper)", false),
         ("self-tuning + dead-zone learning", true),
     ] {
+        // The paper's row is the paper's: no learning and no braking.
         let controller = SelfTuningController::new(ControllerConfig {
             dead_zone_learning: learning,
+            braking: base.braking && learning,
             ..*base
         })?;
         let steps = run_profile(wide_motor, controller, ticks, STEP_EVERY_TICKS, None)?;

@@ -51,6 +51,7 @@ pub fn paper_controller(
         u0_history: U0History::Commanded,
         dead_zone_learning: false,
         feedforward: false,
+        braking: false,
         ..*base
     };
     config.orders()?;

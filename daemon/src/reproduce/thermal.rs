@@ -149,6 +149,7 @@ pub fn reproduce(
     let paper = SelfTuningController::new(ControllerConfig {
         u0_history: U0History::Commanded,
         dead_zone_learning: false,
+        braking: false,
         ..*base
     })?;
     runs.push(controller_run(

@@ -42,8 +42,10 @@ pub fn write_all(
     let wide = dead_zone::wide(motor);
     let report = dead_zone::reproduce(motor, base, dead_zone::RUN_TICKS)?;
     let single = |learning: bool| -> Result<usmd::offline::StepRun> {
+        // As in `dead_zone::reproduce`: the fixed-Kp run is the paper's.
         let controller = SelfTuningController::new(ControllerConfig {
             dead_zone_learning: learning,
+            braking: base.braking && learning,
             ..*base
         })?;
         Ok(paper_step(wide, controller, true)?)

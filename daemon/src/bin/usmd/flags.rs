@@ -34,9 +34,13 @@ pub struct ControllerFlags {
     /// Which past u0 the estimator and the law use.
     #[arg(long, value_enum)]
     pub u0_history: Option<U0HistoryArg>,
-    /// Learn the dead-zone online and add its inverse.
-    #[arg(long)]
-    pub dead_zone_learning: bool,
+    /// Learn the dead-zone online and add its inverse [default: on].
+    #[arg(long, value_enum, value_name = "ON|OFF")]
+    pub dead_zone_learning: Option<OnOff>,
+    /// On a step, turn the drive off once the rotor would coast onto the
+    /// target [default: on].
+    #[arg(long, value_enum, value_name = "ON|OFF")]
+    pub braking: Option<OnOff>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -157,7 +161,12 @@ pub fn resolve_config(plant: &PlantFlags, controller: &ControllerFlags) -> Resul
             U0HistoryArg::Commanded => U0History::Commanded,
         };
     }
-    section.dead_zone_learning |= controller.dead_zone_learning;
+    if let Some(learning) = controller.dead_zone_learning {
+        section.dead_zone_learning = learning == OnOff::On;
+    }
+    if let Some(braking) = controller.braking {
+        section.braking = braking == OnOff::On;
+    }
     section.validate()?;
     config.motor = motor;
     config.controller = section;
@@ -167,7 +176,7 @@ pub fn resolve_config(plant: &PlantFlags, controller: &ControllerFlags) -> Resul
 /// "n=2 m=1 d=1 kp=3 λ=1 ρ=0.99 law=eq3 history=applied" for reports.
 pub fn describe(config: &ControllerConfig) -> String {
     format!(
-        "n={} m={} d={} kp={} λ={} ρ={} law={} u0-history={}{}{}",
+        "n={} m={} d={} kp={} λ={} ρ={} law={} u0-history={}{}{}{}",
         config.n,
         config.m,
         config.d,
@@ -186,5 +195,6 @@ pub fn describe(config: &ControllerConfig) -> String {
         } else {
             " no-feedforward"
         },
+        if config.braking { " braking" } else { "" },
     )
 }
