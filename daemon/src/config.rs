@@ -359,7 +359,7 @@ mod tests {
     fn empty_file_gives_the_defaults() {
         let config = Config::parse("", "test").unwrap();
         assert_eq!(config, Config::default());
-        assert_eq!(config.controller.kp, 3.0);
+        assert_eq!(config.controller.kp, 5.0);
         assert_eq!(config.loop_.priority, 80);
     }
 

@@ -234,7 +234,7 @@ mod tests {
             assert_eq!(error.lines().count(), 1, "{text}: {error}");
         }
         let json = defaults().to_json();
-        assert_eq!(json["controller"]["kp"], 3.0);
+        assert_eq!(json["controller"]["kp"], 5.0);
         assert_eq!(json["motion"]["shape"], "s-curve");
     }
 }

@@ -63,7 +63,7 @@ fn a_recorded_run_is_re_executed_bit_for_bit() {
     let changed = what_if(&recording, &["kp=4".to_string()]).unwrap();
     assert!(changed.max_abs_phase_difference_deg > 1.0, "{changed:?}");
     assert!(!changed.started_fresh);
-    let same = what_if(&recording, &["kp=3".to_string()]).unwrap();
+    let same = what_if(&recording, &["kp=5".to_string()]).unwrap();
     assert_eq!(same.max_abs_phase_difference_deg, 0.0);
     let error = what_if(&recording, &["kq=4".to_string()])
         .unwrap_err()

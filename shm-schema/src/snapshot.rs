@@ -36,7 +36,9 @@ pub struct ControllerSnapshot {
     pub reference_past: [f64; HISTORY_CAPACITY],
     pub estimator_resets: u64,
     pub covariance_resets: u64,
+    /// The dead-zone learner's φ̂ towards positive and towards negative.
     pub dead_zone_estimate_deg: f64,
+    pub dead_zone_estimate_negative_deg: f64,
     pub dead_zone_last_position: f64,
     pub dead_zone_last_error_sign: f64,
     /// The gains in force (`usmctl set` changes them): Kp, λ, ρ, φ*, the
@@ -82,6 +84,7 @@ impl Default for ControllerSnapshot {
             estimator_resets: 0,
             covariance_resets: 0,
             dead_zone_estimate_deg: 0.0,
+            dead_zone_estimate_negative_deg: 0.0,
             dead_zone_last_position: 0.0,
             dead_zone_last_error_sign: 0.0,
             kp: 0.0,

@@ -21,7 +21,7 @@ fn get_json(instance: &str) -> serde_json::Value {
 fn set_is_applied_and_shows_in_get_and_events() {
     let daemon = Daemon::start("setget", &[]);
     let before = get_json(&daemon.instance);
-    assert_eq!(before["controller"]["kp"], 3.0, "{before}");
+    assert_eq!(before["controller"]["kp"], 5.0, "{before}");
     let set = usmctl(
         &daemon.instance,
         &["set", "kp=4", "lambda=0.5", "rho=0.995", "velocity=80deg/s"],
@@ -78,7 +78,7 @@ fn bad_sets_are_refused_in_the_config_words_and_change_nothing() {
         assert_refused(&daemon.instance, &args, words);
     }
     let values = get_json(&daemon.instance);
-    assert_eq!(values["controller"]["kp"], 3.0, "nothing changed: {values}");
+    assert_eq!(values["controller"]["kp"], 5.0, "nothing changed: {values}");
 }
 
 #[test]

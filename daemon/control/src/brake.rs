@@ -12,15 +12,25 @@
 /// the rotor moves towards it, and with the drive off it would come to rest
 /// on or past it. `y_recent` holds y(k), y(k−1), … (at least two entries).
 pub fn should_coast(lag_ticks: f64, y_recent: &[f64], setpoint_counts: f64) -> bool {
-    let (Some(&now), Some(&before)) = (y_recent.first(), y_recent.get(1)) else {
+    let (Some(&now), Some(&before), Some(&oldest)) =
+        (y_recent.first(), y_recent.get(1), y_recent.last())
+    else {
         return false;
     };
     let remaining = setpoint_counts - now;
-    // A rotor that last moved away from the target is not coasting onto it.
-    if remaining.abs() < 1.0 || (now - before) * remaining.signum() <= 0.0 {
+    let direction = remaining.signum();
+    // Still moving towards the target over the history (a creeping rotor
+    // moves a count every few ticks), and not last away from it.
+    if remaining.abs() < 1.0
+        || (now - oldest) * direction <= 0.0
+        || (now - before) * direction < 0.0
+    {
         return false;
     }
-    speed_towards(y_recent, remaining) * lag_ticks >= remaining.abs()
+    // Not coasting now means one more tick of travel before the next
+    // chance: brake if the coast from there would reach the target, or
+    // come within the count the encoder cannot resolve.
+    speed_towards(y_recent, remaining) * (lag_ticks + 1.0) + 1.0 >= remaining.abs()
 }
 
 /// The rotor's speed towards the target, counts per tick: the larger of the

@@ -147,7 +147,7 @@ impl Default for ControllerConfig {
             d: 1,
             law: Law::Eq3,
             u0_history: U0History::Applied,
-            kp: 3.0,
+            kp: 5.0,
             lambda: 1.0,
             forgetting: 0.99,
             phase_bias_deg: 0.0,

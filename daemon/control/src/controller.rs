@@ -446,8 +446,9 @@ mod tests {
             controller.next_control_output(0.0, 1000.0);
             controller.next_control_output(0.0, 1000.0).innovation
         };
-        // First tick: u0 = 1000/1.1, the phase is limited to 90° = Kp·30.
-        assert!((second_innovation(U0History::Applied) + 0.1 * 30.0).abs() < 1e-9);
+        // First tick: u0 = 1000/1.1, the phase is limited to 90° = Kp·(90/Kp).
+        let applied_u0 = 90.0 / ControllerConfig::default().kp;
+        assert!((second_innovation(U0History::Applied) + 0.1 * applied_u0).abs() < 1e-9);
         assert!((second_innovation(U0History::Commanded) + 0.1 * 1000.0 / 1.1).abs() < 1e-9);
     }
 

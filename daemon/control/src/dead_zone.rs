@@ -11,13 +11,17 @@
 //!   dead-zone shrank, e.g. as the stator cooled): φ̂ backs off.
 //!
 //! On target (error 0) nothing is added, so the rotor rests without dither.
+//!
+//! Each direction has its own φ̂: a load takes more phase to move against
+//! it than with it, and one φ̂ for both ran the rotor past the target when
+//! moving with a load.
 
 use crate::state::DeadZoneState;
 
 /// Ticks without an encoder count, off target, that mean "stalled" (20 ms).
-const STALL_TICKS: u32 = 20;
+const STALL_TICKS: u32 = 10;
 /// Growth of φ̂ per stalled tick, degrees (1° in 20 ticks).
-const RAMP_DEG_PER_TICK: f64 = 0.05;
+const RAMP_DEG_PER_TICK: f64 = 0.2;
 /// Factor φ̂ is cut by when the rotor passes the target.
 const BACK_OFF: f64 = 0.8;
 /// φ̂ never exceeds this, degrees.
@@ -25,15 +29,30 @@ const MAX_ESTIMATE_DEG: f64 = 45.0;
 
 #[derive(Debug, Clone, Default)]
 pub struct DeadZoneLearner {
-    estimate_deg: f64,
+    /// φ̂ towards positive and towards negative.
+    positive_deg: f64,
+    negative_deg: f64,
     ticks_without_motion: u32,
     last_position: Option<f64>,
     last_error_sign: f64,
 }
 
 impl DeadZoneLearner {
+    /// φ̂ of the direction the target last lay in (positive before any).
     pub fn estimate_deg(&self) -> f64 {
-        self.estimate_deg
+        if self.last_error_sign < 0.0 {
+            self.negative_deg
+        } else {
+            self.positive_deg
+        }
+    }
+
+    fn towards(&mut self, direction: f64) -> &mut f64 {
+        if direction < 0.0 {
+            &mut self.negative_deg
+        } else {
+            &mut self.positive_deg
+        }
     }
 
     /// The compensated phase for this tick (before the ±90° limit).
@@ -51,8 +70,9 @@ impl DeadZoneLearner {
         } else {
             error_counts.signum()
         };
+        // Passed the target: φ̂ of the way it was moving was too large.
         if error_sign != 0.0 && self.last_error_sign == -error_sign {
-            self.estimate_deg *= BACK_OFF;
+            *self.towards(self.last_error_sign) *= BACK_OFF;
         }
         if error_sign != 0.0 {
             self.last_error_sign = error_sign;
@@ -60,21 +80,24 @@ impl DeadZoneLearner {
         if error_sign == 0.0 {
             return phase_deg;
         }
-        if self.ticks_without_motion >= STALL_TICKS {
-            self.estimate_deg = (self.estimate_deg + RAMP_DEG_PER_TICK).min(MAX_ESTIMATE_DEG);
-        }
         let direction = if phase_deg != 0.0 {
             phase_deg.signum()
         } else {
             error_sign
         };
-        phase_deg + direction * self.estimate_deg
+        let stalled = self.ticks_without_motion >= STALL_TICKS;
+        let estimate = self.towards(direction);
+        if stalled {
+            *estimate = (*estimate + RAMP_DEG_PER_TICK).min(MAX_ESTIMATE_DEG);
+        }
+        phase_deg + direction * *estimate
     }
 
     /// This learner's state, to continue from later.
     pub fn save(&self) -> DeadZoneState {
         DeadZoneState {
-            estimate_deg: self.estimate_deg,
+            positive_deg: self.positive_deg,
+            negative_deg: self.negative_deg,
             last_position: self.last_position,
             last_error_sign: self.last_error_sign,
             ticks_without_motion: self.ticks_without_motion,
@@ -83,7 +106,8 @@ impl DeadZoneLearner {
 
     /// Continues from a saved state.
     pub fn load(&mut self, state: &DeadZoneState) {
-        self.estimate_deg = state.estimate_deg;
+        self.positive_deg = state.positive_deg;
+        self.negative_deg = state.negative_deg;
         self.ticks_without_motion = state.ticks_without_motion;
         self.last_position = state.last_position;
         self.last_error_sign = state.last_error_sign;
@@ -127,11 +151,26 @@ mod tests {
     #[test]
     fn passing_the_target_backs_off_and_on_target_adds_nothing() {
         let mut learner = DeadZoneLearner {
-            estimate_deg: 5.0,
+            positive_deg: 5.0,
+            negative_deg: 5.0,
             ..DeadZoneLearner::default()
         };
         assert_eq!(learner.compensate(0.0, 2.0, 3.0), 8.0);
-        assert_eq!(learner.compensate(3.0, -1.0, -2.0), -2.0 - 4.0);
+        // Passed moving positive: that way's φ̂ backs off, the other's not.
+        assert_eq!(learner.compensate(3.0, -1.0, -2.0), -2.0 - 5.0);
+        assert_eq!(learner.positive_deg, 4.0);
         assert_eq!(learner.compensate(2.0, 0.0, 0.3), 0.3);
+    }
+
+    #[test]
+    fn each_direction_learns_its_own_estimate() {
+        let mut learner = DeadZoneLearner::default();
+        // Stalled short of a target above: only the positive φ̂ grows.
+        for _ in 0..STALL_TICKS + 10 {
+            learner.compensate(100.0, 3.0, 2.0);
+        }
+        assert!(learner.positive_deg > 0.0);
+        assert_eq!(learner.negative_deg, 0.0);
+        assert_eq!(learner.estimate_deg(), learner.positive_deg);
     }
 }

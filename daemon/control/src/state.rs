@@ -13,7 +13,9 @@ pub const HISTORY_LEN: usize = MAX_D + MAX_M + 1;
 /// The dead-zone learner's state.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct DeadZoneState {
-    pub estimate_deg: f64,
+    /// φ̂ towards positive and towards negative, degrees.
+    pub positive_deg: f64,
+    pub negative_deg: f64,
     pub last_position: Option<f64>,
     pub last_error_sign: f64,
     pub ticks_without_motion: u32,

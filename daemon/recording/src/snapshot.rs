@@ -24,7 +24,8 @@ pub fn to_snapshot(state: &ControllerState, tick: u64, seq: u64) -> ControllerSn
         covariance_resets: state.covariance_resets,
         ticks_at_rest: state.ticks_at_rest,
         primed: u32::from(state.primed),
-        dead_zone_estimate_deg: dead_zone.estimate_deg,
+        dead_zone_estimate_deg: dead_zone.positive_deg,
+        dead_zone_estimate_negative_deg: dead_zone.negative_deg,
         dead_zone_ticks_without_motion: dead_zone.ticks_without_motion,
         dead_zone_has_last_position: u32::from(dead_zone.last_position.is_some()),
         dead_zone_last_position: dead_zone.last_position.unwrap_or(0.0),
@@ -74,7 +75,8 @@ pub fn to_state(snapshot: &ControllerSnapshot) -> ControllerState {
         ticks_at_rest: snapshot.ticks_at_rest,
         primed: snapshot.primed != 0,
         dead_zone: DeadZoneState {
-            estimate_deg: snapshot.dead_zone_estimate_deg,
+            positive_deg: snapshot.dead_zone_estimate_deg,
+            negative_deg: snapshot.dead_zone_estimate_negative_deg,
             last_position: (snapshot.dead_zone_has_last_position != 0)
                 .then_some(snapshot.dead_zone_last_position),
             last_error_sign: snapshot.dead_zone_last_error_sign,

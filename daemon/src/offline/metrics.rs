@@ -7,6 +7,10 @@
 //! * **rise time**: from the first tick at 10 % of the step to the first at 90 %;
 //! * **overshoot**: the furthest the position went past the target, counts;
 //! * **final error**: target − position at the end of the run, counts.
+//!
+//! On a noisy encoder the band and the final position may be judged on the
+//! mean of the last few readings ([`StepObserver::averaging`]): the noise
+//! alone leaves a ±1-count band long after the rotor has stopped.
 
 use serde::Serialize;
 use usm_shm_schema::StateSample;
@@ -15,6 +19,8 @@ use crate::runner::StateSink;
 
 /// Half-width of the band the position must settle in, counts.
 pub const SETTLE_BAND_COUNTS: i64 = 1;
+/// The most readings a judgement may average.
+pub const MAX_AVERAGED_READINGS: usize = 16;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct StepMetrics {
@@ -45,6 +51,10 @@ pub struct StepObserver {
     beyond_max: i64,
     last_position: Option<i64>,
     ticks: u64,
+    /// The last readings, newest at `ticks % len`; judged on their mean
+    /// when more than one.
+    readings: [i64; MAX_AVERAGED_READINGS],
+    averaged: usize,
     /// Every sample, when asked to keep them.
     pub samples: Option<Vec<StateSample>>,
 }
@@ -69,11 +79,30 @@ impl StepObserver {
             beyond_max: 0,
             last_position: None,
             ticks: 0,
+            readings: [0; MAX_AVERAGED_READINGS],
+            averaged: 1,
             samples: keep_samples.then(Vec::new),
         }
     }
 
+    /// Judges the band and the final position on the mean of the last
+    /// `readings` readings (1 to [`MAX_AVERAGED_READINGS`]), rounded.
+    pub fn averaging(self, readings: usize) -> StepObserver {
+        StepObserver {
+            averaged: readings.clamp(1, MAX_AVERAGED_READINGS),
+            ..self
+        }
+    }
+
+    /// The position the band and the final error are judged on.
+    fn judged_position(&self) -> i64 {
+        let count = (self.ticks as usize).min(self.averaged).max(1);
+        let sum: i64 = self.readings[..count].iter().sum();
+        (sum as f64 / count as f64).round() as i64
+    }
+
     pub fn observe(&mut self, sample: &StateSample) {
+        self.readings[self.ticks as usize % self.averaged] = sample.position_counts;
         self.ticks += 1;
         self.last_position = Some(sample.position_counts);
         if let Some(samples) = &mut self.samples {
@@ -98,7 +127,7 @@ impl StepObserver {
         if direction != 0 {
             self.beyond_max = self.beyond_max.max((position - self.to) * direction);
         }
-        if (position - self.to).abs() <= SETTLE_BAND_COUNTS {
+        if (self.judged_position() - self.to).abs() <= SETTLE_BAND_COUNTS {
             self.inside_since.get_or_insert(sample.tick);
         } else {
             self.inside_since = None;
@@ -107,7 +136,11 @@ impl StepObserver {
 
     pub fn finish(&self) -> StepMetrics {
         let seconds = |from: u64, to: u64| to.saturating_sub(from) as f64 * self.period_s;
-        let final_position = self.last_position.unwrap_or(self.from);
+        let final_position = if self.last_position.is_some() {
+            self.judged_position()
+        } else {
+            self.from
+        };
         let applied = self.applied_tick;
         StepMetrics {
             response_time_s: match (applied, self.inside_since) {

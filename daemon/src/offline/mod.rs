@@ -12,8 +12,8 @@ pub mod tracking;
 pub use metrics::{SETTLE_BAND_COUNTS, StepMetrics, StepObserver, StepSeries};
 pub use profiled::{MoveMetrics, MoveObserver, MoveRun, SPEED_WINDOW_S, run_move_into};
 pub use scenario::{
-    ScenarioError, StepRun, VirtualRunner, run_observed, run_script, run_step, run_step_into,
-    virtual_runner,
+    ScenarioError, StepRun, VirtualRunner, run_observed, run_script, run_step, run_step_averaged,
+    run_step_into, virtual_runner,
 };
 pub use simulated::{SimulatedLoopError, simulated_loop, simulated_loop_with};
 pub use tracking::{TrackRun, TrackingMetrics, TrackingObserver, run_track_into, track_ticks};

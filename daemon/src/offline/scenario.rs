@@ -105,6 +105,28 @@ pub fn run_step<C: PositionController>(
     Ok(run)
 }
 
+/// [`run_step`] judged on the mean of the last `averaged_readings`
+/// readings (see [`StepObserver::averaging`]), without keeping samples.
+pub fn run_step_averaged<C: PositionController>(
+    motor: MotorParams,
+    controller: C,
+    period_ns: u32,
+    (from_counts, to_counts): (i64, i64),
+    ticks: u64,
+    averaged_readings: usize,
+) -> Result<StepRun, ScenarioError> {
+    let (run, _) = run_step_observed(
+        motor,
+        controller,
+        period_ns,
+        (from_counts, to_counts),
+        ticks,
+        (false, averaged_readings),
+        NullSink,
+    )?;
+    Ok(run)
+}
+
 /// [`run_step`] that also feeds every sample and snapshot to `sink` (a recording).
 pub fn run_step_into<C: PositionController, S: StateSink>(
     motor: MotorParams,
@@ -113,6 +135,26 @@ pub fn run_step_into<C: PositionController, S: StateSink>(
     (from_counts, to_counts): (i64, i64),
     ticks: u64,
     keep_samples: bool,
+    sink: S,
+) -> Result<(StepRun, S), ScenarioError> {
+    run_step_observed(
+        motor,
+        controller,
+        period_ns,
+        (from_counts, to_counts),
+        ticks,
+        (keep_samples, 1),
+        sink,
+    )
+}
+
+fn run_step_observed<C: PositionController, S: StateSink>(
+    motor: MotorParams,
+    controller: C,
+    period_ns: u32,
+    (from_counts, to_counts): (i64, i64),
+    ticks: u64,
+    (keep_samples, averaged_readings): (bool, usize),
     sink: S,
 ) -> Result<(StepRun, S), ScenarioError> {
     let motor = MotorParams {
@@ -133,7 +175,8 @@ pub fn run_step_into<C: PositionController, S: StateSink>(
         1,
         f64::from(period_ns) * 1e-9,
         keep_samples,
-    );
+    )
+    .averaging(averaged_readings);
     let (observer, sink) = run_observed(
         (motor, controller, period_ns),
         script,

@@ -53,6 +53,7 @@ pub fn reproduce(
         let controller = SelfTuningController::new(ControllerConfig {
             dead_zone_learning: learning,
             braking: base.braking && learning,
+            kp: if learning { base.kp } else { super::PAPER_KP },
             ..*base
         })?;
         let steps = run_profile(wide_motor, controller, ticks, STEP_EVERY_TICKS, None)?;

@@ -14,7 +14,7 @@ use super::pid_tuning::{TunedPid, tune_on_cold_motor};
 use super::table2::ReproduceError;
 use super::tracking::{self, Tracked, tracked, wave};
 use crate::motion_config::MotionConfig;
-use crate::offline::{run_move_into, run_step};
+use crate::offline::{run_move_into, run_step_averaged};
 use crate::runner::NullSink;
 
 /// The seed the family is drawn with.
@@ -30,6 +30,10 @@ pub const SINE_AMPLITUDE_DEG: f64 = 10.0;
 pub const SINE_FREQUENCY_HZ: f64 = 1.0;
 /// After the bound, a step run goes on this long to show the position stays.
 pub const HOLD_AFTER_S: f64 = 1.5;
+/// On a noisy encoder the settle band and the final error are judged on
+/// the mean of this many readings (16 ms), not on one: the noise alone
+/// leaves the ±1-count band long after the rotor has stopped.
+pub const NOISY_AVERAGED_READINGS: usize = 16;
 
 /// The targets of the default configuration on every member.
 pub const SETTLE_RATIO_TARGET: f64 = 1.3;
@@ -46,11 +50,25 @@ pub struct Member {
 
 impl Member {
     /// The fastest a step of `travel_counts` can settle on this motor:
-    /// the travel at its top speed, plus its lag.
+    /// the travel at its top speed that way (a load takes its share away
+    /// from the motion against it and adds it to the motion with it), plus
+    /// its lag.
     pub fn bound_s(&self, travel_counts: i64) -> f64 {
         let travel_deg =
             travel_counts.unsigned_abs() as f64 * 360.0 / f64::from(self.motor.counts_per_rev);
-        travel_deg / self.motor.max_speed_deg_per_s + self.motor.lag_ms * 1e-3
+        let against = self.motor.load_fraction * travel_counts.signum() as f64;
+        let top_speed = self.motor.max_speed_deg_per_s * (1.0 - against);
+        travel_deg / top_speed + self.motor.lag_ms * 1e-3
+    }
+
+    /// Readings a step is judged on the mean of: 1, or on a noisy encoder
+    /// [`NOISY_AVERAGED_READINGS`].
+    pub fn averaged_readings(&self) -> usize {
+        if self.noisy() {
+            NOISY_AVERAGED_READINGS
+        } else {
+            1
+        }
     }
 
     pub fn noisy(&self) -> bool {
@@ -318,7 +336,14 @@ pub fn outcome<C: PositionController>(
     for size in STEPS_COUNTS {
         for to_counts in [size, -size] {
             let ticks = ((member.bound_s(to_counts) + HOLD_AFTER_S) / period_s).ceil() as u64;
-            let run = run_step(member.motor, make()?, PERIOD_NS, 0, to_counts, ticks, false)?;
+            let run = run_step_averaged(
+                member.motor,
+                make()?,
+                PERIOD_NS,
+                (0, to_counts),
+                ticks,
+                member.averaged_readings(),
+            )?;
             let settle_s = run.metrics.response_time_s;
             steps.push(StepResult {
                 to_counts,

@@ -36,6 +36,10 @@ pub const STEP_TICKS: u64 = 1465;
 
 /// The paper's controller with the given orders and gain; the other keys
 /// (λ, ρ, P0, the trace bound, θ0) come from `base`.
+/// The paper's dead-zone gain, which its reproduction keeps whatever the
+/// default is.
+pub const PAPER_KP: f64 = 3.0;
+
 pub fn paper_controller(
     base: &ControllerConfig,
     n: usize,

@@ -150,6 +150,7 @@ pub fn reproduce(
         u0_history: U0History::Commanded,
         dead_zone_learning: false,
         braking: false,
+        kp: super::PAPER_KP,
         ..*base
     })?;
     runs.push(controller_run(

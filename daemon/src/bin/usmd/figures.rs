@@ -46,6 +46,11 @@ pub fn write_all(
         let controller = SelfTuningController::new(ControllerConfig {
             dead_zone_learning: learning,
             braking: base.braking && learning,
+            kp: if learning {
+                base.kp
+            } else {
+                usmd::reproduce::PAPER_KP
+            },
             ..*base
         })?;
         Ok(paper_step(wide, controller, true)?)

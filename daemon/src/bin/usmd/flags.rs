@@ -173,7 +173,7 @@ pub fn resolve_config(plant: &PlantFlags, controller: &ControllerFlags) -> Resul
     Ok(config)
 }
 
-/// "n=2 m=1 d=1 kp=3 λ=1 ρ=0.99 law=eq3 history=applied" for reports.
+/// "n=2 m=1 d=1 kp=5 λ=1 ρ=0.99 law=eq3 history=applied" for reports.
 pub fn describe(config: &ControllerConfig) -> String {
     format!(
         "n={} m={} d={} kp={} λ={} ρ={} law={} u0-history={}{}{}{}",
