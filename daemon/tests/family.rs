@@ -95,3 +95,20 @@ fn the_default_brakes_ahead_of_the_longest_lag_and_ends_loaded_steps_on_target()
     let before = family::outcome(&family[3], unbraked).unwrap();
     assert!(before.worst_overshoot_counts() >= 10, "{before:?}");
 }
+
+/// The extremes on which the default configuration meets every target of
+/// issue 15 today: the nominal motor, the fastest, the slowest with the
+/// widest dead-zone, 0.5 counts of encoder noise, thermal drift and the
+/// USR60-class motor (the longest lag and the ±30 % loads do not yet).
+#[test]
+fn the_default_meets_every_target_on_six_extremes() {
+    let family = members(FAMILY_SEED);
+    let default = || -> Result<SelfTuningController, ReproduceError> {
+        Ok(SelfTuningController::new(ControllerConfig::default())?)
+    };
+    for index in [0, 1, 2, 6, 7, 8] {
+        let member = &family[index];
+        let outcome = family::outcome(member, default).unwrap();
+        assert!(outcome.met.all(), "{}: {:?}", member.label, outcome.met);
+    }
+}
