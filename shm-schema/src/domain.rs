@@ -11,6 +11,7 @@ use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeDetails, NodeState, NodeView};
 use iceoryx2::prelude::{CallbackProgression, ipc};
 
+use crate::owner::SHM_DIR;
 use crate::services::InstanceName;
 
 /// True if the domain of `config` holds no node, live or dead (public
@@ -75,9 +76,6 @@ pub fn dead_daemon(instance: &InstanceName) -> Option<u32> {
     });
     dead.filter(|_| !alive)
 }
-
-/// Where POSIX shared memory lives on Linux.
-const SHM_DIR: &str = "/dev/shm";
 
 /// A segment still empty this long after it was made has lost its maker:
 /// iceoryx2 sizes a segment microseconds after creating it.

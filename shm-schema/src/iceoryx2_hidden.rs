@@ -61,7 +61,7 @@ mod tests {
     }
 
     fn shm_files(instance: &InstanceName) -> Vec<String> {
-        std::fs::read_dir("/dev/shm")
+        std::fs::read_dir(crate::owner::SHM_DIR)
             .unwrap()
             .flatten()
             .map(|entry| entry.file_name().to_string_lossy().into_owned())

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use crate::services::InstanceName;
 
 /// Where iceoryx2 keeps the shared-memory files of every instance.
-const SHM_DIR: &str = "/dev/shm";
+pub(crate) const SHM_DIR: &str = "/dev/shm";
 
 /// The user that owns an instance's files, when it is not `own_uid`.
 #[derive(Debug, Clone, PartialEq, Eq)]

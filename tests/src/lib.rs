@@ -235,18 +235,24 @@ pub fn status_json(instance: &str) -> serde_json::Value {
     serde_json::from_slice(&output.stdout).expect("status --json prints one JSON object")
 }
 
-/// The on-target window of the default configuration, in counts: a move
-/// that `--wait` calls done may rest anywhere inside it (a missed tick on a
-/// shared machine moves the simulated motor on, as a stalled loop would).
-pub const ON_TARGET_COUNTS: i64 = 1;
+/// The on-target window of the default configuration, in whole counts: a
+/// move that `--wait` calls done may rest anywhere inside it (a missed tick
+/// on a shared machine moves the simulated motor on, as a stalled loop
+/// would).
+pub fn on_target_counts() -> i64 {
+    usmd::motion_config::MotionConfig::default()
+        .on_target_window_counts
+        .floor() as i64
+}
 
 /// Asserts that `value` (a position or an error in counts) lies within the
 /// on-target window of `target`.
 pub fn assert_on_target(value: &serde_json::Value, target: i64, context: &str) {
     let counts = value.as_i64().unwrap_or(i64::MAX);
+    let window = on_target_counts();
     assert!(
-        (counts - target).abs() <= ON_TARGET_COUNTS,
-        "{counts} counts is not within {ON_TARGET_COUNTS} of {target}: {context}"
+        (counts - target).abs() <= window,
+        "{counts} counts is not within {window} of {target}: {context}"
     );
 }
 

@@ -4,8 +4,8 @@ use std::time::{Duration, Instant};
 
 use usm_shm_schema::{CommandKind, CommandReply, CommandRequest, PositionUnit};
 use usm_tests::{
-    Daemon, ON_TARGET_COUNTS, RawCommandClient, assert_on_target, assert_position_on_target,
-    final_error_counts, leftover_files, status_json, stderr, stdout, usmctl,
+    Daemon, RawCommandClient, assert_on_target, assert_position_on_target, final_error_counts,
+    leftover_files, on_target_counts, status_json, stderr, stdout, usmctl,
 };
 
 /// Sends each batch of requests back to back, without waiting in between
@@ -58,7 +58,7 @@ fn setpoint_36deg_wait_reaches_1000_counts() {
         "{text}"
     );
     let final_error = final_error_counts(&text).unwrap_or(i64::MAX);
-    assert!(final_error.abs() <= ON_TARGET_COUNTS, "{text}");
+    assert!(final_error.abs() <= on_target_counts(), "{text}");
 
     let status = status_json(&daemon.instance);
     assert_on_target(&status["position_counts"], 1000, &status.to_string());

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use usm_recording::Recording;
 use usm_tests::{
-    Background, Daemon, ON_TARGET_COUNTS, assert_on_target, final_error_counts, status_json,
+    Background, Daemon, assert_on_target, final_error_counts, on_target_counts, status_json,
     stderr, stdout, usmctl,
 };
 
@@ -41,7 +41,7 @@ fn a_36deg_move_at_50deg_per_s_ends_on_target_within_its_limits() {
         "{text}"
     );
     let final_error = final_error_counts(&text).unwrap_or(i64::MAX);
-    assert!(final_error.abs() <= ON_TARGET_COUNTS, "{text}");
+    assert!(final_error.abs() <= on_target_counts(), "{text}");
     let status = status_json(&daemon.instance);
     assert_on_target(&status["position_counts"], 1000, &status.to_string());
     assert_eq!(status["on_target"], true, "{status}");

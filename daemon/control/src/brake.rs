@@ -30,7 +30,7 @@ pub fn should_coast(lag_ticks: f64, y_recent: &[f64], setpoint_counts: f64) -> b
     // Not coasting now means one more tick of travel before the next
     // chance: brake if the coast from there would reach the target, or
     // come within the count the encoder cannot resolve.
-    speed_towards(y_recent, remaining) * (lag_ticks + 1.0) + 1.0 >= remaining.abs()
+    speed_towards(y_recent, direction) * (lag_ticks + 1.0) + 1.0 >= remaining.abs()
 }
 
 /// The rotor's speed towards the target, counts per tick: the larger of the
@@ -38,8 +38,7 @@ pub fn should_coast(lag_ticks: f64, y_recent: &[f64], setpoint_counts: f64) -> b
 /// encoder's quantisation nor an acceleration makes it look slower than it
 /// is (a speed seen too high brakes early, which costs a few ticks; seen
 /// too low it overshoots).
-fn speed_towards(y_recent: &[f64], remaining: f64) -> f64 {
-    let direction = remaining.signum();
+fn speed_towards(y_recent: &[f64], direction: f64) -> f64 {
     let average = |ticks: usize| (y_recent[0] - y_recent[ticks]) * direction / ticks as f64;
     let recent = average(2.min(y_recent.len() - 1));
     let longer = average(y_recent.len() - 1);

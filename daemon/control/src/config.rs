@@ -70,9 +70,10 @@ pub struct ControllerConfig {
     /// departure from the input the identified model needs to follow it,
     /// rather than u0 itself (see `law`). No effect on the paper's step.
     pub feedforward: bool,
-    /// On a held reference (a step), turn the drive off once the identified
-    /// model says the rotor would coast onto the target (see `brake`): the
-    /// lag no longer carries it past. Set as the loop starts.
+    /// On a held reference (a step), turn the drive off once the rotor would
+    /// coast onto the target within its speed lag, measured from the motor
+    /// (see `brake` and `lag`): the lag no longer carries it past. Set as
+    /// the loop starts.
     pub braking: bool,
 }
 

@@ -146,11 +146,12 @@ impl SelfTuningController {
         // A non-finite u0 (only from a non-finite setpoint, which callers
         // refuse) must not poison the history.
         let u0 = if u0.is_finite() { u0 } else { 0.0 };
+        // y(k), y(k−1), …: the course braking and the lag estimate read.
         let mut course = [position_counts; HISTORY + 1];
         course[1..].copy_from_slice(&self.y_past);
-        let coasting = self.config.braking
-            && !moving
-            && should_coast(self.lag.lag_ticks(), &course, setpoint_counts);
+        let braking = self.config.braking;
+        let coasting =
+            braking && !moving && should_coast(self.lag.lag_ticks(), &course, setpoint_counts);
         let phase_deg = if coasting { 0.0 } else { self.phase(u0) };
         let remembered = match self.config.u0_history {
             U0History::Applied => (phase_deg - self.config.phase_bias_deg) / self.config.kp,
@@ -173,8 +174,10 @@ impl SelfTuningController {
         } else {
             phase_deg
         };
-        self.lag
-            .observe(&course, phase_deg, self.config.phase_limit_deg);
+        if braking {
+            self.lag
+                .observe(&course, phase_deg, self.config.phase_limit_deg);
+        }
         ControlOutput {
             u0,
             phase_deg,

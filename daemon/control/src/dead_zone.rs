@@ -18,9 +18,9 @@
 
 use crate::state::DeadZoneState;
 
-/// Ticks without an encoder count, off target, that mean "stalled" (20 ms).
+/// Ticks without an encoder count, off target, that mean "stalled" (10 ms).
 const STALL_TICKS: u32 = 10;
-/// Growth of φ̂ per stalled tick, degrees (1° in 20 ticks).
+/// Growth of φ̂ per stalled tick, degrees (1° in 5 ticks).
 const RAMP_DEG_PER_TICK: f64 = 0.2;
 /// Factor φ̂ is cut by when the rotor passes the target.
 const BACK_OFF: f64 = 0.8;

@@ -20,21 +20,22 @@ const MIN_LINE_SPEED: f64 = 0.5;
 /// An estimate past this is not believed (a stalled or loaded run).
 const MAX_LAG_TICKS: f64 = 40.0;
 
+/// A lag estimator's state, to continue from later.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LagEstimator {
-    lag_ticks: f64,
+pub struct LagState {
+    pub lag_ticks: f64,
     /// Ticks since the run began at the phase limit; none when no run is on.
-    run_ticks: Option<u32>,
+    pub run_ticks: Option<u32>,
     /// Where the run began, and where it was at `LINE_FROM_TICK`.
-    run_start_counts: f64,
-    run_line_counts: f64,
+    pub run_start_counts: f64,
+    pub run_line_counts: f64,
     /// The sign of the run's phase.
-    run_direction: f64,
+    pub run_direction: f64,
 }
 
-impl Default for LagEstimator {
+impl Default for LagState {
     fn default() -> Self {
-        LagEstimator {
+        LagState {
             lag_ticks: PRIOR_LAG_TICKS,
             run_ticks: None,
             run_start_counts: 0.0,
@@ -44,20 +45,16 @@ impl Default for LagEstimator {
     }
 }
 
-/// A lag estimator's state, to continue from later.
+/// Its whole state is [`LagState`]; saving and loading copy it.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct LagState {
-    pub lag_ticks: f64,
-    pub run_ticks: Option<u32>,
-    pub run_start_counts: f64,
-    pub run_line_counts: f64,
-    pub run_direction: f64,
+pub struct LagEstimator {
+    state: LagState,
 }
 
 impl LagEstimator {
     /// τ in ticks: measured, or [`PRIOR_LAG_TICKS`] before any run.
     pub fn lag_ticks(&self) -> f64 {
-        self.lag_ticks
+        self.state.lag_ticks
     }
 
     /// One tick: `y_recent` holds y(k), y(k−1), …; `phase_deg` is the phase
@@ -66,12 +63,12 @@ impl LagEstimator {
         let Some(&now) = y_recent.first() else {
             return;
         };
-        if let Some(ticks) = self.run_ticks {
+        if let Some(ticks) = self.state.run_ticks {
             // y(k) is the outcome of phases all at the limit so far.
             let ticks = ticks + 1;
-            self.run_ticks = Some(ticks);
+            self.state.run_ticks = Some(ticks);
             if ticks == LINE_FROM_TICK {
-                self.run_line_counts = now;
+                self.state.run_line_counts = now;
             }
             if ticks == LINE_TO_TICK {
                 self.finish_run(now);
@@ -79,56 +76,44 @@ impl LagEstimator {
         }
         let at_limit = phase_deg.abs() >= phase_limit_deg;
         let direction = phase_deg.signum();
-        if self.run_ticks.is_some() && !(at_limit && direction == self.run_direction) {
-            self.run_ticks = None;
+        if self.state.run_ticks.is_some() && !(at_limit && direction == self.state.run_direction) {
+            self.state.run_ticks = None;
         }
         let oldest = y_recent.last().copied().unwrap_or(now);
-        if self.run_ticks.is_none() && at_limit && (now - oldest).abs() <= REST_COUNTS {
-            self.run_ticks = Some(0);
-            self.run_start_counts = now;
-            self.run_direction = direction;
+        if self.state.run_ticks.is_none() && at_limit && (now - oldest).abs() <= REST_COUNTS {
+            self.state.run_ticks = Some(0);
+            self.state.run_start_counts = now;
+            self.state.run_direction = direction;
         }
     }
 
     /// The line through the run's last ticks meets the start's position
     /// τ ticks after the run began.
     fn finish_run(&mut self, now: f64) {
-        self.run_ticks = None;
-        let speed = (now - self.run_line_counts) * self.run_direction
+        self.state.run_ticks = None;
+        let speed = (now - self.state.run_line_counts) * self.state.run_direction
             / f64::from(LINE_TO_TICK - LINE_FROM_TICK);
         if speed < MIN_LINE_SPEED {
             return;
         }
-        let travelled = (now - self.run_start_counts) * self.run_direction;
+        let travelled = (now - self.state.run_start_counts) * self.state.run_direction;
         let lag = f64::from(LINE_TO_TICK) - travelled / speed;
         if lag.is_finite() && lag > 0.0 && lag <= MAX_LAG_TICKS {
-            self.lag_ticks = lag;
+            self.state.lag_ticks = lag;
         }
     }
 
     /// The drive is off: a run in progress ends unmeasured.
     pub fn interrupt(&mut self) {
-        self.run_ticks = None;
+        self.state.run_ticks = None;
     }
 
     pub fn save(&self) -> LagState {
-        LagState {
-            lag_ticks: self.lag_ticks,
-            run_ticks: self.run_ticks,
-            run_start_counts: self.run_start_counts,
-            run_line_counts: self.run_line_counts,
-            run_direction: self.run_direction,
-        }
+        self.state
     }
 
     pub fn load(&mut self, state: &LagState) {
-        *self = LagEstimator {
-            lag_ticks: state.lag_ticks,
-            run_ticks: state.run_ticks,
-            run_start_counts: state.run_start_counts,
-            run_line_counts: state.run_line_counts,
-            run_direction: state.run_direction,
-        };
+        self.state = *state;
     }
 }
 

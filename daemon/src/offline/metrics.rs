@@ -49,7 +49,6 @@ pub struct StepObserver {
     rise_10: Option<u64>,
     rise_90: Option<u64>,
     beyond_max: i64,
-    last_position: Option<i64>,
     ticks: u64,
     /// The last readings, newest at `ticks % len`; judged on their mean
     /// when more than one.
@@ -77,7 +76,6 @@ impl StepObserver {
             rise_10: None,
             rise_90: None,
             beyond_max: 0,
-            last_position: None,
             ticks: 0,
             readings: [0; MAX_AVERAGED_READINGS],
             averaged: 1,
@@ -104,7 +102,6 @@ impl StepObserver {
     pub fn observe(&mut self, sample: &StateSample) {
         self.readings[self.ticks as usize % self.averaged] = sample.position_counts;
         self.ticks += 1;
-        self.last_position = Some(sample.position_counts);
         if let Some(samples) = &mut self.samples {
             samples.push(*sample);
         }
@@ -136,7 +133,7 @@ impl StepObserver {
 
     pub fn finish(&self) -> StepMetrics {
         let seconds = |from: u64, to: u64| to.saturating_sub(from) as f64 * self.period_s;
-        let final_position = if self.last_position.is_some() {
+        let final_position = if self.ticks > 0 {
             self.judged_position()
         } else {
             self.from

@@ -38,6 +38,18 @@ pub fn wide(motor: MotorParams) -> MotorParams {
     }
 }
 
+/// `base` learning the dead-zone, or the paper's fixed Kp without it.
+pub fn with_learning(base: &ControllerConfig, learning: bool) -> ControllerConfig {
+    if learning {
+        ControllerConfig {
+            dead_zone_learning: true,
+            ..*base
+        }
+    } else {
+        super::fixed_kp(base)
+    }
+}
+
 pub fn reproduce(
     motor: MotorParams,
     base: &ControllerConfig,
@@ -49,13 +61,7 @@ pub fn reproduce(
         ("self-tuning, fixed Kp = 3 (the paper)", false),
         ("self-tuning + dead-zone learning", true),
     ] {
-        // The paper's row is the paper's: no learning and no braking.
-        let controller = SelfTuningController::new(ControllerConfig {
-            dead_zone_learning: learning,
-            braking: base.braking && learning,
-            kp: if learning { base.kp } else { super::PAPER_KP },
-            ..*base
-        })?;
+        let controller = SelfTuningController::new(with_learning(base, learning))?;
         let steps = run_profile(wide_motor, controller, ticks, STEP_EVERY_TICKS, None)?;
         runs.push(DeadZoneRun {
             name: name.to_string(),

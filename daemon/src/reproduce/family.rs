@@ -398,7 +398,7 @@ pub fn outcome<C: PositionController>(
 /// one for all), the PID tuned on the nominal motor, and the paper.
 pub fn reproduce(base: &ControllerConfig, seed: u64) -> Result<FamilyReport, ReproduceError> {
     let pid = tune_on_cold_motor(MotorParams::default())?;
-    let paper = super::paper_controller(base, 2, 1, 1, 3.0)?;
+    let paper = super::paper_controller(base, 2, 1, 1, super::PAPER_KP)?;
     let mut results = Vec::new();
     for member in members(seed) {
         results.push(MemberResult {

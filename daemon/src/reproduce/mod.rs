@@ -34,12 +34,24 @@ pub const PERIOD_NS: u32 = DEFAULT_PERIOD_NS as u32;
 /// Ticks of one paper step run: 1.5 s, long enough to show the position stays.
 pub const STEP_TICKS: u64 = 1465;
 
-/// The paper's controller with the given orders and gain; the other keys
-/// (λ, ρ, P0, the trace bound, θ0) come from `base`.
 /// The paper's dead-zone gain, which its reproduction keeps whatever the
 /// default is.
 pub const PAPER_KP: f64 = 3.0;
 
+/// `base` with the paper's fixed gain against the dead-zone: Kp = 3, no
+/// dead-zone learning, no braking (the rows that show what the learning
+/// and the braking change).
+pub fn fixed_kp(base: &ControllerConfig) -> ControllerConfig {
+    ControllerConfig {
+        kp: PAPER_KP,
+        dead_zone_learning: false,
+        braking: false,
+        ..*base
+    }
+}
+
+/// The paper's controller with the given orders and gain; the other keys
+/// (λ, ρ, P0, the trace bound, θ0) come from `base`.
 pub fn paper_controller(
     base: &ControllerConfig,
     n: usize,

@@ -79,7 +79,7 @@ pub fn step(
 pub fn reproduce(motor: MotorParams, base: &ControllerConfig) -> Result<Table2, ReproduceError> {
     let mut rows = Vec::new();
     for (n, m, d, paper_s) in PAPER_TABLE2 {
-        let metrics = step(motor, base, n, m, d, 3.0)?;
+        let metrics = step(motor, base, n, m, d, super::PAPER_KP)?;
         rows.push(Table2Row {
             n,
             m,

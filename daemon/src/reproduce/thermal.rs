@@ -148,10 +148,7 @@ pub fn reproduce(
     ));
     let paper = SelfTuningController::new(ControllerConfig {
         u0_history: U0History::Commanded,
-        dead_zone_learning: false,
-        braking: false,
-        kp: super::PAPER_KP,
-        ..*base
+        ..super::fixed_kp(base)
     })?;
     runs.push(controller_run(
         "self-tuning as printed (u0-history=commanded)",

@@ -97,7 +97,7 @@ pub fn reproduce(
     base: &ControllerConfig,
 ) -> Result<TrackingReport, ReproduceError> {
     let pid = tune_on_cold_motor(motor)?;
-    let paper = paper_controller(base, 2, 1, 1, 3.0)?;
+    let paper = paper_controller(base, 2, 1, 1, super::PAPER_KP)?;
     let mut rows = Vec::new();
     for amplitude_deg in AMPLITUDES_DEG {
         for frequency_hz in FREQUENCIES_HZ {

@@ -1,7 +1,7 @@
 //! `usmd reproduce figures`: every figure of docs/reproduction.md.
 
 use anyhow::Result;
-use usmd::reproduce::{PERIOD_NS, dead_zone, kp, standstill, thermal, tracking};
+use usmd::reproduce::{PAPER_KP, PERIOD_NS, dead_zone, kp, standstill, thermal, tracking};
 
 /// Writes the PNG figures into `out`.
 pub fn write_all(
@@ -9,7 +9,7 @@ pub fn write_all(
     base: &usm_control::ControllerConfig,
     out: &std::path::Path,
 ) -> Result<()> {
-    use usm_control::{ControllerConfig, SelfTuningController};
+    use usm_control::SelfTuningController;
     use usm_plot::draw;
     use usmd::reproduce::{figures, paper_step};
 
@@ -22,9 +22,9 @@ pub fn write_all(
         written.push(path);
         Ok(())
     };
-    let kp3 = kp::run(motor, base, 3.0)?;
+    let kp3 = kp::run(motor, base, PAPER_KP)?;
     let kp2 = kp::run(motor, base, 2.0)?;
-    save("fig5-position.png", &figures::fig5_position(&kp3, 3.0))?;
+    save("fig5-position.png", &figures::fig5_position(&kp3, PAPER_KP))?;
     save(
         "fig6-phase.png",
         &figures::fig6_phase(&kp3, motor.dead_zone_deg),
@@ -42,17 +42,7 @@ pub fn write_all(
     let wide = dead_zone::wide(motor);
     let report = dead_zone::reproduce(motor, base, dead_zone::RUN_TICKS)?;
     let single = |learning: bool| -> Result<usmd::offline::StepRun> {
-        // As in `dead_zone::reproduce`: the fixed-Kp run is the paper's.
-        let controller = SelfTuningController::new(ControllerConfig {
-            dead_zone_learning: learning,
-            braking: base.braking && learning,
-            kp: if learning {
-                base.kp
-            } else {
-                usmd::reproduce::PAPER_KP
-            },
-            ..*base
-        })?;
+        let controller = SelfTuningController::new(dead_zone::with_learning(base, learning))?;
         Ok(paper_step(wide, controller, true)?)
     };
     let every_s = dead_zone::STEP_EVERY_TICKS as f64 * f64::from(PERIOD_NS) * 1e-9;
@@ -72,7 +62,7 @@ pub fn write_all(
     let (amplitude_deg, frequency_hz) = (10.0, 1.0);
     let wave = tracking::wave(&motor, amplitude_deg, frequency_hz);
     let pid = usmd::reproduce::pid_tuning::tune_on_cold_motor(motor)?;
-    let paper = usmd::reproduce::paper_controller(base, 2, 1, 1, 3.0)?;
+    let paper = usmd::reproduce::paper_controller(base, 2, 1, 1, PAPER_KP)?;
     let ours = tracking::track(motor, SelfTuningController::new(*base)?, wave, true)?;
     let theirs = tracking::track(
         motor,
