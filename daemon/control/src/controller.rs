@@ -165,7 +165,11 @@ impl SelfTuningController {
             let limit = self.config.phase_limit_deg;
             // The learner follows the motion while coasting, but the drive
             // stays off.
-            let compensated = self.dead_zone.compensate(position_counts, error, phase_deg);
+            // The law's phase the tick before, from its remembered u0.
+            let previous_phase_deg = self.phase(self.u0_past[1]);
+            let compensated =
+                self.dead_zone
+                    .compensate(position_counts, error, phase_deg, previous_phase_deg);
             if coasting {
                 0.0
             } else {

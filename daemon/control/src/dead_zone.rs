@@ -5,8 +5,12 @@
 //! learner finds the width from the motor itself and adds the inverse
 //! dead-zone, u ← u + sgn(u)·φ̂, whenever the position is off target:
 //! * stalled (no encoder count for `STALL_TICKS` while off target): φ̂
-//!   ramps up until the rotor breaks away, so φ̂ climbs to just under what
-//!   the motor needs;
+//!   ramps up until the rotor breaks away;
+//! * breaking away after a stall: φ̂ becomes the whole phase that moved it,
+//!   less two degrees, so that the law's own part starts the next count at
+//!   once instead of ramping again (against a load the phase that moves the
+//!   rotor is three or four times the dead-zone, and a φ̂ that ramped to
+//!   just under it less the law's part stalled again at every count);
 //! * passing the target while compensating means φ̂ is too large (the
 //!   dead-zone shrank, e.g. as the stator cooled): φ̂ backs off.
 //!
@@ -26,6 +30,12 @@ const RAMP_DEG_PER_TICK: f64 = 0.2;
 const BACK_OFF: f64 = 0.8;
 /// φ̂ never exceeds this, degrees.
 const MAX_ESTIMATE_DEG: f64 = 45.0;
+/// On breaking away φ̂ is set this far below the phase that moved the
+/// rotor, degrees: the ramp went on through the lag before the motion
+/// showed, and the law's part must start the last count slowly (1° ran the
+/// first step on a 8.8° dead-zone a count past; 2° to 6° do equally well
+/// on the family).
+const BREAKAWAY_MARGIN_DEG: f64 = 2.0;
 
 #[derive(Debug, Clone, Default)]
 pub struct DeadZoneLearner {
@@ -55,9 +65,18 @@ impl DeadZoneLearner {
         }
     }
 
-    /// The compensated phase for this tick (before the ±90° limit).
-    pub fn compensate(&mut self, position_counts: f64, error_counts: f64, phase_deg: f64) -> f64 {
+    /// The compensated phase for this tick (before the ±90° limit), from
+    /// the law's phase now and the one it gave the tick before (both
+    /// before compensation).
+    pub fn compensate(
+        &mut self,
+        position_counts: f64,
+        error_counts: f64,
+        phase_deg: f64,
+        previous_phase_deg: f64,
+    ) -> f64 {
         let moved = self.last_position != Some(position_counts);
+        let broke_away = moved && self.ticks_without_motion >= STALL_TICKS;
         self.last_position = Some(position_counts);
         self.ticks_without_motion = if moved {
             0
@@ -78,6 +97,9 @@ impl DeadZoneLearner {
             self.last_error_sign = error_sign;
         }
         if error_sign == 0.0 {
+            // Resting on target is not a stall: the next move's start
+            // from rest must not count as breaking away.
+            self.ticks_without_motion = 0;
             return phase_deg;
         }
         let direction = if phase_deg != 0.0 {
@@ -89,6 +111,15 @@ impl DeadZoneLearner {
         let estimate = self.towards(direction);
         if stalled {
             *estimate = (*estimate + RAMP_DEG_PER_TICK).min(MAX_ESTIMATE_DEG);
+        }
+        // The estimate now is the one applied the tick before (no ramp on
+        // a tick that moved), so the phase that moved the rotor was the
+        // law's then plus it.
+        if broke_away && previous_phase_deg * direction >= 0.0 {
+            let moving_deg = previous_phase_deg.abs() + *estimate;
+            *estimate = estimate
+                .max(moving_deg - BREAKAWAY_MARGIN_DEG)
+                .min(MAX_ESTIMATE_DEG);
         }
         phase_deg + direction * *estimate
     }
@@ -129,11 +160,11 @@ mod tests {
     fn ramps_while_stalled_and_stops_ramping_once_moving() {
         let mut learner = DeadZoneLearner::default();
         for _ in 0..STALL_TICKS {
-            assert_eq!(learner.compensate(100.0, 3.0, 2.0), 2.0);
+            assert_eq!(learner.compensate(100.0, 3.0, 2.0, 2.0), 2.0);
         }
         let mut position = 100.0;
         for tick in 0..40 {
-            learner.compensate(position, 3.0, 2.0);
+            learner.compensate(position, 3.0, 2.0, 2.0);
             if tick == 30 {
                 position += 1.0;
             }
@@ -143,7 +174,7 @@ mod tests {
         // Moving again: no more growth for STALL_TICKS.
         for _ in 0..5 {
             position += 1.0;
-            learner.compensate(position, 2.0, 2.0);
+            learner.compensate(position, 2.0, 2.0, 2.0);
         }
         assert_eq!(learner.estimate_deg(), after_breakaway);
     }
@@ -155,11 +186,35 @@ mod tests {
             negative_deg: 5.0,
             ..DeadZoneLearner::default()
         };
-        assert_eq!(learner.compensate(0.0, 2.0, 3.0), 8.0);
+        assert_eq!(learner.compensate(0.0, 2.0, 3.0, 3.0), 8.0);
         // Passed moving positive: that way's φ̂ backs off, the other's not.
-        assert_eq!(learner.compensate(3.0, -1.0, -2.0), -2.0 - 5.0);
+        assert_eq!(learner.compensate(3.0, -1.0, -2.0, -2.0), -2.0 - 5.0);
         assert_eq!(learner.positive_deg, 4.0);
-        assert_eq!(learner.compensate(2.0, 0.0, 0.3), 0.3);
+        assert_eq!(learner.compensate(2.0, 0.0, 0.3, 0.3), 0.3);
+    }
+
+    #[test]
+    fn breaking_away_takes_the_whole_phase_that_moved_the_rotor() {
+        let mut learner = DeadZoneLearner::default();
+        // The law asks 10° and the rotor does not move until φ̂ has ramped.
+        for _ in 0..STALL_TICKS + 20 {
+            learner.compensate(100.0, 3.0, 10.0, 10.0);
+        }
+        let ramped = learner.estimate_deg();
+        assert!(ramped > 0.0);
+        // It moved on 10° + φ̂; now one count from the target the law asks
+        // only 4°, and that with the new φ̂ is more than moved it.
+        let phase = learner.compensate(101.0, 2.0, 4.0, 10.0);
+        assert_eq!(learner.estimate_deg(), 10.0 + ramped - BREAKAWAY_MARGIN_DEG);
+        assert!(phase > 10.0 + ramped, "{phase}");
+        // A count that came while the drive was the other way learns nothing.
+        let mut learner = DeadZoneLearner::default();
+        for _ in 0..STALL_TICKS + 5 {
+            learner.compensate(100.0, 3.0, 10.0, 10.0);
+        }
+        let ramped = learner.estimate_deg();
+        learner.compensate(101.0, 2.0, 4.0, -10.0);
+        assert_eq!(learner.estimate_deg(), ramped);
     }
 
     #[test]
@@ -167,7 +222,7 @@ mod tests {
         let mut learner = DeadZoneLearner::default();
         // Stalled short of a target above: only the positive φ̂ grows.
         for _ in 0..STALL_TICKS + 10 {
-            learner.compensate(100.0, 3.0, 2.0);
+            learner.compensate(100.0, 3.0, 2.0, 2.0);
         }
         assert!(learner.positive_deg > 0.0);
         assert_eq!(learner.negative_deg, 0.0);
