@@ -5,8 +5,13 @@
 #   2. makes fpga/.venv with cocotb and cocotbext-axi (tests/requirements.txt);
 #   3. lints the RTL (iverilog -g2005; verilator --lint-only -Wall);
 #   4. runs the cocotb suite (tests/run.py: Icarus, 10 MHz and 100 MHz builds);
-#   5. synthesises with yosys for iCE40 (synth/usm_core.ys), failing on latches.
-# Idempotent; quiet on success but for a short summary. Logs: fpga/build/ci.log.
+#   5. synthesises with yosys for iCE40 (synth/usm_core.ys), failing on latches;
+#   6. co-simulates with usmd (cosim/run.sh): the RTL under Verilator between
+#      a real `usmd --backend mmap` and the simulated motor, a 36° move to
+#      1000 counts, and the RTL's watchdog on a SIGSTOPped usmd (needs cargo;
+#      installs g++ and make if missing). SKIP_COSIM=1 leaves it out.
+# Idempotent; quiet on success but for a short summary. Logs: fpga/build/ci.log
+# (and fpga/build/cosim/ for step 6).
 # Exits non-zero if anything fails. PYTHON=... picks the interpreter.
 set -euo pipefail
 
@@ -37,6 +42,12 @@ missing=()
 command -v iverilog >/dev/null || missing+=(iverilog)
 command -v yosys >/dev/null || missing+=(yosys)
 command -v verilator >/dev/null || missing+=(verilator)
+if [ -z "${SKIP_COSIM:-}" ]; then
+    # Verilator's C++ for the co-simulation (Debian's verilator pulls in neither).
+    command -v g++ >/dev/null || missing+=(g++)
+    command -v make >/dev/null || missing+=(make)
+    command -v cargo >/dev/null || fail "no cargo: the co-simulation builds usmd (SKIP_COSIM=1 to leave it out)"
+fi
 command -v "$PYTHON" >/dev/null || fail "no $PYTHON"
 "$PYTHON" -c 'import venv, ensurepip' 2>/dev/null || missing+=(python3-venv)
 if [ ${#missing[@]} -gt 0 ]; then
@@ -81,6 +92,15 @@ done
 # ---- 5. synthesis ---------------------------------------------------------------------
 quiet yosys -q -l build/yosys.log -s synth/usm_core.ys || fail "yosys synthesis (synth/usm_core.ys)"
 
+# ---- 6. co-simulation with usmd ---------------------------------------------------------
+: >build/cosim.txt
+if [ -z "${SKIP_COSIM:-}" ]; then
+    cosim/run.sh >build/cosim.txt 2>&1 || {
+        cat build/cosim.txt >>"$log"
+        fail "co-simulation with usmd (cosim/run.sh: $(grep -m1 FAILED build/cosim.txt || tail -n 1 build/cosim.txt))"
+    }
+fi
+
 # ---- summary ----------------------------------------------------------------------------
 "$venv/bin/python" - "$((SECONDS - started))" <<'PY'
 import json, sys
@@ -103,5 +123,8 @@ print(f"fpga: worst phase error {full[0]:.4f} deg at 100 MHz (at {int(full[1])/1
       f"resolution 1 clock = {full[2]:.4f} deg at 51.5 kHz), "
       f"{fast[0]:.4f} deg at the 10 MHz test clock ({fast[2]:.4f} deg)")
 print(f"fpga: yosys synth_ice40: {luts} LUT4, {ffs} flip-flops, {carries} carry cells, no latches")
+for line in open("build/cosim.txt"):
+    if line.startswith(("cosim:", "fpga/cosim/run.sh:")):
+        print("fpga: " + line.rstrip())
 print(f"fpga/ci.sh: ok in {sys.argv[1]} s")
 PY

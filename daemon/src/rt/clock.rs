@@ -41,9 +41,11 @@ impl MonotonicClock {
     }
 
     fn sleep_until(deadline_ns: u64) {
+        // time_t and tv_nsec's c_long: i64 on 64-bit targets, i32 on armv7
+        // (seconds since boot on CLOCK_MONOTONIC fit either way).
         let request = TimeSpec::new(
-            (deadline_ns / 1_000_000_000) as i64,
-            (deadline_ns % 1_000_000_000) as i64,
+            (deadline_ns / 1_000_000_000) as nix::libc::time_t,
+            (deadline_ns % 1_000_000_000) as nix::libc::c_long,
         );
         // An absolute sleep interrupted by a signal is simply resumed.
         while let Err(nix::errno::Errno::EINTR) = clock_nanosleep(

@@ -53,6 +53,7 @@ fn init_subscriber(filter: EnvFilter) {
 }
 
 /// True when stderr is the stream systemd said leads to the journal.
+#[allow(clippy::unnecessary_cast)] // ino_t is u32 on armv7
 fn stderr_is_journal() -> bool {
     let Ok(stream) = std::env::var("JOURNAL_STREAM") else {
         return false;
@@ -65,5 +66,5 @@ fn stderr_is_journal() -> bool {
     };
     // What stderr is now: it may have been redirected since systemd set the variable.
     nix::sys::stat::fstat(std::io::stderr())
-        .is_ok_and(|meta| meta.st_dev == device && meta.st_ino == inode)
+        .is_ok_and(|meta| meta.st_dev as u64 == device && meta.st_ino as u64 == inode)
 }

@@ -458,11 +458,13 @@ fn effective_config(cli: &RunArgs) -> Result<(Config, String)> {
 }
 
 /// CLOCK_MONOTONIC − CLOCK_REALTIME now, ns: how tick times map to wall time.
+#[allow(clippy::unnecessary_cast)] // time_t is i32 on armv7
 fn monotonic_minus_realtime_ns() -> i64 {
     use nix::time::{ClockId, clock_gettime};
     let ns = |clock| {
         clock_gettime(clock)
-            .map(|t| t.tv_sec() * 1_000_000_000 + t.tv_nsec())
+            // time_t is i32 on armv7: widen before the product overflows it.
+            .map(|t| t.tv_sec() as i64 * 1_000_000_000 + t.tv_nsec() as i64)
             .unwrap_or(0)
     };
     ns(ClockId::CLOCK_MONOTONIC) - ns(ClockId::CLOCK_REALTIME)
