@@ -106,7 +106,13 @@ cross_profile=(--config 'profile.dev.debug=false' --config 'profile.dev.opt-leve
 declare -A build_s
 build() { # triple or "native"
     local s=$SECONDS cmd=(cargo build --locked -p usmd -p usmctl)
-    [ "$1" = native ] || cmd=(env CARGO_INCREMENTAL=0 "${cmd[@]}" --target "$1" "${cross_profile[@]}")
+    if [ "$1" = native ]; then
+        # The binaries `cargo test --workspace` builds (the same features):
+        # nothing to do after the tests.
+        cmd=(cargo test --locked --workspace --no-run)
+    else
+        cmd=(env CARGO_INCREMENTAL=0 "${cmd[@]}" --target "$1" "${cross_profile[@]}")
+    fi
     quiet "${cmd[@]}" || fail "${cmd[*]}"
     build_s[$1]=$((SECONDS - s))
 }

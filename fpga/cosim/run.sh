@@ -96,7 +96,10 @@ registers() { "$bin/usm-fpga-emu" --file "$regs" --status --json; }
 
 # ---- build ---------------------------------------------------------------------
 t0=$SECONDS
-"$CARGO" build -q -p usmd -p usmctl >>"$log" 2>&1 || fail "cargo build -p usmd -p usmctl"
+# usmd, usmctl and usm-fpga-emu as `cargo test --workspace` builds them: in
+# CI, after the tests, nothing to do (`cargo build -p usmd -p usmctl` would
+# unify features differently and rebuild some 6 minutes of dependencies).
+"$CARGO" test -q --workspace --no-run >>"$log" 2>&1 || fail "cargo test --workspace --no-run"
 CARGO_TARGET_DIR=$cosim_target "$CARGO" build -q --manifest-path fpga/cosim/Cargo.toml >>"$log" 2>&1 \
     || fail "cargo build --manifest-path fpga/cosim/Cargo.toml"
 # The bridge's own tests against the RTL: AXI, phase measurement, encoder, index, watchdog.
