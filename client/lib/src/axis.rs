@@ -106,11 +106,16 @@ pub struct Wave {
     pub duration_s: Option<f64>,
 }
 
+/// Asked between polls of a wait; `true` ends the wait with
+/// [`crate::WaitError::Interrupted`] (a Python binding checks for Ctrl-C).
+pub type Interrupt = Box<dyn FnMut() -> bool + Send>;
+
 /// One `usmd` instance.
 pub struct Axis {
     connection: Connection,
     state_open: bool,
     commands_open: bool,
+    interrupt: Option<Interrupt>,
 }
 
 impl Axis {
@@ -125,7 +130,20 @@ impl Axis {
             connection: Connection::open(instance)?,
             state_open: false,
             commands_open: false,
+            interrupt: None,
         })
+    }
+
+    /// Sets what the waits ([`Axis::wait_settled`], [`Axis::wait_on_target`],
+    /// [`Axis::wait_homed`], …) ask between polls, about once a
+    /// millisecond; `true` ends the wait as interrupted.
+    pub fn set_interrupt(&mut self, interrupt: Option<Interrupt>) {
+        self.interrupt = interrupt;
+    }
+
+    /// Whether the interrupt asks the wait to end.
+    pub(crate) fn interrupted(&mut self) -> bool {
+        self.interrupt.as_mut().is_some_and(|check| check())
     }
 
     pub fn instance(&self) -> &InstanceName {

@@ -51,13 +51,14 @@ pub mod format;
 mod homing;
 mod parameters;
 pub mod replay;
+pub mod report;
 mod stream;
 mod trajectory;
 mod wait;
 
 pub use axis::{
-    Axis, CommandError, DoctorError, MoveError, MoveProfile, MoveTicket, OpenError, TransportError,
-    Wave,
+    Axis, CommandError, DoctorError, Interrupt, MoveError, MoveProfile, MoveTicket, OpenError,
+    TransportError, Wave,
 };
 pub use connection::{
     ConnectError, Connection, ExchangeError, POLL_INTERVAL, ParametersError, RESPONSE_TIMEOUT,

@@ -35,6 +35,8 @@ pub enum SetError {
         "usmd on instance '{instance}' accepted the change but its loop had not applied it after {seconds} s"
     )]
     NotApplied { instance: String, seconds: f64 },
+    #[error("the wait for the change to apply was interrupted (the change stays sent)")]
+    Interrupted,
 }
 
 /// A change the loop has applied.
@@ -72,6 +74,9 @@ impl Axis {
                     tick: sample.tick,
                     values,
                 });
+            }
+            if self.interrupted() {
+                return Err(SetError::Interrupted);
             }
             if Instant::now() >= deadline {
                 return Err(SetError::NotApplied {

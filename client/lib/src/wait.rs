@@ -61,6 +61,8 @@ pub enum WaitError {
         detail: String,
         last: Option<Box<StateSample>>,
     },
+    #[error("the wait was interrupted (the command stays in force)")]
+    Interrupted,
 }
 
 /// What one sample says of a wait.
@@ -190,6 +192,9 @@ impl Axis {
                     }
                     Verdict::Fail(error) => return Err(error),
                 }
+            }
+            if self.interrupted() {
+                return Err(WaitError::Interrupted);
             }
             if last_received.elapsed() > RESPONSE_TIMEOUT {
                 return Err(ExchangeError::Timeout(instance).into());

@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use anyhow::Result;
 use usm_shm_schema::events::EVENT_HISTORY;
-use usm_shm_schema::{FaultCode, InstanceName, Mode, ModeEvent};
+use usm_shm_schema::{InstanceName, ModeEvent};
 
 use usm_client::connection::{Connection, POLL_INTERVAL};
 
@@ -50,23 +50,7 @@ pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
 
 fn print_event(event: &ModeEvent, json: bool) {
     if json {
-        let name = |code| Mode::from_code(code).map_or("unknown", Mode::name);
-        let fault = match FaultCode::from_code(event.fault_code) {
-            Some(FaultCode::None) => None,
-            Some(fault) => Some(fault.describe().to_string()),
-            None => Some(format!("unknown fault code {}", event.fault_code)),
-        };
-        let value = serde_json::json!({
-            "tick": event.tick,
-            "timestamp_ns": event.timestamp_ns,
-            "from": name(event.from_mode),
-            "to": name(event.to_mode),
-            "fault_code": event.fault_code,
-            "fault": fault,
-            "position_counts": event.position_counts,
-            "setpoint_counts": event.setpoint_counts,
-            "last_command_id": event.last_command_id,
-        });
+        let value = usm_client::report::event_json(event);
         println!("{value}");
     } else {
         println!("{}", event.describe());

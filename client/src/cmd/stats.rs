@@ -6,11 +6,11 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use anyhow::Result;
-use serde_json::{Value, json};
 use usm_shm_schema::stats::bucket_bounds;
 use usm_shm_schema::{InstanceName, LatencyHistogram, StatsSample};
 
 use usm_client::connection::{Connection, RESPONSE_TIMEOUT};
+use usm_client::report::{percentiles, stats_json};
 
 /// Width of the longest histogram bar, characters.
 const BAR_WIDTH: u64 = 40;
@@ -50,7 +50,10 @@ pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
         }
     };
     if args.json {
-        println!("{}", to_json(instance, &span));
+        println!(
+            "{}",
+            stats_json(instance.as_str(), &span.stats, span.window_s)
+        );
     } else {
         print!("{}", to_text(instance, &span));
     }
@@ -93,66 +96,6 @@ fn window_between(first: &StatsSample, last: &StatsSample) -> Span {
         stats,
         window_s: Some(window_s),
     }
-}
-
-fn us(ns: u64) -> f64 {
-    ns as f64 / 1000.0
-}
-
-/// p50, p99, p99.9 in µs (the upper bound of their buckets), and the maximum.
-fn percentiles(histogram: &LatencyHistogram, max_ns: u64) -> [Option<f64>; 4] {
-    let quantile = |q| {
-        histogram
-            .quantile_ns(q)
-            .map(|ns: u64| us(ns.min(max_ns.max(1))))
-    };
-    let max = (histogram.total() > 0).then(|| us(max_ns));
-    [quantile(0.5), quantile(0.99), quantile(0.999), max]
-}
-
-fn histogram_json(histogram: &LatencyHistogram) -> Value {
-    let buckets: Vec<Value> = histogram
-        .counts
-        .iter()
-        .enumerate()
-        .filter(|(_, count)| **count > 0)
-        .map(|(index, count)| {
-            let (low, high) = bucket_bounds(index);
-            json!([us(low), us(high + 1), count])
-        })
-        .collect();
-    Value::Array(buckets)
-}
-
-fn to_json(instance: &InstanceName, span: &Span) -> Value {
-    let stats = &span.stats;
-    let part = |histogram: &LatencyHistogram, max_ns: u64, max_tick: u64| {
-        let [p50, p99, p999, max] = percentiles(histogram, max_ns);
-        json!({
-            "p50": p50, "p99": p99, "p999": p999, "max": max,
-            "max_tick": (max_tick > 0).then_some(max_tick),
-        })
-    };
-    json!({
-        "instance": instance.as_str(),
-        "ticks": stats.ticks,
-        "overruns": stats.overruns,
-        "samples_dropped": stats.samples_dropped,
-        "period_us": f64::from(stats.period_ns) / 1000.0,
-        "window_s": span.window_s,
-        "last_tick": stats.tick,
-        "commands": {
-            "accepted": stats.commands_accepted,
-            "rejected": stats.commands_rejected,
-            "superseded": stats.commands_superseded,
-        },
-        "wakeup_latency_us": part(&stats.wakeup_latency, stats.wakeup_max_ns, stats.wakeup_max_tick),
-        "exec_time_us": part(&stats.exec_time, stats.exec_max_ns, stats.exec_max_tick),
-        "histogram_us": {
-            "wakeup_latency": histogram_json(&stats.wakeup_latency),
-            "exec_time": histogram_json(&stats.exec_time),
-        },
-    })
 }
 
 fn to_text(instance: &InstanceName, span: &Span) -> String {
@@ -266,13 +209,7 @@ mod tests {
     #[test]
     fn json_has_the_promised_fields() {
         let instance = InstanceName::new("t").unwrap();
-        let value = to_json(
-            &instance,
-            &Span {
-                stats: sample(),
-                window_s: None,
-            },
-        );
+        let value = stats_json(instance.as_str(), &sample(), None);
         assert_eq!(value["ticks"], 1000);
         for part in ["wakeup_latency_us", "exec_time_us"] {
             for key in ["p50", "p99", "p999", "max"] {

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# The Python package's tests (docs/python.md), as a user installs it: a
+# fresh virtual environment, `pip install ./client/python[test]` (maturin
+# builds the extension; pip fetches numpy, pytest, ophyd-async and bluesky
+# from PyPI), then pytest against the workspace's debug usmd, which
+# `cargo test --workspace` has built.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+started=$SECONDS
+venv=target/python-ci-venv
+python3 -m venv --clear "$venv"
+"$venv/bin/python" -m pip install -q --disable-pip-version-check "./client/python[test]"
+installed=$((SECONDS - started))
+# The daemons the tests start: built by `cargo test --workspace`; build
+# them if this runs alone.
+[ -x target/debug/usmd ] && [ -x target/debug/usmctl ] || cargo build -p usmd -p usmctl
+cd client/python
+USMD="$PWD/../../target/debug/usmd" USMCTL="$PWD/../../target/debug/usmctl" \
+  "../../$venv/bin/python" -m pytest -q -p no:cacheprovider --timeout 120 tests
+echo "client/python/ci.sh: OK (install ${installed} s, in all $((SECONDS - started)) s)"

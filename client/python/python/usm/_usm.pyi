@@ -1,0 +1,73 @@
+# Type stubs of the native module (src/*.rs). The public API is the Python
+# layer (usm.Axis, usm.read_recording); these are its primitives.
+from typing import Any
+
+import threading
+
+SCHEMA_VERSION: int
+DEFAULT_INSTANCE: str
+
+def state_layout() -> tuple[list[str], list[str], list[int], int]: ...
+def collect_states(
+    instance: str, duration_s: float, cancel: threading.Event | None = None
+) -> tuple[bytes, int]: ...
+def read_recording(path: str) -> dict[str, Any]: ...
+
+class Axis:
+    def __init__(self, instance: str) -> None: ...
+    @property
+    def instance(self) -> str: ...
+    def state(self) -> dict[str, Any]: ...
+    def move_profiled(
+        self,
+        value: float,
+        unit: str,
+        relative: bool = False,
+        velocity: float | None = None,
+        acceleration: float | None = None,
+        jerk: float | None = None,
+        wait: bool = False,
+        timeout_s: float = 10.0,
+        cancel: threading.Event | None = None,
+    ) -> dict[str, Any]: ...
+    def setpoint(
+        self,
+        value: float,
+        unit: str,
+        relative: bool = False,
+        wait: bool = False,
+        timeout_s: float = 10.0,
+        tolerance_counts: int = 1,
+        hold_s: float = 0.1,
+        cancel: threading.Event | None = None,
+    ) -> dict[str, Any]: ...
+    def wait_on_target(
+        self,
+        command_id: int,
+        target_counts: int,
+        timeout_s: float = 10.0,
+        cancel: threading.Event | None = None,
+    ) -> dict[str, Any]: ...
+    def home(
+        self,
+        method: str | None = None,
+        velocity: float | None = None,
+        unit: str = "deg",
+        wait: bool = False,
+        timeout_s: float = 60.0,
+        cancel: threading.Event | None = None,
+    ) -> dict[str, Any]: ...
+    def stop(self) -> None: ...
+    def enable(self) -> None: ...
+    def disable(self) -> None: ...
+    def reset(self) -> None: ...
+    def set_parameters(self, assignments: str, timeout_s: float = 2.0) -> dict[str, Any]: ...
+    def parameters(self) -> dict[str, Any]: ...
+    def events(self, wait_s: float = 0.2) -> list[dict[str, Any]]: ...
+    def stats(self) -> dict[str, Any]: ...
+    def doctor(self) -> dict[str, Any]: ...
+
+class StateStream:
+    def __init__(self, instance: str) -> None: ...
+    def next_states(self, timeout_s: float = 0.05) -> tuple[list[dict[str, Any]], int]: ...
+    def next_array(self, timeout_s: float = 0.05) -> tuple[bytes, int]: ...

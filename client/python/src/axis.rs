@@ -1,0 +1,408 @@
+//! `usm._usm.Axis`: one usmd instance, as the Python `usm.Axis` wraps it.
+//! Each call takes the lock of the usm-client object it needs with the GIL
+//! released; a wait opens its own subscription first, so a `stop()` from
+//! another thread is never queued behind a running wait.
+
+use std::time::Duration;
+
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use serde_json::json;
+use usm_client::{
+    Axis, HomingMethod, MoveProfile, MoveTicket, Position, Rate, RateKind, Settled, WaitOptions,
+    format, report,
+};
+
+use crate::convert::to_py;
+use crate::errors;
+use crate::shared::{Interrupted, Shared};
+
+/// `seconds` as a Duration, refused unless finite and positive.
+pub fn duration(name: &str, seconds: f64) -> PyResult<Duration> {
+    if !(seconds.is_finite() && seconds > 0.0 && seconds < 1e9) {
+        return Err(PyValueError::new_err(format!(
+            "{name} {seconds} is not accepted: expected a positive, finite number of seconds"
+        )));
+    }
+    Ok(Duration::from_secs_f64(seconds))
+}
+
+/// `value` in `unit` ("counts", "deg", "rad", "rev"), with the CLI's checks and words.
+fn position(value: f64, unit: &str) -> PyResult<Position> {
+    Position::parse(&format!("{value}{unit}"))
+        .map_err(|error| PyValueError::new_err(errors::words(&error)))
+}
+
+/// A rate of `unit` per second (squared, cubed); None stays None.
+fn rate(kind: RateKind, value: Option<f64>, unit: &str) -> PyResult<Option<Rate>> {
+    let suffix = match kind {
+        RateKind::Velocity => "/s",
+        RateKind::Acceleration => "/s2",
+        RateKind::Jerk => "/s3",
+    };
+    value
+        .map(|v| {
+            Rate::parse(kind, &format!("{v}{unit}{suffix}"))
+                .map_err(|error| PyValueError::new_err(errors::words(&error)))
+        })
+        .transpose()
+}
+
+/// A wait's result, made while detached and turned into a dict after.
+enum Outcome {
+    Accepted(MoveTicket),
+    Arrived(MoveTicket, Box<Settled>),
+}
+
+#[pyclass(module = "usm._usm", name = "Axis", frozen)]
+pub struct PyAxis {
+    instance: String,
+    /// Commands, parameters, events, stats, doctor.
+    commands: Shared<Axis>,
+    /// `state()`, so reading never waits behind a command.
+    reader: Shared<Axis>,
+}
+
+impl PyAxis {
+    /// A subscription of its own for one wait, asking for Ctrl-C.
+    fn follower(&self, interrupted: &Interrupted) -> PyResult<Axis> {
+        let mut axis = Axis::open(&self.instance).map_err(errors::open)?;
+        axis.set_interrupt(Some(interrupted.check()));
+        axis.follow_state().map_err(errors::connect)?;
+        Ok(axis)
+    }
+
+    fn outcome<'py>(&self, py: Python<'py>, outcome: Outcome) -> PyResult<Bound<'py, PyAny>> {
+        let (ticket, settled) = match outcome {
+            Outcome::Accepted(ticket) => (ticket, None),
+            Outcome::Arrived(ticket, settled) => (ticket, Some(*settled)),
+        };
+        let mut value = json!({
+            "command_id": ticket.command_id,
+            "target_counts": ticket.target_counts,
+        });
+        if let Some(settled) = settled {
+            value["seconds"] = json!(settled.seconds);
+            value["state"] = format::to_json(&self.instance, &settled.sample);
+        }
+        to_py(py, &value)
+    }
+
+    /// Sends a move with `send` and, with `wait`, follows it with `follow`.
+    fn moving<'py>(
+        &self,
+        py: Python<'py>,
+        wait: bool,
+        cancel: Option<Py<PyAny>>,
+        send: impl FnOnce(&mut Axis) -> PyResult<MoveTicket> + Send,
+        follow: impl FnOnce(&mut Axis, MoveTicket) -> Result<Settled, usm_client::WaitError> + Send,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let interrupted = Interrupted::with_cancel(cancel);
+        let outcome = py.detach(|| -> PyResult<Outcome> {
+            // Subscribed before the move goes out, so its first tick is seen.
+            let mut follower = if wait {
+                Some(self.follower(&interrupted)?)
+            } else {
+                None
+            };
+            let ticket = send(&mut *self.commands.lock()?)?;
+            match follower.as_mut() {
+                None => Ok(Outcome::Accepted(ticket)),
+                Some(axis) => follow(axis, ticket)
+                    .map(|settled| Outcome::Arrived(ticket, Box::new(settled)))
+                    .map_err(|error| errors::wait(error, &interrupted)),
+            }
+        })?;
+        self.outcome(py, outcome)
+    }
+
+    fn command(
+        &self,
+        py: Python<'_>,
+        send: impl FnOnce(&mut Axis) -> Result<usm_shm_schema::CommandReply, usm_client::CommandError>
+        + Send,
+    ) -> PyResult<()> {
+        py.detach(|| -> PyResult<()> {
+            send(&mut *self.commands.lock()?).map_err(errors::command)?;
+            Ok(())
+        })
+    }
+}
+
+#[pymethods]
+impl PyAxis {
+    #[new]
+    fn new(instance: &str) -> PyResult<PyAxis> {
+        let commands = Axis::open(instance).map_err(errors::open)?;
+        let mut reader = Axis::open(instance).map_err(errors::open)?;
+        // Opening the state service is what finds out whether a daemon
+        // serves the instance: fail here, not at the first call.
+        reader.follow_state().map_err(errors::connect)?;
+        Ok(PyAxis {
+            instance: instance.to_string(),
+            commands: Shared::new(commands),
+            reader: Shared::new(reader),
+        })
+    }
+
+    #[getter]
+    fn instance(&self) -> &str {
+        &self.instance
+    }
+
+    /// The newest state sample as `usmctl status --json` prints it.
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let sample = py
+            .detach(|| -> PyResult<_> { self.reader.lock()?.state().map_err(errors::transport) })?;
+        to_py(py, &format::to_json(&self.instance, &sample))
+    }
+
+    /// A profiled move (`usmctl move`); with `wait`, until on target.
+    #[pyo3(signature = (value, unit, relative=false, velocity=None, acceleration=None, jerk=None, wait=false, timeout_s=10.0, cancel=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn move_profiled<'py>(
+        &self,
+        py: Python<'py>,
+        value: f64,
+        unit: &str,
+        relative: bool,
+        velocity: Option<f64>,
+        acceleration: Option<f64>,
+        jerk: Option<f64>,
+        wait: bool,
+        timeout_s: f64,
+        cancel: Option<Py<PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let target = position(value, unit)?;
+        let profile = MoveProfile {
+            velocity: rate(RateKind::Velocity, velocity, unit)?,
+            acceleration: rate(RateKind::Acceleration, acceleration, unit)?,
+            jerk: rate(RateKind::Jerk, jerk, unit)?,
+        };
+        let timeout = duration("timeout", timeout_s)?;
+        self.moving(
+            py,
+            wait,
+            cancel,
+            |axis| {
+                axis.profiled_move(target, relative, &profile)
+                    .map_err(errors::moving)
+            },
+            |axis, ticket| axis.wait_on_target(ticket, timeout),
+        )
+    }
+
+    /// The paper's step (`usmctl setpoint`); with `wait`, until the position
+    /// has held within `tolerance_counts` for `hold_s`.
+    #[pyo3(signature = (value, unit, relative=false, wait=false, timeout_s=10.0, tolerance_counts=1, hold_s=0.1, cancel=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn setpoint<'py>(
+        &self,
+        py: Python<'py>,
+        value: f64,
+        unit: &str,
+        relative: bool,
+        wait: bool,
+        timeout_s: f64,
+        tolerance_counts: i64,
+        hold_s: f64,
+        cancel: Option<Py<PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let target = position(value, unit)?;
+        if tolerance_counts < 0 {
+            return Err(PyValueError::new_err(format!(
+                "tolerance {tolerance_counts} counts is not accepted: expected 0 or more counts"
+            )));
+        }
+        let options = WaitOptions {
+            tolerance_counts,
+            hold: duration("hold", hold_s)?,
+            timeout: duration("timeout", timeout_s)?,
+        };
+        self.moving(
+            py,
+            wait,
+            cancel,
+            |axis| {
+                if relative {
+                    axis.move_by(target)
+                } else {
+                    axis.move_to(target)
+                }
+                .map_err(errors::moving)
+            },
+            |axis, ticket| axis.wait_settled(ticket, &options),
+        )
+    }
+
+    /// Follows an accepted move until the daemon reports it on target.
+    #[pyo3(signature = (command_id, target_counts, timeout_s=10.0, cancel=None))]
+    fn wait_on_target<'py>(
+        &self,
+        py: Python<'py>,
+        command_id: u64,
+        target_counts: i64,
+        timeout_s: f64,
+        cancel: Option<Py<PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let ticket = MoveTicket {
+            command_id,
+            target_counts,
+        };
+        let timeout = duration("timeout", timeout_s)?;
+        let interrupted = Interrupted::with_cancel(cancel);
+        let settled = py.detach(|| -> PyResult<Settled> {
+            self.follower(&interrupted)?
+                .wait_on_target(ticket, timeout)
+                .map_err(|error| errors::wait(error, &interrupted))
+        })?;
+        self.outcome(py, Outcome::Arrived(ticket, Box::new(settled)))
+    }
+
+    /// Homing (`usmctl home`); with `wait`, until the axis is referenced.
+    #[pyo3(signature = (method=None, velocity=None, unit="deg", wait=false, timeout_s=60.0, cancel=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn home<'py>(
+        &self,
+        py: Python<'py>,
+        method: Option<&str>,
+        velocity: Option<f64>,
+        unit: &str,
+        wait: bool,
+        timeout_s: f64,
+        cancel: Option<Py<PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let method = method
+            .map(|name| {
+                HomingMethod::from_name(name).ok_or_else(|| {
+                    PyValueError::new_err(format!(
+                        "'{name}' is not a homing method: use one of {}",
+                        HomingMethod::NAMES
+                    ))
+                })
+            })
+            .transpose()?;
+        let velocity = rate(RateKind::Velocity, velocity, unit)?;
+        let timeout = duration("timeout", timeout_s)?;
+        let interrupted = Interrupted::with_cancel(cancel);
+        let outcome = py.detach(|| -> PyResult<Option<Settled>> {
+            let mut follower = if wait {
+                Some(self.follower(&interrupted)?)
+            } else {
+                None
+            };
+            let ticket = self
+                .commands
+                .lock()?
+                .home(method, velocity)
+                .map_err(errors::command)?;
+            match follower.as_mut() {
+                None => Ok(None),
+                Some(axis) => axis
+                    .wait_homed(ticket, timeout)
+                    .map(Some)
+                    .map_err(|error| errors::wait(error, &interrupted)),
+            }
+        })?;
+        let value = match outcome {
+            None => json!({}),
+            Some(settled) => json!({
+                "seconds": settled.seconds,
+                "state": format::to_json(&self.instance, &settled.sample),
+            }),
+        };
+        to_py(py, &value)
+    }
+
+    fn stop(&self, py: Python<'_>) -> PyResult<()> {
+        self.command(py, Axis::stop)
+    }
+
+    fn enable(&self, py: Python<'_>) -> PyResult<()> {
+        self.command(py, Axis::enable)
+    }
+
+    fn disable(&self, py: Python<'_>) -> PyResult<()> {
+        self.command(py, Axis::disable)
+    }
+
+    fn reset(&self, py: Python<'_>) -> PyResult<()> {
+        self.command(py, Axis::reset)
+    }
+
+    /// Live parameters (`usmctl set kp=4 …`): waits until the loop applied
+    /// them and returns the values in force.
+    #[pyo3(signature = (assignments, timeout_s=2.0))]
+    fn set_parameters<'py>(
+        &self,
+        py: Python<'py>,
+        assignments: &str,
+        timeout_s: f64,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let timeout = duration("timeout", timeout_s)?;
+        let interrupted = Interrupted::default();
+        let applied = py.detach(|| -> PyResult<_> {
+            let mut axis = self.commands.lock()?;
+            axis.set_interrupt(Some(interrupted.check()));
+            let result = axis.set_parameters(assignments, timeout);
+            axis.set_interrupt(None);
+            result.map_err(|error| errors::set(error, &interrupted))
+        })?;
+        to_py(py, &applied.values)
+    }
+
+    /// The parameters in force (`usmctl get --json`).
+    fn parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let interrupted = Interrupted::default();
+        let values = py.detach(|| -> PyResult<_> {
+            self.commands
+                .lock()?
+                .parameters()
+                .map_err(|error| errors::set(error, &interrupted))
+        })?;
+        to_py(py, &values)
+    }
+
+    /// The supervisor's kept events and those that come within `wait_s`.
+    #[pyo3(signature = (wait_s=0.2))]
+    fn events<'py>(&self, py: Python<'py>, wait_s: f64) -> PyResult<Bound<'py, PyAny>> {
+        let wait = duration("wait", wait_s)?;
+        let events = py.detach(|| -> PyResult<_> {
+            self.commands
+                .lock()?
+                .events(wait)
+                .map_err(errors::transport)
+        })?;
+        let values: Vec<_> = events
+            .iter()
+            .map(|event| {
+                let mut value = report::event_json(event);
+                value["description"] = json!(event.describe());
+                value
+            })
+            .collect();
+        to_py(py, &serde_json::Value::Array(values))
+    }
+
+    /// The loop's timing since start (`usmctl stats --json`).
+    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let stats = py.detach(|| -> PyResult<_> {
+            self.commands.lock()?.stats().map_err(errors::transport)
+        })?;
+        to_py(py, &report::stats_json(&self.instance, &stats, None))
+    }
+
+    /// The self-check the daemon ran at start (`usmctl doctor --json`).
+    fn doctor<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let (report, pid) = py
+            .detach(|| -> PyResult<_> { self.commands.lock()?.doctor().map_err(errors::doctor) })?;
+        let value = json!({
+            "instance": self.instance,
+            "daemon_pid": pid,
+            "verdict": report.verdict(),
+            "checks": report.checks,
+            "text": report.to_text(),
+        });
+        to_py(py, &value)
+    }
+}

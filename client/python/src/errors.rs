@@ -1,0 +1,183 @@
+//! usm-client's typed errors as Python exceptions: the class says what
+//! kind of failure it is (no daemon, refused, timeout, …), the message is
+//! the same words `usmctl` prints, down to the root cause.
+
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyType;
+use usm_client::{
+    CommandError, ConnectError, DoctorError, ExchangeError, MoveError, OpenError, RejectReason,
+    SetError, TransportError, WaitError,
+};
+
+use crate::shared::Interrupted;
+
+/// The exception classes are Python's (`usm/_errors.py`), so that
+/// `Timeout` can also be a `TimeoutError`; these name them.
+#[derive(Debug, Clone, Copy)]
+pub enum Kind {
+    UsmError,
+    NoDaemon,
+    Refused,
+    PermissionDenied,
+    Timeout,
+    MotionFailed,
+    ConnectionLost,
+    BadRecording,
+}
+
+impl Kind {
+    fn class_name(self) -> &'static str {
+        match self {
+            Kind::UsmError => "UsmError",
+            Kind::NoDaemon => "NoDaemon",
+            Kind::Refused => "Refused",
+            Kind::PermissionDenied => "PermissionDenied",
+            Kind::Timeout => "Timeout",
+            Kind::MotionFailed => "MotionFailed",
+            Kind::ConnectionLost => "ConnectionLost",
+            Kind::BadRecording => "BadRecording",
+        }
+    }
+
+    /// The exception, with `message`; made with the GIL (taken if need be).
+    pub fn new_err(self, message: impl Into<String>) -> PyErr {
+        let message = message.into();
+        Python::attach(|py| {
+            let class = py
+                .import("usm._errors")
+                .and_then(|module| module.getattr(self.class_name()))
+                .and_then(|class| Ok(class.cast_into::<PyType>()?));
+            match class {
+                Ok(class) => PyErr::from_type(class, message),
+                Err(error) => error,
+            }
+        })
+    }
+}
+
+/// The error's words and each cause's that adds something, as usmctl
+/// prints them ("…: No space left on device").
+pub fn words(error: &(dyn std::error::Error + 'static)) -> String {
+    let mut text = error.to_string();
+    let mut cause = error.source();
+    while let Some(inner) = cause {
+        let more = inner.to_string();
+        if !text.contains(&more) {
+            text.push_str(": ");
+            text.push_str(&more);
+        }
+        cause = inner.source();
+    }
+    text
+}
+
+/// `Refused`, with the daemon's reason code by name (`"DriveDisabled"`).
+fn refused(message: String, reason: Option<RejectReason>) -> PyErr {
+    let error = Kind::Refused.new_err(message);
+    let name = reason.map_or_else(|| "unknown".to_string(), |r| format!("{r:?}"));
+    Python::attach(|py| {
+        let _ = error.value(py).setattr("reason", name);
+    });
+    error
+}
+
+pub fn connect(error: ConnectError) -> PyErr {
+    let message = words(&error);
+    match error {
+        ConnectError::NoDaemon(_) | ConnectError::DaemonDied { .. } => {
+            Kind::NoDaemon.new_err(message)
+        }
+        ConnectError::PermissionDenied(_)
+        | ConnectError::Directory(usm_shm_schema::instance_dir::InstanceDirError::OwnedByOther {
+            ..
+        }) => Kind::PermissionDenied.new_err(message),
+        _ => Kind::UsmError.new_err(message),
+    }
+}
+
+pub fn exchange(error: ExchangeError) -> PyErr {
+    let message = words(&error);
+    match error {
+        ExchangeError::Timeout(_) => Kind::Timeout.new_err(message),
+        ExchangeError::Lost { .. } => Kind::ConnectionLost.new_err(message),
+        ExchangeError::CommandsNotOpen(_) => Kind::UsmError.new_err(message),
+    }
+}
+
+pub fn open(error: OpenError) -> PyErr {
+    match error {
+        OpenError::Name(name) => PyValueError::new_err(words(&name)),
+        OpenError::Connect(connect_error) => connect(connect_error),
+    }
+}
+
+pub fn transport(error: TransportError) -> PyErr {
+    match error {
+        TransportError::Connect(e) => connect(e),
+        TransportError::Exchange(e) => exchange(e),
+    }
+}
+
+pub fn command(error: CommandError) -> PyErr {
+    let message = words(&error);
+    match error {
+        CommandError::Transport(e) => transport(e),
+        CommandError::Rejected { reason, .. } => refused(message, reason),
+    }
+}
+
+pub fn moving(error: MoveError) -> PyErr {
+    let message = words(&error);
+    match error {
+        MoveError::Transport(e) => transport(e),
+        MoveError::Rejected { reason, .. } => refused(message, reason),
+    }
+}
+
+pub fn wait(error: WaitError, interrupted: &Interrupted) -> PyErr {
+    let message = words(&error);
+    match error {
+        WaitError::Connect(e) => connect(e),
+        WaitError::Exchange(e) => exchange(e),
+        WaitError::LeftClosedLoop { .. } | WaitError::HomingFailed { .. } => {
+            Kind::MotionFailed.new_err(message)
+        }
+        WaitError::NotSettled { .. } => Kind::Timeout.new_err(message),
+        WaitError::Interrupted => interrupted
+            .take()
+            .unwrap_or_else(|| Kind::UsmError.new_err(message)),
+    }
+}
+
+pub fn set(error: SetError, interrupted: &Interrupted) -> PyErr {
+    let message = words(&error);
+    match error {
+        SetError::Transport(usm_client::ParametersError::Connect(e)) | SetError::State(e) => {
+            connect(e)
+        }
+        SetError::Transport(usm_client::ParametersError::Exchange(e)) | SetError::Exchange(e) => {
+            exchange(e)
+        }
+        SetError::TooLong { .. } => PyValueError::new_err(message),
+        SetError::Refused { .. } => {
+            let error = Kind::Refused.new_err(message);
+            Python::attach(|py| {
+                let _ = error.value(py).setattr("reason", "BadParameter");
+            });
+            error
+        }
+        SetError::NotApplied { .. } => Kind::Timeout.new_err(message),
+        SetError::Interrupted => interrupted
+            .take()
+            .unwrap_or_else(|| Kind::UsmError.new_err(message)),
+        _ => Kind::UsmError.new_err(message),
+    }
+}
+
+pub fn doctor(error: DoctorError) -> PyErr {
+    match error {
+        DoctorError::Transport(e) => transport(e),
+        other => Kind::UsmError.new_err(words(&other)),
+    }
+}

@@ -1,0 +1,118 @@
+"""Daemons for the tests: each test gets `usmd --instance <unique>` on the
+simulated motor, stopped at the end and checked to have left no shared
+memory behind (as the Rust end-to-end tests check)."""
+
+from __future__ import annotations
+
+import gc
+import itertools
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+import usm
+
+REPO = Path(__file__).resolve().parents[3]
+_NEXT = itertools.count()
+
+# How long a daemon may take to start serving, or to stop, on a busy VM.
+START_LIMIT_S = 20.0
+STOP_LIMIT_S = 10.0
+
+
+def usmd_path() -> str:
+    """The usmd to run: $USMD, or the workspace's debug build."""
+    return os.environ.get("USMD") or str(REPO / "target" / "debug" / "usmd")
+
+
+def usmctl_path() -> str:
+    return os.environ.get("USMCTL") or str(REPO / "target" / "debug" / "usmctl")
+
+
+def unique_instance(tag: str) -> str:
+    name = f"py{tag}-{os.getpid()}-{next(_NEXT)}"
+    assert len(name) <= 32, name
+    return name
+
+
+def leftovers(instance: str) -> list[str]:
+    """Shared-memory files and the instance directory a stopped daemon left."""
+    found = []
+    prefix = f"usm_{instance}_"
+    for directory in ("/dev/shm", "/tmp/iceoryx2"):
+        for root, dirs, files in os.walk(directory):
+            found += [os.path.join(root, n) for n in dirs + files if n.startswith(prefix)]
+    for base in ("/run/usm", f"/tmp/usm-{os.getuid()}"):
+        if os.path.exists(os.path.join(base, instance)):
+            found.append(os.path.join(base, instance))
+    return found
+
+
+class Daemon:
+    """A running usmd on its own instance."""
+
+    def __init__(self, tag: str, extra: list[str] | None = None, config: str | None = None,
+                 tmp_path: Path | None = None) -> None:
+        self.instance = unique_instance(tag)
+        args = [usmd_path(), "--instance", self.instance]
+        if config is not None:
+            assert tmp_path is not None
+            path = tmp_path / f"{self.instance}.toml"
+            path.write_text(config)
+            args += ["--config", str(path)]
+        args += extra or []
+        env = {k: v for k, v in os.environ.items() if k != "USM_INSTANCE"}
+        self.log = (tmp_path or Path("/tmp")) / f"usmd-{self.instance}.log"
+        with open(self.log, "wb") as log:
+            self.process = subprocess.Popen(args, stdin=subprocess.DEVNULL,
+                                            stdout=subprocess.DEVNULL, stderr=log, env=env)
+        deadline = time.monotonic() + START_LIMIT_S
+        while True:
+            try:
+                usm.Axis(self.instance).state()
+                return
+            except usm.UsmError:
+                if self.process.poll() is not None or time.monotonic() > deadline:
+                    self.stop()
+                    raise RuntimeError(f"usmd did not start serving: {self.log.read_text()}")
+                time.sleep(0.05)
+
+    def stop(self) -> None:
+        if self.process.poll() is None:
+            self.process.send_signal(signal.SIGTERM)
+            try:
+                self.process.wait(STOP_LIMIT_S)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait(STOP_LIMIT_S)
+
+
+@pytest.fixture
+def daemon(request, tmp_path):
+    """The instance name of a fresh usmd on the simulated motor."""
+    started = Daemon(request.node.name[:6].replace("_", ""), tmp_path=tmp_path)
+    yield started.instance
+    started.stop()
+    gc.collect()  # an Axis the test dropped closes its node now
+    assert leftovers(started.instance) == []
+
+
+@pytest.fixture
+def start_daemon(tmp_path):
+    """Starts daemons with a configuration (`start_daemon(config="...")`)."""
+    started: list[Daemon] = []
+
+    def start(config: str | None = None, extra: list[str] | None = None) -> Daemon:
+        d = Daemon("cfg", extra=extra, config=config, tmp_path=tmp_path)
+        started.append(d)
+        return d
+
+    yield start
+    for d in started:
+        d.stop()
+        gc.collect()
+        assert leftovers(d.instance) == []

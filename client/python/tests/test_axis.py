@@ -1,0 +1,295 @@
+"""The package against a real usmd on the simulated motor: moves and
+waits, refusals, no daemon, bad input, the state stream without gaps,
+live parameters, Ctrl-C, asyncio."""
+
+from __future__ import annotations
+
+import asyncio
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import usm
+from conftest import REPO, unique_instance
+
+COUNTS_PER_DEG = 10000 / 360
+
+
+def test_no_daemon_raises_with_usmctls_words():
+    name = unique_instance("none")
+    with pytest.raises(usm.NoDaemon) as caught:
+        usm.Axis(name)
+    assert str(caught.value) == (
+        f"no usmd is running on instance '{name}' (start one with `usmd --instance {name}`)"
+    )
+    # The same words as usmctl prints.
+    from conftest import usmctl_path
+
+    printed = subprocess.run([usmctl_path(), "--instance", name, "status"],
+                             capture_output=True, text=True, timeout=30)
+    assert printed.returncode != 0
+    assert str(caught.value) in printed.stderr
+
+
+def test_instance_from_environment_and_close(daemon, monkeypatch):
+    monkeypatch.setenv("USM_INSTANCE", daemon)
+    with usm.Axis() as axis:
+        assert axis.instance == daemon
+    with pytest.raises(usm.UsmError, match="closed"):
+        axis.state()
+
+
+def test_errors_are_also_the_builtin_kinds():
+    assert issubclass(usm.Timeout, TimeoutError) and issubclass(usm.Timeout, usm.UsmError)
+    assert issubclass(usm.NoDaemon, ConnectionError)
+    assert issubclass(usm.PermissionDenied, PermissionError)
+
+
+def test_move_waits_until_on_target(daemon):
+    axis = usm.Axis(daemon)
+    arrived = axis.move(36, unit="deg", wait=True)
+    assert isinstance(arrived, usm.Arrived)
+    assert arrived.target_counts == 1000
+    assert arrived.state.on_target
+    assert abs(arrived.state.position_counts - 1000) <= 1
+    assert arrived.seconds > 0
+    state = axis.state()
+    assert state.position_counts == 1000
+    assert state.setpoint_deg == pytest.approx(36.0)
+    assert state.mode == "enabled" and state.fault is None
+
+
+def test_move_without_wait_returns_a_ticket_to_wait_on(daemon):
+    axis = usm.Axis(daemon)
+    ticket = axis.move(500, "counts", velocity=2000, relative=True)
+    assert ticket == usm.Ticket(command_id=ticket.command_id, target_counts=500)
+    arrived = axis.wait(ticket, timeout="10s")
+    assert abs(arrived.state.position_counts - 500) <= 1
+
+
+def test_setpoint_step_holds_within_tolerance(daemon):
+    axis = usm.Axis(daemon)
+    arrived = axis.setpoint(0.1, unit="rev", wait=True, hold="100ms")
+    assert arrived.target_counts == 1000
+    assert abs(arrived.state.error_counts) <= 1
+
+
+def test_refusals_raise_with_the_daemons_reason(daemon):
+    axis = usm.Axis(daemon)
+    axis.disable()
+    with pytest.raises(usm.Refused) as caught:
+        axis.move(10, unit="deg")
+    assert caught.value.reason == "DriveDisabled"
+    assert "disabled" in str(caught.value)
+    axis.enable()
+    with pytest.raises(usm.Refused) as caught:
+        axis.move(10, unit="deg", velocity=1e6)
+    assert caught.value.reason == "VelocityAboveLimit"
+    with pytest.raises(usm.Refused) as caught:
+        axis.reset()
+    assert caught.value.reason == "NoFault"
+    with pytest.raises(usm.Refused, match="kp") as caught:
+        axis.set(kp=-1)
+    assert caught.value.reason == "BadParameter"
+
+
+def test_bad_input_is_refused_before_anything_is_sent(daemon):
+    axis = usm.Axis(daemon)
+    with pytest.raises(ValueError, match="36deg, 36°, 0.628rad"):
+        axis.move(1, unit="furlong")
+    with pytest.raises(ValueError):
+        axis.move(float("nan"), unit="deg")
+    with pytest.raises(TypeError, match="expected a number"):
+        axis.move("36deg", "deg")
+    with pytest.raises(TypeError):
+        axis.move(36)  # no bare numbers: the unit is required, as in usmctl
+    with pytest.raises(ValueError, match="positive"):
+        axis.move(1, unit="deg", velocity=-5)
+    with pytest.raises(ValueError, match="timeout"):
+        axis.move(1, unit="deg", wait=True, timeout=-1)
+    with pytest.raises(ValueError, match="500ms"):
+        axis.states("two seconds")
+    with pytest.raises(ValueError, match="homing method"):
+        axis.home("sideways")
+    with pytest.raises(ValueError):
+        usm.Axis("not a name!")
+    # Nothing moved.
+    assert axis.state().last_command_id == 0
+
+
+def test_states_returns_every_tick_without_gaps(daemon):
+    axis = usm.Axis(daemon)
+    states = axis.states(duration="2s")
+    assert states.dtype == usm.STATE_DTYPE
+    seq = states["seq"].astype(np.int64)
+    tick = states["tick"].astype(np.int64)
+    # Every sample the daemon published in the span, none missed...
+    assert np.all(np.diff(seq) == 1)
+    # ...over 2 s of ticks (1953 of 1.024 ms). A tick the daemon itself
+    # skipped (an overrun on this shared VM) publishes nothing: on a quiet
+    # machine the two are the same and there are 1953 samples.
+    assert tick[-1] - tick[0] + 1 >= 1900
+    skipped = int(np.sum(np.diff(tick) - 1))
+    assert len(states) + skipped == tick[-1] - tick[0] + 1
+    assert np.all(states["period_ns"] == 1_024_000)
+    assert states["theta"].shape == (len(states), 8)
+
+
+def test_dtype_covers_the_whole_sample():
+    dtype = usm.STATE_DTYPE
+    covered = sum(dtype.fields[name][0].itemsize for name in dtype.names)
+    assert covered == dtype.itemsize  # no field of the sample left out
+
+
+def test_stream_iterates_live_states_in_order(daemon):
+    axis = usm.Axis(daemon)
+    stream = axis.stream()
+    seqs = []
+    for state in stream:
+        seqs.append(state.seq)
+        if len(seqs) == 300:
+            break
+    assert seqs == list(range(seqs[0], seqs[0] + 300))
+    assert stream.missed == 0
+    batch = next(stream.arrays())
+    assert batch["seq"][0] > seqs[-1]
+
+
+def test_live_parameters_set_and_get(daemon):
+    axis = usm.Axis(daemon)
+    values = axis.set(kp=4, velocity="80deg/s")
+    assert values["controller"]["kp"] == 4
+    assert values["motion"]["velocity_deg_per_s"] == 80
+    assert axis.get()["controller"]["kp"] == 4
+    assert any("parameters changed" in e.description for e in axis.events())
+
+
+def test_events_stats_doctor(daemon):
+    axis = usm.Axis(daemon)
+    stats = axis.stats()
+    assert stats["ticks"] > 0 and stats["period_us"] == 1024.0
+    assert stats["wakeup_latency_us"]["p50"] is not None
+    doctor = axis.doctor()
+    assert doctor["verdict"] in ("OK", "WARN", "FAIL")
+    assert doctor["checks"] and doctor["text"]
+    axis.disable()
+    events = axis.events(wait=0.5)
+    assert events[-1].to_mode == "disabled"
+    assert events[-1].from_mode == "enabled"
+
+
+def test_a_wait_releases_the_gil(daemon):
+    axis = usm.Axis(daemon)
+    done = threading.Event()
+    spins = 0
+
+    def move():
+        axis.move(36, unit="deg", velocity=30, wait=True)
+        done.set()
+
+    worker = threading.Thread(target=move)
+    worker.start()
+    while not done.is_set() and spins < 10**9:
+        spins += 1
+        if spins % 1000 == 0:
+            done.wait(0.0001)
+    worker.join(30)
+    # Python ran while the other thread waited a second or more.
+    assert spins > 1000
+
+
+def test_stop_ends_a_waiting_move_with_motion_failed(daemon):
+    axis = usm.Axis(daemon)
+    outcome = {}
+
+    def move():
+        try:
+            axis.move(36, unit="deg", velocity=10, wait=True, timeout=30)
+        except usm.UsmError as error:
+            outcome["error"] = error
+
+    worker = threading.Thread(target=move)
+    worker.start()
+    deadline = time.monotonic() + 10
+    while axis.state().position_counts < 50 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    axis.stop()
+    worker.join(30)
+    assert isinstance(outcome.get("error"), usm.MotionFailed), outcome
+    assert "stopped" in str(outcome["error"])
+    assert axis.state().position_counts < 900
+
+
+def test_ctrl_c_interrupts_a_wait(daemon):
+    script = (
+        "import usm, sys\n"
+        f"axis = usm.Axis({daemon!r})\n"
+        "print('waiting', flush=True)\n"
+        "try:\n"
+        "    axis.move(36, unit='deg', velocity=2, wait=True, timeout=60)\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted', flush=True)\n"
+        "    sys.exit(3)\n"
+    )
+    child = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    assert child.stdout.readline().strip() == "waiting"
+    time.sleep(0.3)
+    child.send_signal(signal.SIGINT)
+    try:
+        assert child.wait(20) == 3
+    finally:
+        child.kill()
+    assert child.stdout.read().strip() == "interrupted"
+    # The move itself goes on (Ctrl-C ended only the wait).
+    assert usm.Axis(daemon).state().setpoint_counts == 1000
+
+
+def test_async_move_and_cancel(daemon):
+    axis = usm.Axis(daemon)
+
+    async def run():
+        arrived = await axis.move_async(18, "deg")
+        assert abs(arrived.state.position_counts - 500) <= 1
+        task = asyncio.ensure_future(axis.move_async(0, "deg", velocity=2, timeout=60))
+        await asyncio.sleep(0.2)
+        task.cancel()
+        with pytest.raises(asyncio.CancelledError):
+            await task
+        return await axis.state_async()
+
+    state = asyncio.run(asyncio.wait_for(run(), 60))
+    assert state.setpoint_counts == 0  # the cancelled wait left the move in force
+
+
+def test_read_recording(tmp_path):
+    path = tmp_path / "run.mcap"
+    from conftest import usmd_path
+
+    subprocess.run([usmd_path(), "simulate", "--to", "36deg", "--record", str(path)],
+                   check=True, capture_output=True, timeout=120)
+    recording = usm.read_recording(path)
+    state = recording.state
+    assert len(state) > 1000
+    assert np.all(np.diff(state["seq"].astype(np.int64)) == 1)
+    assert abs(int(state["position_counts"][-1]) - 1000) <= 1
+    assert state["setpoint_counts"][-1] == 1000
+    assert len(recording.log_time_ns) == len(state)
+    assert recording.end is not None and recording.samples_lost == 0
+    assert recording.config["controller"]["kp"] > 0
+
+    with pytest.raises(FileNotFoundError, match="missing.mcap"):
+        usm.read_recording(tmp_path / "missing.mcap")
+    junk = tmp_path / "junk.mcap"
+    junk.write_bytes(b"not a recording")
+    with pytest.raises(usm.BadRecording, match="junk.mcap"):
+        usm.read_recording(junk)
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(path.read_bytes()[:5000])
+    with pytest.raises(usm.BadRecording):
+        usm.read_recording(cut)
