@@ -293,3 +293,12 @@ def test_read_recording(tmp_path):
     cut.write_bytes(path.read_bytes()[:5000])
     with pytest.raises(usm.BadRecording):
         usm.read_recording(cut)
+
+
+def test_home_here_references_the_axis(daemon):
+    axis = usm.Axis(daemon)
+    axis.move(9, "deg", wait=True)
+    assert not axis.state().referenced
+    state = axis.home("here", wait=True, timeout=30)
+    assert state.referenced
+    assert any("homed" in e.description for e in axis.events())

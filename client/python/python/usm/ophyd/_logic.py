@@ -1,0 +1,78 @@
+"""How a `UsmMotor` moves: a profiled move at the device's velocity, a
+timeout from the distance, the velocity and the ramps, a wait until the
+daemon reports the axis on target, and a stop only when there is motion."""
+
+from __future__ import annotations
+
+import asyncio
+import math
+from dataclasses import dataclass
+
+from ophyd_async.core import DEFAULT_TIMEOUT, MovableLogic, SignalRW, TimeoutCalculator
+
+from .._axis import Axis, Ticket
+from .._errors import Timeout
+from ._link import _Link
+
+_WAIT_CHUNK_S = 3600.0  # a move with timeout=None waits in chunks this long
+
+
+@dataclass
+class _UsmMoveLogic(MovableLogic[float]):
+    """Moves as `axis.move(value, unit, velocity=...)` and waits on target."""
+
+    link: _Link
+    velocity: SignalRW[float]
+    moves: int = 0
+    """Moves of this device in progress (sent, not yet ended)."""
+
+    async def stop(self) -> None:
+        """`axis.stop()` when there is something to stop: a move of ours in
+        progress, or the daemon reporting motion. At rest it does nothing, so
+        the RunEngine's stop at the end of every plan leaves the setpoint be."""
+        if self.link.mock:
+            return
+        axis = self.link.require()
+        state, _ = await self.link.state()
+        if state.mode != "enabled" or (not self.moves and state.motion == "idle"):
+            return
+        await asyncio.to_thread(axis.stop)
+
+    async def calculate_timeout(self, old_position: float, new_position: float) -> float:
+        velocity = await self.velocity.get_value()
+        if self.link.mock or not (math.isfinite(velocity) and velocity > 0):
+            return DEFAULT_TIMEOUT
+        acceleration = self.link.from_deg(self.link.motion.get("acceleration_deg_per_s2", 0.0))
+        ramps = 2 * velocity / acceleration if acceleration > 0 else 0.0
+        return abs(new_position - old_position) / velocity + ramps + DEFAULT_TIMEOUT
+
+    async def move(self, new_position: float, timeout: TimeoutCalculator) -> None:
+        if self.link.mock:
+            await super().move(new_position, timeout)
+            return
+        axis = self.link.require()
+        velocity = await self.velocity.get_value()
+        self.moves += 1
+        try:
+            ticket = await asyncio.to_thread(
+                axis.move,
+                new_position,
+                self.link.units,
+                velocity=velocity if math.isfinite(velocity) else None,
+            )
+            await self._wait(axis, ticket, timeout)
+        finally:
+            self.moves -= 1
+
+    @staticmethod
+    async def _wait(axis: Axis, ticket: Ticket, timeout: TimeoutCalculator) -> None:
+        while True:
+            remaining = timeout()
+            try:
+                await axis.wait_async(
+                    ticket, _WAIT_CHUNK_S if remaining is None else max(remaining, 1e-3)
+                )
+                return
+            except Timeout:
+                if remaining is not None:
+                    raise
