@@ -32,7 +32,8 @@ impl PositionUnit {
         }
     }
 
-    fn from_symbol(symbol: &str) -> Option<PositionUnit> {
+    /// The unit a symbol names ("counts", "cnt", "deg", "°", "rad", "rev"; any case).
+    pub fn from_symbol(symbol: &str) -> Option<PositionUnit> {
         match symbol.to_lowercase().as_str() {
             "counts" | "count" | "cnt" => Some(PositionUnit::Counts),
             "deg" | "°" => Some(PositionUnit::Degrees),

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use iceoryx2::node::Node;
 use iceoryx2::port::client::Client;
 use iceoryx2::port::publisher::Publisher;
-use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
 use iceoryx2::prelude::{ZeroCopySend, ipc};
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError;
 use iceoryx2::service::builder::request_response::RequestResponseOpenError;
@@ -48,6 +48,10 @@ pub enum ConnectError {
         #[source]
         cause: Cause,
     },
+    #[error(
+        "usmd on instance '{instance}' takes no more subscribers to {service}: every one is in use (each status, watch, record, wait and Python stream or wait holds one); end one and try again"
+    )]
+    TooManySubscribers { instance: String, service: String },
     #[error("'{0}' is not a valid iceoryx2 service name")]
     BadServiceName(String),
     #[error(transparent)]
@@ -146,10 +150,18 @@ impl Connection {
             .subscriber_builder()
             .buffer_size(buffer)
             .create()
-            .map_err(|cause| ConnectError::Iceoryx2 {
-                instance,
-                what: format!("subscriber of {service}"),
-                cause: Box::new(cause),
+            .map_err(|cause| match cause {
+                SubscriberCreateError::ExceedsMaxSupportedSubscribers => {
+                    ConnectError::TooManySubscribers {
+                        instance,
+                        service: service.to_string(),
+                    }
+                }
+                cause => ConnectError::Iceoryx2 {
+                    instance,
+                    what: format!("subscriber of {service}"),
+                    cause: Box::new(cause),
+                },
             })
     }
 

@@ -9,27 +9,42 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use serde_json::json;
 use usm_client::{
-    Axis, HomingMethod, MoveProfile, MoveTicket, Position, Rate, RateKind, Settled, WaitOptions,
-    format, report,
+    Axis, HomingMethod, MoveProfile, MoveTicket, Position, PositionUnit, Rate, RateKind, Settled,
+    WaitOptions, format, report,
 };
 
 use crate::convert::to_py;
 use crate::errors;
 use crate::shared::{Interrupted, Shared};
 
-/// `seconds` as a Duration, refused unless finite and positive.
+/// The longest duration or timeout taken, seconds (a day).
+const LONGEST_S: f64 = 86_400.0;
+
+/// `seconds` as a Duration, refused unless positive and at most a day.
 pub fn duration(name: &str, seconds: f64) -> PyResult<Duration> {
-    if !(seconds.is_finite() && seconds > 0.0 && seconds < 1e9) {
+    if !(seconds.is_finite() && seconds > 0.0 && seconds <= LONGEST_S) {
         return Err(PyValueError::new_err(format!(
-            "{name} {seconds} is not accepted: expected a positive, finite number of seconds"
+            "{name} {seconds} is not accepted: expected a positive number of seconds, at most {LONGEST_S}"
         )));
     }
     Ok(Duration::from_secs_f64(seconds))
 }
 
+/// The unit a name gives, refused unless it is one of the accepted ones.
+fn unit_of(unit: &str) -> PyResult<PositionUnit> {
+    PositionUnit::from_symbol(unit).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "unit '{unit}' is not accepted: use counts (or cnt), deg (or °), rad or rev"
+        ))
+    })
+}
+
 /// `value` in `unit` ("counts", "deg", "rad", "rev"), with the CLI's checks and words.
 fn position(value: f64, unit: &str) -> PyResult<Position> {
-    Position::parse(&format!("{value}{unit}"))
+    // Through the CLI's parser for its checks (finite, in range, whole
+    // counts), with the unit's own symbol: never the caller's text.
+    let symbol = unit_of(unit)?.symbol();
+    Position::parse(&format!("{value}{symbol}"))
         .map_err(|error| PyValueError::new_err(errors::words(&error)))
 }
 
@@ -40,9 +55,10 @@ fn rate(kind: RateKind, value: Option<f64>, unit: &str) -> PyResult<Option<Rate>
         RateKind::Acceleration => "/s2",
         RateKind::Jerk => "/s3",
     };
+    let symbol = unit_of(unit)?.symbol();
     value
         .map(|v| {
-            Rate::parse(kind, &format!("{v}{unit}{suffix}"))
+            Rate::parse(kind, &format!("{v}{symbol}{suffix}"))
                 .map_err(|error| PyValueError::new_err(errors::words(&error)))
         })
         .transpose()
@@ -57,9 +73,12 @@ enum Outcome {
 #[pyclass(module = "usm._usm", name = "Axis", frozen)]
 pub struct PyAxis {
     instance: String,
-    /// Commands, parameters, events, stats, doctor.
+    /// Commands, each answered within usm-client's response timeout (2 s),
+    /// so a `stop()` waits at most that behind another command.
     commands: Shared<Axis>,
-    /// `state()`, so reading never waits behind a command.
+    /// `set`/`get`, which wait until the loop applied a change.
+    parameters: Shared<Axis>,
+    /// `state()`, stats and doctor, so reading never waits behind a command.
     reader: Shared<Axis>,
 }
 
@@ -138,9 +157,11 @@ impl PyAxis {
         // Opening the state service is what finds out whether a daemon
         // serves the instance: fail here, not at the first call.
         reader.follow_state().map_err(errors::connect)?;
+        let parameters = Axis::open(instance).map_err(errors::open)?;
         Ok(PyAxis {
             instance: instance.to_string(),
             commands: Shared::new(commands),
+            parameters: Shared::new(parameters),
             reader: Shared::new(reader),
         })
     }
@@ -342,7 +363,7 @@ impl PyAxis {
         let timeout = duration("timeout", timeout_s)?;
         let interrupted = Interrupted::default();
         let applied = py.detach(|| -> PyResult<_> {
-            let mut axis = self.commands.lock()?;
+            let mut axis = self.parameters.lock()?;
             axis.set_interrupt(Some(interrupted.check()));
             let result = axis.set_parameters(assignments, timeout);
             axis.set_interrupt(None);
@@ -355,7 +376,7 @@ impl PyAxis {
     fn parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let interrupted = Interrupted::default();
         let values = py.detach(|| -> PyResult<_> {
-            self.commands
+            self.parameters
                 .lock()?
                 .parameters()
                 .map_err(|error| errors::set(error, &interrupted))
@@ -386,9 +407,8 @@ impl PyAxis {
 
     /// The loop's timing since start (`usmctl stats --json`).
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let stats = py.detach(|| -> PyResult<_> {
-            self.commands.lock()?.stats().map_err(errors::transport)
-        })?;
+        let stats = py
+            .detach(|| -> PyResult<_> { self.reader.lock()?.stats().map_err(errors::transport) })?;
         to_py(py, &report::stats_json(&self.instance, &stats, None))
     }
 

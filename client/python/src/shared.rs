@@ -17,11 +17,17 @@ use crate::errors::Kind;
 /// the whole between threads is sound.
 pub struct Shared<T>(Mutex<T>);
 
-// SAFETY: see the type's documentation: all `Rc` clones live inside `T`
-// and are only touched under the mutex.
-unsafe impl<T> Send for Shared<T> {}
+// SAFETY: see the type's documentation: every `Rc` clone of the node lives
+// inside the value (an `Axis` owns its node and ports; a stream is kept with
+// the `Axis` it was made from) and is only touched under the mutex. Only
+// these two shapes are allowed, so nothing else can be made Send by mistake.
+unsafe impl Send for Shared<usm_client::Axis> {}
 // SAFETY: as above; `&Shared` only gives access through the mutex.
-unsafe impl<T> Sync for Shared<T> {}
+unsafe impl Sync for Shared<usm_client::Axis> {}
+// SAFETY: as above.
+unsafe impl Send for Shared<(usm_client::Axis, usm_client::StateStream)> {}
+// SAFETY: as above.
+unsafe impl Sync for Shared<(usm_client::Axis, usm_client::StateStream)> {}
 
 impl<T> Shared<T> {
     pub fn new(value: T) -> Shared<T> {

@@ -13,6 +13,10 @@ use crate::convert::{samples_to_bytes, to_py};
 use crate::errors;
 use crate::shared::{Interrupted, Shared};
 
+/// The longest `collect_states` takes, seconds: 10 minutes of ticks are
+/// 170 MiB.
+const LONGEST_COLLECT_S: f64 = 600.0;
+
 /// The longest one read waits for a sample before the GIL is taken again
 /// (to look for Ctrl-C).
 const SLICE: Duration = Duration::from_millis(50);
@@ -34,6 +38,11 @@ pub fn collect_states<'py>(
     cancel: Option<Py<PyAny>>,
 ) -> PyResult<(Bound<'py, PyBytes>, u64)> {
     let span = duration("duration", duration_s)?;
+    if duration_s > LONGEST_COLLECT_S {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "duration {duration_s} s is not accepted: states() holds every tick in memory (296 bytes each), at most {LONGEST_COLLECT_S} s; use stream() for longer captures"
+        )));
+    }
     let interrupted = Interrupted::with_cancel(cancel);
     let (samples, missed) = py.detach(|| -> PyResult<(Vec<StateSample>, u64)> {
         let (_axis, mut stream) = open(instance)?;

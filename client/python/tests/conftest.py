@@ -10,6 +10,7 @@ import os
 import signal
 import subprocess
 import time
+import uuid
 from pathlib import Path
 
 import pytest
@@ -34,7 +35,8 @@ def usmctl_path() -> str:
 
 
 def unique_instance(tag: str) -> str:
-    name = f"py{tag}-{os.getpid()}-{next(_NEXT)}"
+    # The pid alone may be reused after a killed run: a random part too.
+    name = f"py{tag}-{os.getpid()}-{next(_NEXT)}-{uuid.uuid4().hex[:6]}"
     assert len(name) <= 32, name
     return name
 
@@ -94,7 +96,7 @@ class Daemon:
 @pytest.fixture
 def daemon(request, tmp_path):
     """The instance name of a fresh usmd on the simulated motor."""
-    started = Daemon(request.node.name[:6].replace("_", ""), tmp_path=tmp_path)
+    started = Daemon(request.node.name[5:9].replace("_", ""), tmp_path=tmp_path)
     yield started.instance
     started.stop()
     gc.collect()  # an Axis the test dropped closes its node now

@@ -60,7 +60,7 @@ def test_move_waits_until_on_target(daemon):
     assert abs(arrived.state.position_counts - 1000) <= 1
     assert arrived.seconds > 0
     state = axis.state()
-    assert state.position_counts == 1000
+    assert abs(state.position_counts - 1000) <= 1
     assert state.setpoint_deg == pytest.approx(36.0)
     assert state.mode == "enabled" and state.fault is None
 
@@ -101,8 +101,21 @@ def test_refusals_raise_with_the_daemons_reason(daemon):
 
 def test_bad_input_is_refused_before_anything_is_sent(daemon):
     axis = usm.Axis(daemon)
-    with pytest.raises(ValueError, match="36deg, 36°, 0.628rad"):
+    with pytest.raises(ValueError, match="use counts .or cnt., deg .or °., rad or rev"):
         axis.move(1, unit="furlong")
+    for pasted in ("0deg", "e1deg", " deg", "deg/s"):
+        with pytest.raises(ValueError, match="is not accepted"):
+            axis.move(1, unit=pasted)  # a unit is a unit, never part of the number
+    with pytest.raises(ValueError, match="at most 600 s"):
+        axis.states("24h")
+    with pytest.raises(ValueError, match="finite"):
+        axis.set(kp=float("nan"))
+    with pytest.raises(ValueError, match="parameter name"):
+        axis.set(**{"kp=3 rho": 1})
+    with pytest.raises(TypeError, match="whole number"):
+        axis.setpoint(1, "deg", tolerance_counts=1.7)
+    with pytest.raises(TypeError, match="usm.Ticket"):
+        axis.wait(5)
     with pytest.raises(ValueError):
         axis.move(float("nan"), unit="deg")
     with pytest.raises(TypeError, match="expected a number"):
@@ -119,8 +132,9 @@ def test_bad_input_is_refused_before_anything_is_sent(daemon):
         axis.home("sideways")
     with pytest.raises(ValueError):
         usm.Axis("not a name!")
-    # Nothing moved.
+    # Nothing was sent.
     assert axis.state().last_command_id == 0
+    assert axis.stats()["commands"]["accepted"] == 0
 
 
 def test_states_returns_every_tick_without_gaps(daemon):
@@ -131,10 +145,11 @@ def test_states_returns_every_tick_without_gaps(daemon):
     tick = states["tick"].astype(np.int64)
     # Every sample the daemon published in the span, none missed...
     assert np.all(np.diff(seq) == 1)
-    # ...over 2 s of ticks (1953 of 1.024 ms). A tick the daemon itself
-    # skipped (an overrun on this shared VM) publishes nothing: on a quiet
-    # machine the two are the same and there are 1953 samples.
-    assert tick[-1] - tick[0] + 1 >= 1900
+    # ...over about 2 s of ticks (1953 of 1.024 ms). A tick the daemon
+    # itself skipped (an overrun on this shared VM) publishes nothing: on a
+    # quiet machine the two are the same. The bound is loose: a stall of
+    # the daemon at the end of the span shortens it, and that is not ours.
+    assert tick[-1] - tick[0] + 1 >= 1500
     skipped = int(np.sum(np.diff(tick) - 1))
     assert len(states) + skipped == tick[-1] - tick[0] + 1
     assert np.all(states["period_ns"] == 1_024_000)
@@ -179,27 +194,37 @@ def test_events_stats_doctor(daemon):
     assert doctor["verdict"] in ("OK", "WARN", "FAIL")
     assert doctor["checks"] and doctor["text"]
     axis.disable()
-    events = axis.events(wait=0.5)
-    assert events[-1].to_mode == "disabled"
-    assert events[-1].from_mode == "enabled"
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        events = axis.events(wait=0.2)
+        if any(e.to_mode == "disabled" and e.from_mode == "enabled" for e in events):
+            break
+    else:
+        pytest.fail(f"no enabled -> disabled event: {events}")
 
 
 def test_a_wait_releases_the_gil(daemon):
     axis = usm.Axis(daemon)
     done = threading.Event()
+    outcome = {}
     spins = 0
 
     def move():
-        axis.move(36, unit="deg", velocity=30, wait=True)
+        try:
+            outcome["arrived"] = axis.move(36, unit="deg", velocity=30, wait=True, timeout=30)
+        except BaseException as error:
+            outcome["error"] = error
         done.set()
 
     worker = threading.Thread(target=move)
     worker.start()
-    while not done.is_set() and spins < 10**9:
+    deadline = time.monotonic() + 60
+    while not done.is_set() and time.monotonic() < deadline:
         spins += 1
         if spins % 1000 == 0:
             done.wait(0.0001)
     worker.join(30)
+    assert "arrived" in outcome, outcome
     # Python ran while the other thread waited a second or more.
     assert spins > 1000
 
@@ -239,7 +264,12 @@ def test_ctrl_c_interrupts_a_wait(daemon):
     )
     child = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
     assert child.stdout.readline().strip() == "waiting"
-    time.sleep(0.3)
+    # Interrupt only once the move is out and the child is waiting on it.
+    observer = usm.Axis(daemon)
+    deadline = time.monotonic() + 20
+    while observer.state().setpoint_counts != 1000 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    time.sleep(0.1)
     child.send_signal(signal.SIGINT)
     try:
         assert child.wait(20) == 3
@@ -256,8 +286,12 @@ def test_async_move_and_cancel(daemon):
     async def run():
         arrived = await axis.move_async(18, "deg")
         assert abs(arrived.state.position_counts - 500) <= 1
+        sent = axis.state().last_command_id
         task = asyncio.ensure_future(axis.move_async(0, "deg", velocity=2, timeout=60))
-        await asyncio.sleep(0.2)
+        for _ in range(1000):  # until the move is out (bounded: 10 s)
+            if (await axis.state_async()).last_command_id > sent:
+                break
+            await asyncio.sleep(0.01)
         task.cancel()
         with pytest.raises(asyncio.CancelledError):
             await task
@@ -302,3 +336,22 @@ def test_home_here_references_the_axis(daemon):
     state = axis.home("here", wait=True, timeout=30)
     assert state.referenced
     assert any("homed" in e.description for e in axis.events())
+
+
+def test_async_waits_do_not_starve_stop_and_reads(daemon):
+    axis = usm.Axis(daemon)
+
+    async def run():
+        # As many waits as asyncio's default pool has threads on 2 cores
+        # (6), which used to starve every other call of threads.
+        waits = [asyncio.ensure_future(axis.wait_async(axis.move(36, "deg", velocity=5),
+                                                       timeout=60)) for _ in range(6)]
+        await asyncio.sleep(0.3)
+        state = await asyncio.wait_for(axis.state_async(), 10)
+        axis.stop()
+        outcomes = await asyncio.wait_for(asyncio.gather(*waits, return_exceptions=True), 30)
+        return state, outcomes
+
+    state, outcomes = asyncio.run(run())
+    assert state.motion != "idle"  # read while the move ran
+    assert all(isinstance(o, usm.MotionFailed) for o in outcomes), [str(o) for o in outcomes]

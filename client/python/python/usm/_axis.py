@@ -8,7 +8,10 @@ command sent stays in force). Every blocking call has a timeout. The
 from __future__ import annotations
 
 import asyncio
+import math
+import numbers
 import os
+import re
 import threading
 import warnings
 from collections import deque
@@ -71,20 +74,37 @@ def _unit(unit: str) -> str:
 
 
 def _number(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name} {value!r} is not accepted: expected a number")
     return float(value)
+
+
+def _count(name: str, value: Any) -> int:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} {value!r} is not accepted: expected a whole number of counts")
+    if not 0 <= int(value) <= 1_000_000_000:
+        raise ValueError(f"{name} {value!r} is not accepted: expected 0 to 1000000000 counts")
+    return int(value)
 
 
 def _optional_number(name: str, value: Any) -> float | None:
     return None if value is None else _number(name, value)
 
 
+_KEY = re.compile(r"^[a-z][a-z0-9_]*$")
+
+
 def _parameter_text(key: str, value: Any) -> str:
-    if isinstance(value, bool):
+    if not _KEY.match(key):
+        raise ValueError(f"parameter name {key!r} is not accepted: expected a name like kp or velocity")
+    if isinstance(value, (bool, np.bool_)):
         text = "true" if value else "false"
-    elif isinstance(value, (int, float, np.integer, np.floating)):
-        text = repr(float(value)) if isinstance(value, (float, np.floating)) else str(int(value))
+    elif isinstance(value, numbers.Integral):
+        text = str(int(value))
+    elif isinstance(value, numbers.Real):
+        if not math.isfinite(float(value)):
+            raise ValueError(f"parameter {key}={value!r} is not accepted: expected a finite number")
+        text = repr(float(value))
     elif isinstance(value, str):
         text = value
     else:
@@ -154,14 +174,17 @@ class Axis:
         """The newest tick's state."""
         return State.from_json(self._native.state())
 
-    def states(self, duration: float | str = "1s") -> np.ndarray:
+    def states(
+        self, duration: float | str = "1s", _cancel: threading.Event | None = None
+    ) -> np.ndarray:
         """Every tick for `duration` from now (2.0, "2s", "500ms"), as a
         NumPy structured array (`usm.STATE_DTYPE`) with consecutive `seq`.
 
         Samples the subscription missed (a reader too slow for a second
-        of buffer) show as gaps in `seq` and a RuntimeWarning.
+        of buffer) show as gaps in `seq` and a RuntimeWarning. At most 600 s
+        (every tick is held in memory); `stream()` is for longer captures.
         """
-        raw, missed = _usm.collect_states(self.instance, seconds(duration))
+        raw, missed = _usm.collect_states(self.instance, seconds(duration), cancel=_cancel)
         states = states_from_bytes(raw)
         if missed:
             warnings.warn(
@@ -265,7 +288,7 @@ class Axis:
             relative=bool(relative),
             wait=bool(wait),
             timeout_s=seconds(timeout, "timeout"),
-            tolerance_counts=int(tolerance_counts),
+            tolerance_counts=_count("tolerance_counts", tolerance_counts),
             hold_s=seconds(hold, "hold"),
             cancel=_cancel,
         )
@@ -278,6 +301,8 @@ class Axis:
         _cancel: threading.Event | None = None,
     ) -> Arrived:
         """Waits until the move of `ticket` is on target."""
+        if not isinstance(ticket, Ticket):
+            raise TypeError(f"{ticket!r} is not a usm.Ticket: pass what move() returned")
         result = self._native.wait_on_target(
             ticket.command_id, ticket.target_counts, seconds(timeout, "timeout"), cancel=_cancel
         )
@@ -315,7 +340,7 @@ class Axis:
         *,
         velocity: float | None = None,
         unit: str = "deg",
-        wait: bool = True,
+        wait: bool = False,
         timeout: float | str = 60.0,
         _cancel: threading.Event | None = None,
     ) -> State | None:
@@ -345,9 +370,32 @@ class Axis:
     # asyncio.
 
     async def _in_thread(self, call, *args, **kwargs):
+        # A thread of its own for each call, not asyncio's shared pool: a
+        # wait holds its thread for the whole move, and a stop or a read
+        # must never queue behind waits.
+        loop = asyncio.get_running_loop()
+        future = loop.create_future()
         cancel = threading.Event()
+
+        def settle(outcome: Any, failed: bool) -> None:
+            if future.done():
+                return
+            if failed:
+                future.set_exception(outcome)
+            else:
+                future.set_result(outcome)
+
+        def run() -> None:
+            try:
+                outcome, failed = call(*args, _cancel=cancel, **kwargs), False
+            except BaseException as error:  # handed to the awaiting task
+                outcome, failed = error, True
+            if not loop.is_closed():
+                loop.call_soon_threadsafe(settle, outcome, failed)
+
+        threading.Thread(target=run, name="usm-wait", daemon=True).start()
         try:
-            return await asyncio.to_thread(call, *args, _cancel=cancel, **kwargs)
+            return await future
         except asyncio.CancelledError:
             # The worker's wait ends within 50 ms; the command stays in force.
             cancel.set()
@@ -374,11 +422,11 @@ class Axis:
 
     async def state_async(self) -> State:
         """`state()` for asyncio (it waits at most 2 s for a sample)."""
-        return await asyncio.to_thread(self.state)
+        return await self._in_thread(lambda _cancel: self.state())
 
     async def states_async(self, duration: float | str = "1s") -> np.ndarray:
-        """`states(duration)` for asyncio."""
-        return await asyncio.to_thread(self.states, duration)
+        """`states(duration)` for asyncio; cancelling the task ends the capture."""
+        return await self._in_thread(self.states, duration)
 
 
 class StateStream:

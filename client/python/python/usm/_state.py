@@ -81,7 +81,7 @@ class State:
         """From the dict the native layer returns (`usmctl status --json`)."""
         fields = {}
         for field in dataclasses.fields(cls):
-            value = values.get(field.name)
+            value = values[field.name]  # a field the native layer lacks is a bug: say so
             if field.name == "theta":
                 value = tuple(value or ())
             elif field.name == "fault" and value == "none":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 import re
 
 _UNITS = {"ns": 1e-9, "us": 1e-6, "µs": 1e-6, "ms": 1e-3, "s": 1.0, "min": 60.0, "h": 3600.0}
@@ -13,7 +14,7 @@ def seconds(value: float | int | str, name: str = "duration") -> float:
     """`value` in seconds: a number of seconds, or "2s", "500ms", "1min"."""
     if isinstance(value, bool):
         raise TypeError(f"{name} {value!r} is not accepted: expected seconds or a string like '2s'")
-    if isinstance(value, (int, float)):
+    if isinstance(value, numbers.Real):
         number = float(value)
     elif isinstance(value, str):
         match = _FORM.match(value)
