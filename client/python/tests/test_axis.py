@@ -355,3 +355,13 @@ def test_async_waits_do_not_starve_stop_and_reads(daemon):
     state, outcomes = asyncio.run(run())
     assert state.motion != "idle"  # read while the move ran
     assert all(isinstance(o, usm.MotionFailed) for o in outcomes), [str(o) for o in outcomes]
+
+
+def test_a_long_move_waits_as_long_as_it_takes(daemon):
+    axis = usm.Axis(daemon)
+    arrived = axis.move(40, "deg", velocity=20, wait=True)
+    assert abs(arrived.state.position_counts - round(40 * COUNTS_PER_DEG)) <= 1
+    # Back to 0 at 2.5 deg/s takes 16 s: past a fixed 10 s, so the default
+    # timeout is the planned duration (plus 10 s).
+    planned = axis._planned_s(0, "deg", False, 2.5, None)
+    assert 16 <= planned <= 17

@@ -240,7 +240,7 @@ class Axis:
         acceleration: float | None = None,
         jerk: float | None = None,
         wait: bool = False,
-        timeout: float | str = 10.0,
+        timeout: float | str | None = None,
         _cancel: threading.Event | None = None,
     ) -> Ticket | Arrived:
         """A profiled move (`usmctl move`) to `position` in `unit` ("counts",
@@ -251,9 +251,12 @@ class Axis:
 
         Returns a `Ticket` at once; with `wait`, an `Arrived` once the daemon
         reports the axis on target. Raises `usm.Refused` with the daemon's
-        reason, `usm.Timeout` after `timeout`, `usm.MotionFailed` if the axis
-        left closed loop or was stopped short of the target.
+        reason, `usm.Timeout` after `timeout` (None: the planned duration of
+        the move plus 10 s), `usm.MotionFailed` if the axis left closed loop
+        or was stopped short of the target.
         """
+        if timeout is None:
+            timeout = self._planned_s(position, unit, relative, velocity, acceleration) + 10.0
         result = self._native.move_profiled(
             _number("position", position),
             _unit(unit),
@@ -307,6 +310,31 @@ class Axis:
             ticket.command_id, ticket.target_counts, seconds(timeout, "timeout"), cancel=_cancel
         )
         return self._finished(result)
+
+    def _planned_s(
+        self,
+        position: Any,
+        unit: str,
+        relative: bool,
+        velocity: float | None,
+        acceleration: float | None,
+    ) -> float:
+        """An upper bound of a profiled move's duration: the travel at the
+        speed limit plus both ramps (a jerk limit lengthens them less)."""
+        state = self.state()
+        per_rev = {"deg": 360.0, "°": 360.0, "rad": 2 * math.pi, "rev": 1.0}
+        counts_per_unit = state.counts_per_rev / per_rev.get(unit.lower(), state.counts_per_rev)
+        target = _number("position", position) * counts_per_unit
+        travel_counts = abs(target) if relative else abs(target - state.reference_counts)
+        motion = self.get()["motion"]
+        counts_per_deg = state.counts_per_rev / 360.0
+        v = (_number("velocity", velocity) * counts_per_unit if velocity is not None
+             else motion["velocity_deg_per_s"] * counts_per_deg)
+        a = (_number("acceleration", acceleration) * counts_per_unit if acceleration is not None
+             else motion["acceleration_deg_per_s2"] * counts_per_deg)
+        if not (v > 0 and a > 0 and math.isfinite(travel_counts)):
+            return 0.0  # the daemon refuses such a move, with its reason
+        return travel_counts / v + 2 * v / a
 
     def _finished(self, result: dict[str, Any]) -> Arrived:
         arrived = _arrived(result)
