@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import asyncio
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -365,3 +366,26 @@ def test_a_long_move_waits_as_long_as_it_takes(daemon):
     # timeout is the planned duration (plus 10 s).
     planned = axis._planned_s(0, "deg", False, 2.5, None)
     assert 16 <= planned <= 17
+
+
+@pytest.mark.skipif(os.geteuid() != 0 or not shutil.which("setpriv"),
+                    reason="needs root and setpriv to run as another user")
+def test_another_users_instance_raises_permission_denied(daemon):
+    script = (
+        "import usm, sys\n"
+        "try:\n"
+        f"    usm.Axis({daemon!r})\n"
+        "except usm.PermissionDenied as error:\n"
+        "    print(error)\n"
+        "    sys.exit(3)\n"
+    )
+    # Python's site-packages and this checkout must be readable by nobody.
+    child = subprocess.run(
+        ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups",
+         sys.executable, "-c", script],
+        capture_output=True, text=True, timeout=60, cwd="/",
+    )
+    if "ModuleNotFoundError" in child.stderr or "PermissionError" in child.stderr:
+        pytest.skip(f"the package is not readable by another user here: {child.stderr[-200:]}")
+    assert child.returncode == 3, child.stderr
+    assert f"permission denied for instance '{daemon}' (owned by user 'root')" in child.stdout
