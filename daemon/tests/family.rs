@@ -4,6 +4,7 @@
 use usm_control::motor::MotorParams;
 use usm_control::{ControllerConfig, SelfTuningController};
 use usmd::reproduce::family::{self, FAMILY_SEED, members};
+use usmd::reproduce::family_figures;
 use usmd::reproduce::table2::ReproduceError;
 
 #[test]
@@ -39,7 +40,8 @@ fn the_family_spans_its_ranges_and_is_drawn_the_same_every_time() {
 #[test]
 fn the_family_runs_deterministically() {
     let base = ControllerConfig::default();
-    let one = serde_json::to_string(&family::reproduce(&base, FAMILY_SEED).unwrap()).unwrap();
+    let first = family::reproduce(&base, FAMILY_SEED).unwrap();
+    let one = serde_json::to_string(&first).unwrap();
     let two = serde_json::to_string(&family::reproduce(&base, FAMILY_SEED).unwrap()).unwrap();
     assert_eq!(one, two);
     let report: serde_json::Value = serde_json::from_str(&one).unwrap();
@@ -57,6 +59,18 @@ fn the_family_runs_deterministically() {
     let nominal = &members[0]["default"];
     for step in nominal["steps"].as_array().unwrap() {
         assert_eq!(step["final_error_counts"], 0, "{step}");
+    }
+    // The heat map: a row per motor, a cell per controller, outlined
+    // exactly where a target is missed.
+    let map = family_figures::settle_map(&first);
+    assert_eq!(map.rows.len(), first.members.len());
+    for (row, result) in map.rows.iter().zip(&first.members) {
+        assert_eq!(row.labels, family_figures::row_labels(&result.member));
+        let outcomes = [&result.default, &result.pid, &result.paper];
+        for (cell, outcome) in row.cells.iter().zip(outcomes) {
+            assert_eq!(cell.marked, !outcome.met.all(), "{}", result.member.index);
+            assert_eq!(cell.value.is_none(), outcome.settle_ratio_980.is_none());
+        }
     }
 }
 

@@ -238,3 +238,85 @@ fn reproduce_family_lists_every_motor_and_a_summary() {
     assert!(!bad.status.success());
     assert!(stderr(&bad).contains("--seed"), "{}", stderr(&bad));
 }
+
+/// The text of every `<text>` element of an SVG, in order.
+fn svg_texts(svg: &str) -> Vec<String> {
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|element| {
+            let (_, rest) = element.split_once('>')?;
+            let (text, _) = rest.split_once("</text>")?;
+            Some(
+                text.trim()
+                    .replace("&lt;", "<")
+                    .replace("&gt;", ">")
+                    .replace("&amp;", "&"),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn reproduce_family_out_writes_the_json_and_heat_maps_naming_every_motor() {
+    let dir = std::env::temp_dir()
+        .join(format!("usm-family-out-{}", std::process::id()))
+        .join("not-yet-made");
+    let dir_text = dir.display().to_string();
+    let printed = usmd(&["reproduce", "family", "--json"]);
+    assert!(printed.status.success(), "{}", stderr(&printed));
+    let written = usmd(&["reproduce", "family", "--json", "--out", &dir_text]);
+    assert!(written.status.success(), "{}", stderr(&written));
+    assert_eq!(stdout(&written), stdout(&printed), "--out changed stdout");
+    let json = std::fs::read_to_string(dir.join("family.json")).unwrap();
+    assert_eq!(json, stdout(&printed), "family.json is not --json's output");
+
+    let svg = std::fs::read_to_string(dir.join("family-settle.svg")).unwrap();
+    let texts = svg_texts(&svg);
+    let members = usmd::reproduce::family::members(usmd::reproduce::family::FAMILY_SEED);
+    for member in &members {
+        let row = usmd::reproduce::family_figures::row_labels(member);
+        assert!(
+            texts.windows(row.len()).any(|w| w == row.as_slice()),
+            "motor {} ({}) is not a row of the SVG: {row:?}",
+            member.index,
+            member.label
+        );
+    }
+    for name in [
+        "family-settle.png",
+        "family-overshoot.svg",
+        "family-overshoot.png",
+    ] {
+        let bytes = std::fs::metadata(dir.join(name)).unwrap().len();
+        assert!(bytes > 10_000, "{name} is nearly empty: {bytes} bytes");
+    }
+    std::fs::remove_dir_all(dir.parent().unwrap()).unwrap();
+}
+
+#[test]
+fn reproduce_family_refuses_an_out_it_cannot_write_in_one_line() {
+    let base = std::env::temp_dir().join(format!("usm-family-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&base).unwrap();
+    let file = base.join("a-file");
+    std::fs::write(&file, "not a directory").unwrap();
+    // A directory where family.json should go: refused after the run.
+    let taken = base.join("taken");
+    std::fs::create_dir_all(taken.join("family.json")).unwrap();
+    for (out, words) in [
+        (file.join("figures"), "cannot create the directory"),
+        (file.clone(), "not a directory"),
+        ("/proc/usm-family".into(), "cannot create the directory"),
+        (taken, "cannot write"),
+    ] {
+        let out_text = out.display().to_string();
+        let output = usmd(&["reproduce", "family", "--out", &out_text]);
+        assert!(!output.status.success(), "--out {out_text} was accepted");
+        let error = stderr(&output);
+        assert!(
+            error.contains("--out") && error.contains(words) && error.contains("give a directory"),
+            "--out {out_text}: {error}"
+        );
+        assert_eq!(error.trim().lines().count(), 1, "--out {out_text}: {error}");
+    }
+    std::fs::remove_dir_all(&base).unwrap();
+}

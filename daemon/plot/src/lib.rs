@@ -1,11 +1,21 @@
-//! Figures of runs: time-aligned panels of lines, written as PNG or SVG
-//! (by the file's extension). Text is drawn with an embedded font through a
-//! pure-Rust rasteriser, so a new host needs no fontconfig or system fonts.
-//! The reproduction figures and the plots of recorded runs both use it.
+//! Figures of runs: time-aligned panels of lines, and heat maps of a table,
+//! written as PNG or SVG (by the file's extension). Text is drawn with an
+//! embedded font through a pure-Rust rasteriser, so a new host needs no
+//! fontconfig or system fonts. The reproduction figures and the plots of
+//! recorded runs both use it.
 
+mod canvas;
+mod compact_png;
+mod heat;
+mod heat_layout;
+mod heat_render;
 mod run;
+mod scale;
 
+pub use heat::{Cell, HeatMap, HeatRow, LabelColumn, draw_heat_map};
+pub use plotters::style::RGBColor;
 pub use run::{decimate, run_figure};
+pub use scale::Scale;
 
 use std::path::Path;
 use std::sync::Once;
@@ -24,7 +34,7 @@ pub const PALETTE: [RGBColor; 6] = [
     RGBColor(90, 90, 90),
 ];
 
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 const PANEL_HEIGHT: u32 = 300;
 const WIDTH: u32 = 1000;
 const TITLE_HEIGHT: u32 = 40;
@@ -113,7 +123,9 @@ pub struct Figure {
     pub panels: Vec<Panel>,
 }
 
-fn register_font() {
+/// Registers the embedded font under [`FONT`], before text is measured or
+/// drawn.
+pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // The font is compiled in and valid; a failure leaves text undrawn, not a crash.

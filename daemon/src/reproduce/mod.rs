@@ -9,6 +9,7 @@
 
 pub mod dead_zone;
 pub mod family;
+pub mod family_figures;
 pub mod figures;
 pub mod kp;
 pub mod pid_tuning;

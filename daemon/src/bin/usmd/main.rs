@@ -3,6 +3,7 @@
 
 mod cli;
 mod family;
+mod family_out;
 mod figures;
 mod flags;
 mod logging;

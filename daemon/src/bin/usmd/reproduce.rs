@@ -47,13 +47,20 @@ pub enum What {
     /// noise, heat, a USR60-class motor): the default against the PID tuned
     /// on the nominal motor and the paper.
     Family {
+        /// Print the report as one line of JSON (and nothing else).
         #[arg(long)]
         json: bool,
         /// Seed the family is drawn with.
         #[arg(long, default_value_t = family::FAMILY_SEED)]
         seed: u64,
+        /// Also write into DIR (made if missing) family.json, the JSON of
+        /// --json, and heat maps of the settle ratio and the overshoot,
+        /// family-settle.svg/.png and family-overshoot.svg/.png.
+        #[arg(long, value_name = "DIR")]
+        out: Option<std::path::PathBuf>,
     },
-    /// Every figure of docs/reproduction.md, as PNG files in DIR.
+    /// Every figure of docs/reproduction.md but the family's heat maps
+    /// (which family --out DIR draws), as PNG files in DIR.
     Figures {
         #[arg(long, value_name = "DIR")]
         out: std::path::PathBuf,
@@ -101,9 +108,25 @@ pub fn run(args: Args) -> Result<()> {
             let report = tracking::reproduce(motor, &base)?;
             print_report(&report, json, print_tracking)
         }
-        What::Family { json, seed } => {
+        What::Family { json, seed, out } => {
+            if let Some(dir) = &out {
+                crate::family_out::prepare(dir)?;
+            }
             let report = family::reproduce(&base, seed)?;
-            print_report(&report, json, crate::family::print)
+            let line = serde_json::to_string(&report)?;
+            let written = match &out {
+                Some(dir) => crate::family_out::write(&report, &line, dir)?,
+                None => Vec::new(),
+            };
+            if json {
+                println!("{line}");
+            } else {
+                crate::family::print(&report);
+                for path in written {
+                    println!("wrote {}", path.display());
+                }
+            }
+            Ok(())
         }
         What::Figures { out } => crate::figures::write_all(motor, &base, &out),
         What::Standstill { json, rest } => {
