@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import usm
-from conftest import REPO, unique_instance
+from conftest import unique_instance
 
 COUNTS_PER_DEG = 10000 / 360
 

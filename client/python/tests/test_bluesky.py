@@ -5,14 +5,8 @@ reads and configuration, no daemon, and mock mode."""
 from __future__ import annotations
 
 import asyncio
-import itertools
-import os
-import signal
-import subprocess
 import time
-import uuid
 from collections.abc import Awaitable, Callable, Iterator
-from pathlib import Path
 from typing import Any, TypeVar
 
 import pytest
@@ -33,62 +27,23 @@ from ophyd_async.core import (  # noqa: E402
 from ophyd_async.core import StandardReadableFormat as Format  # noqa: E402
 
 import usm  # noqa: E402
+from conftest import Daemon, unique_instance  # noqa: E402
 from usm.ophyd import UsmMotor  # noqa: E402
 
 T = TypeVar("T")
 
-REPO = Path(__file__).resolve().parents[3]  # tests/ -> client/python -> client -> repo
 COUNT_DEG = 360 / 10000  # one encoder count, in degrees
-START_LIMIT_S = 10.0
-STOP_LIMIT_S = 10.0
-_NEXT = itertools.count()
 
-
-def usmd_path() -> str:
-    """The usmd to run: $USMD, or the workspace's debug build."""
-    return os.environ.get("USMD") or str(REPO / "target" / "debug" / "usmd")
-
-
-def unique_instance(tag: str) -> str:
-    name = f"{tag}{os.getpid()}-{next(_NEXT)}-{uuid.uuid4().hex[:6]}"
-    assert len(name) <= 32, name
-    return name
-
-
-def _stop(process: subprocess.Popen) -> None:
-    if process.poll() is None:
-        process.send_signal(signal.SIGTERM)
-        try:
-            process.wait(STOP_LIMIT_S)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait(STOP_LIMIT_S)
 
 
 @pytest.fixture
-def daemon(tmp_path: Path) -> Iterator[str]:
-    """The instance name of a fresh `usmd --instance <unique>` on the simulated motor."""
-    instance = unique_instance("bs")
-    env = {k: v for k, v in os.environ.items() if k != "USM_INSTANCE"}
-    log = tmp_path / f"usmd-{instance}.log"
-    with open(log, "wb") as stderr:
-        process = subprocess.Popen(
-            [usmd_path(), "--instance", instance],
-            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=stderr, env=env,
-        )
-    try:
-        deadline = time.monotonic() + START_LIMIT_S
-        while True:
-            try:
-                usm.Axis(instance).state()
-                break
-            except usm.UsmError:
-                if process.poll() is not None or time.monotonic() > deadline:
-                    pytest.fail(f"usmd did not start serving {instance}: {log.read_text()}")
-                time.sleep(0.05)
-        yield instance
-    finally:
-        _stop(process)
+def daemon(tmp_path):
+    """conftest's daemon without its leftover check: ophyd-async and the
+    RunEngine keep a connected device (and so its client ports) alive past
+    the test, so the files those ports own may outlive the daemon."""
+    started = Daemon("bs", tmp_path=tmp_path)
+    yield started.instance
+    started.stop()
 
 
 @pytest.fixture
