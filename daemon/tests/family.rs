@@ -72,6 +72,15 @@ fn the_family_runs_deterministically() {
             assert_eq!(cell.value.is_none(), outcome.settle_ratio_980.is_none());
         }
     }
+    // And against the summary's own count, worked out apart from the map.
+    let summary = &first.summary;
+    for (column, tally) in [&summary.default, &summary.pid, &summary.paper]
+        .into_iter()
+        .enumerate()
+    {
+        let marked = map.rows.iter().filter(|r| r.cells[column].marked).count();
+        assert_eq!(marked, summary.motors - tally.all, "column {column}");
+    }
 }
 
 /// Where the default configuration stands on the extremes it now holds:

@@ -65,6 +65,16 @@ pub fn parse_jerk(text: &str) -> Result<crate::Rate, String> {
 pub const WAVE_FREQUENCY_HZ: std::ops::RangeInclusive<f64> = 0.01..=50.0;
 
 /// A wave's frequency: a number and Hz (`1Hz`, `0.5hz`, `2 Hz`), 0.01 to 50 Hz.
+/// A homing method by name (`usmctl home --method`, Python's `axis.home`).
+pub fn parse_homing_method(text: &str) -> Result<crate::HomingMethod, String> {
+    crate::HomingMethod::from_name(text).ok_or_else(|| {
+        format!(
+            "'{text}' is not a homing method: use one of {}",
+            crate::HomingMethod::NAMES
+        )
+    })
+}
+
 pub fn parse_frequency(text: &str) -> Result<f64, String> {
     let trimmed = text.trim();
     let number = trimmed

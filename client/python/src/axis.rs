@@ -9,8 +9,8 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use serde_json::json;
 use usm_client::{
-    Axis, HomingMethod, MoveProfile, MoveTicket, Position, PositionUnit, Rate, RateKind, Settled,
-    WaitOptions, format, report,
+    Axis, MoveProfile, MoveTicket, Position, PositionUnit, Rate, RateKind, Settled, WaitOptions,
+    format, report,
 };
 
 use crate::convert::to_py;
@@ -64,12 +64,6 @@ fn rate(kind: RateKind, value: Option<f64>, unit: &str) -> PyResult<Option<Rate>
         .transpose()
 }
 
-/// A wait's result, made while detached and turned into a dict after.
-enum Outcome {
-    Accepted(MoveTicket),
-    Arrived(MoveTicket, Box<Settled>),
-}
-
 #[pyclass(module = "usm._usm", name = "Axis", frozen)]
 pub struct PyAxis {
     instance: String,
@@ -91,11 +85,14 @@ impl PyAxis {
         Ok(axis)
     }
 
-    fn outcome<'py>(&self, py: Python<'py>, outcome: Outcome) -> PyResult<Bound<'py, PyAny>> {
-        let (ticket, settled) = match outcome {
-            Outcome::Accepted(ticket) => (ticket, None),
-            Outcome::Arrived(ticket, settled) => (ticket, Some(*settled)),
-        };
+    /// A move's result as the Python layer reads it: the ticket, and with
+    /// a wait, how long it took and the sample that ended it.
+    fn moved<'py>(
+        &self,
+        py: Python<'py>,
+        ticket: MoveTicket,
+        settled: Option<Settled>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let mut value = json!({
             "command_id": ticket.command_id,
             "target_counts": ticket.target_counts,
@@ -107,32 +104,32 @@ impl PyAxis {
         to_py(py, &value)
     }
 
-    /// Sends a move with `send` and, with `wait`, follows it with `follow`.
-    fn moving<'py>(
+    /// Sends a command with `send` and, with `wait`, follows it with
+    /// `follow` on a subscription opened before the command went out (so
+    /// its first tick is seen), all with the GIL released.
+    fn send_and_follow<T: Copy + Send>(
         &self,
-        py: Python<'py>,
+        py: Python<'_>,
         wait: bool,
         cancel: Option<Py<PyAny>>,
-        send: impl FnOnce(&mut Axis) -> PyResult<MoveTicket> + Send,
-        follow: impl FnOnce(&mut Axis, MoveTicket) -> Result<Settled, usm_client::WaitError> + Send,
-    ) -> PyResult<Bound<'py, PyAny>> {
+        send: impl FnOnce(&mut Axis) -> PyResult<T> + Send,
+        follow: impl FnOnce(&mut Axis, T) -> Result<Settled, usm_client::WaitError> + Send,
+    ) -> PyResult<(T, Option<Settled>)> {
         let interrupted = Interrupted::with_cancel(cancel);
-        let outcome = py.detach(|| -> PyResult<Outcome> {
-            // Subscribed before the move goes out, so its first tick is seen.
+        py.detach(|| {
             let mut follower = if wait {
                 Some(self.follower(&interrupted)?)
             } else {
                 None
             };
             let ticket = send(&mut *self.commands.lock()?)?;
-            match follower.as_mut() {
-                None => Ok(Outcome::Accepted(ticket)),
-                Some(axis) => follow(axis, ticket)
-                    .map(|settled| Outcome::Arrived(ticket, Box::new(settled)))
-                    .map_err(|error| errors::wait(error, &interrupted)),
-            }
-        })?;
-        self.outcome(py, outcome)
+            let settled = follower
+                .as_mut()
+                .map(|axis| follow(axis, ticket))
+                .transpose()
+                .map_err(|error| errors::wait(error, &interrupted))?;
+            Ok((ticket, settled))
+        })
     }
 
     fn command(
@@ -201,7 +198,7 @@ impl PyAxis {
             jerk: rate(RateKind::Jerk, jerk, unit)?,
         };
         let timeout = duration("timeout", timeout_s)?;
-        self.moving(
+        let (ticket, settled) = self.send_and_follow(
             py,
             wait,
             cancel,
@@ -210,7 +207,8 @@ impl PyAxis {
                     .map_err(errors::moving)
             },
             |axis, ticket| axis.wait_on_target(ticket, timeout),
-        )
+        )?;
+        self.moved(py, ticket, settled)
     }
 
     /// The paper's step (`usmctl setpoint`); with `wait`, until the position
@@ -240,7 +238,7 @@ impl PyAxis {
             hold: duration("hold", hold_s)?,
             timeout: duration("timeout", timeout_s)?,
         };
-        self.moving(
+        let (ticket, settled) = self.send_and_follow(
             py,
             wait,
             cancel,
@@ -253,7 +251,8 @@ impl PyAxis {
                 .map_err(errors::moving)
             },
             |axis, ticket| axis.wait_settled(ticket, &options),
-        )
+        )?;
+        self.moved(py, ticket, settled)
     }
 
     /// Follows an accepted move until the daemon reports it on target.
@@ -277,7 +276,7 @@ impl PyAxis {
                 .wait_on_target(ticket, timeout)
                 .map_err(|error| errors::wait(error, &interrupted))
         })?;
-        self.outcome(py, Outcome::Arrived(ticket, Box::new(settled)))
+        self.moved(py, ticket, Some(settled))
     }
 
     /// Homing (`usmctl home`); with `wait`, until the axis is referenced.
@@ -294,38 +293,19 @@ impl PyAxis {
         cancel: Option<Py<PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let method = method
-            .map(|name| {
-                HomingMethod::from_name(name).ok_or_else(|| {
-                    PyValueError::new_err(format!(
-                        "'{name}' is not a homing method: use one of {}",
-                        HomingMethod::NAMES
-                    ))
-                })
-            })
-            .transpose()?;
+            .map(usm_shm_schema::cli::parse_homing_method)
+            .transpose()
+            .map_err(PyValueError::new_err)?;
         let velocity = rate(RateKind::Velocity, velocity, unit)?;
         let timeout = duration("timeout", timeout_s)?;
-        let interrupted = Interrupted::with_cancel(cancel);
-        let outcome = py.detach(|| -> PyResult<Option<Settled>> {
-            let mut follower = if wait {
-                Some(self.follower(&interrupted)?)
-            } else {
-                None
-            };
-            let ticket = self
-                .commands
-                .lock()?
-                .home(method, velocity)
-                .map_err(errors::command)?;
-            match follower.as_mut() {
-                None => Ok(None),
-                Some(axis) => axis
-                    .wait_homed(ticket, timeout)
-                    .map(Some)
-                    .map_err(|error| errors::wait(error, &interrupted)),
-            }
-        })?;
-        let value = match outcome {
+        let (_, settled) = self.send_and_follow(
+            py,
+            wait,
+            cancel,
+            |axis| axis.home(method, velocity).map_err(errors::command),
+            |axis, ticket| axis.wait_homed(ticket, timeout),
+        )?;
+        let value = match settled {
             None => json!({}),
             Some(settled) => json!({
                 "seconds": settled.seconds,

@@ -56,28 +56,21 @@ impl Kind {
     }
 }
 
-/// The error's words and each cause's that adds something, as usmctl
-/// prints them ("…: No space left on device").
-pub fn words(error: &(dyn std::error::Error + 'static)) -> String {
-    let mut text = error.to_string();
-    let mut cause = error.source();
-    while let Some(inner) = cause {
-        let more = inner.to_string();
-        if !text.contains(&more) {
-            text.push_str(": ");
-            text.push_str(&more);
-        }
-        cause = inner.source();
-    }
-    text
-}
+/// The error's words down to its root cause, as every usm binary prints them.
+pub use usm_shm_schema::cli::error_line as words;
 
 /// `Refused`, with the daemon's reason code by name (`"DriveDisabled"`).
 fn refused(message: String, reason: Option<RejectReason>) -> PyErr {
+    refused_as(
+        message,
+        &reason.map_or_else(|| "unknown".to_string(), |r| format!("{r:?}")),
+    )
+}
+
+fn refused_as(message: String, reason: &str) -> PyErr {
     let error = Kind::Refused.new_err(message);
-    let name = reason.map_or_else(|| "unknown".to_string(), |r| format!("{r:?}"));
     Python::attach(|py| {
-        let _ = error.value(py).setattr("reason", name);
+        let _ = error.value(py).setattr("reason", reason);
     });
     error
 }
@@ -160,13 +153,7 @@ pub fn set(error: SetError, interrupted: &Interrupted) -> PyErr {
             exchange(e)
         }
         SetError::TooLong { .. } => PyValueError::new_err(message),
-        SetError::Refused { .. } => {
-            let error = Kind::Refused.new_err(message);
-            Python::attach(|py| {
-                let _ = error.value(py).setattr("reason", "BadParameter");
-            });
-            error
-        }
+        SetError::Refused { .. } => refused_as(message, "BadParameter"),
         SetError::NotApplied { .. } => Kind::Timeout.new_err(message),
         SetError::Interrupted => interrupted
             .take()

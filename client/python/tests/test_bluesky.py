@@ -29,6 +29,7 @@ from ophyd_async.core import StandardReadableFormat as Format  # noqa: E402
 import usm  # noqa: E402
 from conftest import Daemon, unique_instance  # noqa: E402
 from usm.ophyd import UsmMotor  # noqa: E402
+from usm.ophyd._link import _wall_time  # noqa: E402
 
 T = TypeVar("T")
 
@@ -232,6 +233,9 @@ def test_reads_follow_the_axis_and_configuration_is_live(daemon, RE):
     assert reading["motor"]["value"] == pytest.approx(18, abs=COUNT_DEG)
     assert reading["motor-on_target"]["value"] is True
     assert abs(time.time() - reading["motor"]["timestamp"]) < 5
+    # The conversion itself (a live tick is too fresh to tell it from the
+    # fallback to "now"): a tick 2 s old reads 2 s ago on the wall clock.
+    assert _wall_time(time.monotonic_ns() - 2_000_000_000) == pytest.approx(time.time() - 2, abs=0.1)
 
     run(lambda: counts.set(250))
     assert abs(axis.state().position_counts - 250) <= 1

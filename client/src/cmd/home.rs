@@ -13,7 +13,7 @@ use usm_shm_schema::{InstanceName, Rate};
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// index, home-switch, limit-negative, limit-positive or here (default: [homing] method).
-    #[arg(long, value_parser = parse_method, value_name = "METHOD")]
+    #[arg(long, value_parser = usm_shm_schema::cli::parse_homing_method, value_name = "METHOD")]
     method: Option<HomingMethod>,
 
     /// Search speed, e.g. 20deg/s (default: [homing] search_velocity_deg_per_s).
@@ -27,15 +27,6 @@ pub struct Args {
     /// Give up waiting after this long (e.g. 60s).
     #[arg(long, default_value = "60s", value_parser = parse_duration, value_name = "TIME")]
     timeout: Duration,
-}
-
-fn parse_method(text: &str) -> Result<HomingMethod, String> {
-    HomingMethod::from_name(text).ok_or_else(|| {
-        format!(
-            "'{text}' is not a homing method: use one of {}",
-            HomingMethod::NAMES
-        )
-    })
 }
 
 pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {

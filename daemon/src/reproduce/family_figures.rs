@@ -5,7 +5,8 @@
 use usm_plot::{Cell, HeatMap, HeatRow, LabelColumn, RGBColor, Scale};
 
 use super::family::{
-    FamilyReport, Member, Outcome, SETTLE_RATIO_TARGET, SINE_RMS_TARGET_COUNTS, Tally,
+    FamilyReport, Member, Outcome, RANDOM_MEMBERS, SETTLE_RATIO_TARGET, SINE_RMS_TARGET_COUNTS,
+    Tally,
 };
 
 /// Green up to the target, then orange to red.
@@ -102,9 +103,7 @@ fn rows(report: &FamilyReport, cell: impl Fn(&Outcome) -> Cell) -> Vec<HeatRow> 
         .map(|(index, (member, outcomes))| HeatRow {
             labels: row_labels(member),
             cells: outcomes.iter().map(|o| cell(o)).collect(),
-            starts_group: index > 0
-                && member.label == "drawn"
-                && report.members[index - 1].member.label != "drawn",
+            starts_group: index > 0 && index == named_members(report),
         })
         .collect()
 }
@@ -119,12 +118,13 @@ fn label_columns() -> Vec<LabelColumn> {
         .collect()
 }
 
+/// The nominal motor and the extremes come first; the drawn ones follow.
+fn named_members(report: &FamilyReport) -> usize {
+    report.members.len().saturating_sub(RANDOM_MEMBERS)
+}
+
 fn group_note(report: &FamilyReport) -> String {
-    let named = report
-        .members
-        .iter()
-        .take_while(|r| r.member.label != "drawn")
-        .count();
+    let named = named_members(report);
     format!(
         "Motors 0–{}: the nominal one, the extremes of each range and a USR60-class motor; {}–{}: drawn with seed {}. Noise: encoder noise, counts.",
         named.saturating_sub(1),

@@ -28,6 +28,26 @@ from ._units import seconds
 UNITS = ("counts", "deg", "rad", "rev")
 """The units a position takes (velocity: the same per second)."""
 
+PER_REV = {"deg": 360.0, "°": 360.0, "rad": 2 * math.pi, "rev": 1.0}
+"""A unit's size in revolutions ("counts" goes by counts_per_rev instead)."""
+
+
+def planned_move_s(travel: float, velocity: float, acceleration: float) -> float:
+    """An upper bound of a profiled move's duration, in the units' seconds:
+    the travel at the speed limit plus both ramps (a jerk limit lengthens
+    them less). 0 for limits the daemon would refuse."""
+    if not (velocity > 0 and math.isfinite(velocity) and math.isfinite(travel)):
+        return 0.0
+    ramps = 2 * velocity / acceleration if acceleration > 0 else 0.0
+    return abs(travel) / velocity + ramps
+
+
+def default_instance(instance: str | None = None) -> str:
+    """`instance`, else $USM_INSTANCE, else "default" (as usmctl chooses)."""
+    if instance is not None:
+        return instance
+    return os.environ.get("USM_INSTANCE") or _usm.DEFAULT_INSTANCE
+
 
 @dataclass(frozen=True)
 class Ticket:
@@ -138,8 +158,7 @@ class Axis:
     """
 
     def __init__(self, instance: str | None = None) -> None:
-        if instance is None:
-            instance = os.environ.get("USM_INSTANCE") or _usm.DEFAULT_INSTANCE
+        instance = default_instance(instance)
         self._instance = instance
         self._handle = _usm.Axis(instance)
 
@@ -256,7 +275,9 @@ class Axis:
         or was stopped short of the target.
         """
         if timeout is None:
-            timeout = self._planned_s(position, unit, relative, velocity, acceleration) + 10.0
+            # Planned only when waited for: without a wait it bounds nothing.
+            planned = self._planned_s(position, unit, relative, velocity, acceleration) if wait else 0.0
+            timeout = planned + 10.0
         result = self._native.move_profiled(
             _number("position", position),
             _unit(unit),
@@ -322,8 +343,7 @@ class Axis:
         """An upper bound of a profiled move's duration: the travel at the
         speed limit plus both ramps (a jerk limit lengthens them less)."""
         state = self.state()
-        per_rev = {"deg": 360.0, "°": 360.0, "rad": 2 * math.pi, "rev": 1.0}
-        counts_per_unit = state.counts_per_rev / per_rev.get(unit.lower(), state.counts_per_rev)
+        counts_per_unit = state.counts_per_rev / PER_REV.get(unit.lower(), state.counts_per_rev)
         target = _number("position", position) * counts_per_unit
         travel_counts = abs(target) if relative else abs(target - state.reference_counts)
         motion = self.get()["motion"]
@@ -332,9 +352,7 @@ class Axis:
              else motion["velocity_deg_per_s"] * counts_per_deg)
         a = (_number("acceleration", acceleration) * counts_per_unit if acceleration is not None
              else motion["acceleration_deg_per_s2"] * counts_per_deg)
-        if not (v > 0 and a > 0 and math.isfinite(travel_counts)):
-            return 0.0  # the daemon refuses such a move, with its reason
-        return travel_counts / v + 2 * v / a
+        return planned_move_s(travel_counts, v, a)
 
     def _finished(self, result: dict[str, Any]) -> Arrived:
         arrived = _arrived(result)

@@ -51,8 +51,7 @@ class _AxisBackend(SignalBackend[T]):
         self._metadata = metadata
         self._poll_period = poll_period
         self._value: T = _DEFAULTS[datatype]
-        self._callback: Callback[Reading[T]] | None = None
-        self._poll: asyncio.Task | None = None
+        self._poll: asyncio.Task | None = None  # follows the daemon while a callback is set
 
     def source(self, name: str, read: bool) -> str:
         return f"usm://{self._link.instance}/{self._field}"
@@ -84,12 +83,11 @@ class _AxisBackend(SignalBackend[T]):
         return await self.get_value()
 
     def set_callback(self, callback: Callback[Reading[T]] | None) -> None:
-        if callback is not None and self._callback is not None:
+        if callback is not None and self._poll is not None:
             raise RuntimeError("Cannot set a callback when one is already set")
         if self._poll is not None:
             self._poll.cancel()
             self._poll = None
-        self._callback = callback
         if callback is not None:
             self._poll = asyncio.create_task(self._follow(callback))
 

@@ -13,13 +13,10 @@ from typing import Any, Generic, TypeVar
 
 from ophyd_async.core import NotConnectedError
 
-from .._axis import Axis
+from .._axis import PER_REV, Axis
 from .._state import State
 
 T = TypeVar("T")
-
-# A unit's size in revolutions ("counts" goes by counts_per_rev instead).
-_PER_REV = {"deg": 360.0, "rad": 2 * math.pi, "rev": 1.0}
 
 _JOIN_TURNS = 3
 
@@ -80,17 +77,18 @@ class _Link:
     async def _parameters(self) -> dict[str, Any]:
         return await asyncio.to_thread(self.require().get)
 
+    @property
+    def _per_rev(self) -> float:
+        """The device's unit per revolution."""
+        return float(self.counts_per_rev) if self.units == "counts" else PER_REV[self.units]
+
     def to_units(self, counts: float) -> float:
         """`counts` in the device's units."""
-        if self.units == "counts":
-            return float(counts)
-        return counts * _PER_REV[self.units] / self.counts_per_rev
+        return counts * self._per_rev / self.counts_per_rev
 
     def from_deg(self, degrees: float) -> float:
         """`degrees` in the device's units."""
-        if self.units == "counts":
-            return degrees * self.counts_per_rev / 360.0
-        return degrees * _PER_REV[self.units] / 360.0
+        return degrees * self._per_rev / 360.0
 
     @property
     def precision(self) -> int:

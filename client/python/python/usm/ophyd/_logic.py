@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 from ophyd_async.core import DEFAULT_TIMEOUT, MovableLogic, SignalRW, TimeoutCalculator
 
-from .._axis import Axis, Ticket
+from .._axis import Axis, Ticket, planned_move_s
 from .._errors import Timeout
 from ._link import _Link
 
@@ -43,8 +43,8 @@ class _UsmMoveLogic(MovableLogic[float]):
         if self.link.mock or not (math.isfinite(velocity) and velocity > 0):
             return DEFAULT_TIMEOUT
         acceleration = self.link.from_deg(self.link.motion.get("acceleration_deg_per_s2", 0.0))
-        ramps = 2 * velocity / acceleration if acceleration > 0 else 0.0
-        return abs(new_position - old_position) / velocity + ramps + DEFAULT_TIMEOUT
+        travel = new_position - old_position
+        return planned_move_s(travel, velocity, acceleration) + DEFAULT_TIMEOUT
 
     async def move(self, new_position: float, timeout: TimeoutCalculator) -> None:
         if self.link.mock:

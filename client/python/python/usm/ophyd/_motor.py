@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import asyncio
 import math
-import os
 import time
 from functools import cached_property
 
@@ -21,8 +20,7 @@ from ophyd_async.core import (
 )
 from ophyd_async.core import StandardReadableFormat as Format
 
-from .._axis import UNITS, Axis
-from .._usm import DEFAULT_INSTANCE
+from .._axis import UNITS, Axis, default_instance
 from ._backend import _PARAMETER_POLL_PERIOD_S, _AxisBackend, _controller, _from_state
 from ._connector import _UsmConnector
 from ._link import _Link
@@ -57,9 +55,7 @@ class UsmMotor(StandardReadable, StandardMovable[float]):
     def __init__(self, instance: str | None = None, name: str = "", units: str = "deg") -> None:
         if units not in UNITS:
             raise ValueError(f"units {units!r} are not accepted: use one of {', '.join(UNITS)}")
-        if instance is None:
-            instance = os.environ.get("USM_INSTANCE") or DEFAULT_INSTANCE
-        self._link = link = _Link(instance=instance, units=units)
+        self._link = link = _Link(instance=default_instance(instance), units=units)
 
         def position() -> SignalMetadata:
             return SignalMetadata(units=units, precision=link.precision)
