@@ -102,7 +102,7 @@ done
 # so this compares the same source at another instruction set and another
 # opt-level: a stricter check than the same profile, and a cheaper one.
 cross_profile=(--config 'profile.dev.debug=false' --config 'profile.dev.opt-level=0'
-    --config 'profile.dev.package."*".opt-level=0')
+    --config 'profile.dev.package."*".opt-level=0' --config 'profile.dev.package."*".debug=false')
 declare -A build_s
 build() { # triple or "native"
     local s=$SECONDS cmd=(cargo build --locked -p usmd -p usmctl)
@@ -111,7 +111,11 @@ build() { # triple or "native"
         # nothing to do after the tests.
         cmd=(cargo test --locked --workspace --no-run)
     else
-        cmd=(env CARGO_INCREMENTAL=0 "${cmd[@]}" --target "$1" "${cross_profile[@]}")
+        # Without .ci/run's clippy-driver: the lints ran on the native
+        # build, and some (unnecessary_cast) differ with the C types of
+        # another target.
+        cmd=(env -u RUSTC_WORKSPACE_WRAPPER -u CLIPPY_ARGS CARGO_INCREMENTAL=0
+            "${cmd[@]}" --target "$1" "${cross_profile[@]}")
     fi
     quiet "${cmd[@]}" || fail "${cmd[*]}"
     build_s[$1]=$((SECONDS - s))

@@ -100,6 +100,9 @@ t0=$SECONDS
 # CI, after the tests, nothing to do (`cargo build -p usmd -p usmctl` would
 # unify features differently and rebuild some 6 minutes of dependencies).
 "$CARGO" test -q --workspace --no-run >>"$log" 2>&1 || fail "cargo test --workspace --no-run"
+# Its own workspace: built without .ci/run's clippy-driver (that lints the
+# main workspace's crates, with which the command above must agree).
+unset RUSTC_WORKSPACE_WRAPPER CLIPPY_ARGS
 CARGO_TARGET_DIR=$cosim_target "$CARGO" build -q --manifest-path fpga/cosim/Cargo.toml >>"$log" 2>&1 \
     || fail "cargo build --manifest-path fpga/cosim/Cargo.toml"
 # The bridge's own tests against the RTL: AXI, phase measurement, encoder, index, watchdog.

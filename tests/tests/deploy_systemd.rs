@@ -2,7 +2,9 @@
 //! minimal Debian tree with systemd-nspawn, installs the package, and drives
 //! usmd.service (READY=1, usmctl as user usmd, a watchdog restart, a stop
 //! that turns the drive off). Skips, saying why, without root, the tools or
-//! the package (`cargo deb -p usmd`, which .ci/run builds first).
+//! the package (`cargo deb -p usmd`; .ci/run packs the debug build after
+//! `cargo test --workspace` and runs this test again with
+//! `USM_DEPLOY_REQUIRED=1`, which turns the missing package into a failure).
 
 use std::fs::File;
 use std::os::unix::process::CommandExt;
@@ -65,7 +67,12 @@ fn the_package_runs_under_systemd_in_a_container() {
         return;
     }
     let Some(deb) = built_package() else {
-        eprintln!("skipped: no target/debian/usmd_*.deb (run `cargo deb -p usmd` first)");
+        let missing = "no target/debian/usmd_*.deb (run `cargo deb -p usmd` first)";
+        assert!(
+            std::env::var_os("USM_DEPLOY_REQUIRED").is_none(),
+            "USM_DEPLOY_REQUIRED is set and there is {missing}"
+        );
+        eprintln!("skipped: {missing}");
         return;
     };
 
