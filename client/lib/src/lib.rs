@@ -46,6 +46,7 @@
 #![recursion_limit = "256"]
 
 mod axis;
+pub mod command_queue;
 pub mod connection;
 pub mod format;
 mod homing;

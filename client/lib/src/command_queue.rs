@@ -1,0 +1,148 @@
+//! Commands that arrive from other threads (a viewer's, the network's),
+//! sent to one instance in the order they came by a thread of its own that
+//! owns the axis. A full queue refuses at once ("busy"), so a flooding
+//! client cannot queue minutes of moves; at shutdown what is still queued
+//! is answered "not sent". Used by `usmctl foxglove` and `usm-gateway`.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+
+use serde_json::Value;
+use thiserror::Error;
+use usm_shm_schema::InstanceName;
+use usm_shm_schema::cli::error_line;
+
+use crate::axis::Axis;
+use crate::connection::ConnectError;
+use crate::json_command::Command;
+
+/// What became of a command: the daemon's acceptance as JSON, or the one
+/// line a refusal prints.
+pub type Outcome = Result<Value, String>;
+
+/// Called once with the outcome, from the worker or at once.
+pub type Respond = Box<dyn FnOnce(Outcome) + Send>;
+
+struct Job {
+    command: Command,
+    respond: Respond,
+}
+
+#[derive(Debug, Error)]
+pub enum CommandQueueStartError {
+    #[error("cannot start the command thread")]
+    Spawn(#[source] std::io::Error),
+    #[error(transparent)]
+    Connect(#[from] ConnectError),
+    #[error("the command thread ended before opening the instance")]
+    Ended,
+}
+
+/// The queue and the worker that empties it.
+pub struct CommandQueue {
+    /// Who is stopping, for the "not sent" words: "usmctl foxglove".
+    owner: &'static str,
+    capacity: usize,
+    queue: Mutex<Option<SyncSender<Job>>>,
+    stopping: Arc<AtomicBool>,
+    worker: Mutex<Option<JoinHandle<()>>>,
+}
+
+impl CommandQueue {
+    /// Opens the worker's own connection to the instance first, so that a
+    /// missing daemon is said here, not at the first command.
+    pub fn start(
+        instance: &InstanceName,
+        capacity: usize,
+        owner: &'static str,
+        thread_name: &str,
+    ) -> Result<CommandQueue, CommandQueueStartError> {
+        let stopping = Arc::new(AtomicBool::new(false));
+        let (queue, jobs) = std::sync::mpsc::sync_channel::<Job>(capacity);
+        let (opened, open_result) = std::sync::mpsc::channel();
+        let name = instance.clone();
+        let worker_stopping = Arc::clone(&stopping);
+        let worker = std::thread::Builder::new()
+            .name(thread_name.into())
+            .spawn(move || match Axis::open_instance(&name) {
+                Ok(axis) => {
+                    let _ = opened.send(Ok(()));
+                    run_worker(axis, jobs, &worker_stopping, owner);
+                }
+                Err(error) => {
+                    let _ = opened.send(Err(error));
+                }
+            })
+            .map_err(CommandQueueStartError::Spawn)?;
+        open_result
+            .recv()
+            .map_err(|_| CommandQueueStartError::Ended)??;
+        Ok(CommandQueue {
+            owner,
+            capacity,
+            queue: Mutex::new(Some(queue)),
+            stopping,
+            worker: Mutex::new(Some(worker)),
+        })
+    }
+
+    /// Queues the command, or refuses it at once when the queue is full or
+    /// stopping; `respond` gets the outcome either way.
+    pub fn submit(&self, command: Command, respond: Respond) {
+        let job = Job { command, respond };
+        let queued = match self.queue.lock() {
+            Ok(queue) => match queue.as_ref() {
+                Some(queue) => queue.try_send(job),
+                None => Err(TrySendError::Disconnected(job)),
+            },
+            Err(_) => Err(TrySendError::Disconnected(job)),
+        };
+        match queued {
+            Ok(()) => {}
+            Err(TrySendError::Full(job)) => (job.respond)(Err(format!(
+                "busy: {} commands are waiting to be sent; send this one again",
+                self.capacity
+            ))),
+            Err(TrySendError::Disconnected(job)) => (job.respond)(Err(not_sent(self.owner))),
+        }
+    }
+
+    /// Sends nothing more: what is queued is answered "not sent", the
+    /// command under way finishes (within the reply timeout), then the
+    /// worker ends.
+    pub fn shut_down(&self) {
+        self.stopping.store(true, Ordering::Relaxed);
+        if let Ok(mut queue) = self.queue.lock() {
+            queue.take();
+        }
+        let worker = self.worker.lock().ok().and_then(|mut worker| worker.take());
+        if let Some(worker) = worker {
+            let _ = worker.join();
+        }
+    }
+}
+
+impl Drop for CommandQueue {
+    fn drop(&mut self) {
+        self.shut_down();
+    }
+}
+
+fn not_sent(owner: &str) -> String {
+    format!("not sent: {owner} is stopping")
+}
+
+fn run_worker(mut axis: Axis, jobs: Receiver<Job>, stopping: &AtomicBool, owner: &str) {
+    for job in jobs {
+        let outcome = if stopping.load(Ordering::Relaxed) {
+            Err(not_sent(owner))
+        } else {
+            job.command
+                .execute(&mut axis)
+                .map_err(|error| error_line(&error))
+        };
+        (job.respond)(outcome);
+    }
+}
