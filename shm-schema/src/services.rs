@@ -28,7 +28,7 @@ pub enum InstanceNameError {
 }
 
 /// A validated instance name: 1–32 characters of `[A-Za-z0-9_-]`.
-#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct InstanceName(String);
 
 impl InstanceName {

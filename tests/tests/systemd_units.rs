@@ -1,14 +1,16 @@
 //! The systemd units: `systemd-analyze verify` has nothing to say about them,
 //! `systemd-analyze security` rates each at an exposure of 2.0 or less, the
-//! two stay alike, and the .deb installs what they name.
+//! two of usmd stay alike, and the .deb installs what they name.
 
 use usm_tests::units::{self, UnitRoot};
 
 /// Each unit file with the unit name it is analysed as (a template needs an
 /// instance).
-const UNITS: [(&str, &str); 2] = [
+const UNITS: [(&str, &str); 3] = [
     ("usmd.service", "usmd.service"),
     ("usmd@.service", "usmd@x.service"),
+    // docs/remote.md; not in the .deb yet.
+    ("usm-gateway.service", "usm-gateway.service"),
 ];
 
 const MAX_EXPOSURE: f64 = 2.0;
@@ -18,7 +20,7 @@ fn root() -> UnitRoot {
 }
 
 #[test]
-fn verify_is_silent_on_both_units() {
+fn verify_is_silent_on_every_unit() {
     if !units::have_systemd_analyze() {
         return;
     }
