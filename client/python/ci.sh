@@ -10,10 +10,9 @@ cd "$(dirname "$0")/../.."
 started=$SECONDS
 venv=target/python-ci-venv
 python3 -m venv --clear "$venv"
-# Built here in the dev profile, whose dependencies `cargo test --workspace`
-# has compiled already: 49 s of compiling against about 140 s in the
-# package's own profile on 2 cores. A user's install uses that profile.
-export MATURIN_PEP517_ARGS=${MATURIN_PEP517_ARGS:---profile dev}
+# Unoptimised here: the same code, 45 s less compiling on 2 cores (2m22
+# against 3m08 at the package's opt-level 1); a user's install optimises.
+export CARGO_PROFILE_PYTHON_OPT_LEVEL=${CARGO_PROFILE_PYTHON_OPT_LEVEL:-0}
 "$venv/bin/python" -m pip install -q --disable-pip-version-check "./client/python[test]"
 installed=$((SECONDS - started))
 # The daemons the tests start: built by `cargo test --workspace`; build
