@@ -14,7 +14,7 @@ use anyhow::{Context as _, Result};
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::ipc;
 use serde_json::{Value, json};
-use usm_client::connection::{Connection, ExchangeError, RESPONSE_TIMEOUT};
+use usm_client::connection::{Connection, RESPONSE_TIMEOUT};
 use usm_client::report::{event_json, stats_json};
 use usm_shm_schema::events::EVENT_HISTORY;
 use usm_shm_schema::{
@@ -310,11 +310,7 @@ fn read(
     offer(Outgoing::Info);
     while !stop.load(Ordering::Relaxed) {
         samples.clear();
-        if connection.drain_state(&mut samples)? > 0 {
-            last_received = Instant::now();
-        } else if last_received.elapsed() > RESPONSE_TIMEOUT {
-            return Err(ExchangeError::Timeout(instance.to_string()).into());
-        }
+        connection.drain_state_or_silence(&mut samples, &mut last_received)?;
         counters
             .states_read
             .fetch_add(samples.len() as u64, Ordering::Relaxed);

@@ -264,6 +264,23 @@ impl Connection {
         }
     }
 
+    /// [`Connection::drain_state`] for a reader that polls: `last_received`
+    /// is when a sample last came, and a daemon silent for longer than
+    /// [`RESPONSE_TIMEOUT`] is a timeout.
+    pub fn drain_state_or_silence(
+        &mut self,
+        out: &mut Vec<StateSample>,
+        last_received: &mut Instant,
+    ) -> Result<usize, ExchangeError> {
+        let drained = self.drain_state(out)?;
+        if drained > 0 {
+            *last_received = Instant::now();
+        } else if last_received.elapsed() > RESPONSE_TIMEOUT {
+            return Err(ExchangeError::Timeout(self.instance.to_string()));
+        }
+        Ok(drained)
+    }
+
     /// The newest state sample, waiting up to [`RESPONSE_TIMEOUT`] for one
     /// (subscribe first: without a subscription none comes).
     pub fn latest_state(&mut self) -> Result<StateSample, ExchangeError> {

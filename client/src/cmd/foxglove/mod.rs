@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context as _, Result};
 use foxglove::websocket::Capability;
-use usm_client::connection::{Connection, ExchangeError, RESPONSE_TIMEOUT};
+use usm_client::connection::{Connection, RESPONSE_TIMEOUT};
 use usm_client::wall_clock::{WallClock, realtime_ns};
 use usm_shm_schema::{InfoSample, InstanceName, StateSample};
 
@@ -162,11 +162,7 @@ fn serve(
     let mut last_received = Instant::now();
     while !stop.load(Ordering::Relaxed) {
         samples.clear();
-        if connection.drain_state(&mut samples)? > 0 {
-            last_received = Instant::now();
-        } else if last_received.elapsed() > RESPONSE_TIMEOUT {
-            return Err(ExchangeError::Timeout(instance.to_string()).into());
-        }
+        connection.drain_state_or_silence(&mut samples, &mut last_received)?;
         for sample in &samples {
             // Serialised only if a viewer is subscribed (Channels::state).
             if decimator.keep(sample.timestamp_ns) {
