@@ -83,6 +83,10 @@ pub fn emulator_path() -> PathBuf {
     binary("usm-fpga-emu")
 }
 
+pub fn gateway_path() -> PathBuf {
+    binary("usm-gateway")
+}
+
 /// `usm-fpga-emu` playing the FPGA behind a register file of its own;
 /// stopped, and the file removed, on drop.
 pub struct Emulator {

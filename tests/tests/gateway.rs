@@ -10,20 +10,11 @@ use std::time::{Duration, Instant};
 use nix::sys::signal::{Signal, kill};
 use nix::unistd::Pid;
 use serde_json::Value;
-use usm_tests::{Daemon, leftover_files, unique_instance};
+use usm_tests::{Daemon, gateway_path, leftover_files, unique_instance};
 use zenoh::Wait;
 
 /// Every wait here ends: a hang fails the test instead.
 const LIMIT: Duration = Duration::from_secs(20);
-
-fn gateway_path() -> std::path::PathBuf {
-    let exe = std::env::current_exe().expect("test binary path");
-    let dir = exe
-        .parent()
-        .and_then(std::path::Path::parent)
-        .expect("target directory");
-    dir.join("usm-gateway")
-}
 
 /// A free loopback port (the gateway's listen endpoint).
 fn free_port() -> u16 {

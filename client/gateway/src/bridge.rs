@@ -6,7 +6,7 @@
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TrySendError};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -72,6 +72,35 @@ pub struct Counters {
     pub put_errors: AtomicU64,
     pub commands_accepted: AtomicU64,
     pub commands_refused: AtomicU64,
+}
+
+/// The counters at one moment: the `…/gateway` message and the summary.
+#[derive(serde::Serialize)]
+struct CountersNow<'a> {
+    instance: &'a str,
+    states_read: u64,
+    states_published: u64,
+    states_lost: u64,
+    others_lost: u64,
+    put_errors: u64,
+    commands_accepted: u64,
+    commands_refused: u64,
+}
+
+impl Counters {
+    fn now<'a>(&self, instance: &'a str) -> CountersNow<'a> {
+        let load = |counter: &AtomicU64| counter.load(Ordering::Relaxed);
+        CountersNow {
+            instance,
+            states_read: load(&self.states_read),
+            states_published: load(&self.states_published),
+            states_lost: load(&self.states_lost),
+            others_lost: load(&self.others_lost),
+            put_errors: load(&self.put_errors),
+            commands_accepted: load(&self.commands_accepted),
+            commands_refused: load(&self.commands_refused),
+        }
+    }
 }
 
 /// An instance served on zenoh until its daemon stops publishing or the
@@ -171,15 +200,14 @@ impl Bridge {
 
     /// What it passed on and lost, in words.
     pub fn summary(&self) -> String {
-        let load = |counter: &AtomicU64| counter.load(Ordering::Relaxed);
-        let counters = &self.counters;
+        let now = self.counters.now(self.instance.as_str());
         format!(
             "{} states read, {} published, {} lost to a full queue; {} commands accepted, {} refused",
-            load(&counters.states_read),
-            load(&counters.states_published),
-            load(&counters.states_lost),
-            load(&counters.commands_accepted),
-            load(&counters.commands_refused),
+            now.states_read,
+            now.states_published,
+            now.states_lost,
+            now.commands_accepted,
+            now.commands_refused,
         )
     }
 
@@ -296,14 +324,12 @@ fn read(
     let mut last_counters = Instant::now();
     let mut report: Option<DoctorReport> = None;
     let offer = |message: Outgoing| match queue.try_send(message) {
-        Ok(()) => true,
+        Ok(()) => {}
         Err(TrySendError::Full(Outgoing::State(_))) => {
             counters.states_lost.fetch_add(1, Ordering::Relaxed);
-            false
         }
         Err(_) => {
             counters.others_lost.fetch_add(1, Ordering::Relaxed);
-            false
         }
     };
     // The info first: subscribers that are there get it at once.
@@ -381,7 +407,8 @@ impl Publishers {
                 .congestion_control(CongestionControl::Drop)
                 .priority(priority)
                 // Batched: at a thousand states a second, one message each
-                // lost samples under load (docs/remote.md).
+                // (express) lost samples under load in the zenoh probe of
+                // the research for this gateway.
                 .express(false)
                 .wait()
                 .map_err(|error| anyhow::anyhow!("cannot declare the publisher {key}: {error}"))
@@ -420,69 +447,46 @@ fn publish(
     info: &Value,
 ) {
     let mut json = Vec::with_capacity(4096);
-    let put = |publisher: &Publisher<'static>, json: &mut Vec<u8>, value: &dyn erased::Json| {
-        json.clear();
-        if value.write(json).is_ok() && publisher.put(json.as_slice()).wait().is_ok() {
-            return true;
-        }
-        counters.put_errors.fetch_add(1, Ordering::Relaxed);
-        false
-    };
-    loop {
-        let message = match outgoing.recv_timeout(Duration::from_millis(100)) {
-            Ok(message) => message,
-            Err(RecvTimeoutError::Timeout) => continue,
-            Err(RecvTimeoutError::Disconnected) => return,
-        };
+    for message in outgoing {
         match message {
             Outgoing::State(sample) => {
-                if put(&publishers.state, &mut json, &sample) {
+                if put_json(&publishers.state, &mut json, &sample, counters) {
                     counters.states_published.fetch_add(1, Ordering::Relaxed);
                 }
             }
             Outgoing::Event(event) => {
-                put(&publishers.events, &mut json, &event_json(&event));
+                put_json(&publishers.events, &mut json, &event_json(&event), counters);
             }
             Outgoing::Stats(stats) => {
-                put(
-                    &publishers.stats,
-                    &mut json,
-                    &stats_json(instance.as_str(), &stats, None),
-                );
+                let value = stats_json(instance.as_str(), &stats, None);
+                put_json(&publishers.stats, &mut json, &value, counters);
             }
             Outgoing::Doctor(report) => {
-                put(&publishers.doctor, &mut json, &report);
+                put_json(&publishers.doctor, &mut json, &report, counters);
             }
             Outgoing::Info => {
-                put(&publishers.info, &mut json, info);
+                put_json(&publishers.info, &mut json, info, counters);
             }
             Outgoing::Counters => {
-                let load = |counter: &AtomicU64| counter.load(Ordering::Relaxed);
-                let value = json!({
-                    "instance": instance.as_str(),
-                    "states_read": load(&counters.states_read),
-                    "states_published": load(&counters.states_published),
-                    "states_lost": load(&counters.states_lost),
-                    "others_lost": load(&counters.others_lost),
-                    "put_errors": load(&counters.put_errors),
-                    "commands_accepted": load(&counters.commands_accepted),
-                    "commands_refused": load(&counters.commands_refused),
-                });
-                put(&publishers.counters, &mut json, &value);
+                let now = counters.now(instance.as_str());
+                put_json(&publishers.counters, &mut json, &now, counters);
             }
         }
     }
 }
 
-/// Serialising any of the messages into one buffer.
-mod erased {
-    pub trait Json {
-        fn write(&self, out: &mut Vec<u8>) -> serde_json::Result<()>;
+/// `value` as JSON through `json` onto `publisher`; a failure is counted.
+fn put_json<T: serde::Serialize>(
+    publisher: &Publisher<'static>,
+    json: &mut Vec<u8>,
+    value: &T,
+    counters: &Counters,
+) -> bool {
+    json.clear();
+    let put = serde_json::to_writer(&mut *json, value).is_ok()
+        && publisher.put(json.as_slice()).wait().is_ok();
+    if !put {
+        counters.put_errors.fetch_add(1, Ordering::Relaxed);
     }
-
-    impl<T: serde::Serialize> Json for T {
-        fn write(&self, out: &mut Vec<u8>) -> serde_json::Result<()> {
-            serde_json::to_writer(out, self)
-        }
-    }
+    put
 }

@@ -32,11 +32,7 @@ pub fn host_token(host: &str) -> String {
 /// '_' and '.', as hostnames and instance names have them; none of zenoh's
 /// '*', '$', '#', '?' or '/'.
 pub fn parse_host(text: &str) -> Result<String, String> {
-    let ok = !text.is_empty()
-        && text.len() <= 64
-        && text
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'));
+    let ok = !text.is_empty() && text.len() <= 64 && text.chars().all(fits_a_key);
     if ok {
         Ok(text.to_string())
     } else {
@@ -44,6 +40,11 @@ pub fn parse_host(text: &str) -> Result<String, String> {
             "'{text}' cannot name a host in usm's keys: use 1 to 64 letters, digits, '-', '_' or '.'"
         ))
     }
+}
+
+/// A character a host name may have in a key.
+fn fits_a_key(c: char) -> bool {
+    c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.')
 }
 
 /// This machine's host name (the kernel's), made fit for a key: other
@@ -54,13 +55,7 @@ pub fn this_host() -> String {
         .trim()
         .chars()
         .take(64)
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') {
-                c
-            } else {
-                '-'
-            }
-        })
+        .map(|c| if fits_a_key(c) { c } else { '-' })
         .collect();
     if name.is_empty() {
         "localhost".to_string()

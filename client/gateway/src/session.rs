@@ -11,13 +11,12 @@ use zenoh::Config;
 /// Where the gateway listens when neither --listen nor the file says.
 pub const DEFAULT_LISTEN: &str = "tcp/127.0.0.1:7447";
 
-/// How long a silent peer lives, ms: a remote client sees "connection
-/// lost" this long after a cut (zenoh's default is 10 s).
-pub const LEASE_MS: u64 = 2000;
-
 /// What the gateway sets unless the file does (json5 key path, value).
-const DEFAULTS: [(&str, &str); 5] = [
+const DEFAULTS: [(&str, &str); 6] = [
     ("mode", "\"router\""),
+    // How long a silent peer lives, ms: a remote client sees the gateway
+    // gone this long after a cut (zenoh's default is 10 s).
+    ("transport/link/tx/lease", "2000"),
     ("scouting/multicast/enabled", "false"),
     ("scouting/gossip/enabled", "false"),
     // usm's own tick times and sequence numbers are in every sample.
@@ -42,17 +41,12 @@ pub fn gateway_config(file: Option<&Path>, listen: &[String]) -> Result<Config> 
         }
         None => Config::default(),
     };
+    // A key the file leaves out still has zenoh's default (as has every
+    // key without a file), so the file's own choices stay.
     for (key, value) in DEFAULTS {
-        if file.is_none() || !mentions(&config, key) {
+        if !mentions(&config, key) {
             insert(&mut config, key, value)?;
         }
-    }
-    if file.is_none() || !mentions(&config, "transport/link/tx/lease") {
-        insert(
-            &mut config,
-            "transport/link/tx/lease",
-            &LEASE_MS.to_string(),
-        )?;
     }
     let endpoints: Vec<String> = if listen.is_empty() {
         match listen_endpoints(&config) {
