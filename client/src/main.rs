@@ -7,6 +7,7 @@ mod generated;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use usm_client::remote::{Remote, RemoteTarget};
 use usm_shm_schema::InstanceName;
 use usm_shm_schema::services::{DEFAULT_INSTANCE, INSTANCE_ENV};
 
@@ -21,12 +22,29 @@ struct Cli {
     #[arg(long, global = true, env = INSTANCE_ENV, default_value = DEFAULT_INSTANCE, value_name = "NAME")]
     instance: String,
 
+    /// Reach the axes through a usm-gateway (tcp/HOST:PORT, docs/remote.md)
+    /// instead of this host's shared memory.
+    #[arg(long, global = true, env = "USM_CONNECT", value_name = "ENDPOINT")]
+    connect: Option<String>,
+
+    /// A zenoh configuration (json5) for the remote connection: endpoints,
+    /// TLS, user and password (--connect replaces its endpoints).
+    #[arg(long, global = true, env = "USM_ZENOH_CONFIG", value_name = "FILE")]
+    zenoh_config: Option<std::path::PathBuf>,
+
+    /// The host of the instance, when several reachable hosts have one of
+    /// that name (remote only).
+    #[arg(long, global = true, env = "USM_HOST", value_name = "NAME")]
+    host: Option<String>,
+
     #[command(subcommand)]
     command: Command,
 }
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// The axes there are: this host's, or (--connect) every reachable host's.
+    List,
     /// Step to a position (36deg, 0.1rev, 1000counts, …): the paper's unprofiled setpoint.
     Setpoint(cmd::setpoint::Args),
     /// Profiled move with velocity, acceleration and jerk limits (S-curve or trapezoid).
@@ -109,25 +127,46 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    let remote = cli.connect.is_some() || cli.zenoh_config.is_some();
+    if remote && !cli.command.works_remotely() {
+        eprintln!(
+            "usmctl: {} does not work over --connect yet: run it on the axis's own host (remote: {})",
+            cli.command.name(),
+            cmd::REMOTE_COMMANDS
+        );
+        return ExitCode::from(2);
+    }
+    let target = match target(instance, &cli) {
+        Ok(target) => target,
+        Err(error) => {
+            eprintln!(
+                "usmctl: {}",
+                usm_shm_schema::cli::error_line(error.as_ref())
+            );
+            return ExitCode::FAILURE;
+        }
+    };
+    let instance = &target.instance;
     let result = match cli.command {
-        Command::Setpoint(args) => cmd::setpoint::run(&instance, args),
-        Command::Move(args) => cmd::r#move::run(&instance, args),
-        Command::Stop => cmd::stop::run(&instance),
-        Command::Home(args) => cmd::home::run(&instance, args),
-        Command::Track(args) => cmd::track::run(&instance, args),
-        Command::Set(args) => cmd::set::run(&instance, args),
-        Command::Get(args) => cmd::get::run(&instance, args),
-        Command::Status(args) => cmd::status::run(&instance, args),
-        Command::Watch(args) => cmd::watch::run(&instance, args),
-        Command::Stats(args) => cmd::stats::run(&instance, args),
-        Command::Doctor(args) => cmd::doctor::run(&instance, args),
-        Command::Enable => cmd::enable::run(&instance),
-        Command::Disable => cmd::disable::run(&instance),
-        Command::Reset => cmd::reset::run(&instance),
-        Command::Events(args) => cmd::events::run(&instance, args),
-        Command::Foxglove(args) => cmd::foxglove::run(&instance, args),
-        Command::Record(args) => cmd::record::run(&instance, args),
-        Command::Replay(args) => cmd::replay::run(&instance, args),
+        Command::List => cmd::list::run(&target),
+        Command::Setpoint(args) => cmd::setpoint::run(&target, args),
+        Command::Move(args) => cmd::r#move::run(&target, args),
+        Command::Stop => cmd::stop::run(&target),
+        Command::Home(args) => cmd::home::run(instance, args),
+        Command::Track(args) => cmd::track::run(instance, args),
+        Command::Set(args) => cmd::set::run(instance, args),
+        Command::Get(args) => cmd::get::run(instance, args),
+        Command::Status(args) => cmd::status::run(&target, args),
+        Command::Watch(args) => cmd::watch::run(&target, args),
+        Command::Stats(args) => cmd::stats::run(&target, args),
+        Command::Doctor(args) => cmd::doctor::run(instance, args),
+        Command::Enable => cmd::enable::run(&target),
+        Command::Disable => cmd::disable::run(&target),
+        Command::Reset => cmd::reset::run(&target),
+        Command::Events(args) => cmd::events::run(&target, args),
+        Command::Foxglove(args) => cmd::foxglove::run(instance, args),
+        Command::Record(args) => cmd::record::run(instance, args),
+        Command::Replay(args) => cmd::replay::run(instance, args),
         Command::Plot(args) => cmd::plot::run(args),
         Command::Recover(args) => cmd::recover::run(args),
         Command::Completions(args) => cmd::completions::run(&args),
@@ -141,5 +180,56 @@ fn main() -> ExitCode {
             );
             ExitCode::FAILURE
         }
+    }
+}
+
+/// The axis to talk to; connects to the gateways first with --connect or
+/// --zenoh-config (a gateway that does not answer fails here).
+fn target(instance: InstanceName, cli: &Cli) -> anyhow::Result<cmd::Target> {
+    let remote = if cli.connect.is_some() || cli.zenoh_config.is_some() {
+        let target = RemoteTarget {
+            endpoint: cli.connect.clone(),
+            config_file: cli.zenoh_config.clone(),
+        };
+        Some(Remote::connect(&target)?)
+    } else {
+        if cli.host.is_some() {
+            anyhow::bail!(
+                "--host names the host of a remote instance: use it with --connect tcp/HOST:PORT"
+            );
+        }
+        None
+    };
+    Ok(cmd::Target {
+        instance,
+        remote,
+        host: cli.host.clone(),
+    })
+}
+
+impl Command {
+    /// Whether it works through a gateway (cmd::REMOTE_COMMANDS).
+    fn works_remotely(&self) -> bool {
+        matches!(
+            self,
+            Command::List
+                | Command::Status(_)
+                | Command::Watch(_)
+                | Command::Events(_)
+                | Command::Stats(_)
+                | Command::Setpoint(_)
+                | Command::Move(_)
+                | Command::Stop
+                | Command::Enable
+                | Command::Disable
+                | Command::Reset
+        )
+    }
+
+    /// Its name on the command line.
+    fn name(&self) -> String {
+        let debug = format!("{self:?}");
+        let variant = debug.split(['(', ' ']).next().unwrap_or_default();
+        variant.to_lowercase()
     }
 }

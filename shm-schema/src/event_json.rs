@@ -26,6 +26,34 @@ pub fn event_json(event: &ModeEvent) -> Value {
         "position_counts": event.position_counts,
         "setpoint_counts": event.setpoint_counts,
         "last_command_id": event.last_command_id,
+        "kind": event.kind,
+        "detail": event.detail,
+    })
+}
+
+/// An [`event_json`] object read back into its event (a remote client's
+/// events); None when a field is missing or mistyped.
+pub fn event_from_json(value: &Value) -> Option<ModeEvent> {
+    let integer = |key: &str| value.get(key)?.as_u64();
+    let small = |key: &str| u32::try_from(integer(key)?).ok();
+    let signed = |key: &str| value.get(key)?.as_i64();
+    let mode = |key: &str| {
+        let name = value.get(key)?.as_str()?;
+        (0..8).find(|&code| Mode::from_code(code).map(Mode::name) == Some(name))
+    };
+    Some(ModeEvent {
+        tick: integer("tick")?,
+        timestamp_ns: integer("timestamp_ns")?,
+        from_mode: mode("from")?,
+        to_mode: mode("to")?,
+        fault_code: small("fault_code")?,
+        position_counts: signed("position_counts")?,
+        setpoint_counts: signed("setpoint_counts")?,
+        last_command_id: integer("last_command_id")?,
+        schema_version: crate::SCHEMA_VERSION,
+        // Absent in recordings made before they were added: a change of mode.
+        kind: small("kind").unwrap_or(0),
+        detail: small("detail").unwrap_or(0),
     })
 }
 
@@ -46,6 +74,8 @@ pub fn event_schema() -> Value {
             "position_counts": {"type": "integer"},
             "setpoint_counts": {"type": "integer"},
             "last_command_id": {"type": "integer"},
+            "kind": {"type": "integer", "description": "0 a change of mode, 1 parameters changed, 2 a streamed trajectory ran dry, 3 homed, 4 homing failed"},
+            "detail": {"type": "integer", "description": "for kind 4, the homing failure's code"},
         },
         "required": ["tick", "timestamp_ns", "from", "to", "fault_code", "fault",
             "position_counts", "setpoint_counts", "last_command_id"],
@@ -84,5 +114,26 @@ mod tests {
             let name = Mode::from_code(code).map(Mode::name).unwrap();
             assert!(names.contains(&json!(name)), "{name}");
         }
+    }
+
+    #[test]
+    fn events_read_back_from_their_json_are_the_same() {
+        let event = ModeEvent {
+            tick: 77,
+            timestamp_ns: 123_456_789,
+            from_mode: Mode::Enabled.code(),
+            to_mode: Mode::Fault.code(),
+            fault_code: FaultCode::EncoderStalled.code(),
+            position_counts: -40,
+            setpoint_counts: 1000,
+            last_command_id: 9,
+            schema_version: crate::SCHEMA_VERSION,
+            kind: crate::events::HOMING_FAILED,
+            detail: 2,
+        };
+        let back = event_from_json(&event_json(&event)).unwrap();
+        assert_eq!(back, event);
+        assert_eq!(back.describe(), event.describe());
+        assert_eq!(event_from_json(&json!({"tick": 1})), None);
     }
 }

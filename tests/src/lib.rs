@@ -5,6 +5,7 @@
 //! The binaries are the ones `cargo test --workspace` builds next to the
 //! test executables (target/<profile>/usmd and usmctl).
 
+pub mod gateway;
 pub mod units;
 
 use std::path::{Path, PathBuf};

@@ -3,125 +3,13 @@
 //! the gateway's counters, and commands it through the queryable with the
 //! local path's validation and words (docs/remote.md).
 
-use std::process::{Child, Command, Stdio};
 use std::sync::mpsc::{Receiver, sync_channel};
 use std::time::{Duration, Instant};
 
-use nix::sys::signal::{Signal, kill};
-use nix::unistd::Pid;
 use serde_json::Value;
-use usm_tests::{Daemon, gateway_path, leftover_files, unique_instance};
+use usm_tests::gateway::{Gateway, LIMIT};
+use usm_tests::{Daemon, leftover_files, unique_instance};
 use zenoh::Wait;
-
-/// Every wait here ends: a hang fails the test instead.
-const LIMIT: Duration = Duration::from_secs(20);
-
-/// A free loopback port (the gateway's listen endpoint).
-fn free_port() -> u16 {
-    let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("bind a free port");
-    listener.local_addr().expect("local address").port()
-}
-
-/// A `usm-gateway` on a loopback port of its own, serving one instance
-/// under a host name of its own; stopped on drop.
-struct Gateway {
-    child: Option<Child>,
-    log: std::path::PathBuf,
-    port: u16,
-    host: String,
-}
-
-impl Gateway {
-    fn start(instance: &str) -> Gateway {
-        let host = unique_instance("gwhost");
-        let port = free_port();
-        let log = std::env::temp_dir().join(format!("usm-gateway-{host}.log"));
-        let child = Command::new(gateway_path())
-            .args(["--listen", &format!("tcp/127.0.0.1:{port}")])
-            .args(["--host", &host, "--instance", instance])
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(std::fs::File::create(&log).expect("gateway log"))
-            .spawn()
-            .expect("spawn usm-gateway (built by cargo test --workspace)");
-        Gateway {
-            child: Some(child),
-            log,
-            port,
-            host,
-        }
-    }
-
-    fn stderr(&self) -> String {
-        std::fs::read_to_string(&self.log).unwrap_or_default()
-    }
-
-    fn wait_for(&self, text: &str) {
-        let start = Instant::now();
-        while !self.stderr().contains(text) {
-            assert!(
-                start.elapsed() < LIMIT,
-                "usm-gateway never printed {text:?}:\n{}",
-                self.stderr()
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
-    }
-
-    fn key(&self, instance: &str, topic: &str) -> String {
-        format!("usm/{}/{instance}/{topic}", self.host)
-    }
-
-    /// A client session to it, as a remote host opens one.
-    fn client(&self) -> zenoh::Session {
-        let config = format!(
-            r#"{{ mode: "client", connect: {{ endpoints: ["tcp/127.0.0.1:{}"] }},
-                 scouting: {{ multicast: {{ enabled: false }}, gossip: {{ enabled: false }} }} }}"#,
-            self.port
-        );
-        let config = zenoh::Config::from_json5(&config).expect("client config");
-        let start = Instant::now();
-        loop {
-            match zenoh::open(config.clone()).wait() {
-                Ok(session) => return session,
-                Err(error) => assert!(
-                    start.elapsed() < LIMIT,
-                    "cannot reach the gateway: {error}\n{}",
-                    self.stderr()
-                ),
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        }
-    }
-
-    /// SIGTERM, and its exit code.
-    fn stop(&mut self) -> Option<i32> {
-        let mut child = self.child.take()?;
-        let _ = kill(Pid::from_raw(child.id() as i32), Signal::SIGTERM);
-        let start = Instant::now();
-        loop {
-            if let Some(status) = child.try_wait().expect("try_wait") {
-                return status.code();
-            }
-            if start.elapsed() > LIMIT {
-                let _ = child.kill();
-                let _ = child.wait();
-                panic!("usm-gateway did not stop on SIGTERM:\n{}", self.stderr());
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
-    }
-}
-
-impl Drop for Gateway {
-    fn drop(&mut self) {
-        if let Some(mut child) = self.child.take() {
-            let _ = child.kill();
-            let _ = child.wait();
-        }
-        let _ = std::fs::remove_file(&self.log);
-    }
-}
 
 /// One command through the queryable: the reply's JSON, or its refusal.
 fn command(session: &zenoh::Session, key: &str, payload: &str) -> Result<Value, String> {

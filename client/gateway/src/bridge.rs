@@ -29,7 +29,8 @@ use zenoh::query::Queryable;
 use zenoh::{Session, matching::MatchingListener};
 
 use crate::commands::CommandGate;
-use crate::keys;
+use crate::kept_events::KeptEvents;
+use usm_client::remote::keys;
 
 /// Between two reads of the instance: a few ticks, well inside the state
 /// subscriber's buffer of a second.
@@ -114,6 +115,7 @@ pub struct Bridge {
     commands: Arc<CommandGate>,
     _command_queryable: Queryable<()>,
     _info_queryable: Queryable<()>,
+    _events_queryable: Queryable<()>,
     _token: LivelinessToken,
 }
 
@@ -165,6 +167,9 @@ impl Bridge {
             keys::topic(host, instance.as_str(), keys::INFO),
             info.to_string(),
         )?;
+        let kept_events = Arc::new(KeptEvents::default());
+        let events_queryable =
+            kept_events.declare(session, keys::topic(host, instance.as_str(), keys::EVENTS))?;
         let commands = CommandGate::start(instance, Arc::clone(&counters))?;
         let command_queryable =
             commands.declare(session, keys::topic(host, instance.as_str(), keys::COMMAND))?;
@@ -178,7 +183,13 @@ impl Bridge {
             let instance = instance.clone();
             std::thread::Builder::new()
                 .name(format!("gw-put-{instance}"))
-                .spawn(move || publish(outgoing, publishers, &instance, &counters, &info))
+                .spawn(move || {
+                    let kept = Kept {
+                        info: &info,
+                        events: &kept_events,
+                    };
+                    publish(outgoing, publishers, &instance, &counters, kept)
+                })
                 .context("cannot start a publishing thread")?
         };
         Ok(Bridge {
@@ -190,6 +201,7 @@ impl Bridge {
             commands,
             _command_queryable: command_queryable,
             _info_queryable: info_queryable,
+            _events_queryable: events_queryable,
             _token: token,
         })
     }
@@ -438,13 +450,19 @@ impl Publishers {
     }
 }
 
+/// What the publishing thread keeps for queries: the info, the last events.
+struct Kept<'a> {
+    info: &'a Value,
+    events: &'a KeptEvents,
+}
+
 /// Puts what the reader queued until the queue closes.
 fn publish(
     outgoing: Receiver<Outgoing>,
     publishers: Publishers,
     instance: &InstanceName,
     counters: &Counters,
-    info: &Value,
+    kept: Kept,
 ) {
     let mut json = Vec::with_capacity(4096);
     for message in outgoing {
@@ -455,7 +473,9 @@ fn publish(
                 }
             }
             Outgoing::Event(event) => {
-                put_json(&publishers.events, &mut json, &event_json(&event), counters);
+                let value = event_json(&event);
+                put_json(&publishers.events, &mut json, &value, counters);
+                kept.events.keep(value);
             }
             Outgoing::Stats(stats) => {
                 let value = stats_json(instance.as_str(), &stats, None);
@@ -465,7 +485,7 @@ fn publish(
                 put_json(&publishers.doctor, &mut json, &report, counters);
             }
             Outgoing::Info => {
-                put_json(&publishers.info, &mut json, info, counters);
+                put_json(&publishers.info, &mut json, kept.info, counters);
             }
             Outgoing::Counters => {
                 let now = counters.now(instance.as_str());

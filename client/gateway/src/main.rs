@@ -6,8 +6,7 @@
 
 mod bridge;
 mod commands;
-mod discovery;
-mod keys;
+mod kept_events;
 mod session;
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -21,6 +20,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context as _, Result};
 use clap::Parser;
 use usm_client::ConnectError;
+use usm_client::remote::keys;
 use usm_shm_schema::InstanceName;
 use zenoh::Wait;
 
@@ -102,7 +102,7 @@ fn run(args: Args) -> Result<()> {
         anyhow::anyhow!(
             "cannot listen on {}: {}",
             endpoints.join(", "),
-            session::zenoh_words(&error)
+            usm_client::remote::zenoh_words(&error)
         )
     })?;
     let _host_token = session
@@ -160,7 +160,7 @@ fn scan(
     bridges: &mut BTreeMap<InstanceName, Bridge>,
     said: &mut BTreeMap<InstanceName, String>,
 ) {
-    let candidates: BTreeSet<InstanceName> = discovery::candidates()
+    let candidates: BTreeSet<InstanceName> = usm_client::connection::local_instances()
         .into_iter()
         .filter(|name| only.is_empty() || only.contains(name))
         .collect();

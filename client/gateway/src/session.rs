@@ -6,6 +6,7 @@
 use std::path::Path;
 
 use anyhow::{Context as _, Result, bail};
+use usm_client::remote::zenoh_words;
 use zenoh::Config;
 
 /// Where the gateway listens when neither --listen nor the file says.
@@ -160,16 +161,6 @@ pub fn parse_endpoint(text: &str) -> Result<String, String> {
     Ok(text.to_string())
 }
 
-/// zenoh's words for an error, without the source file and line it adds.
-pub fn zenoh_words(error: &dyn std::fmt::Display) -> String {
-    let text = error.to_string();
-    let words = match text.find(" at /") {
-        Some(end) => &text[..end],
-        None => text.as_str(),
-    };
-    one_line(words.trim_end_matches('.'))
-}
-
 fn mentions(config: &Config, key: &str) -> bool {
     // A key the file left out reads as its default, so compare with one.
     let default = Config::default().get_json(key).ok();
@@ -184,10 +175,6 @@ fn insert(config: &mut Config, key: &str, value: &str) -> Result<()> {
         );
     }
     Ok(())
-}
-
-fn one_line(text: &str) -> String {
-    text.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 #[cfg(test)]

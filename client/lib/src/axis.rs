@@ -15,6 +15,9 @@ use usm_shm_schema::{
 };
 
 use crate::connection::{ConnectError, Connection, ExchangeError, RESPONSE_TIMEOUT, drain, poll};
+use crate::json_command::Command;
+#[cfg(feature = "remote")]
+use crate::remote::{Remote, RemoteAxis, RemoteOpenError};
 use crate::stream::StateStream;
 
 /// Opening an axis failed.
@@ -49,6 +52,9 @@ pub enum CommandError {
         reason: Option<RejectReason>,
         words: String,
     },
+    /// Refused through a gateway: its words are the line usmctl prints.
+    #[error("{words}")]
+    Refused { words: String },
 }
 
 /// A move was not accepted.
@@ -65,6 +71,9 @@ pub enum MoveError {
         reason: Option<RejectReason>,
         words: String,
     },
+    /// Refused through a gateway: its words are the line usmctl prints.
+    #[error("{words}")]
+    Refused { words: String },
 }
 
 /// The daemon's self-check could not be read.
@@ -110,9 +119,18 @@ pub struct Wave {
 /// [`crate::WaitError::Interrupted`] (a Python binding checks for Ctrl-C).
 pub type Interrupt = Box<dyn FnMut() -> bool + Send>;
 
-/// One `usmd` instance.
+/// How the axis is reached.
+enum Link {
+    /// Over this host's shared memory.
+    Local(Connection),
+    /// Through the usm-gateway of its host (docs/remote.md).
+    #[cfg(feature = "remote")]
+    Remote(Box<RemoteAxis>),
+}
+
+/// One `usmd` instance, on this host or (feature `remote`) another.
 pub struct Axis {
-    connection: Connection,
+    link: Link,
     state_open: bool,
     commands_open: bool,
     interrupt: Option<Interrupt>,
@@ -126,12 +144,37 @@ impl Axis {
     }
 
     pub fn open_instance(instance: &InstanceName) -> Result<Axis, ConnectError> {
-        Ok(Axis {
-            connection: Connection::open(instance)?,
+        Ok(Axis::over(Link::Local(Connection::open(instance)?)))
+    }
+
+    /// Opens `instance` through the gateways `remote` reaches, on `host`
+    /// or on whichever host serves it. Touches no local shared memory.
+    #[cfg(feature = "remote")]
+    pub fn open_remote(
+        remote: &Remote,
+        host: Option<&str>,
+        instance: &InstanceName,
+    ) -> Result<Axis, RemoteOpenError> {
+        let axis = remote.axis(host, instance)?;
+        Ok(Axis::over(Link::Remote(Box::new(axis))))
+    }
+
+    fn over(link: Link) -> Axis {
+        Axis {
+            link,
             state_open: false,
             commands_open: false,
             interrupt: None,
-        })
+        }
+    }
+
+    /// The host's name when the axis is reached through a gateway.
+    pub fn remote_host(&self) -> Option<&str> {
+        match &self.link {
+            Link::Local(_) => None,
+            #[cfg(feature = "remote")]
+            Link::Remote(remote) => Some(remote.host()),
+        }
     }
 
     /// Sets what the waits ([`Axis::wait_settled`], [`Axis::wait_on_target`],
@@ -147,18 +190,33 @@ impl Axis {
     }
 
     pub fn instance(&self) -> &InstanceName {
-        self.connection.instance()
+        match &self.link {
+            Link::Local(connection) => connection.instance(),
+            #[cfg(feature = "remote")]
+            Link::Remote(remote) => remote.instance(),
+        }
     }
 
-    /// The connection underneath, for services this handle does not wrap.
-    pub fn connection(&mut self) -> &mut Connection {
-        &mut self.connection
+    /// The shared-memory connection underneath, for services this handle
+    /// does not wrap; `what` names the operation for the refusal of a
+    /// remote axis.
+    #[cfg_attr(not(feature = "remote"), allow(unused_variables))]
+    pub fn connection(&mut self, what: &'static str) -> Result<&mut Connection, ConnectError> {
+        match &mut self.link {
+            Link::Local(connection) => Ok(connection),
+            #[cfg(feature = "remote")]
+            Link::Remote(_) => Err(ConnectError::LocalOnly(what)),
+        }
     }
 
     /// Subscribes to the state now, so a later wait sees every tick from here.
     pub fn follow_state(&mut self) -> Result<(), ConnectError> {
         if !self.state_open {
-            self.connection.subscribe_state()?;
+            match &mut self.link {
+                Link::Local(connection) => connection.subscribe_state()?,
+                #[cfg(feature = "remote")]
+                Link::Remote(remote) => remote.follow_state()?,
+            }
             self.state_open = true;
         }
         Ok(())
@@ -167,21 +225,89 @@ impl Axis {
     /// The newest state sample (waits up to [`RESPONSE_TIMEOUT`] for one).
     pub fn state(&mut self) -> Result<StateSample, TransportError> {
         self.follow_state()?;
-        Ok(self.connection.latest_state()?)
+        Ok(match &mut self.link {
+            Link::Local(connection) => connection.latest_state()?,
+            #[cfg(feature = "remote")]
+            Link::Remote(remote) => remote.latest_state().map_err(ExchangeError::from)?,
+        })
+    }
+
+    /// Every state sample waiting now, oldest first, into `out` (follow
+    /// the state first); returns how many.
+    pub fn drain_state(&mut self, out: &mut Vec<StateSample>) -> Result<usize, ExchangeError> {
+        match &mut self.link {
+            Link::Local(connection) => connection.drain_state(out),
+            #[cfg(feature = "remote")]
+            Link::Remote(remote) => Ok(remote.drain_state(out)?),
+        }
+    }
+
+    /// The error of a state that stopped coming for [`RESPONSE_TIMEOUT`]:
+    /// a daemon not responding, or a connection lost.
+    pub fn silence(&self) -> ExchangeError {
+        match &self.link {
+            Link::Local(_) => ExchangeError::Timeout(self.instance().to_string()),
+            #[cfg(feature = "remote")]
+            Link::Remote(remote) => remote.silence().into(),
+        }
     }
 
     /// Every state sample from now on, in order, with gaps counted.
-    pub fn stream(&self) -> Result<StateStream, ConnectError> {
-        StateStream::open(&self.connection)
+    pub fn stream(&mut self) -> Result<StateStream, ConnectError> {
+        StateStream::open(self.connection("a state stream")?)
     }
 
     /// Sends one command and returns the daemon's reply, accepted or not.
     pub fn request(&mut self, request: CommandRequest) -> Result<CommandReply, TransportError> {
+        const WHAT: &str = "a command other than setpoint, move, stop, enable, disable and reset";
         if !self.commands_open {
-            self.connection.open_commands()?;
+            self.connection(WHAT)?.open_commands()?;
             self.commands_open = true;
         }
-        Ok(self.connection.command(request)?)
+        Ok(self.connection(WHAT)?.command(request)?)
+    }
+
+    /// Sends `command` through the gateway of a remote axis: its acceptance
+    /// as JSON, or the refusal's line; None for a local axis.
+    #[cfg(feature = "remote")]
+    fn through_gateway(
+        &mut self,
+        command: &Command,
+    ) -> Option<Result<Result<serde_json::Value, String>, TransportError>> {
+        match &self.link {
+            Link::Local(_) => None,
+            Link::Remote(remote) => Some(
+                remote
+                    .command(command)
+                    .map_err(|error| TransportError::Exchange(error.into())),
+            ),
+        }
+    }
+
+    #[cfg(not(feature = "remote"))]
+    fn through_gateway(
+        &mut self,
+        _command: &Command,
+    ) -> Option<Result<Result<serde_json::Value, String>, TransportError>> {
+        None
+    }
+
+    /// Enable, disable, reset, stop: locally `request`, remotely `command`.
+    fn simple(
+        &mut self,
+        command: Command,
+        request: CommandRequest,
+    ) -> Result<CommandReply, CommandError> {
+        match self.through_gateway(&command) {
+            None => self.accepted(request),
+            Some(outcome) => match outcome? {
+                Ok(accepted) => Ok(CommandReply::accepted(
+                    json_u64(&accepted, "command_id"),
+                    json_i64(&accepted, "target_counts"),
+                )),
+                Err(words) => Err(CommandError::Refused { words }),
+            },
+        }
     }
 
     pub(crate) fn accepted(
@@ -201,17 +327,17 @@ impl Axis {
 
     /// Drive on, holding the present position.
     pub fn enable(&mut self) -> Result<CommandReply, CommandError> {
-        self.accepted(CommandRequest::enable())
+        self.simple(Command::Enable, CommandRequest::enable())
     }
 
     /// Drive off, phase 0.
     pub fn disable(&mut self) -> Result<CommandReply, CommandError> {
-        self.accepted(CommandRequest::disable())
+        self.simple(Command::Disable, CommandRequest::disable())
     }
 
     /// Leave a latched fault for Disabled (the drive stays off).
     pub fn reset(&mut self) -> Result<CommandReply, CommandError> {
-        self.accepted(CommandRequest::reset())
+        self.simple(Command::Reset, CommandRequest::reset())
     }
 
     /// Asks for a controller snapshot after the next tick.
@@ -221,12 +347,12 @@ impl Axis {
 
     /// The paper's step to `position`.
     pub fn move_to(&mut self, position: Position) -> Result<MoveTicket, MoveError> {
-        self.setpoint(CommandKind::SetpointAbsolute, position)
+        self.setpoint(CommandKind::SetpointAbsolute, position, false)
     }
 
     /// A step by `delta` from the present setpoint.
     pub fn move_by(&mut self, delta: Position) -> Result<MoveTicket, MoveError> {
-        self.setpoint(CommandKind::SetpointRelative, delta)
+        self.setpoint(CommandKind::SetpointRelative, delta, true)
     }
 
     /// A profiled move to `position` (by it, `relative`): the loop plans a
@@ -250,7 +376,12 @@ impl Axis {
             profile.acceleration,
             profile.jerk,
         );
-        self.send_move("move", request, position)
+        let command = Command::Move {
+            position,
+            relative,
+            profile: *profile,
+        };
+        self.send_move("move", request, position, Some(command))
     }
 
     /// Follow `wave`: the loop moves the reference to the wave's lowest
@@ -264,25 +395,42 @@ impl Axis {
             wave.offset,
             wave.duration_s.unwrap_or(0.0),
         );
-        self.send_move("track", request, wave.amplitude)
+        self.send_move("track", request, wave.amplitude, None)
     }
 
     /// Slow to rest within the `[motion]` limits, then hold there.
     pub fn stop(&mut self) -> Result<CommandReply, CommandError> {
-        self.accepted(CommandRequest::stop())
+        self.simple(Command::Stop, CommandRequest::stop())
     }
 
-    fn setpoint(&mut self, kind: CommandKind, position: Position) -> Result<MoveTicket, MoveError> {
+    fn setpoint(
+        &mut self,
+        kind: CommandKind,
+        position: Position,
+        relative: bool,
+    ) -> Result<MoveTicket, MoveError> {
         let request = CommandRequest::new(kind, position.value, position.unit);
-        self.send_move("setpoint", request, position)
+        let command = Command::Setpoint { position, relative };
+        self.send_move("setpoint", request, position, Some(command))
     }
 
+    /// `command`: what a gateway takes for it (None: nothing, local only).
     fn send_move(
         &mut self,
         what: &'static str,
         request: CommandRequest,
         position: Position,
+        command: Option<Command>,
     ) -> Result<MoveTicket, MoveError> {
+        if let Some(outcome) = command.and_then(|command| self.through_gateway(&command)) {
+            return match outcome? {
+                Ok(accepted) => Ok(MoveTicket {
+                    command_id: json_u64(&accepted, "command_id"),
+                    target_counts: json_i64(&accepted, "target_counts"),
+                }),
+                Err(words) => Err(MoveError::Refused { words }),
+            };
+        }
         let reply = self.request(request)?;
         if !reply.is_accepted() {
             return Err(MoveError::Rejected {
@@ -301,31 +449,40 @@ impl Axis {
 
     /// The supervisor's changes of mode: the ones the daemon kept, and what
     /// comes within `wait`.
-    pub fn events(&self, wait: Duration) -> Result<Vec<ModeEvent>, TransportError> {
-        let instance = self.instance();
-        let subscriber = self
-            .connection
-            .subscriber::<ModeEvent>(&instance.services().events, EVENT_HISTORY)?;
+    pub fn events(&mut self, wait: Duration) -> Result<Vec<ModeEvent>, TransportError> {
+        #[cfg(feature = "remote")]
+        if let Link::Remote(remote) = &self.link {
+            return Ok(remote.events(wait).map_err(ExchangeError::from)?);
+        }
+        let connection = self.connection("events")?;
+        let instance = connection.instance();
+        let subscriber =
+            connection.subscriber::<ModeEvent>(&instance.services().events, EVENT_HISTORY)?;
         Ok(collect_for(&subscriber, instance, wait)?)
     }
 
     /// The loop's timing statistics since start (sent once a second).
-    pub fn stats(&self) -> Result<StatsSample, TransportError> {
-        let subscriber = self
-            .connection
-            .subscriber::<StatsSample>(&self.instance().services().stats, 2)?;
-        Ok(self.connection.newest(&subscriber, RESPONSE_TIMEOUT)?)
+    pub fn stats(&mut self) -> Result<StatsSample, TransportError> {
+        #[cfg(feature = "remote")]
+        if let Link::Remote(remote) = &self.link {
+            return Ok(remote.stats().map_err(ExchangeError::from)?);
+        }
+        let connection = self.connection("statistics")?;
+        let subscriber =
+            connection.subscriber::<StatsSample>(&connection.instance().services().stats, 2)?;
+        Ok(connection.newest(&subscriber, RESPONSE_TIMEOUT)?)
     }
 
     /// The real-time self-check the daemon ran at start, and its pid.
-    pub fn doctor(&self) -> Result<(DoctorReport, u32), DoctorError> {
-        let instance = self.instance();
-        let subscriber = self
-            .connection
+    pub fn doctor(&mut self) -> Result<(DoctorReport, u32), DoctorError> {
+        let connection = self
+            .connection("the self-check")
+            .map_err(TransportError::from)?;
+        let instance = connection.instance().clone();
+        let subscriber = connection
             .subscriber::<DoctorSample>(&instance.services().doctor, 1)
             .map_err(TransportError::from)?;
-        let sample = self
-            .connection
+        let sample = connection
             .newest(&subscriber, RESPONSE_TIMEOUT)
             .map_err(TransportError::from)?;
         let report = sample
@@ -333,6 +490,20 @@ impl Axis {
             .ok_or_else(|| DoctorError::Unreadable(instance.to_string()))?;
         Ok((report, sample.daemon_pid))
     }
+}
+
+fn json_u64(value: &serde_json::Value, key: &str) -> u64 {
+    value
+        .get(key)
+        .and_then(serde_json::Value::as_u64)
+        .unwrap_or(0)
+}
+
+fn json_i64(value: &serde_json::Value, key: &str) -> i64 {
+    value
+        .get(key)
+        .and_then(serde_json::Value::as_i64)
+        .unwrap_or(0)
 }
 
 /// What a subscriber receives within `wait` (history first).

@@ -19,6 +19,8 @@ use usm_shm_schema::parameters::{ParameterReply, ParameterRequest};
 use usm_shm_schema::services::STATE_CLIENT_BUFFER;
 use usm_shm_schema::{CommandReply, CommandRequest, InstanceName, ServiceNames, StateSample};
 
+use crate::remote_error::RemoteError;
+
 /// How long a client waits for a first state sample or a reply.
 pub const RESPONSE_TIMEOUT: Duration = Duration::from_secs(2);
 
@@ -56,6 +58,10 @@ pub enum ConnectError {
     BadServiceName(String),
     #[error(transparent)]
     Directory(#[from] usm_shm_schema::instance_dir::InstanceDirError),
+    #[error("{0} does not work over a remote connection yet: run it on the axis's own host")]
+    LocalOnly(&'static str),
+    #[error(transparent)]
+    Remote(#[from] RemoteError),
 }
 
 /// iceoryx2's own error, kept for programs that look into it.
@@ -73,6 +79,23 @@ pub enum ExchangeError {
     },
     #[error("the command service of instance '{0}' is not open (call open_commands first)")]
     CommandsNotOpen(String),
+    #[error(transparent)]
+    Remote(#[from] RemoteError),
+}
+
+/// The instances this user's base has a directory for (every instance
+/// keeps its iceoryx2 files in one of its own, named after it), sorted;
+/// whether a usmd runs in each is for [`Connection::open`] to find out.
+pub fn local_instances() -> std::collections::BTreeSet<InstanceName> {
+    let base = usm_shm_schema::instance_dir::this_users_base();
+    let Ok(entries) = std::fs::read_dir(&base.path) else {
+        return Default::default();
+    };
+    entries
+        .filter_map(Result::ok)
+        .filter(|entry| entry.file_type().is_ok_and(|kind| kind.is_dir()))
+        .filter_map(|entry| InstanceName::new(entry.file_name().to_str()?).ok())
+        .collect()
 }
 
 /// A node of the instance with whichever ports the command needs.
@@ -299,7 +322,7 @@ impl Connection {
         let mut newest = None;
         poll(timeout, || {
             drain(subscriber, &self.instance, |sample| newest = Some(sample))?;
-            Ok(newest)
+            Ok::<_, ExchangeError>(newest)
         })?
         .ok_or_else(|| ExchangeError::Timeout(self.instance.to_string()))
     }
@@ -357,10 +380,12 @@ where
         .send_copy(request)
         .map_err(|cause| lost(Box::new(cause)))?;
     poll(RESPONSE_TIMEOUT, || {
-        Ok(pending
-            .receive()
-            .map_err(|cause| lost(Box::new(cause)))?
-            .map(|reply| *reply.payload()))
+        Ok::<_, ExchangeError>(
+            pending
+                .receive()
+                .map_err(|cause| lost(Box::new(cause)))?
+                .map(|reply| *reply.payload()),
+        )
     })?
     .ok_or_else(|| ExchangeError::Timeout(instance.clone()))
 }

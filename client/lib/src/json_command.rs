@@ -213,6 +213,39 @@ impl Command {
         }
     }
 
+    /// The JSON object [`parse_command`] reads back into it (what a remote
+    /// client sends to a gateway).
+    pub fn to_json(&self) -> Value {
+        let mut object = json!({"command": self.name()});
+        let (position, relative, profile) = match self {
+            Command::Setpoint { position, relative } => (position, relative, None),
+            Command::Move {
+                position,
+                relative,
+                profile,
+            } => (position, relative, Some(profile)),
+            _ => return object,
+        };
+        object["position"] = json!(position.to_string());
+        if *relative {
+            object["relative"] = json!(true);
+        }
+        if let Some(profile) = profile {
+            // A rate's text is its amount per unit; the field says per
+            // which power of the second.
+            for (field, rate, per) in [
+                ("velocity", profile.velocity, "/s"),
+                ("acceleration", profile.acceleration, "/s2"),
+                ("jerk", profile.jerk, "/s3"),
+            ] {
+                if let Some(rate) = rate {
+                    object[field] = json!(format!("{rate}{per}"));
+                }
+            }
+        }
+        object
+    }
+
     /// Sends it and returns the daemon's acceptance:
     /// `{"command", "command_id", "target_counts"}` (no target for
     /// enable, disable and reset).
@@ -336,6 +369,42 @@ mod tests {
         assert!(profile.velocity.is_some());
         assert!(profile.acceleration.is_none());
         assert!(profile.jerk.is_some());
+    }
+
+    #[test]
+    fn a_command_reads_back_from_its_json() {
+        let position = |text| parse_position(text).unwrap();
+        for command in [
+            Command::Setpoint {
+                position: position("36deg"),
+                relative: false,
+            },
+            Command::Setpoint {
+                position: position("-0.125rev"),
+                relative: true,
+            },
+            Command::Move {
+                position: position("1000counts"),
+                relative: false,
+                profile: MoveProfile::default(),
+            },
+            Command::Move {
+                position: position("0.3rad"),
+                relative: true,
+                profile: MoveProfile {
+                    velocity: Some(parse_velocity("80.5deg/s").unwrap()),
+                    acceleration: Some(parse_acceleration("500deg/s2").unwrap()),
+                    jerk: Some(parse_jerk("20000deg/s3").unwrap()),
+                },
+            },
+            Command::Stop,
+            Command::Enable,
+            Command::Disable,
+            Command::Reset,
+        ] {
+            let json = serde_json::to_vec(&command.to_json()).unwrap();
+            assert_eq!(parse_command(&json).unwrap(), command);
+        }
     }
 
     #[test]

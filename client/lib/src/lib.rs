@@ -52,6 +52,9 @@ pub mod format;
 mod homing;
 pub mod json_command;
 mod parameters;
+#[cfg(feature = "remote")]
+pub mod remote;
+mod remote_error;
 pub mod replay;
 pub mod report;
 mod stream;
@@ -68,6 +71,7 @@ pub use connection::{
 };
 pub use homing::HomeTicket;
 pub use parameters::{Applied, SetError};
+pub use remote_error::{RemoteError, ZenohCause, ZenohError};
 pub use stream::StateStream;
 pub use trajectory::{Point, PointsError, StreamError, StreamReport, parse_points};
 pub use wait::{Settled, WaitError, WaitOptions};

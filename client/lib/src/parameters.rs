@@ -67,7 +67,7 @@ impl Axis {
         let mut samples = Vec::with_capacity(1024);
         loop {
             samples.clear();
-            self.connection().drain_state(&mut samples)?;
+            self.drain_state(&mut samples)?;
             if let Some(sample) = samples.iter().find(|s| s.last_command_id >= command_id) {
                 return Ok(Applied {
                     command_id,
@@ -99,7 +99,7 @@ impl Axis {
         request: ParameterRequest,
     ) -> Result<(u64, serde_json::Value), SetError> {
         let instance = self.instance().to_string();
-        let reply = self.connection().parameters(request)?;
+        let reply = self.connection("set and get")?.parameters(request)?;
         if !reply.is_accepted() {
             return Err(SetError::Refused {
                 instance,

@@ -5,7 +5,7 @@
 
 use serde_json::{Value, json};
 pub use usm_shm_schema::event_json::{event_json, event_schema};
-use usm_shm_schema::stats::bucket_bounds;
+use usm_shm_schema::stats::{bucket_bounds, bucket_of};
 use usm_shm_schema::{LatencyHistogram, StatsSample};
 
 fn us(ns: u64) -> f64 {
@@ -68,6 +68,51 @@ pub fn stats_json(instance: &str, stats: &StatsSample, window_s: Option<f64>) ->
     })
 }
 
+/// A [`stats_json`] object read back into the sample it was made from (a
+/// remote client's statistics); None when a field is missing or mistyped.
+/// Exact to the nanosecond and the bucket for the maxima and histograms.
+pub fn stats_from_json(value: &Value) -> Option<StatsSample> {
+    let integer = |value: &Value| value.as_u64();
+    let ns = |value: &Value| value.as_f64().map(|us| (us * 1000.0).round() as u64);
+    let histogram = |value: &Value| -> Option<LatencyHistogram> {
+        let mut histogram = LatencyHistogram::default();
+        for bucket in value.as_array()? {
+            let low_ns = ns(bucket.get(0)?)?;
+            let slot = histogram.counts.get_mut(bucket_of(low_ns))?;
+            *slot = integer(bucket.get(2)?)?;
+        }
+        Some(histogram)
+    };
+    // A null maximum: before the first tick.
+    let max_ns = |part: &Value| match &part["max"] {
+        Value::Null => Some(0),
+        max => ns(max),
+    };
+    let max_tick = |part: &Value| match &part["max_tick"] {
+        Value::Null => Some(0),
+        tick => integer(tick),
+    };
+    let wakeup = &value["wakeup_latency_us"];
+    let exec = &value["exec_time_us"];
+    Some(StatsSample {
+        tick: integer(&value["last_tick"])?,
+        ticks: integer(&value["ticks"])?,
+        overruns: integer(&value["overruns"])?,
+        samples_dropped: integer(&value["samples_dropped"])?,
+        wakeup_max_ns: max_ns(wakeup)?,
+        wakeup_max_tick: max_tick(wakeup)?,
+        exec_max_ns: max_ns(exec)?,
+        exec_max_tick: max_tick(exec)?,
+        wakeup_latency: histogram(&value["histogram_us"]["wakeup_latency"])?,
+        exec_time: histogram(&value["histogram_us"]["exec_time"])?,
+        commands_accepted: integer(&value["commands"]["accepted"])?,
+        commands_rejected: integer(&value["commands"]["rejected"])?,
+        commands_superseded: integer(&value["commands"]["superseded"])?,
+        period_ns: u32::try_from(ns(&value["period_us"])?).ok()?,
+        ..StatsSample::default()
+    })
+}
+
 /// The schema name of [`stats_json`]'s objects.
 pub const STATS_SCHEMA: &str = "usm.v4.Stats";
 
@@ -121,6 +166,36 @@ pub fn stats_schema() -> Value {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn stats_read_back_from_their_json_are_the_same() {
+        let mut stats = StatsSample {
+            tick: 90_001,
+            ticks: 90_000,
+            overruns: 2,
+            samples_dropped: 1,
+            commands_accepted: 7,
+            commands_rejected: 3,
+            commands_superseded: 1,
+            period_ns: 1_024_000,
+            ..StatsSample::default()
+        };
+        assert_eq!(stats_from_json(&stats_json("x", &stats, None)), Some(stats));
+        for (tick, wakeup_ns, exec_ns) in [(1, 3, 20_000), (2, 41_234, 2_500), (3, 180_000_000, 9)]
+        {
+            stats.wakeup_latency.record(wakeup_ns);
+            stats.exec_time.record(exec_ns);
+            stats.wakeup_max_ns = stats.wakeup_max_ns.max(wakeup_ns);
+            stats.exec_max_ns = stats.exec_max_ns.max(exec_ns);
+            stats.wakeup_max_tick = tick;
+            stats.exec_max_tick = 1;
+        }
+        assert_eq!(
+            stats_from_json(&stats_json("x", &stats, Some(2.0))),
+            Some(stats)
+        );
+        assert_eq!(stats_from_json(&serde_json::json!({"ticks": 1})), None);
+    }
 
     #[test]
     fn the_stats_schema_lists_what_the_object_carries() {

@@ -142,7 +142,9 @@ impl Axis {
         let per_unit = |p: &Position| p.value * p.unit.counts_per_unit(first_sample.counts_per_rev);
         let counts: Vec<f64> = points.iter().map(|p| per_unit(&p.position)).collect();
         let service = self.instance().services().trajectory;
-        let publisher = self.connection().publisher::<TrajectoryPoint>(&service)?;
+        let publisher = self
+            .connection("a streamed trajectory")?
+            .publisher::<TrajectoryPoint>(&service)?;
         let stream_id = (u64::from(std::process::id()) << 32)
             ^ std::time::SystemTime::now()
                 .duration_since(std::time::UNIX_EPOCH)
@@ -161,7 +163,7 @@ impl Axis {
         let mut samples = Vec::with_capacity(1024);
         while !done {
             samples.clear();
-            self.connection().drain_state(&mut samples)?;
+            self.drain_state(&mut samples)?;
             for sample in samples
                 .iter()
                 .filter(|s| s.last_command_id >= reply.command_id)

@@ -165,7 +165,6 @@ impl Axis {
         mut judge: impl FnMut(&StateSample) -> Verdict,
     ) -> Result<Settled, WaitError> {
         self.follow_state()?;
-        let instance = self.instance().to_string();
         let deadline = Instant::now() + timeout;
         let mut applied_ns: Option<u64> = None;
         let mut last: Option<StateSample> = None;
@@ -173,7 +172,7 @@ impl Axis {
         let mut samples = Vec::with_capacity(1024);
         loop {
             samples.clear();
-            if self.connection().drain_state(&mut samples)? > 0 {
+            if self.drain_state(&mut samples)? > 0 {
                 last_received = Instant::now();
             }
             for sample in &samples {
@@ -197,7 +196,7 @@ impl Axis {
                 return Err(WaitError::Interrupted);
             }
             if last_received.elapsed() > RESPONSE_TIMEOUT {
-                return Err(ExchangeError::Timeout(instance).into());
+                return Err(self.silence().into());
             }
             if Instant::now() >= deadline {
                 let detail = match last {

@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyType;
 use usm_client::{
     CommandError, ConnectError, DoctorError, ExchangeError, MoveError, OpenError, RejectReason,
-    SetError, TransportError, WaitError,
+    RemoteError, SetError, TransportError, WaitError,
 };
 
 use crate::shared::Interrupted;
@@ -95,6 +95,9 @@ pub fn exchange(error: ExchangeError) -> PyErr {
         ExchangeError::Timeout(_) => Kind::Timeout.new_err(message),
         ExchangeError::Lost { .. } => Kind::ConnectionLost.new_err(message),
         ExchangeError::CommandsNotOpen(_) => Kind::UsmError.new_err(message),
+        ExchangeError::Remote(RemoteError::Lost { .. }) => Kind::ConnectionLost.new_err(message),
+        ExchangeError::Remote(RemoteError::NoAnswer { .. }) => Kind::Timeout.new_err(message),
+        ExchangeError::Remote(_) => Kind::UsmError.new_err(message),
     }
 }
 
@@ -117,6 +120,7 @@ pub fn command(error: CommandError) -> PyErr {
     match error {
         CommandError::Transport(e) => transport(e),
         CommandError::Rejected { reason, .. } => refused(message, reason),
+        CommandError::Refused { .. } => refused(message, None),
     }
 }
 
@@ -125,6 +129,7 @@ pub fn moving(error: MoveError) -> PyErr {
     match error {
         MoveError::Transport(e) => transport(e),
         MoveError::Rejected { reason, .. } => refused(message, reason),
+        MoveError::Refused { .. } => refused(message, None),
     }
 }
 

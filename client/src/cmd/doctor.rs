@@ -50,7 +50,7 @@ pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
 }
 
 fn from_daemon(instance: &InstanceName) -> Result<(DoctorReport, u32), DoctorError> {
-    let axis = Axis::open_instance(instance).map_err(TransportError::from)?;
+    let mut axis = Axis::open_instance(instance).map_err(TransportError::from)?;
     axis.doctor()
 }
 

@@ -3,11 +3,12 @@
 use std::process::ExitCode;
 
 use anyhow::Result;
-use usm_client::Axis;
-use usm_shm_schema::InstanceName;
 
-pub fn run(instance: &InstanceName) -> Result<ExitCode> {
-    Axis::open_instance(instance)?.enable()?;
+use super::Target;
+
+pub fn run(target: &Target) -> Result<ExitCode> {
+    let instance = &target.instance;
+    target.axis()?.enable()?;
     println!("instance {instance}: drive enabled, holding the present position");
     Ok(ExitCode::SUCCESS)
 }

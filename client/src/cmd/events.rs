@@ -7,10 +7,12 @@ use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 use anyhow::Result;
+use usm_shm_schema::ModeEvent;
 use usm_shm_schema::events::EVENT_HISTORY;
-use usm_shm_schema::{InstanceName, ModeEvent};
 
 use usm_client::connection::{Connection, POLL_INTERVAL};
+
+use super::Target;
 
 /// How long to wait for the kept events to arrive.
 const HISTORY_WAIT: Duration = Duration::from_millis(200);
@@ -25,22 +27,35 @@ pub struct Args {
     follow: bool,
 }
 
-pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
-    let connection = Connection::open(instance)?;
-    let subscriber =
-        connection.subscriber::<ModeEvent>(&instance.services().events, EVENT_HISTORY)?;
+pub fn run(target: &Target, args: Args) -> Result<ExitCode> {
+    let instance = &target.instance;
     let stop = super::stop_flag()?;
-    let started = std::time::Instant::now();
     let mut printed = 0;
-    while !stop.load(Ordering::Relaxed) {
-        while let Ok(Some(event)) = subscriber.receive() {
-            print_event(event.payload(), args.json);
-            printed += 1;
+    match &target.remote {
+        Some(remote) => {
+            let axis = remote.axis(target.host.as_deref(), instance)?;
+            let wait = (!args.follow).then_some(HISTORY_WAIT);
+            axis.follow_events(wait, &stop, |event| {
+                print_event(&event, args.json);
+                printed += 1;
+            })?;
         }
-        if !args.follow && started.elapsed() >= HISTORY_WAIT {
-            break;
+        None => {
+            let connection = Connection::open(instance)?;
+            let subscriber =
+                connection.subscriber::<ModeEvent>(&instance.services().events, EVENT_HISTORY)?;
+            let started = std::time::Instant::now();
+            while !stop.load(Ordering::Relaxed) {
+                while let Ok(Some(event)) = subscriber.receive() {
+                    print_event(event.payload(), args.json);
+                    printed += 1;
+                }
+                if !args.follow && started.elapsed() >= HISTORY_WAIT {
+                    break;
+                }
+                std::thread::sleep(POLL_INTERVAL);
+            }
         }
-        std::thread::sleep(POLL_INTERVAL);
     }
     if printed == 0 && !args.json {
         println!("instance {instance}: no changes of mode since the daemon started");

@@ -7,9 +7,11 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use anyhow::Result;
-use usm_client::{Axis, MoveProfile, format};
+use usm_client::{MoveProfile, format};
 use usm_shm_schema::cli::parse_duration;
-use usm_shm_schema::{InstanceName, Position, Rate};
+use usm_shm_schema::{Position, Rate};
+
+use super::Target;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -44,8 +46,8 @@ pub struct Args {
     timeout: Duration,
 }
 
-pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
-    let mut axis = Axis::open_instance(instance)?;
+pub fn run(target: &Target, args: Args) -> Result<ExitCode> {
+    let mut axis = target.axis()?;
     if args.wait {
         // Subscribe before sending, so the move's first ticks are seen.
         axis.follow_state()?;

@@ -4,11 +4,14 @@
 use std::process::ExitCode;
 
 use anyhow::{Result, bail};
-use usm_client::{Axis, format};
-use usm_shm_schema::{InstanceName, Mode};
+use usm_client::format;
+use usm_shm_schema::Mode;
 
-pub fn run(instance: &InstanceName) -> Result<ExitCode> {
-    let mut axis = Axis::open_instance(instance)?;
+use super::Target;
+
+pub fn run(target: &Target) -> Result<ExitCode> {
+    let instance = &target.instance;
+    let mut axis = target.axis()?;
     let sample = axis.state()?;
     if sample.mode() != Some(Mode::Fault) {
         bail!(

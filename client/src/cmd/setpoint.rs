@@ -4,9 +4,11 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use anyhow::Result;
-use usm_client::{Axis, WaitOptions, format};
+use usm_client::{WaitOptions, format};
+use usm_shm_schema::Position;
 use usm_shm_schema::cli::parse_duration;
-use usm_shm_schema::{InstanceName, Position};
+
+use super::Target;
 
 /// Within this many counts of the setpoint counts as "there".
 const TOLERANCE_COUNTS: i64 = 1;
@@ -35,8 +37,8 @@ pub struct Args {
     hold: Duration,
 }
 
-pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
-    let mut axis = Axis::open_instance(instance)?;
+pub fn run(target: &Target, args: Args) -> Result<ExitCode> {
+    let mut axis = target.axis()?;
     if args.wait {
         // Subscribe before sending, so the move's first ticks are seen.
         axis.follow_state()?;

@@ -9,8 +9,9 @@ use anyhow::Result;
 use usm_shm_schema::stats::bucket_bounds;
 use usm_shm_schema::{InstanceName, LatencyHistogram, StatsSample};
 
-use usm_client::connection::{Connection, RESPONSE_TIMEOUT};
 use usm_client::report::{percentiles, stats_json};
+
+use super::Target;
 
 /// Width of the longest histogram bar, characters.
 const BAR_WIDTH: u64 = 40;
@@ -33,10 +34,10 @@ struct Span {
     window_s: Option<f64>,
 }
 
-pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
-    let connection = Connection::open(instance)?;
-    let subscriber = connection.subscriber::<StatsSample>(&instance.services().stats, 2)?;
-    let first = connection.newest(&subscriber, RESPONSE_TIMEOUT)?;
+pub fn run(target: &Target, args: Args) -> Result<ExitCode> {
+    let instance = &target.instance;
+    let mut axis = target.axis()?;
+    let first = axis.stats()?;
     let span = match args.window {
         None => Span {
             stats: first,
@@ -45,7 +46,7 @@ pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
         Some(window) => {
             std::thread::sleep(window);
             // Statistics come once a second: the next one closes the window.
-            let last = connection.newest(&subscriber, RESPONSE_TIMEOUT + Duration::from_secs(1))?;
+            let last = axis.stats()?;
             window_between(&first, &last)
         }
     };

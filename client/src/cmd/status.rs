@@ -3,9 +3,10 @@
 use std::process::ExitCode;
 
 use anyhow::Result;
-use usm_shm_schema::InstanceName;
 
-use usm_client::{Axis, format};
+use usm_client::format;
+
+use super::Target;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -14,8 +15,9 @@ pub struct Args {
     json: bool,
 }
 
-pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
-    let sample = Axis::open_instance(instance)?.state()?;
+pub fn run(target: &Target, args: Args) -> Result<ExitCode> {
+    let instance = &target.instance;
+    let sample = target.axis()?.state()?;
     if args.json {
         println!("{}", format::to_json(instance.as_str(), &sample));
     } else {

@@ -4,11 +4,12 @@
 use std::process::ExitCode;
 
 use anyhow::Result;
-use usm_client::Axis;
-use usm_shm_schema::InstanceName;
 
-pub fn run(instance: &InstanceName) -> Result<ExitCode> {
-    Axis::open_instance(instance)?.stop()?;
+use super::Target;
+
+pub fn run(target: &Target) -> Result<ExitCode> {
+    let instance = &target.instance;
+    target.axis()?.stop()?;
     println!("instance {instance}: stopping, then holding where the axis comes to rest");
     Ok(ExitCode::SUCCESS)
 }

@@ -7,11 +7,13 @@ use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
-use usm_shm_schema::{InstanceName, StateSample};
+use usm_shm_schema::StateSample;
 
-use usm_client::connection::{Connection, ExchangeError, POLL_INTERVAL, RESPONSE_TIMEOUT};
+use usm_client::connection::{POLL_INTERVAL, RESPONSE_TIMEOUT};
 use usm_client::format;
 use usm_shm_schema::cli::parse_duration;
+
+use super::Target;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -33,10 +35,11 @@ struct Window {
     max_exec_ns: u32,
 }
 
-pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
+pub fn run(target: &Target, args: Args) -> Result<ExitCode> {
+    let instance = &target.instance;
     let stop = super::stop_flag()?;
-    let mut connection = Connection::open(instance)?;
-    connection.subscribe_state()?;
+    let mut axis = target.axis()?;
+    axis.follow_state()?;
     let terminal = std::io::stdout().is_terminal();
     let interval = args.interval.max(Duration::from_millis(20));
     let mut refreshes = 0u64;
@@ -50,7 +53,7 @@ pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
         let mut newest: Option<StateSample> = None;
         while Instant::now() < window_end && !stop.load(Ordering::Relaxed) {
             samples.clear();
-            if connection.drain_state(&mut samples)? > 0 {
+            if axis.drain_state(&mut samples)? > 0 {
                 last_received = Instant::now();
             }
             for sample in &samples {
@@ -64,7 +67,7 @@ pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
                 newest = Some(*sample);
             }
             if last_received.elapsed() > RESPONSE_TIMEOUT {
-                return Err(ExchangeError::Timeout(instance.to_string()).into());
+                return Err(axis.silence().into());
             }
             std::thread::sleep(POLL_INTERVAL.max(Duration::from_millis(5)));
         }

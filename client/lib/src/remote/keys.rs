@@ -13,6 +13,9 @@ pub const COMMAND: &str = "command";
 /// commands), once a second.
 pub const GATEWAY: &str = "gateway";
 
+/// The liveliness key of every axis of every host: `usm/*/*`.
+pub const EVERY_AXIS: &str = "usm/*/*";
+
 /// `usm/<host>/<instance>/<topic>`.
 pub fn topic(host: &str, instance: &str, topic: &str) -> String {
     format!("usm/{host}/{instance}/{topic}")

@@ -1,0 +1,406 @@
+//! One axis through its gateway: the state as the gateway publishes it,
+//! commands through its queryable, events, statistics and self-check, and
+//! whether the axis (or the whole gateway) is still there, from the
+//! gateway's liveliness tokens.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, sync_channel};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+use usm_shm_schema::event_json::event_from_json;
+use usm_shm_schema::services::STATE_CLIENT_BUFFER;
+use usm_shm_schema::{DoctorReport, InstanceName, ModeEvent, StateSample, StatsSample};
+use zenoh::bytes::Encoding;
+use zenoh::pubsub::Subscriber;
+use zenoh::query::ConsolidationMode;
+use zenoh::sample::{Sample, SampleKind};
+use zenoh::{Session, Wait};
+
+use super::{RemoteError, keys, zenoh_error};
+use crate::connection::{POLL_INTERVAL, RESPONSE_TIMEOUT};
+use crate::json_command::Command;
+use crate::report::stats_from_json;
+
+/// How long a command's reply may take: the gateway's own wait for the
+/// daemon, and the network.
+const COMMAND_TIMEOUT: Duration = Duration::from_secs(4);
+
+/// The gateway sends statistics once a second and the self-check every 2 s.
+const PERIODIC_WAIT: Duration = Duration::from_secs(3);
+
+/// States that may wait between two drains (as the local subscription's).
+const STATE_QUEUE: usize = STATE_CLIENT_BUFFER * 4;
+
+/// Whether the gateway still serves the axis, from its liveliness tokens
+/// (`usm/<host>` and `usm/<host>/<instance>`): both go when the gateway
+/// or the link is lost, the second alone when the daemon stopped.
+#[derive(Default)]
+struct Presence {
+    gateway_gone: AtomicBool,
+    instance_gone: AtomicBool,
+}
+
+/// The state as it arrives, read into samples by zenoh's thread.
+struct StateFeed {
+    samples: Receiver<StateSample>,
+    /// Samples that found the queue full (a reader slower than the axis).
+    dropped: Arc<AtomicU64>,
+    /// The first sample that was not a state, in words.
+    unreadable: Arc<Mutex<Option<String>>>,
+    _subscriber: Subscriber<()>,
+}
+
+/// One axis on another host.
+pub struct RemoteAxis {
+    session: Session,
+    host: String,
+    instance: InstanceName,
+    presence: Arc<Presence>,
+    state: Option<StateFeed>,
+    _presence_subscriber: Subscriber<()>,
+}
+
+impl RemoteAxis {
+    pub(super) fn open(
+        session: Session,
+        host: String,
+        instance: &InstanceName,
+    ) -> Result<RemoteAxis, RemoteError> {
+        let presence = Arc::new(Presence::default());
+        let seen = Arc::clone(&presence);
+        let gateway_token = keys::host_token(&host);
+        let instance_token = keys::instance_token(&host, instance.as_str());
+        let instance_key = instance_token.clone();
+        let subscriber = session
+            .liveliness()
+            .declare_subscriber(format!("{gateway_token}/**"))
+            .callback(move |sample: Sample| {
+                if sample.kind() != SampleKind::Delete {
+                    return;
+                }
+                let key = sample.key_expr().as_str();
+                if key == gateway_token {
+                    seen.gateway_gone.store(true, Ordering::Relaxed);
+                } else if key == instance_key {
+                    seen.instance_gone.store(true, Ordering::Relaxed);
+                }
+            })
+            .wait()
+            .map_err(|cause| zenoh_error("follow the gateway's liveliness", cause))?;
+        Ok(RemoteAxis {
+            session,
+            host,
+            instance: instance.clone(),
+            presence,
+            state: None,
+            _presence_subscriber: subscriber,
+        })
+    }
+
+    pub fn host(&self) -> &str {
+        &self.host
+    }
+
+    pub fn instance(&self) -> &InstanceName {
+        &self.instance
+    }
+
+    fn key(&self, topic: &str) -> String {
+        keys::topic(&self.host, self.instance.as_str(), topic)
+    }
+
+    /// The error of an axis gone from the network, if it is.
+    fn gone(&self) -> Option<RemoteError> {
+        let lost = |why: &str| RemoteError::Lost {
+            host: self.host.clone(),
+            instance: self.instance.to_string(),
+            why: why.to_string(),
+        };
+        if self.presence.gateway_gone.load(Ordering::Relaxed) {
+            return Some(lost(
+                "the gateway or the network went away (its liveliness ended)",
+            ));
+        }
+        if self.presence.instance_gone.load(Ordering::Relaxed) {
+            return Some(lost("the gateway no longer serves it: its usmd stopped"));
+        }
+        None
+    }
+
+    fn router_reachable(&self) -> bool {
+        self.session.info().routers_zid().wait().next().is_some()
+    }
+
+    /// The words for a state stream that went silent.
+    pub fn silence(&self) -> RemoteError {
+        let why = if self.router_reachable() {
+            format!("no state came for {} s", RESPONSE_TIMEOUT.as_secs_f64())
+        } else {
+            "the link to the gateway is down".to_string()
+        };
+        self.gone().unwrap_or_else(|| RemoteError::Lost {
+            host: self.host.clone(),
+            instance: self.instance.to_string(),
+            why,
+        })
+    }
+
+    /// Subscribes to the state now, so that a later drain sees every
+    /// sample from here on.
+    pub fn follow_state(&mut self) -> Result<(), RemoteError> {
+        if self.state.is_some() {
+            return Ok(());
+        }
+        let (queue, samples) = sync_channel::<StateSample>(STATE_QUEUE);
+        let dropped = Arc::new(AtomicU64::new(0));
+        let unreadable = Arc::new(Mutex::new(None));
+        let (count, first_bad) = (Arc::clone(&dropped), Arc::clone(&unreadable));
+        let subscriber = self
+            .session
+            .declare_subscriber(self.key(keys::STATE))
+            .callback(move |sample: Sample| {
+                match serde_json::from_slice::<StateSample>(&sample.payload().to_bytes()) {
+                    Ok(state) => {
+                        if queue.try_send(state).is_err() {
+                            count.fetch_add(1, Ordering::Relaxed);
+                        }
+                    }
+                    Err(error) => {
+                        if let Ok(mut slot) = first_bad.lock() {
+                            slot.get_or_insert(error.to_string());
+                        }
+                    }
+                }
+            })
+            .wait()
+            .map_err(|cause| zenoh_error("subscribe to the state", cause))?;
+        self.state = Some(StateFeed {
+            samples,
+            dropped,
+            unreadable,
+            _subscriber: subscriber,
+        });
+        Ok(())
+    }
+
+    /// Every state sample waiting now, oldest first, into `out`.
+    pub fn drain_state(&mut self, out: &mut Vec<StateSample>) -> Result<usize, RemoteError> {
+        let Some(feed) = &self.state else {
+            return Ok(0);
+        };
+        let before = out.len();
+        while let Ok(sample) = feed.samples.try_recv() {
+            out.push(sample);
+        }
+        if let Some(words) = feed.unreadable.lock().ok().and_then(|slot| slot.clone()) {
+            return Err(RemoteError::Unreadable {
+                host: self.host.clone(),
+                what: "a state",
+                words,
+            });
+        }
+        let drained = out.len() - before;
+        if drained == 0
+            && let Some(error) = self.gone()
+        {
+            return Err(error);
+        }
+        Ok(drained)
+    }
+
+    /// States the client was too slow to take (its queue was full).
+    pub fn states_dropped(&self) -> u64 {
+        self.state
+            .as_ref()
+            .map_or(0, |feed| feed.dropped.load(Ordering::Relaxed))
+    }
+
+    /// The newest state, waiting up to [`RESPONSE_TIMEOUT`] for one.
+    pub fn latest_state(&mut self) -> Result<StateSample, RemoteError> {
+        self.follow_state()?;
+        let deadline = Instant::now() + RESPONSE_TIMEOUT;
+        let mut samples = Vec::new();
+        loop {
+            self.drain_state(&mut samples)?;
+            if let Some(newest) = samples.last() {
+                return Ok(*newest);
+            }
+            if Instant::now() >= deadline {
+                return Err(self.silence());
+            }
+            std::thread::sleep(POLL_INTERVAL);
+        }
+    }
+
+    /// Sends `command` through the gateway: the daemon's acceptance
+    /// (`{"command", "command_id", "target_counts"}`), or the line the
+    /// refusal prints (the gateway's words, which are usmctl's).
+    pub fn command(&self, command: &Command) -> Result<Result<Value, String>, RemoteError> {
+        let sent = Instant::now();
+        let replies = self
+            .session
+            .get(self.key(keys::COMMAND))
+            .payload(command.to_json().to_string())
+            .encoding(Encoding::APPLICATION_JSON)
+            .timeout(COMMAND_TIMEOUT)
+            .wait()
+            .map_err(|cause| zenoh_error("send the command", cause))?;
+        let Ok(reply) = replies.recv() else {
+            if let Some(gone) = self.gone() {
+                return Err(gone);
+            }
+            // No reply at once, from an axis that is there: the access
+            // control's interceptor ends such a query without a word.
+            if sent.elapsed() < COMMAND_TIMEOUT / 2 {
+                return Err(RemoteError::NotPermitted {
+                    host: self.host.clone(),
+                    instance: self.instance.to_string(),
+                });
+            }
+            return Err(RemoteError::NoAnswer {
+                host: self.host.clone(),
+                instance: self.instance.to_string(),
+                timeout: COMMAND_TIMEOUT,
+            });
+        };
+        match reply.result() {
+            Ok(sample) => serde_json::from_slice::<Value>(&sample.payload().to_bytes())
+                .map(Ok)
+                .map_err(|error| RemoteError::Unreadable {
+                    host: self.host.clone(),
+                    what: "a command's reply",
+                    words: error.to_string(),
+                }),
+            Err(refusal) => Ok(Err(refusal
+                .payload()
+                .try_to_string()
+                .map(|words| words.into_owned())
+                .unwrap_or_else(|_| "refused (the reply is not text)".to_string()))),
+        }
+    }
+
+    /// The next message on `topic` within `wait`, as JSON.
+    fn next_json(&self, topic: &str, wait: Duration) -> Result<Value, RemoteError> {
+        let subscriber = self
+            .session
+            .declare_subscriber(self.key(topic))
+            .wait()
+            .map_err(|cause| zenoh_error("subscribe", cause))?;
+        let received = subscriber
+            .recv_timeout(wait)
+            .map_err(|cause| zenoh_error("receive", cause))?;
+        let Some(sample) = received else {
+            return Err(self.gone().unwrap_or_else(|| RemoteError::NoAnswer {
+                host: self.host.clone(),
+                instance: self.instance.to_string(),
+                timeout: wait,
+            }));
+        };
+        serde_json::from_slice(&sample.payload().to_bytes()).map_err(|error| {
+            RemoteError::Unreadable {
+                host: self.host.clone(),
+                what: "a message",
+                words: error.to_string(),
+            }
+        })
+    }
+
+    /// The loop's timing statistics since start (the next the gateway sends).
+    pub fn stats(&self) -> Result<StatsSample, RemoteError> {
+        let value = self.next_json(keys::STATS, PERIODIC_WAIT)?;
+        stats_from_json(&value).ok_or_else(|| RemoteError::Unreadable {
+            host: self.host.clone(),
+            what: "statistics",
+            words: "fields are missing".to_string(),
+        })
+    }
+
+    /// The daemon's self-check.
+    pub fn doctor(&self) -> Result<DoctorReport, RemoteError> {
+        let value = self.next_json(keys::DOCTOR, PERIODIC_WAIT)?;
+        serde_json::from_value(value).map_err(|error| RemoteError::Unreadable {
+            host: self.host.clone(),
+            what: "a self-check",
+            words: error.to_string(),
+        })
+    }
+
+    /// The events the gateway kept (the daemon's last few), then those that
+    /// come while `wait` lasts; with `each` for every one as it comes.
+    pub fn events(&self, wait: Duration) -> Result<Vec<ModeEvent>, RemoteError> {
+        let mut events = Vec::new();
+        self.follow_events(Some(wait), &AtomicBool::new(false), |event| {
+            events.push(event)
+        })?;
+        Ok(events)
+    }
+
+    /// [`RemoteAxis::events`], calling `each` for every event, until `wait`
+    /// ends (None: never) or `stop` is set.
+    pub fn follow_events(
+        &self,
+        wait: Option<Duration>,
+        stop: &AtomicBool,
+        mut each: impl FnMut(ModeEvent),
+    ) -> Result<(), RemoteError> {
+        let unreadable = || RemoteError::Unreadable {
+            host: self.host.clone(),
+            what: "an event",
+            words: "fields are missing".to_string(),
+        };
+        let read = |sample: &Sample| {
+            serde_json::from_slice::<Value>(&sample.payload().to_bytes())
+                .ok()
+                .and_then(|value| event_from_json(&value))
+        };
+        // Subscribed before asking for the kept ones: none falls between.
+        let live = self
+            .session
+            .declare_subscriber(self.key(keys::EVENTS))
+            .wait()
+            .map_err(|cause| zenoh_error("subscribe to the events", cause))?;
+        let kept = self
+            .session
+            .get(self.key(keys::EVENTS))
+            // One reply per event, all on one key: zenoh's default would
+            // keep the latest alone.
+            .consolidation(ConsolidationMode::None)
+            .timeout(RESPONSE_TIMEOUT)
+            .wait()
+            .map_err(|cause| zenoh_error("ask for the kept events", cause))?;
+        let mut last_tick = None;
+        while let Ok(reply) = kept.recv() {
+            let Ok(sample) = reply.result() else { continue };
+            let event = read(sample).ok_or_else(unreadable)?;
+            last_tick = Some(event.tick);
+            each(event);
+        }
+        let deadline = wait.map(|wait| Instant::now() + wait);
+        while !stop.load(Ordering::Relaxed) && deadline.is_none_or(|end| Instant::now() < end) {
+            let left = deadline.map_or(Duration::MAX, |end| {
+                end.saturating_duration_since(Instant::now())
+            });
+            let received = live
+                .recv_timeout(left.min(Duration::from_millis(100)))
+                .map_err(|cause| zenoh_error("receive the events", cause))?;
+            match received {
+                Some(sample) => {
+                    let event = read(&sample).ok_or_else(unreadable)?;
+                    // The kept ones may have come live too.
+                    if last_tick.is_none_or(|tick| event.tick > tick) {
+                        last_tick = Some(event.tick);
+                        each(event);
+                    }
+                }
+                None => {
+                    if let Some(error) = self.gone() {
+                        return Err(error);
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,182 @@
+//! A `usm-gateway` for the tests: on a loopback port of its own, under a
+//! host name of its own, serving the instances it is told; killed on drop.
+//! Paused (SIGSTOP) it is a cut link: nothing is sent or answered, and no
+//! connection is closed.
+
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use nix::sys::signal::{Signal, kill};
+use nix::unistd::Pid;
+use zenoh::Wait;
+
+use crate::{gateway_path, unique_instance};
+
+/// Every wait on a gateway ends: a hang fails the test instead.
+pub const LIMIT: Duration = Duration::from_secs(20);
+
+/// A free loopback port.
+pub fn free_port() -> u16 {
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("bind a free port");
+    listener.local_addr().expect("local address").port()
+}
+
+pub struct Gateway {
+    child: Option<Child>,
+    log: PathBuf,
+    pub port: u16,
+    pub host: String,
+    instances: Vec<String>,
+    extra: Vec<String>,
+}
+
+impl Gateway {
+    /// Serving `instance` alone.
+    pub fn start(instance: &str) -> Gateway {
+        Gateway::start_with(&[instance], &[])
+    }
+
+    /// Serving `instances`, with `extra` options (`--config FILE`).
+    pub fn start_with(instances: &[&str], extra: &[&str]) -> Gateway {
+        let host = unique_instance("gwhost");
+        let log = std::env::temp_dir().join(format!("usm-gateway-{host}.log"));
+        let mut gateway = Gateway {
+            child: None,
+            log,
+            port: free_port(),
+            host,
+            instances: instances.iter().map(|s| s.to_string()).collect(),
+            extra: extra.iter().map(|s| s.to_string()).collect(),
+        };
+        gateway.spawn();
+        gateway
+    }
+
+    fn spawn(&mut self) {
+        let mut command = Command::new(gateway_path());
+        command
+            .args(["--listen", &self.endpoint()])
+            .args(["--host", &self.host])
+            .args(&self.extra);
+        for instance in &self.instances {
+            command.args(["--instance", instance]);
+        }
+        let child = command
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(&self.log).expect("gateway log"))
+            .spawn()
+            .expect("spawn usm-gateway (built by cargo test --workspace)");
+        self.child = Some(child);
+    }
+
+    /// `tcp/127.0.0.1:PORT`, what a remote client connects to.
+    pub fn endpoint(&self) -> String {
+        format!("tcp/127.0.0.1:{}", self.port)
+    }
+
+    pub fn stderr(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+
+    /// Waits until its stderr says `text`.
+    pub fn wait_for(&self, text: &str) {
+        let start = Instant::now();
+        while !self.stderr().contains(text) {
+            assert!(
+                start.elapsed() < LIMIT,
+                "usm-gateway never printed {text:?}:\n{}",
+                self.stderr()
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// Waits until it serves every one of its instances.
+    pub fn wait_serving(&self) {
+        for instance in &self.instances {
+            self.wait_for(&format!("serving instance '{instance}'"));
+        }
+    }
+
+    pub fn key(&self, instance: &str, topic: &str) -> String {
+        format!("usm/{}/{instance}/{topic}", self.host)
+    }
+
+    /// A client session to it, as a remote host opens one.
+    pub fn client(&self) -> zenoh::Session {
+        let config = format!(
+            r#"{{ mode: "client", connect: {{ endpoints: ["{}"] }},
+                 scouting: {{ multicast: {{ enabled: false }}, gossip: {{ enabled: false }} }} }}"#,
+            self.endpoint()
+        );
+        let config = zenoh::Config::from_json5(&config).expect("client config");
+        let start = Instant::now();
+        loop {
+            match zenoh::open(config.clone()).wait() {
+                Ok(session) => return session,
+                Err(error) => assert!(
+                    start.elapsed() < LIMIT,
+                    "cannot reach the gateway: {error}\n{}",
+                    self.stderr()
+                ),
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    fn signal(&self, signal: Signal) {
+        if let Some(child) = &self.child {
+            let _ = kill(Pid::from_raw(child.id() as i32), signal);
+        }
+    }
+
+    /// SIGSTOP: the link is cut without a word (no connection closes).
+    pub fn pause(&self) {
+        self.signal(Signal::SIGSTOP);
+    }
+
+    pub fn resume(&self) {
+        self.signal(Signal::SIGCONT);
+    }
+
+    /// SIGKILL, as a crash.
+    pub fn kill(&mut self) {
+        if let Some(mut child) = self.child.take() {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+
+    /// Started again on the same port, host name and instances.
+    pub fn restart(&mut self) {
+        self.kill();
+        self.spawn();
+    }
+
+    /// SIGTERM, and its exit code.
+    pub fn stop(&mut self) -> Option<i32> {
+        let mut child = self.child.take()?;
+        let _ = kill(Pid::from_raw(child.id() as i32), Signal::SIGTERM);
+        let start = Instant::now();
+        loop {
+            if let Some(status) = child.try_wait().expect("try_wait") {
+                return status.code();
+            }
+            if start.elapsed() > LIMIT {
+                let _ = child.kill();
+                let _ = child.wait();
+                panic!("usm-gateway did not stop on SIGTERM:\n{}", self.stderr());
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+}
+
+impl Drop for Gateway {
+    fn drop(&mut self) {
+        self.kill();
+        let _ = std::fs::remove_file(&self.log);
+    }
+}

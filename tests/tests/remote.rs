@@ -1,0 +1,403 @@
+//! `usmctl --connect` as an operator on another host uses it: through a
+//! usm-gateway on loopback, with no shared memory of its own (proved under
+//! strace), the local path's words, and the faults of a network: a link
+//! cut mid-move, a gateway killed and started again, two gateways routed
+//! together (docs/remote.md).
+
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+use usm_tests::gateway::{Gateway, LIMIT, free_port};
+use usm_tests::{
+    Background, Daemon, config_file, run_bounded, stderr, stdout, usmctl, usmctl_path,
+};
+
+/// `usmctl --connect <gateway> --instance <instance> <args…>`.
+fn remote(gateway: &Gateway, instance: &str, args: &[&str]) -> Output {
+    let endpoint = gateway.endpoint();
+    let mut all = vec!["--connect", endpoint.as_str()];
+    all.extend_from_slice(args);
+    usmctl(instance, &all)
+}
+
+fn ok(output: Output, what: &str) -> String {
+    assert!(
+        output.status.success(),
+        "{what} failed: {}{}",
+        stdout(&output),
+        stderr(&output)
+    );
+    stdout(&output)
+}
+
+fn remote_status(gateway: &Gateway, instance: &str) -> Value {
+    let text = ok(remote(gateway, instance, &["status", "--json"]), "status");
+    serde_json::from_str(&text).expect("status --json is JSON")
+}
+
+fn strace_missing() -> bool {
+    let missing = Command::new("strace").arg("-V").output().is_err();
+    if missing {
+        eprintln!("not proved: strace is not installed (apt-get install strace)");
+    }
+    missing
+}
+
+/// The one-line error, asserted to be one line without a panic.
+fn refusal(output: &Output, what: &str) -> String {
+    assert!(!output.status.success(), "{what} was accepted");
+    let words = stderr(output);
+    assert_eq!(words.trim().lines().count(), 1, "{what}: {words}");
+    assert!(!words.contains("panicked"), "{what}: {words}");
+    words
+}
+
+#[test]
+fn a_remote_usmctl_moves_and_reads_the_axis_without_shared_memory() {
+    let daemon = Daemon::start("rmt", &[]);
+    let instance = daemon.instance.clone();
+    let gateway = Gateway::start(&instance);
+    gateway.wait_serving();
+
+    let listed = ok(remote(&gateway, &instance, &["list"]), "list");
+    assert_eq!(listed.trim(), format!("{}/{instance}", gateway.host));
+    ok(remote(&gateway, &instance, &["enable"]), "enable");
+
+    // The move of the issue, traced: every file it opens or names.
+    let trace = std::env::temp_dir().join(format!("{instance}.strace"));
+    let mut command = if strace_missing() {
+        Command::new(usmctl_path())
+    } else {
+        let mut strace = Command::new("strace");
+        strace
+            .args(["-f", "-e", "trace=%file,%network", "-o"])
+            .arg(&trace)
+            .arg(usmctl_path());
+        strace
+    };
+    command
+        .args(["--connect", &gateway.endpoint(), "--instance", &instance])
+        .args(["move", "36deg", "--wait"])
+        .env_remove("USM_INSTANCE");
+    let moved = ok(run_bounded(command), "move 36deg --wait");
+    assert!(moved.contains("on target at"), "{moved}");
+    if let Ok(traced) = std::fs::read_to_string(&trace) {
+        let _ = std::fs::remove_file(&trace);
+        let base = &usm_shm_schema::instance_dir::this_users_base().path;
+        let base = base.display().to_string();
+        let touched: Vec<&str> = traced
+            .lines()
+            .filter(|line| {
+                line.contains("/dev/shm") || line.contains("iceoryx2") || line.contains(&base)
+            })
+            .collect();
+        assert!(
+            touched.is_empty(),
+            "a remote usmctl touched local shared memory:\n{}",
+            touched.join("\n")
+        );
+        assert!(traced.contains("connect("), "the trace shows no connection");
+    }
+    let status = remote_status(&gateway, &instance);
+    usm_tests::assert_on_target(&status["position_counts"], 1000, &status.to_string());
+    assert_eq!(status["instance"], instance.as_str());
+
+    // The refusal's words are the local ones, to the letter.
+    ok(remote(&gateway, &instance, &["disable"]), "disable");
+    let far = refusal(
+        &remote(&gateway, &instance, &["setpoint", "10deg"]),
+        "remote setpoint while disabled",
+    );
+    let near = refusal(
+        &usmctl(&instance, &["setpoint", "10deg"]),
+        "local setpoint while disabled",
+    );
+    assert_eq!(far, near);
+    assert!(far.contains("the drive is disabled"), "{far}");
+
+    // Events, with the disable and enable of this test (the simulated
+    // axis starts enabled); statistics.
+    ok(remote(&gateway, &instance, &["enable"]), "enable again");
+    let events = ok(remote(&gateway, &instance, &["events"]), "events");
+    assert!(events.contains("disabled → enabled"), "{events}");
+    assert!(events.contains("enabled → disabled"), "{events}");
+    let local_events = ok(usmctl(&instance, &["events", "--json"]), "local events");
+    let remote_events = ok(
+        remote(&gateway, &instance, &["events", "--json"]),
+        "remote events",
+    );
+    let last_line = |text: &str| text.trim().lines().last().unwrap_or_default().to_string();
+    assert_eq!(last_line(&remote_events), last_line(&local_events));
+    let stats: Value = serde_json::from_str(&ok(
+        remote(&gateway, &instance, &["stats", "--json"]),
+        "stats",
+    ))
+    .expect("stats --json is JSON");
+    assert!(stats["ticks"].as_u64() > Some(0), "{stats}");
+    let watched = ok(
+        remote(&gateway, &instance, &["watch", "--count", "2"]),
+        "watch",
+    );
+    assert_eq!(watched.lines().count(), 2, "{watched}");
+}
+
+#[test]
+fn remote_mistakes_are_said_in_one_line() {
+    let daemon = Daemon::start("rmtbad", &[]);
+    let instance = daemon.instance.clone();
+    let gateway = Gateway::start(&instance);
+    gateway.wait_serving();
+
+    let nobody = format!("tcp/127.0.0.1:{}", free_port());
+    let unreachable = refusal(
+        &usmctl(&instance, &["--connect", &nobody, "status"]),
+        "status through no gateway",
+    );
+    assert!(unreachable.contains("host unreachable"), "{unreachable}");
+    assert!(!unreachable.contains(".rs:"), "{unreachable}");
+    let bad = refusal(
+        &usmctl(&instance, &["--connect", "127.0.0.1:7447", "status"]),
+        "an endpoint without its protocol",
+    );
+    assert!(bad.contains("use tcp/HOST:PORT"), "{bad}");
+    let missing = refusal(
+        &remote(&gateway, "nosuch", &["status"]),
+        "an instance no gateway serves",
+    );
+    assert!(missing.contains("serves instance 'nosuch'"), "{missing}");
+    let wrong_host = refusal(
+        &remote(&gateway, &instance, &["--host", "elsewhere", "status"]),
+        "the instance on another host",
+    );
+    assert!(wrong_host.contains("on host 'elsewhere'"), "{wrong_host}");
+    let local_only = remote(&gateway, &instance, &["home"]);
+    assert_eq!(local_only.status.code(), Some(2));
+    assert!(
+        stderr(&local_only).contains("does not work over --connect"),
+        "{}",
+        stderr(&local_only)
+    );
+    let no_connect = refusal(
+        &usmctl(&instance, &["--host", "h", "status"]),
+        "--host without --connect",
+    );
+    assert!(no_connect.contains("--connect"), "{no_connect}");
+}
+
+#[test]
+fn a_cut_link_ends_a_remote_move_in_words_and_the_axis_finishes_it() {
+    let daemon = Daemon::start("rmtcut", &[]);
+    let instance = daemon.instance.clone();
+    let gateway = Gateway::start(&instance);
+    gateway.wait_serving();
+    ok(remote(&gateway, &instance, &["enable"]), "enable");
+
+    // 2500 counts at 30 deg/s: three seconds of move, cut after half a second.
+    let endpoint = gateway.endpoint();
+    let mut mover = Background::start(
+        &instance,
+        &[
+            "--connect",
+            &endpoint,
+            "move",
+            "90deg",
+            "--velocity",
+            "30deg/s",
+            "--wait",
+            "--timeout",
+            "20s",
+        ],
+    );
+    let start = Instant::now();
+    while usm_tests::status_json(&instance)["last_command_id"].as_u64() < Some(2) {
+        assert!(start.elapsed() < LIMIT, "the move never reached the daemon");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    gateway.pause();
+    let exit = mover.finish(None);
+    assert!(!exit.success(), "the move's wait ended well without a link");
+    let words = mover.stderr();
+    assert!(words.contains("connection lost"), "{words}");
+    assert_eq!(words.trim().lines().count(), 1, "{words}");
+
+    // The network's silence did not stop the axis: it arrives.
+    let start = Instant::now();
+    let mut status = usm_tests::status_json(&instance);
+    while (status["position_counts"].as_i64().unwrap_or(0) - 2500).abs()
+        > usm_tests::on_target_counts()
+    {
+        assert!(start.elapsed() < LIMIT, "the axis never arrived: {status}");
+        std::thread::sleep(Duration::from_millis(50));
+        status = usm_tests::status_json(&instance);
+    }
+    assert_eq!(status["mode"], "enabled", "{status}");
+    gateway.resume();
+}
+
+#[test]
+fn a_gateway_killed_and_started_again_is_reached_again_and_the_daemon_never_notices() {
+    let daemon = Daemon::start("rmtre", &[]);
+    let instance = daemon.instance.clone();
+    let mut gateway = Gateway::start(&instance);
+    gateway.wait_serving();
+    ok(remote(&gateway, &instance, &["enable"]), "enable");
+    let endpoint = gateway.endpoint();
+    let mut watcher = Background::start(&instance, &["--connect", &endpoint, "watch"]);
+    std::thread::sleep(Duration::from_millis(500));
+
+    gateway.kill();
+    let exit = watcher.finish(None);
+    assert!(!exit.success(), "watch went on without its gateway");
+    assert!(
+        watcher.stderr().contains("connection lost"),
+        "{}",
+        watcher.stderr()
+    );
+    let down = refusal(
+        &remote(&gateway, &instance, &["status"]),
+        "status with the gateway down",
+    );
+    assert!(down.contains("host unreachable"), "{down}");
+
+    gateway.restart();
+    gateway.wait_serving();
+    let status = remote_status(&gateway, &instance);
+    assert_eq!(status["mode"], "enabled", "{status}");
+    ok(
+        remote(&gateway, &instance, &["setpoint", "36deg", "--wait"]),
+        "setpoint after the restart",
+    );
+    // The daemon saw one client go and another come, nothing else.
+    let local = usm_tests::status_json(&instance);
+    assert_eq!(local["mode"], "enabled", "{local}");
+    assert_eq!(local["fault"], "none", "{local}");
+}
+
+#[test]
+fn two_gateways_routed_together_list_every_axis_and_reach_both() {
+    let near = Daemon::start("rmtA", &[]);
+    let far = Daemon::start("rmtB", &[]);
+    let first = Gateway::start(&near.instance);
+    first.wait_serving();
+    // The second gateway joins the first, as a site's routers mesh.
+    let joined = config_file(
+        "gwjoin",
+        &format!(
+            r#"{{ connect: {{ endpoints: ["{}"] }} }}"#,
+            first.endpoint()
+        ),
+    );
+    let joined_path = joined.display().to_string();
+    let second = Gateway::start_with(&[&far.instance], &["--config", &joined_path]);
+    second.wait_serving();
+
+    let start = Instant::now();
+    let listed = loop {
+        let listed = ok(remote(&first, &near.instance, &["list"]), "list");
+        if listed.lines().count() == 2 || start.elapsed() > LIMIT {
+            break listed;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let mut expected = [
+        format!("{}/{}", first.host, near.instance),
+        format!("{}/{}", second.host, far.instance),
+    ];
+    expected.sort();
+    assert_eq!(listed.lines().collect::<Vec<_>>(), expected);
+
+    // The far axis, through the near gateway.
+    ok(remote(&first, &far.instance, &["enable"]), "enable far");
+    let moved = ok(
+        remote(&first, &far.instance, &["setpoint", "36deg", "--wait"]),
+        "setpoint far",
+    );
+    assert!(moved.contains("reached 1000 counts"), "{moved}");
+    let _ = std::fs::remove_file(&joined);
+}
+
+/// A zenoh client configuration with a user and password.
+fn credentials(tag: &str, user: &str, password: &str) -> std::path::PathBuf {
+    config_file(
+        tag,
+        &format!(
+            r#"{{ transport: {{ auth: {{ usrpwd: {{ user: "{user}", password: "{password}" }} }} }} }}"#
+        ),
+    )
+}
+
+#[test]
+fn without_credentials_nothing_is_seen_and_a_watcher_commands_nothing() {
+    let daemon = Daemon::start("rmtacl", &[]);
+    let instance = daemon.instance.clone();
+    // The shipped example, with a users' file of the test's own.
+    let users = config_file("gwusers", "alice:alice-watches\nbob:bob-operates\n");
+    let secure = include_str!("../../dist/gateway/gateway-secure.json5")
+        .replace("/etc/usm/gateway-users.txt", &users.display().to_string());
+    let secure = config_file("gwsecure", &secure);
+    let gateway = Gateway::start_with(&[&instance], &["--config", &secure.display().to_string()]);
+    gateway.wait_serving();
+    let alice = credentials("alice", "alice", "alice-watches");
+    let bob = credentials("bob", "bob", "bob-operates");
+    let mallory = credentials("mallory", "bob", "guessed");
+    let config = |path: &std::path::PathBuf| path.display().to_string();
+
+    // No credentials, or wrong ones: no session, so no key at all.
+    for (who, extra) in [
+        ("no credentials", vec![]),
+        (
+            "a wrong password",
+            vec!["--zenoh-config".to_string(), config(&mallory)],
+        ),
+    ] {
+        let mut args: Vec<&str> = extra.iter().map(String::as_str).collect();
+        args.push("list");
+        let output = remote(&gateway, &instance, &args);
+        let words = refusal(&output, who);
+        assert!(words.contains("host unreachable"), "{who}: {words}");
+        assert!(!stdout(&output).contains(&instance), "{who} saw the axis");
+    }
+
+    // The watcher sees the axis and its state, and commands nothing.
+    let watch = config(&alice);
+    let listed = ok(
+        remote(&gateway, &instance, &["--zenoh-config", &watch, "list"]),
+        "list as a watcher",
+    );
+    assert!(listed.contains(&instance), "{listed}");
+    let status: Value = serde_json::from_str(&ok(
+        remote(
+            &gateway,
+            &instance,
+            &["--zenoh-config", &watch, "status", "--json"],
+        ),
+        "status as a watcher",
+    ))
+    .expect("status --json is JSON");
+    let commands_before = status["last_command_id"].clone();
+    let refused = refusal(
+        &remote(&gateway, &instance, &["--zenoh-config", &watch, "disable"]),
+        "disable as a watcher",
+    );
+    assert!(refused.contains("watch, not operate"), "{refused}");
+    let local = usm_tests::status_json(&instance);
+    assert_eq!(local["last_command_id"], commands_before, "{local}");
+    assert_eq!(local["mode"], "enabled", "{local}");
+
+    // The operator commands.
+    let operate = config(&bob);
+    ok(
+        remote(
+            &gateway,
+            &instance,
+            &["--zenoh-config", &operate, "setpoint", "36deg", "--wait"],
+        ),
+        "setpoint as an operator",
+    );
+    usm_tests::assert_position_on_target(&instance, 1000);
+    for path in [users, secure, alice, bob, mallory] {
+        let _ = std::fs::remove_file(path);
+    }
+}
