@@ -6,7 +6,8 @@
 #      libc for each, and qemu-user;
 #   2. builds usmd, usm-fpga-emu (package usmd) and usmctl (package usmctl)
 #      natively (the dev profile `cargo test --workspace` already built) and
-#      for each target (a cheaper dev profile, see 2.), in target/<triple>/;
+#      usmd, usm-fpga-emu (and for armv7 usmctl) for each target (a cheaper
+#      dev profile, see 2.), in target/<triple>/;
 #   3. runs `usmd reproduce table2` and a 36 deg step (`usmd simulate --json
 #      --csv`: every tick's state, shortest round-trip floats) natively and
 #      under qemu-user, and fails with a diff unless every output is
@@ -105,7 +106,11 @@ cross_profile=(--config 'profile.dev.debug=false' --config 'profile.dev.opt-leve
     --config 'profile.dev.package."*".opt-level=0' --config 'profile.dev.package."*".debug=false')
 declare -A build_s
 build() { # triple or "native"
-    local s=$SECONDS cmd=(cargo build --locked -p usmd -p usmctl)
+    local s=$SECONDS cmd=(cargo build --locked -p usmd)
+    # usmctl of the target runs only for armv7 (4.); for a 64-bit target
+    # the native one moves the daemon, and building it would cross-compile
+    # zenoh (its remote mode) for nothing.
+    if [ "$1" = armv7-unknown-linux-gnueabihf ]; then cmd+=(-p usmctl); fi
     if [ "$1" = native ]; then
         # The binaries `cargo test --workspace` builds (the same features):
         # nothing to do after the tests.

@@ -235,6 +235,23 @@ for check in "loop scheduling" "memory lock"; do
   say "ok: usmctl doctor: $(tr -s ' ' <<<"$line")"
 done
 
+# 5b. usm-gateway.service as shipped (/etc/usm/gateway.json5: localhost
+# only), reached by a remote-mode usmctl; doctor judges its exposure.
+in_container systemctl start usm-gateway.service || fail "systemctl start usm-gateway did not succeed"
+remote=""
+for _ in $(seq 100); do
+  remote=$(usmctl_as_usmd --connect tcp/127.0.0.1:7447 status 2>&1) && break
+  sleep 0.2
+done
+grep -q "instance default .*mode enabled" <<<"$remote" \
+  || fail "usmctl --connect tcp/127.0.0.1:7447 status did not answer through usm-gateway: $remote ($(in_container journalctl -u usm-gateway --no-pager -n 5 2>&1 | tr '\n' ' '))"
+say "ok: usm-gateway.service as shipped: usmctl --connect tcp/127.0.0.1:7447 status answered"
+line=$(usmctl_as_usmd doctor 2>&1 | grep -m1 -E "^(OK|WARN) +gateway" || true)
+case "$line" in
+  OK*) say "ok: usmctl doctor: $(tr -s ' ' <<<"$line")" ;;
+  *) fail "usmctl doctor does not say OK for the shipped gateway: ${line:-no gateway line}" ;;
+esac
+
 # 6. The watchdog. SIGSTOP to the loop thread's tid stops the whole process
 # (kill(2) with a tid is process-directed, and a stop is group-wide), so no
 # WATCHDOG=1 comes; systemd then aborts it and Restart=on-failure starts a

@@ -24,12 +24,14 @@ const TEARDOWN_LIMIT: Duration = Duration::from_secs(60);
 const SKIPPED: i32 = 77;
 
 /// What the script prints once each check has passed.
-const CHECKS: [&str; 9] = [
+const CHECKS: [&str; 11] = [
     "ok: dpkg -i installed",
     "ok: usmd.service active through READY=1",
     "ok: usmctl status answered as user usmd",
     "ok: usmctl setpoint 36deg --wait: reached 1000 counts",
     "ok: usmctl doctor: OK loop scheduling SCHED_FIFO",
+    "ok: usm-gateway.service as shipped: usmctl --connect tcp/127.0.0.1:7447 status answered",
+    "ok: usmctl doctor: OK gateway /etc/usm/gateway.json5",
     "ok: watchdog restarted usmd.service after SIGSTOP of usmd-loop",
     "ok: the restarted usmd started in safe mode",
     "ok: systemctl stop: inactive, exit 0, journal: usmd stopped: drive off",

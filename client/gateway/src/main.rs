@@ -96,8 +96,8 @@ fn run(args: Args) -> Result<()> {
     }
     let host = args.host.clone().unwrap_or_else(keys::this_host);
     let config = session::gateway_config(args.config.as_deref(), &args.listen)?;
-    let endpoints = session::listen_endpoints(&config);
-    let warning = session::openness_warning(&config);
+    let endpoints = usm_client::remote::exposure::listen_endpoints(&config);
+    let warning = usm_client::remote::exposure::openness_warning(&config);
     let session = zenoh::open(config).wait().map_err(|error| {
         anyhow::anyhow!(
             "cannot listen on {}: {}",

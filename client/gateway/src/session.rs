@@ -6,11 +6,9 @@
 use std::path::Path;
 
 use anyhow::{Context as _, Result, bail};
+use usm_client::remote::exposure::{DEFAULT_LISTEN, effective_listen, mentions};
 use usm_client::remote::zenoh_words;
 use zenoh::Config;
-
-/// Where the gateway listens when neither --listen nor the file says.
-pub const DEFAULT_LISTEN: &str = "tcp/127.0.0.1:7447";
 
 /// What the gateway sets unless the file does (json5 key path, value).
 const DEFAULTS: [(&str, &str); 6] = [
@@ -50,97 +48,13 @@ pub fn gateway_config(file: Option<&Path>, listen: &[String]) -> Result<Config> 
         }
     }
     let endpoints: Vec<String> = if listen.is_empty() {
-        match listen_endpoints(&config) {
-            endpoints if file.is_some() && !endpoints.is_empty() => endpoints,
-            _ => vec![DEFAULT_LISTEN.to_string()],
-        }
+        effective_listen(&config)
     } else {
         listen.to_vec()
     };
     let json = serde_json::to_string(&endpoints)?;
     insert(&mut config, "listen/endpoints", &json)?;
     Ok(config)
-}
-
-/// The endpoints the configuration listens on.
-pub fn listen_endpoints(config: &Config) -> Vec<String> {
-    config
-        .get_json("listen/endpoints")
-        .ok()
-        .and_then(|json| serde_json::from_str::<serde_json::Value>(&json).ok())
-        .map(|value| match value {
-            // A plain list, or one per mode ({"router": [...], ...}).
-            serde_json::Value::Array(list) => strings(&list),
-            serde_json::Value::Object(by_mode) => by_mode
-                .get("router")
-                .and_then(|list| list.as_array())
-                .map(|list| strings(list))
-                .unwrap_or_default(),
-            _ => Vec::new(),
-        })
-        .unwrap_or_default()
-}
-
-fn strings(list: &[serde_json::Value]) -> Vec<String> {
-    list.iter()
-        .filter_map(|item| item.as_str().map(str::to_string))
-        .collect()
-}
-
-/// Whether an endpoint is reachable from this host alone.
-pub fn is_local(endpoint: &str) -> bool {
-    let Some((protocol, address)) = endpoint.split_once('/') else {
-        return false;
-    };
-    if protocol == "unixsock-stream" {
-        return true;
-    }
-    // tcp/127.0.0.1:7447, tcp/[::1]:7447, tcp/localhost:7447 (no '#…' metadata counts).
-    let address = address.split(['#', '?']).next().unwrap_or(address);
-    let host = match address.rsplit_once(':') {
-        Some((host, _port)) => host.trim_start_matches('[').trim_end_matches(']'),
-        None => address,
-    };
-    host == "localhost"
-        || host
-            .parse::<std::net::IpAddr>()
-            .is_ok_and(|ip| ip.is_loopback())
-}
-
-/// What makes an endpoint off this host safe: who may connect is checked
-/// (users and passwords, or TLS with client certificates) and what they may
-/// do is limited (access control). The words of what is missing, if any.
-pub fn openness_warning(config: &Config) -> Option<String> {
-    let open: Vec<String> = listen_endpoints(config)
-        .into_iter()
-        .filter(|endpoint| !is_local(endpoint))
-        .collect();
-    if open.is_empty() {
-        return None;
-    }
-    let set = |key: &str| {
-        config
-            .get_json(key)
-            .is_ok_and(|json| json != "null" && json != "\"\"" && json != "false")
-    };
-    let passwords = set("transport/auth/usrpwd/dictionary_file");
-    let certificates = set("transport/link/tls/enable_mtls");
-    let access_control = set("access_control/enabled");
-    let mut missing = Vec::new();
-    if !passwords && !certificates {
-        missing.push("no authentication (transport/auth/usrpwd or TLS with enable_mtls)");
-    }
-    if !access_control {
-        missing.push("no access control (access_control, roles watch and operate)");
-    }
-    if missing.is_empty() {
-        return None;
-    }
-    Some(format!(
-        "listening openly on {}: {}; anyone who reaches it can watch and command every axis (docs/remote.md)",
-        open.join(", "),
-        missing.join(", ")
-    ))
 }
 
 /// A `--listen` endpoint: `tcp/HOST:PORT`, the one transport this build
@@ -161,12 +75,6 @@ pub fn parse_endpoint(text: &str) -> Result<String, String> {
     Ok(text.to_string())
 }
 
-fn mentions(config: &Config, key: &str) -> bool {
-    // A key the file left out reads as its default, so compare with one.
-    let default = Config::default().get_json(key).ok();
-    config.get_json(key).ok() != default
-}
-
 fn insert(config: &mut Config, key: &str, value: &str) -> Result<()> {
     if let Err(error) = config.insert_json5(key, value) {
         bail!(
@@ -180,26 +88,7 @@ fn insert(config: &mut Config, key: &str, value: &str) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn local_endpoints_are_told_from_open_ones() {
-        for local in [
-            "tcp/127.0.0.1:7447",
-            "tcp/[::1]:7447",
-            "tcp/localhost:7447",
-            "unixsock-stream//run/usm/gateway.sock",
-        ] {
-            assert!(is_local(local), "{local}");
-        }
-        for open in [
-            "tcp/0.0.0.0:7447",
-            "tcp/[::]:7447",
-            "tcp/192.0.2.10:7447",
-            "nonsense",
-        ] {
-            assert!(!is_local(open), "{open}");
-        }
-    }
+    use usm_client::remote::exposure::{listen_endpoints, openness_warning};
 
     #[test]
     fn endpoints_are_tcp_host_and_port() {
@@ -221,6 +110,15 @@ mod tests {
             let refused = parse_endpoint(bad).unwrap_err();
             assert!(refused.contains("use tcp/IP:PORT"), "{refused}");
         }
+    }
+
+    #[test]
+    fn a_file_that_names_no_endpoint_listens_on_localhost() {
+        let path = std::env::temp_dir().join(format!("usm-gw-empty-{}.json5", std::process::id()));
+        std::fs::write(&path, "{ }").unwrap();
+        let config = gateway_config(Some(&path), &[]);
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(listen_endpoints(&config.unwrap()), [DEFAULT_LISTEN]);
     }
 
     #[test]

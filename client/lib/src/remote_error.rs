@@ -76,6 +76,10 @@ pub enum RemoteError {
         timeout: Duration,
     },
     #[error(
+        "usmd on instance '{instance}' of host '{host}' stopped: its usm-gateway no longer serves it"
+    )]
+    DaemonGone { host: String, instance: String },
+    #[error(
         "the usm-gateway of host '{host}' took no command for instance '{instance}': its access control lets these credentials watch, not operate (docs/remote.md, \"Who may watch, who may operate\")"
     )]
     NotPermitted { host: String, instance: String },

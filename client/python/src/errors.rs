@@ -97,6 +97,7 @@ pub fn exchange(error: ExchangeError) -> PyErr {
         ExchangeError::CommandsNotOpen(_) => Kind::UsmError.new_err(message),
         ExchangeError::Remote(RemoteError::Lost { .. }) => Kind::ConnectionLost.new_err(message),
         ExchangeError::Remote(RemoteError::NoAnswer { .. }) => Kind::Timeout.new_err(message),
+        ExchangeError::Remote(RemoteError::DaemonGone { .. }) => Kind::NoDaemon.new_err(message),
         ExchangeError::Remote(_) => Kind::UsmError.new_err(message),
     }
 }

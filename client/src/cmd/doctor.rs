@@ -13,6 +13,9 @@ use usm_client::{Axis, ConnectError, DoctorError, TransportError};
 /// Where the daemon's configuration is when it runs as a service.
 const SERVICE_CONFIG: &str = "/etc/usmd/usmd.toml";
 
+/// usm-gateway.service's configuration; `USM_GATEWAY_CONFIG` names another.
+const GATEWAY_CONFIG: &str = "/etc/usm/gateway.json5";
+
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// One JSON object instead of text.
@@ -31,6 +34,8 @@ pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
         ))) => (host_only(instance), error.to_string()),
         Err(error) => return Err(error.into()),
     };
+    let mut report = report;
+    report.checks.extend(gateway_check());
     if args.json {
         let value = serde_json::json!({
             "instance": instance.as_str(),
@@ -86,4 +91,38 @@ fn host_only(instance: &InstanceName) -> DoctorReport {
         },
     );
     DoctorReport { checks }
+}
+
+/// Whether this host's gateway (if it has one configured) lets other hosts
+/// in without checking who they are and what they may do (docs/remote.md).
+fn gateway_check() -> Option<Check> {
+    let path = std::env::var_os("USM_GATEWAY_CONFIG")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| GATEWAY_CONFIG.into());
+    if !path.exists() {
+        return None;
+    }
+    let (verdict, finding, advice) = match usm_client::remote::exposure::file_openness(&path) {
+        Ok(None) => (
+            Verdict::Ok,
+            format!("{}: localhost only, or users and roles checked", path.display()),
+            String::new(),
+        ),
+        Ok(Some(warning)) => (
+            Verdict::Warn,
+            format!("{}: {warning}", path.display()),
+            "start from gateway-secure.json5 (users, watch and operate roles), or listen on 127.0.0.1".to_string(),
+        ),
+        Err(words) => (
+            Verdict::Warn,
+            words,
+            "fix the file: usm-gateway.service will not start with it".to_string(),
+        ),
+    };
+    Some(Check {
+        name: "gateway".to_string(),
+        verdict,
+        finding,
+        advice,
+    })
 }

@@ -124,7 +124,10 @@ impl RemoteAxis {
             ));
         }
         if self.presence.instance_gone.load(Ordering::Relaxed) {
-            return Some(lost("the gateway no longer serves it: its usmd stopped"));
+            return Some(RemoteError::DaemonGone {
+                host: self.host.clone(),
+                instance: self.instance.to_string(),
+            });
         }
         None
     }

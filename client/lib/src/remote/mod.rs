@@ -5,6 +5,7 @@
 //! memory. No local shared memory is touched on this path.
 
 mod axis;
+pub mod exposure;
 pub mod keys;
 
 use std::path::{Path, PathBuf};
