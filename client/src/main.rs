@@ -34,7 +34,7 @@ struct Cli {
 
     /// The host of the instance, when several reachable hosts have one of
     /// that name (remote only).
-    #[arg(long, global = true, env = "USM_HOST", value_name = "NAME")]
+    #[arg(long, global = true, value_name = "NAME", value_parser = usm_client::remote::keys::parse_host)]
     host: Option<String>,
 
     #[command(subcommand)]
@@ -127,8 +127,7 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let remote = cli.connect.is_some() || cli.zenoh_config.is_some();
-    if remote && !cli.command.works_remotely() {
+    if cli.remote() && !cli.command.works_remotely() {
         eprintln!(
             "usmctl: {} does not work over --connect yet: run it on the axis's own host (remote: {})",
             cli.command.name(),
@@ -186,7 +185,7 @@ fn main() -> ExitCode {
 /// The axis to talk to; connects to the gateways first with --connect or
 /// --zenoh-config (a gateway that does not answer fails here).
 fn target(instance: InstanceName, cli: &Cli) -> anyhow::Result<cmd::Target> {
-    let remote = if cli.connect.is_some() || cli.zenoh_config.is_some() {
+    let remote = if cli.remote() {
         let target = RemoteTarget {
             endpoint: cli.connect.clone(),
             config_file: cli.zenoh_config.clone(),
@@ -207,6 +206,15 @@ fn target(instance: InstanceName, cli: &Cli) -> anyhow::Result<cmd::Target> {
     })
 }
 
+impl Cli {
+    /// Whether the axis is reached through a gateway. Not for plot and
+    /// recover, which read files alone: USM_CONNECT in the environment
+    /// leaves them be.
+    fn remote(&self) -> bool {
+        (self.connect.is_some() || self.zenoh_config.is_some()) && !self.command.reads_files_only()
+    }
+}
+
 impl Command {
     /// Whether it works through a gateway (cmd::REMOTE_COMMANDS).
     fn works_remotely(&self) -> bool {
@@ -224,6 +232,11 @@ impl Command {
                 | Command::Disable
                 | Command::Reset
         )
+    }
+
+    /// Whether it reads files alone and needs no axis.
+    fn reads_files_only(&self) -> bool {
+        matches!(self, Command::Plot(_) | Command::Recover(_))
     }
 
     /// Its name on the command line.

@@ -217,7 +217,10 @@ pub fn usmd(args: &[&str]) -> Output {
 pub fn usmctl(instance: &str, args: &[&str]) -> Output {
     let mut command = Command::new(usmctl_path());
     command.arg("--instance").arg(instance).args(args);
-    command.env_remove("USM_INSTANCE");
+    command
+        .env_remove("USM_INSTANCE")
+        .env_remove("USM_CONNECT")
+        .env_remove("USM_ZENOH_CONFIG");
     run_bounded(command)
 }
 
@@ -320,6 +323,8 @@ impl Background {
             .arg(instance)
             .args(args)
             .env_remove("USM_INSTANCE")
+            .env_remove("USM_CONNECT")
+            .env_remove("USM_ZENOH_CONFIG")
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(log)

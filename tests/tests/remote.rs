@@ -10,8 +10,35 @@ use std::time::{Duration, Instant};
 use serde_json::Value;
 use usm_tests::gateway::{Gateway, LIMIT, free_port};
 use usm_tests::{
-    Background, Daemon, config_file, run_bounded, stderr, stdout, usmctl, usmctl_path,
+    Background, Daemon, config_file, leftover_files, run_bounded, stderr, stdout, usmctl,
+    usmctl_path,
 };
+use zenoh::Wait;
+
+/// Waits until the gateway has put states on the network: a remote
+/// subscriber (a usmctl started in the background) is there.
+fn wait_for_a_remote_subscriber(gateway: &Gateway, instance: &str) {
+    let session = gateway.client();
+    let counters = session
+        .declare_subscriber(gateway.key(instance, "gateway"))
+        .wait()
+        .expect("subscribe to the gateway's counters");
+    let start = Instant::now();
+    loop {
+        assert!(
+            start.elapsed() < LIMIT,
+            "no remote subscriber came: {}",
+            gateway.stderr()
+        );
+        if let Ok(Some(sample)) = counters.recv_timeout(Duration::from_millis(200)) {
+            let value: Value =
+                serde_json::from_slice(&sample.payload().to_bytes()).unwrap_or_default();
+            if value["states_published"].as_u64() > Some(0) {
+                return;
+            }
+        }
+    }
+}
 
 /// `usmctl --connect <gateway> --instance <instance> <args…>`.
 fn remote(gateway: &Gateway, instance: &str, args: &[&str]) -> Output {
@@ -245,7 +272,7 @@ fn a_gateway_killed_and_started_again_is_reached_again_and_the_daemon_never_noti
     ok(remote(&gateway, &instance, &["enable"]), "enable");
     let endpoint = gateway.endpoint();
     let mut watcher = Background::start(&instance, &["--connect", &endpoint, "watch"]);
-    std::thread::sleep(Duration::from_millis(500));
+    wait_for_a_remote_subscriber(&gateway, &instance);
 
     gateway.kill();
     let exit = watcher.finish(None);
@@ -273,6 +300,36 @@ fn a_gateway_killed_and_started_again_is_reached_again_and_the_daemon_never_noti
     let local = usm_tests::status_json(&instance);
     assert_eq!(local["mode"], "enabled", "{local}");
     assert_eq!(local["fault"], "none", "{local}");
+}
+
+#[test]
+fn a_daemon_that_stops_behind_a_gateway_is_not_called_a_lost_connection() {
+    let mut daemon = Daemon::start("rmtstop", &[]);
+    let instance = daemon.instance.clone();
+    let gateway = Gateway::start(&instance);
+    gateway.wait_serving();
+    let endpoint = gateway.endpoint();
+    let mut watcher = Background::start(&instance, &["--connect", &endpoint, "watch"]);
+    wait_for_a_remote_subscriber(&gateway, &instance);
+
+    // The gateway reads it until it lets it go; the files are checked after.
+    daemon.check_leftovers = false;
+    drop(daemon);
+    let exit = watcher.finish(None);
+    assert!(!exit.success(), "watch went on without its daemon");
+    let words = watcher.stderr();
+    assert!(words.contains(&format!("instance '{instance}'")), "{words}");
+    assert!(!words.contains("connection lost"), "{words}");
+    assert!(
+        words.contains("stopped") || words.contains("sent nothing"),
+        "{words}"
+    );
+    gateway.wait_for(&format!("no longer serving instance '{instance}'"));
+    assert!(
+        leftover_files(&instance).is_empty(),
+        "{:?}",
+        leftover_files(&instance)
+    );
 }
 
 #[test]

@@ -107,6 +107,8 @@ impl Counters {
 /// An instance served on zenoh until its daemon stops publishing or the
 /// gateway stops.
 pub struct Bridge {
+    // Dropped first: remote clients see the axis go before its queryables.
+    _token: LivelinessToken,
     instance: InstanceName,
     counters: Arc<Counters>,
     stop: Arc<AtomicBool>,
@@ -116,7 +118,6 @@ pub struct Bridge {
     _command_queryable: Queryable<()>,
     _info_queryable: Queryable<()>,
     _events_queryable: Queryable<()>,
-    _token: LivelinessToken,
 }
 
 impl Bridge {
@@ -473,9 +474,11 @@ fn publish(
                 }
             }
             Outgoing::Event(event) => {
+                // Kept first: a client that subscribes and then asks for
+                // the kept ones cannot miss it between the two.
                 let value = event_json(&event);
+                kept.events.keep(value.clone());
                 put_json(&publishers.events, &mut json, &value, counters);
-                kept.events.keep(value);
             }
             Outgoing::Stats(stats) => {
                 let value = stats_json(instance.as_str(), &stats, None);

@@ -119,6 +119,10 @@ pub struct Wave {
 /// [`crate::WaitError::Interrupted`] (a Python binding checks for Ctrl-C).
 pub type Interrupt = Box<dyn FnMut() -> bool + Send>;
 
+/// A command relayed by a gateway: the accepted (command id, target
+/// counts), or the refusal's line.
+type Relayed = Result<(u64, i64), String>;
+
 /// How the axis is reached.
 enum Link {
     /// Over this host's shared memory.
@@ -270,25 +274,20 @@ impl Axis {
     /// Sends `command` through the gateway of a remote axis: its acceptance
     /// as JSON, or the refusal's line; None for a local axis.
     #[cfg(feature = "remote")]
-    fn through_gateway(
-        &mut self,
-        command: &Command,
-    ) -> Option<Result<Result<serde_json::Value, String>, TransportError>> {
+    fn through_gateway(&mut self, command: &Command) -> Option<Result<Relayed, TransportError>> {
         match &self.link {
             Link::Local(_) => None,
             Link::Remote(remote) => Some(
                 remote
                     .command(command)
+                    .map(|relayed| relayed.map(|ok| (ok.command_id, ok.target_counts)))
                     .map_err(|error| TransportError::Exchange(error.into())),
             ),
         }
     }
 
     #[cfg(not(feature = "remote"))]
-    fn through_gateway(
-        &mut self,
-        _command: &Command,
-    ) -> Option<Result<Result<serde_json::Value, String>, TransportError>> {
+    fn through_gateway(&mut self, _command: &Command) -> Option<Result<Relayed, TransportError>> {
         None
     }
 
@@ -301,10 +300,9 @@ impl Axis {
         match self.through_gateway(&command) {
             None => self.accepted(request),
             Some(outcome) => match outcome? {
-                Ok(accepted) => Ok(CommandReply::accepted(
-                    json_u64(&accepted, "command_id"),
-                    json_i64(&accepted, "target_counts"),
-                )),
+                Ok((command_id, target_counts)) => {
+                    Ok(CommandReply::accepted(command_id, target_counts))
+                }
                 Err(words) => Err(CommandError::Refused { words }),
             },
         }
@@ -424,9 +422,9 @@ impl Axis {
     ) -> Result<MoveTicket, MoveError> {
         if let Some(outcome) = command.and_then(|command| self.through_gateway(&command)) {
             return match outcome? {
-                Ok(accepted) => Ok(MoveTicket {
-                    command_id: json_u64(&accepted, "command_id"),
-                    target_counts: json_i64(&accepted, "target_counts"),
+                Ok((command_id, target_counts)) => Ok(MoveTicket {
+                    command_id,
+                    target_counts,
                 }),
                 Err(words) => Err(MoveError::Refused { words }),
             };
@@ -490,20 +488,6 @@ impl Axis {
             .ok_or_else(|| DoctorError::Unreadable(instance.to_string()))?;
         Ok((report, sample.daemon_pid))
     }
-}
-
-fn json_u64(value: &serde_json::Value, key: &str) -> u64 {
-    value
-        .get(key)
-        .and_then(serde_json::Value::as_u64)
-        .unwrap_or(0)
-}
-
-fn json_i64(value: &serde_json::Value, key: &str) -> i64 {
-    value
-        .get(key)
-        .and_then(serde_json::Value::as_i64)
-        .unwrap_or(0)
 }
 
 /// What a subscriber receives within `wait` (history first).

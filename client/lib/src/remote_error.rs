@@ -67,7 +67,7 @@ pub enum RemoteError {
         why: String,
     },
     #[error(
-        "the usm-gateway of host '{host}' did not answer for instance '{instance}' within {secs} s (it no longer serves it, the connection is lost, or its access control refuses this)",
+        "the usm-gateway of host '{host}' did not answer for instance '{instance}' within {secs} s; a command may still be carried out (check with usmctl status)",
         secs = timeout.as_secs_f64()
     )]
     NoAnswer {
@@ -79,6 +79,14 @@ pub enum RemoteError {
         "usmd on instance '{instance}' of host '{host}' stopped: its usm-gateway no longer serves it"
     )]
     DaemonGone { host: String, instance: String },
+    #[error(
+        "usmd on instance '{instance}' of host '{host}' sent nothing for {secs} s through its usm-gateway, which still answers (the daemon is stopping or stalled)"
+    )]
+    Silent {
+        host: String,
+        instance: String,
+        secs: f64,
+    },
     #[error(
         "the usm-gateway of host '{host}' took no command for instance '{instance}': its access control lets these credentials watch, not operate (docs/remote.md, \"Who may watch, who may operate\")"
     )]

@@ -96,7 +96,9 @@ pub fn exchange(error: ExchangeError) -> PyErr {
         ExchangeError::Lost { .. } => Kind::ConnectionLost.new_err(message),
         ExchangeError::CommandsNotOpen(_) => Kind::UsmError.new_err(message),
         ExchangeError::Remote(RemoteError::Lost { .. }) => Kind::ConnectionLost.new_err(message),
-        ExchangeError::Remote(RemoteError::NoAnswer { .. }) => Kind::Timeout.new_err(message),
+        ExchangeError::Remote(RemoteError::NoAnswer { .. } | RemoteError::Silent { .. }) => {
+            Kind::Timeout.new_err(message)
+        }
         ExchangeError::Remote(RemoteError::DaemonGone { .. }) => Kind::NoDaemon.new_err(message),
         ExchangeError::Remote(_) => Kind::UsmError.new_err(message),
     }

@@ -3,8 +3,8 @@
 //! whether the axis (or the whole gateway) is still there, from the
 //! gateway's liveliness tokens.
 
+use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, sync_channel};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -33,6 +33,9 @@ const PERIODIC_WAIT: Duration = Duration::from_secs(3);
 /// States that may wait between two drains (as the local subscription's).
 const STATE_QUEUE: usize = STATE_CLIENT_BUFFER * 4;
 
+/// How long a presence check waits for the gateway's liveliness answer.
+const PRESENCE_WAIT: Duration = Duration::from_millis(500);
+
 /// Whether the gateway still serves the axis, from its liveliness tokens
 /// (`usm/<host>` and `usm/<host>/<instance>`): both go when the gateway
 /// or the link is lost, the second alone when the daemon stopped.
@@ -42,14 +45,23 @@ struct Presence {
     instance_gone: AtomicBool,
 }
 
-/// The state as it arrives, read into samples by zenoh's thread.
+/// The state as it arrives, read into samples by zenoh's thread: the
+/// newest [`STATE_QUEUE`], as the local subscription keeps the newest.
 struct StateFeed {
-    samples: Receiver<StateSample>,
-    /// Samples that found the queue full (a reader slower than the axis).
+    samples: Arc<Mutex<VecDeque<StateSample>>>,
+    /// The oldest samples let go for newer ones (a reader slower than the axis).
     dropped: Arc<AtomicU64>,
     /// The first sample that was not a state, in words.
     unreadable: Arc<Mutex<Option<String>>>,
     _subscriber: Subscriber<()>,
+}
+
+/// What the daemon accepted, as the gateway relays it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Accepted {
+    pub command_id: u64,
+    /// Where the axis goes (moves and stop); 0 for enable, disable, reset.
+    pub target_counts: i64,
 }
 
 /// One axis on another host.
@@ -111,19 +123,40 @@ impl RemoteAxis {
         keys::topic(&self.host, self.instance.as_str(), topic)
     }
 
-    /// The error of an axis gone from the network, if it is.
+    /// The error of an axis gone from the network, if its liveliness
+    /// tokens said so and the network confirms it now.
     fn gone(&self) -> Option<RemoteError> {
-        let lost = |why: &str| RemoteError::Lost {
-            host: self.host.clone(),
-            instance: self.instance.to_string(),
-            why: why.to_string(),
-        };
-        if self.presence.gateway_gone.load(Ordering::Relaxed) {
-            return Some(lost(
-                "the gateway or the network went away (its liveliness ended)",
-            ));
+        let flagged = self.presence.gateway_gone.load(Ordering::Relaxed)
+            || self.presence.instance_gone.load(Ordering::Relaxed);
+        if !flagged {
+            return None;
         }
-        if self.presence.instance_gone.load(Ordering::Relaxed) {
+        let gone = self.gone_now();
+        if gone.is_none() {
+            // Both tokens are back: the link or the gateway came back.
+            self.presence.gateway_gone.store(false, Ordering::Relaxed);
+            self.presence.instance_gone.store(false, Ordering::Relaxed);
+        }
+        gone
+    }
+
+    /// Asks the network whether the gateway and the axis are there: the
+    /// tokens' Delete callbacks come in no particular order when a link
+    /// closes, so they alone cannot tell a lost link from a stopped daemon.
+    fn gone_now(&self) -> Option<RemoteError> {
+        if !self.token_answers(&keys::host_token(&self.host)) {
+            let why = if self.router_reachable() {
+                "the gateway does not answer"
+            } else {
+                "the link to the gateway is down"
+            };
+            return Some(RemoteError::Lost {
+                host: self.host.clone(),
+                instance: self.instance.to_string(),
+                why: why.to_string(),
+            });
+        }
+        if !self.token_answers(&keys::instance_token(&self.host, self.instance.as_str())) {
             return Some(RemoteError::DaemonGone {
                 host: self.host.clone(),
                 instance: self.instance.to_string(),
@@ -132,21 +165,37 @@ impl RemoteAxis {
         None
     }
 
+    /// Whether a liveliness query for `token` gets it back within
+    /// [`PRESENCE_WAIT`] (with no route it ends at once, empty).
+    fn token_answers(&self, token: &str) -> bool {
+        let Ok(replies) = self
+            .session
+            .liveliness()
+            .get(token)
+            .timeout(PRESENCE_WAIT)
+            .wait()
+        else {
+            return false;
+        };
+        let mut found = false;
+        while let Ok(reply) = replies.recv() {
+            found |= reply.result().is_ok();
+        }
+        found
+    }
+
     fn router_reachable(&self) -> bool {
         self.session.info().routers_zid().wait().next().is_some()
     }
 
-    /// The words for a state stream that went silent.
+    /// The words for a state stream that went silent for
+    /// [`RESPONSE_TIMEOUT`]: the link lost, the daemon gone, or (gateway
+    /// and axis both still there) a daemon that stopped sending.
     pub fn silence(&self) -> RemoteError {
-        let why = if self.router_reachable() {
-            format!("no state came for {} s", RESPONSE_TIMEOUT.as_secs_f64())
-        } else {
-            "the link to the gateway is down".to_string()
-        };
-        self.gone().unwrap_or_else(|| RemoteError::Lost {
+        self.gone_now().unwrap_or_else(|| RemoteError::Silent {
             host: self.host.clone(),
             instance: self.instance.to_string(),
-            why,
+            secs: RESPONSE_TIMEOUT.as_secs_f64(),
         })
     }
 
@@ -156,18 +205,26 @@ impl RemoteAxis {
         if self.state.is_some() {
             return Ok(());
         }
-        let (queue, samples) = sync_channel::<StateSample>(STATE_QUEUE);
+        let samples = Arc::new(Mutex::new(VecDeque::with_capacity(STATE_QUEUE)));
         let dropped = Arc::new(AtomicU64::new(0));
         let unreadable = Arc::new(Mutex::new(None));
-        let (count, first_bad) = (Arc::clone(&dropped), Arc::clone(&unreadable));
+        let (queue, count, first_bad) = (
+            Arc::clone(&samples),
+            Arc::clone(&dropped),
+            Arc::clone(&unreadable),
+        );
         let subscriber = self
             .session
             .declare_subscriber(self.key(keys::STATE))
             .callback(move |sample: Sample| {
                 match serde_json::from_slice::<StateSample>(&sample.payload().to_bytes()) {
                     Ok(state) => {
-                        if queue.try_send(state).is_err() {
-                            count.fetch_add(1, Ordering::Relaxed);
+                        if let Ok(mut queue) = queue.lock() {
+                            if queue.len() == STATE_QUEUE {
+                                queue.pop_front();
+                                count.fetch_add(1, Ordering::Relaxed);
+                            }
+                            queue.push_back(state);
                         }
                     }
                     Err(error) => {
@@ -194,8 +251,8 @@ impl RemoteAxis {
             return Ok(0);
         };
         let before = out.len();
-        while let Ok(sample) = feed.samples.try_recv() {
-            out.push(sample);
+        if let Ok(mut samples) = feed.samples.lock() {
+            out.extend(samples.drain(..));
         }
         if let Some(words) = feed.unreadable.lock().ok().and_then(|slot| slot.clone()) {
             return Err(RemoteError::Unreadable {
@@ -213,7 +270,7 @@ impl RemoteAxis {
         Ok(drained)
     }
 
-    /// States the client was too slow to take (its queue was full).
+    /// States let go for newer ones because the client took them too slowly.
     pub fn states_dropped(&self) -> u64 {
         self.state
             .as_ref()
@@ -237,10 +294,9 @@ impl RemoteAxis {
         }
     }
 
-    /// Sends `command` through the gateway: the daemon's acceptance
-    /// (`{"command", "command_id", "target_counts"}`), or the line the
-    /// refusal prints (the gateway's words, which are usmctl's).
-    pub fn command(&self, command: &Command) -> Result<Result<Value, String>, RemoteError> {
+    /// Sends `command` through the gateway: the daemon's acceptance, or
+    /// the line the refusal prints (the gateway's words, which are usmctl's).
+    pub fn command(&self, command: &Command) -> Result<Result<Accepted, String>, RemoteError> {
         let sent = Instant::now();
         let replies = self
             .session
@@ -251,12 +307,13 @@ impl RemoteAxis {
             .wait()
             .map_err(|cause| zenoh_error("send the command", cause))?;
         let Ok(reply) = replies.recv() else {
-            if let Some(gone) = self.gone() {
+            let quick = sent.elapsed() < COMMAND_TIMEOUT / 2;
+            if let Some(gone) = self.gone_now() {
                 return Err(gone);
             }
-            // No reply at once, from an axis that is there: the access
-            // control's interceptor ends such a query without a word.
-            if sent.elapsed() < COMMAND_TIMEOUT / 2 {
+            // No reply at once, from a gateway and an axis that are there:
+            // the access control's interceptor ends such a query so.
+            if quick {
                 return Err(RemoteError::NotPermitted {
                     host: self.host.clone(),
                     instance: self.instance.to_string(),
@@ -269,13 +326,23 @@ impl RemoteAxis {
             });
         };
         match reply.result() {
-            Ok(sample) => serde_json::from_slice::<Value>(&sample.payload().to_bytes())
-                .map(Ok)
-                .map_err(|error| RemoteError::Unreadable {
+            Ok(sample) => {
+                let unreadable = |words: String| RemoteError::Unreadable {
                     host: self.host.clone(),
                     what: "a command's reply",
-                    words: error.to_string(),
-                }),
+                    words,
+                };
+                let value = serde_json::from_slice::<Value>(&sample.payload().to_bytes())
+                    .map_err(|error| unreadable(error.to_string()))?;
+                // Without its id a wait could take earlier states for its own.
+                let command_id = value["command_id"]
+                    .as_u64()
+                    .ok_or_else(|| unreadable(format!("no command_id in {value}")))?;
+                Ok(Ok(Accepted {
+                    command_id,
+                    target_counts: value["target_counts"].as_i64().unwrap_or(0),
+                }))
+            }
             Err(refusal) => Ok(Err(refusal
                 .payload()
                 .try_to_string()
@@ -373,11 +440,11 @@ impl RemoteAxis {
             .timeout(RESPONSE_TIMEOUT)
             .wait()
             .map_err(|cause| zenoh_error("ask for the kept events", cause))?;
-        let mut last_tick = None;
+        let mut kept_events = Vec::new();
         while let Ok(reply) = kept.recv() {
             let Ok(sample) = reply.result() else { continue };
             let event = read(sample).ok_or_else(unreadable)?;
-            last_tick = Some(event.tick);
+            kept_events.push(event);
             each(event);
         }
         let deadline = wait.map(|wait| Instant::now() + wait);
@@ -391,9 +458,8 @@ impl RemoteAxis {
             match received {
                 Some(sample) => {
                     let event = read(&sample).ok_or_else(unreadable)?;
-                    // The kept ones may have come live too.
-                    if last_tick.is_none_or(|tick| event.tick > tick) {
-                        last_tick = Some(event.tick);
+                    // A kept one may come live too.
+                    if !kept_events.contains(&event) {
                         each(event);
                     }
                 }

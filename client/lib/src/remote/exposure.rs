@@ -93,13 +93,19 @@ pub fn openness_warning(config: &Config) -> Option<String> {
     };
     let passwords = set("transport/auth/usrpwd/dictionary_file");
     let certificates = set("transport/link/tls/enable_mtls");
-    let access_control = set("access_control/enabled");
+    // Access control that allows what no rule names lets anyone in.
+    let access_control = set("access_control/enabled")
+        && config
+            .get_json("access_control/default_permission")
+            .is_ok_and(|json| json == "\"deny\"");
     let mut missing = Vec::new();
     if !passwords && !certificates {
         missing.push("no authentication (transport/auth/usrpwd or TLS with enable_mtls)");
     }
     if !access_control {
-        missing.push("no access control (access_control, roles watch and operate)");
+        missing.push(
+            "no access control that denies by default (access_control, roles watch and operate)",
+        );
     }
     if missing.is_empty() {
         return None;

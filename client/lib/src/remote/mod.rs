@@ -15,7 +15,7 @@ use thiserror::Error;
 use zenoh::{Config, Session, Wait};
 
 pub use crate::remote_error::{RemoteError, ZenohCause, ZenohError, zenoh_words};
-pub use axis::RemoteAxis;
+pub use axis::{Accepted, RemoteAxis};
 
 /// How long `list` and a host lookup wait for the gateways' answers.
 pub const DISCOVERY_WAIT: Duration = Duration::from_secs(1);
@@ -23,6 +23,9 @@ pub const DISCOVERY_WAIT: Duration = Duration::from_secs(1);
 /// How long a client may be silent before the gateway drops it, ms; the
 /// gateway's own lease (2 s) is how soon a client notices a cut.
 const CLIENT_LEASE_MS: &str = "2000";
+
+/// How long opening a session may take, ms.
+const OPEN_TIMEOUT_MS: &str = "3000";
 
 /// Where to reach the gateways: an endpoint (`tcp/HOST:PORT`), a zenoh
 /// configuration file (json5: endpoints, TLS, user and password), or both
@@ -47,7 +50,7 @@ pub enum RemoteConnectError {
     )]
     BadConfig { path: PathBuf, words: String },
     #[error(
-        "'{0}' is not an endpoint to connect to: use tcp/HOST:PORT, such as tcp/192.0.2.10:7447 (a usm-gateway listens on port 7447 unless told otherwise)"
+        "'{0}' is not an endpoint to connect to: use tcp/HOST:PORT, such as tcp/192.0.2.10:7447 (a usm-gateway listens on port 7447 unless told otherwise; this build has no TLS)"
     )]
     BadEndpoint(String),
     #[error("cannot set {key} in the zenoh configuration: {words}")]
@@ -202,6 +205,8 @@ fn client_config(target: &RemoteTarget) -> Result<Config, RemoteConnectError> {
     set("scouting/multicast/enabled", "false")?;
     set("scouting/gossip/enabled", "false")?;
     set("transport/link/tx/lease", CLIENT_LEASE_MS)?;
+    // A host that drops the packets fails in this time, not zenoh's 10 s.
+    set("transport/unicast/open_timeout", OPEN_TIMEOUT_MS)?;
     if let Some(endpoint) = &target.endpoint {
         let endpoint = parse_connect_endpoint(endpoint)?;
         let json = serde_json::to_string(&[endpoint]).unwrap_or_default();
@@ -224,12 +229,12 @@ fn read_config(path: &Path) -> Result<Config, RemoteConnectError> {
     })
 }
 
-/// `tcp/HOST:PORT` (or `tls/…` when the configuration file sets up TLS),
-/// with zenoh's `?metadata` or `#config` after it, if any.
+/// `tcp/HOST:PORT`, the one transport this build has, with zenoh's
+/// `?metadata` or `#config` after it, if any.
 pub fn parse_connect_endpoint(text: &str) -> Result<String, RemoteConnectError> {
     let refuse = || RemoteConnectError::BadEndpoint(text.to_string());
     let (protocol, address) = text.split_once('/').ok_or_else(refuse)?;
-    if !matches!(protocol, "tcp" | "tls") {
+    if protocol != "tcp" {
         return Err(refuse());
     }
     let address = address.split(['?', '#']).next().unwrap_or_default();
@@ -277,7 +282,6 @@ mod tests {
             "tcp/127.0.0.1:7447",
             "tcp/[::1]:7447",
             "tcp/bench2.lab:7447",
-            "tls/gw:7447",
         ] {
             assert_eq!(parse_connect_endpoint(good).ok().as_deref(), Some(good));
         }
