@@ -22,7 +22,7 @@ const LONGEST_COLLECT_S: f64 = 600.0;
 const SLICE: Duration = Duration::from_millis(50);
 
 fn open(instance: &str) -> PyResult<(Axis, StateStream)> {
-    let axis = Axis::open(instance).map_err(errors::open)?;
+    let mut axis = Axis::open(instance).map_err(errors::open)?;
     let stream = axis.stream().map_err(errors::connect)?;
     Ok((axis, stream))
 }
