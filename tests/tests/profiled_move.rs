@@ -66,12 +66,14 @@ fn a_36deg_move_at_50deg_per_s_ends_on_target_within_its_limits() {
         .expect("the recording shows the move");
     let period_s = f64::from(states[start].period_ns) * 1e-9;
     let limit_counts_per_s = 50.0 * 10_000.0 / 360.0;
-    // Over 50 ms windows (by tick, not by wall clock), the encoder's speed
+    // Over 10 ms windows (by tick, not by wall clock), the encoder's speed
     // stays within 2 % of the limit, one count of quantisation allowed.
     // Windows with a missed tick are left out: on a shared VM a stall of
     // milliseconds lets the simulated motor run on at a held phase, and
-    // the catch-up after it is the controller's, not the profile's.
-    let window = 49;
+    // the catch-up after it is the controller's, not the profile's. Short
+    // windows, because under the whole suite's load a gap came about every
+    // tenth tick in one CI run: 19 of 2252 windows of 49 ticks were clean.
+    let window = 11;
     let mut checked = 0;
     let mut windows = 0;
     for pair in states[start..].windows(window) {
