@@ -253,8 +253,11 @@ def test_stop_ends_a_waiting_move_with_motion_failed(daemon):
 
 
 def test_ctrl_c_interrupts_a_wait(daemon):
+    # A shell's background job starts with SIGINT ignored, and Python then
+    # keeps it ignored: CI started that way never raised KeyboardInterrupt.
     script = (
-        "import usm, sys\n"
+        "import signal, usm, sys\n"
+        "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
         f"axis = usm.Axis({daemon!r})\n"
         "print('waiting', flush=True)\n"
         "try:\n"
