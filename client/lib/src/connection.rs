@@ -17,7 +17,9 @@ use thiserror::Error;
 use usm_shm_schema::instance_dir::InstanceDir;
 use usm_shm_schema::parameters::{ParameterReply, ParameterRequest};
 use usm_shm_schema::services::STATE_CLIENT_BUFFER;
-use usm_shm_schema::{CommandReply, CommandRequest, InstanceName, ServiceNames, StateSample};
+use usm_shm_schema::{
+    CommandReply, CommandRequest, InstanceName, RejectReason, ServiceNames, StateSample,
+};
 
 use crate::remote_error::RemoteError;
 
@@ -26,6 +28,10 @@ pub const RESPONSE_TIMEOUT: Duration = Duration::from_secs(2);
 
 /// How often a client polls its buffers.
 pub const POLL_INTERVAL: Duration = Duration::from_millis(1);
+
+/// How long a command the loop is too busy to take is sent again: a few
+/// ticks, and the stalls of a loaded machine.
+pub const BUSY_RETRY: Duration = Duration::from_millis(250);
 
 #[derive(Debug, Error)]
 pub enum ConnectError {
@@ -328,11 +334,25 @@ impl Connection {
     }
 
     /// Sends one request and waits up to [`RESPONSE_TIMEOUT`] for the reply.
+    /// A "busy" refusal (the loop has not yet taken the commands before,
+    /// such as a `disable` sent a moment ago) is sent again for up to
+    /// [`BUSY_RETRY`], as its words ask: otherwise a script's `disable`
+    /// then `move` would hear "busy" instead of "disabled" whenever the
+    /// loop's tick came late.
     pub fn command(&mut self, request: CommandRequest) -> Result<CommandReply, ExchangeError> {
         let Some(client) = &self.commands else {
             return Err(ExchangeError::CommandsNotOpen(self.instance.to_string()));
         };
-        exchange(client, &self.instance, request)
+        let deadline = Instant::now() + BUSY_RETRY;
+        loop {
+            let reply = exchange(client, &self.instance, request)?;
+            let busy = RejectReason::from_code(reply.reason) == Some(RejectReason::Busy)
+                && !reply.is_accepted();
+            if !busy || Instant::now() >= deadline {
+                return Ok(reply);
+            }
+            std::thread::sleep(POLL_INTERVAL);
+        }
     }
 
     /// `usmctl set` (text) or `get` (none): opens the parameters service

@@ -5,6 +5,7 @@ live parameters, Ctrl-C, asyncio."""
 from __future__ import annotations
 
 import asyncio
+import collections
 import os
 import shutil
 import signal
@@ -98,6 +99,22 @@ def test_refusals_raise_with_the_daemons_reason(daemon):
     with pytest.raises(usm.Refused, match="kp") as caught:
         axis.set(kp=-1)
     assert caught.value.reason == "BadParameter"
+
+
+def test_a_move_right_after_a_disable_hears_disabled_never_busy(daemon):
+    # The daemon answers "busy" while the loop has not yet taken the
+    # disable (up to a tick, more on a loaded machine); the client sends
+    # such a command again, as the words ask. Without that, about one in
+    # 200 of these heard "Busy" on an idle machine.
+    axis = usm.Axis(daemon)
+    reasons = collections.Counter()
+    for _ in range(300):
+        axis.disable()
+        with pytest.raises(usm.Refused) as caught:
+            axis.move(10, unit="deg")
+        reasons[caught.value.reason] += 1
+        axis.enable()
+    assert reasons == {"DriveDisabled": 300}
 
 
 def test_bad_input_is_refused_before_anything_is_sent(daemon):
