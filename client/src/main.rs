@@ -164,7 +164,7 @@ fn main() -> ExitCode {
         Command::Reset => cmd::reset::run(&target),
         Command::Events(args) => cmd::events::run(&target, args),
         Command::Foxglove(args) => cmd::foxglove::run(instance, args),
-        Command::Record(args) => cmd::record::run(instance, args),
+        Command::Record(args) => cmd::record::run(&target, args),
         Command::Replay(args) => cmd::replay::run(instance, args),
         Command::Plot(args) => cmd::plot::run(args),
         Command::Recover(args) => cmd::recover::run(args),
@@ -228,6 +228,7 @@ impl Command {
                 | Command::Setpoint(_)
                 | Command::Move(_)
                 | Command::Stop
+                | Command::Record(_)
                 | Command::Enable
                 | Command::Disable
                 | Command::Reset

@@ -1,6 +1,6 @@
 //! `usmctl --connect` as an operator on another host uses it: through a
 //! usm-gateway on loopback, with no shared memory of its own (proved under
-//! strace), the local path's words, and the faults of a network: a link
+//! strace), a recording that re-executes, the local path's words, and the faults of a network: a link
 //! cut mid-move, a gateway killed and started again, two gateways routed
 //! together (docs/remote.md).
 
@@ -167,6 +167,139 @@ fn a_remote_usmctl_moves_and_reads_the_axis_without_shared_memory() {
         "watch",
     );
     assert_eq!(watched.lines().count(), 2, "{watched}");
+}
+
+#[test]
+fn a_remote_recording_has_every_tick_and_re_executes() {
+    let daemon = Daemon::start("rmtrec", &[]);
+    let instance = daemon.instance.clone();
+    let gateway = Gateway::start(&instance);
+    gateway.wait_serving();
+    let file = std::env::temp_dir().join(format!("{instance}.mcap"));
+    let path = file.to_str().expect("temp paths are UTF-8");
+    let endpoint = gateway.endpoint();
+    let mut recorder = Background::start(
+        &instance,
+        &["--connect", &endpoint, "record", path, "--duration", "4s"],
+    );
+    recorder.wait_for("recording instance");
+    ok(remote(&gateway, &instance, &["disable"]), "disable");
+    ok(remote(&gateway, &instance, &["enable"]), "enable");
+    ok(
+        remote(&gateway, &instance, &["setpoint", "36deg", "--wait"]),
+        "setpoint 36deg --wait",
+    );
+    let exit = recorder.finish(None);
+    let words = recorder.stderr();
+    assert!(exit.success(), "{words}");
+    assert!(words.contains("samples lost: 0"), "{words}");
+    let count = |what: &str| -> u64 {
+        let before = words.split(what).next().unwrap_or_default();
+        let number = before.trim_end().rsplit([' ', ',']).next().unwrap_or("");
+        number.parse().unwrap_or(0)
+    };
+    assert!(count(" state samples") > 1000, "{words}");
+    assert!(count(" controller snapshots") >= 1, "{words}");
+    // disable, enable and the setpoint, as the daemon logged them.
+    assert!(count(" commands") >= 3, "{words}");
+    assert!(count(" events") >= 2, "{words}");
+
+    // Re-executed from its first snapshot, bit for bit, with no gap: the
+    // file a local recorder writes.
+    let verified = usmctl(&instance, &["replay", "--verify", path]);
+    let _ = std::fs::remove_file(&file);
+    assert!(
+        verified.status.success() && stdout(&verified).starts_with("reproduced:"),
+        "{}{}",
+        stdout(&verified),
+        stderr(&verified)
+    );
+}
+
+#[test]
+fn a_flood_of_remote_commands_is_checked_queued_and_merged_as_local_ones_are() {
+    let daemon = Daemon::start("rmtflood", &[]);
+    let instance = daemon.instance.clone();
+    let gateway = Gateway::start(&instance);
+    gateway.wait_serving();
+    let session = gateway.client();
+    let key = gateway.key(&instance, "command");
+
+    // 60 queries at once, without waiting for any reply: every fifth has
+    // no unit, the others are setpoints of 1 to 48 degrees.
+    let mut sent = Vec::new();
+    for n in 0..60 {
+        let (payload, good) = if n % 5 == 4 {
+            (
+                r#"{"command":"setpoint","position":"36"}"#.to_string(),
+                false,
+            )
+        } else {
+            let degrees = sent.iter().filter(|(_, good, _)| *good).count() + 1;
+            (
+                format!(r#"{{"command":"setpoint","position":"{degrees}deg"}}"#),
+                true,
+            )
+        };
+        let replies = session
+            .get(&key)
+            .payload(payload)
+            .timeout(Duration::from_secs(20))
+            .wait()
+            .expect("send a query");
+        sent.push((replies, good, n));
+    }
+    let (mut accepted, mut busy) = (Vec::new(), 0);
+    for (replies, good, n) in sent {
+        let reply = replies
+            .recv()
+            .unwrap_or_else(|_| panic!("query {n} got no reply: {}", gateway.stderr()));
+        match (reply.result(), good) {
+            (Ok(sample), true) => {
+                let value: Value = serde_json::from_slice(&sample.payload().to_bytes())
+                    .expect("an acceptance is JSON");
+                accepted.push((
+                    value["command_id"].as_u64().expect("command_id"),
+                    value["target_counts"].as_i64().expect("target_counts"),
+                ));
+            }
+            (Err(refusal), good) => {
+                let words = refusal.payload().try_to_string().unwrap_or_default();
+                if good {
+                    assert!(words.starts_with("busy:"), "query {n}: {words}");
+                    busy += 1;
+                } else {
+                    assert!(
+                        words.starts_with("bad position: '36' has no unit"),
+                        "query {n}: {words}"
+                    );
+                }
+            }
+            (Ok(_), false) => panic!("query {n}, without a unit, was accepted"),
+        }
+        assert!(replies.recv().is_err(), "query {n} got two replies");
+    }
+    assert!(!accepted.is_empty(), "none accepted: {}", gateway.stderr());
+    assert_eq!(accepted.len() + busy, 48);
+    // Sent one at a time in the order they came: the daemon's ids rise.
+    assert!(
+        accepted.windows(2).all(|pair| pair[0].0 < pair[1].0),
+        "{accepted:?}"
+    );
+    // The daemon merged them as it merges local ones: the last accepted
+    // is where the axis goes, and the last it answered.
+    let (last_id, last_target) = *accepted.last().unwrap();
+    let start = Instant::now();
+    let mut status = usm_tests::status_json(&instance);
+    while (status["position_counts"].as_i64().unwrap_or(0) - last_target).abs()
+        > usm_tests::on_target_counts()
+    {
+        assert!(start.elapsed() < LIMIT, "never arrived: {status}");
+        std::thread::sleep(Duration::from_millis(50));
+        status = usm_tests::status_json(&instance);
+    }
+    assert_eq!(status["setpoint_counts"].as_i64(), Some(last_target));
+    assert_eq!(status["last_command_id"].as_u64(), Some(last_id));
 }
 
 #[test]

@@ -17,8 +17,10 @@ use serde_json::{Value, json};
 use usm_client::connection::{Connection, RESPONSE_TIMEOUT};
 use usm_client::report::{event_json, stats_json};
 use usm_shm_schema::events::EVENT_HISTORY;
+use usm_shm_schema::services::SIDE_CHANNEL_BUFFER;
 use usm_shm_schema::{
-    DoctorReport, DoctorSample, InfoSample, InstanceName, ModeEvent, StateSample, StatsSample,
+    CommandLogEntry, ControllerSnapshot, DoctorReport, DoctorSample, InfoSample, InstanceName,
+    ModeEvent, StateSample, StatsSample,
 };
 use zenoh::Wait;
 use zenoh::bytes::Encoding;
@@ -47,14 +49,16 @@ const REPEAT_EVERY: Duration = Duration::from_secs(2);
 const COUNTERS_EVERY: Duration = Duration::from_secs(1);
 
 /// One message on its way to the network. The statistics (12 KB of
-/// histograms, once a second) are boxed: every slot of the queue is the
-/// size of the largest message, and states are the many. The states are
-/// not boxed: that would allocate a thousand times a second.
+/// histograms, once a second) and the snapshots are boxed: every slot of
+/// the queue is the size of the largest message, and states are the many.
+/// The states are not boxed: that would allocate a thousand times a second.
 #[allow(clippy::large_enum_variant)]
 enum Outgoing {
     State(StateSample),
     Event(ModeEvent),
     Stats(Box<StatsSample>),
+    Snapshot(Box<ControllerSnapshot>),
+    CommandLog(CommandLogEntry),
     Doctor(DoctorReport),
     Info,
     Counters,
@@ -247,11 +251,14 @@ impl Bridge {
     }
 }
 
-/// The instance's events, statistics and self-check.
+/// The instance's events, statistics and self-check, and what a recorder
+/// needs besides: the controller snapshots and the command log.
 struct Sources {
     events: Subscriber<ipc::Service, ModeEvent, ()>,
     stats: Subscriber<ipc::Service, StatsSample, ()>,
     doctor: Subscriber<ipc::Service, DoctorSample, ()>,
+    snapshots: Subscriber<ipc::Service, ControllerSnapshot, ()>,
+    commands: Subscriber<ipc::Service, CommandLogEntry, ()>,
 }
 
 impl Sources {
@@ -261,6 +268,10 @@ impl Sources {
             events: connection.subscriber::<ModeEvent>(&services.events, EVENT_HISTORY)?,
             stats: connection.subscriber::<StatsSample>(&services.stats, 2)?,
             doctor: connection.subscriber::<DoctorSample>(&services.doctor, 1)?,
+            snapshots: connection
+                .subscriber::<ControllerSnapshot>(&services.snapshot, SIDE_CHANNEL_BUFFER)?,
+            commands: connection
+                .subscriber::<CommandLogEntry>(&services.command_log, SIDE_CHANNEL_BUFFER)?,
         })
     }
 }
@@ -378,6 +389,20 @@ fn read(
                 report = Some(new_report);
             }
         }
+        while let Some(snapshot) = sources
+            .snapshots
+            .receive()
+            .with_context(|| lost("controller snapshots"))?
+        {
+            offer(Outgoing::Snapshot(Box::new(*snapshot.payload())));
+        }
+        while let Some(entry) = sources
+            .commands
+            .receive()
+            .with_context(|| lost("command log"))?
+        {
+            offer(Outgoing::CommandLog(*entry.payload()));
+        }
         if last_repeat.elapsed() >= REPEAT_EVERY {
             last_repeat = Instant::now();
             offer(Outgoing::Info);
@@ -402,6 +427,8 @@ struct Publishers {
     doctor: Publisher<'static>,
     info: Publisher<'static>,
     counters: Publisher<'static>,
+    snapshot: Publisher<'static>,
+    command_log: Publisher<'static>,
     /// Whether anyone subscribes to the states: without, none is queued
     /// or serialised.
     state_wanted: Arc<AtomicBool>,
@@ -445,6 +472,8 @@ impl Publishers {
             doctor: declare(keys::DOCTOR, Priority::Data)?,
             info: declare(keys::INFO, Priority::Data)?,
             counters: declare(keys::GATEWAY, Priority::DataLow)?,
+            snapshot: declare(keys::SNAPSHOT, Priority::Data)?,
+            command_log: declare(keys::COMMAND_LOG, Priority::DataHigh)?,
             state_wanted,
             _state_matching: state_matching,
         })
@@ -483,6 +512,12 @@ fn publish(
             Outgoing::Stats(stats) => {
                 let value = stats_json(instance.as_str(), &stats, None);
                 put_json(&publishers.stats, &mut json, &value, counters);
+            }
+            Outgoing::Snapshot(snapshot) => {
+                put_json(&publishers.snapshot, &mut json, &*snapshot, counters);
+            }
+            Outgoing::CommandLog(entry) => {
+                put_json(&publishers.command_log, &mut json, &entry, counters);
             }
             Outgoing::Doctor(report) => {
                 put_json(&publishers.doctor, &mut json, &report, counters);

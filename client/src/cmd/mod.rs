@@ -33,7 +33,7 @@ use usm_shm_schema::InstanceName;
 
 /// The subcommands that work through a gateway (`--connect`).
 pub const REMOTE_COMMANDS: &str =
-    "list, status, watch, events, stats, setpoint, move, stop, enable, disable, reset";
+    "list, status, watch, events, stats, setpoint, move, stop, enable, disable, reset, record";
 
 /// The axis a subcommand talks to: on this host, or through the gateways
 /// of `--connect` (then no local shared memory is touched).

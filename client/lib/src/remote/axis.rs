@@ -3,9 +3,8 @@
 //! whether the axis (or the whole gateway) is still there, from the
 //! gateway's liveliness tokens.
 
-use std::collections::VecDeque;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
@@ -18,6 +17,7 @@ use zenoh::query::ConsolidationMode;
 use zenoh::sample::{Sample, SampleKind};
 use zenoh::{Session, Wait};
 
+use super::feed::{Feed, from_json};
 use super::{RemoteError, keys, zenoh_error};
 use crate::connection::{POLL_INTERVAL, RESPONSE_TIMEOUT};
 use crate::json_command::Command;
@@ -45,17 +45,6 @@ struct Presence {
     instance_gone: AtomicBool,
 }
 
-/// The state as it arrives, read into samples by zenoh's thread: the
-/// newest [`STATE_QUEUE`], as the local subscription keeps the newest.
-struct StateFeed {
-    samples: Arc<Mutex<VecDeque<StateSample>>>,
-    /// The oldest samples let go for newer ones (a reader slower than the axis).
-    dropped: Arc<AtomicU64>,
-    /// The first sample that was not a state, in words.
-    unreadable: Arc<Mutex<Option<String>>>,
-    _subscriber: Subscriber<()>,
-}
-
 /// What the daemon accepted, as the gateway relays it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Accepted {
@@ -70,7 +59,7 @@ pub struct RemoteAxis {
     host: String,
     instance: InstanceName,
     presence: Arc<Presence>,
-    state: Option<StateFeed>,
+    state: Option<Feed<StateSample>>,
     _presence_subscriber: Subscriber<()>,
 }
 
@@ -111,6 +100,10 @@ impl RemoteAxis {
         })
     }
 
+    pub(super) fn session(&self) -> &Session {
+        &self.session
+    }
+
     pub fn host(&self) -> &str {
         &self.host
     }
@@ -119,13 +112,13 @@ impl RemoteAxis {
         &self.instance
     }
 
-    fn key(&self, topic: &str) -> String {
+    pub(super) fn key(&self, topic: &str) -> String {
         keys::topic(&self.host, self.instance.as_str(), topic)
     }
 
     /// The error of an axis gone from the network, if its liveliness
     /// tokens said so and the network confirms it now.
-    fn gone(&self) -> Option<RemoteError> {
+    pub(super) fn gone(&self) -> Option<RemoteError> {
         let flagged = self.presence.gateway_gone.load(Ordering::Relaxed)
             || self.presence.instance_gone.load(Ordering::Relaxed);
         if !flagged {
@@ -202,46 +195,15 @@ impl RemoteAxis {
     /// Subscribes to the state now, so that a later drain sees every
     /// sample from here on.
     pub fn follow_state(&mut self) -> Result<(), RemoteError> {
-        if self.state.is_some() {
-            return Ok(());
+        if self.state.is_none() {
+            self.state = Some(Feed::subscribe(
+                &self.session,
+                self.key(keys::STATE),
+                STATE_QUEUE,
+                "a state",
+                from_json::<StateSample>,
+            )?);
         }
-        let samples = Arc::new(Mutex::new(VecDeque::with_capacity(STATE_QUEUE)));
-        let dropped = Arc::new(AtomicU64::new(0));
-        let unreadable = Arc::new(Mutex::new(None));
-        let (queue, count, first_bad) = (
-            Arc::clone(&samples),
-            Arc::clone(&dropped),
-            Arc::clone(&unreadable),
-        );
-        let subscriber = self
-            .session
-            .declare_subscriber(self.key(keys::STATE))
-            .callback(move |sample: Sample| {
-                match serde_json::from_slice::<StateSample>(&sample.payload().to_bytes()) {
-                    Ok(state) => {
-                        if let Ok(mut queue) = queue.lock() {
-                            if queue.len() == STATE_QUEUE {
-                                queue.pop_front();
-                                count.fetch_add(1, Ordering::Relaxed);
-                            }
-                            queue.push_back(state);
-                        }
-                    }
-                    Err(error) => {
-                        if let Ok(mut slot) = first_bad.lock() {
-                            slot.get_or_insert(error.to_string());
-                        }
-                    }
-                }
-            })
-            .wait()
-            .map_err(|cause| zenoh_error("subscribe to the state", cause))?;
-        self.state = Some(StateFeed {
-            samples,
-            dropped,
-            unreadable,
-            _subscriber: subscriber,
-        });
         Ok(())
     }
 
@@ -250,18 +212,7 @@ impl RemoteAxis {
         let Some(feed) = &self.state else {
             return Ok(0);
         };
-        let before = out.len();
-        if let Ok(mut samples) = feed.samples.lock() {
-            out.extend(samples.drain(..));
-        }
-        if let Some(words) = feed.unreadable.lock().ok().and_then(|slot| slot.clone()) {
-            return Err(RemoteError::Unreadable {
-                host: self.host.clone(),
-                what: "a state",
-                words,
-            });
-        }
-        let drained = out.len() - before;
+        let drained = feed.drain(&self.host, out)?;
         if drained == 0
             && let Some(error) = self.gone()
         {
@@ -272,9 +223,7 @@ impl RemoteAxis {
 
     /// States let go for newer ones because the client took them too slowly.
     pub fn states_dropped(&self) -> u64 {
-        self.state
-            .as_ref()
-            .map_or(0, |feed| feed.dropped.load(Ordering::Relaxed))
+        self.state.as_ref().map_or(0, |feed| feed.dropped())
     }
 
     /// The newest state, waiting up to [`RESPONSE_TIMEOUT`] for one.

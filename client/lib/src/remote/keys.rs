@@ -9,6 +9,10 @@ pub const STATS: &str = "stats";
 pub const DOCTOR: &str = "doctor";
 pub const INFO: &str = "info";
 pub const COMMAND: &str = "command";
+/// For recorders: the controller snapshots (about once a second) and the
+/// daemon's log of the commands it answered.
+pub const SNAPSHOT: &str = "snapshot";
+pub const COMMAND_LOG: &str = "command_log";
 /// The gateway's own counters for the instance (states passed and lost,
 /// commands), once a second.
 pub const GATEWAY: &str = "gateway";

@@ -6,7 +6,9 @@
 
 mod axis;
 pub mod exposure;
+mod feed;
 pub mod keys;
+mod recording;
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -16,6 +18,7 @@ use zenoh::{Config, Session, Wait};
 
 pub use crate::remote_error::{RemoteError, ZenohCause, ZenohError, zenoh_words};
 pub use axis::{Accepted, RemoteAxis};
+pub use recording::{RecordingFeeds, RemoteInfo};
 
 /// How long `list` and a host lookup wait for the gateways' answers.
 pub const DISCOVERY_WAIT: Duration = Duration::from_secs(1);
