@@ -29,6 +29,10 @@ pub struct Gateway {
     pub host: String,
     instances: Vec<String>,
     extra: Vec<String>,
+    /// The network namespace it runs in (tests/src/netns.rs), and the
+    /// address it listens on there.
+    netns: Option<String>,
+    ip: String,
 }
 
 impl Gateway {
@@ -39,6 +43,11 @@ impl Gateway {
 
     /// Serving `instances`, with `extra` options (`--config FILE`).
     pub fn start_with(instances: &[&str], extra: &[&str]) -> Gateway {
+        Gateway::start_in(None, "127.0.0.1", instances, extra)
+    }
+
+    /// In network namespace `netns` (None: this one), listening on `ip`.
+    pub fn start_in(netns: Option<&str>, ip: &str, instances: &[&str], extra: &[&str]) -> Gateway {
         let host = unique_instance("gwhost");
         let log = std::env::temp_dir().join(format!("usm-gateway-{host}.log"));
         let mut gateway = Gateway {
@@ -48,13 +57,18 @@ impl Gateway {
             host,
             instances: instances.iter().map(|s| s.to_string()).collect(),
             extra: extra.iter().map(|s| s.to_string()).collect(),
+            netns: netns.map(str::to_string),
+            ip: ip.to_string(),
         };
         gateway.spawn();
         gateway
     }
 
     fn spawn(&mut self) {
-        let mut command = Command::new(gateway_path());
+        let mut command = match &self.netns {
+            None => Command::new(gateway_path()),
+            Some(netns) => crate::netns::TwoHosts::command_in(netns, &gateway_path()),
+        };
         command
             .args(["--listen", &self.endpoint()])
             .args(["--host", &self.host])
@@ -71,9 +85,9 @@ impl Gateway {
         self.child = Some(child);
     }
 
-    /// `tcp/127.0.0.1:PORT`, what a remote client connects to.
+    /// `tcp/IP:PORT`, what a remote client connects to.
     pub fn endpoint(&self) -> String {
-        format!("tcp/127.0.0.1:{}", self.port)
+        format!("tcp/{}:{}", self.ip, self.port)
     }
 
     pub fn stderr(&self) -> String {

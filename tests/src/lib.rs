@@ -6,6 +6,7 @@
 //! test executables (target/<profile>/usmd and usmctl).
 
 pub mod gateway;
+pub mod netns;
 pub mod units;
 
 use std::path::{Path, PathBuf};
@@ -313,12 +314,18 @@ pub struct Background {
 
 impl Background {
     pub fn start(instance: &str, args: &[&str]) -> Background {
+        Background::start_as(Command::new(usmctl_path()), instance, args)
+    }
+
+    /// `usmctl --instance instance args…` as `command` runs it (`ip netns
+    /// exec NS usmctl`, for one).
+    pub fn start_as(mut command: Command, instance: &str, args: &[&str]) -> Background {
         let stderr_path = std::env::temp_dir().join(format!(
             "usmctl-{instance}-{}.log",
             NEXT_INSTANCE.fetch_add(1, Ordering::Relaxed)
         ));
         let log = std::fs::File::create(&stderr_path).expect("log file");
-        let child = Command::new(usmctl_path())
+        let child = command
             .arg("--instance")
             .arg(instance)
             .args(args)
