@@ -9,6 +9,7 @@ use std::sync::atomic::Ordering;
 use anyhow::{Context as _, Result};
 use usm_client::command_queue::{CommandQueue, Outcome};
 use usm_client::json_command;
+use usm_client::remote::keys;
 use usm_shm_schema::InstanceName;
 use usm_shm_schema::cli::error_line;
 use zenoh::bytes::Encoding;
@@ -98,9 +99,9 @@ impl CommandGate {
                         counters.commands_accepted.fetch_add(1, Ordering::Relaxed);
                         eprintln!("usm-gateway: {instance}: {name} accepted: {accepted}");
                     }
-                    Err(words) => {
+                    Err(refusal) => {
                         counters.commands_refused.fetch_add(1, Ordering::Relaxed);
-                        eprintln!("usm-gateway: {instance}: {name} refused: {words}");
+                        eprintln!("usm-gateway: {instance}: {name} refused: {refusal}");
                     }
                 }
                 // A client that gave up waiting no longer hears it.
@@ -109,7 +110,10 @@ impl CommandGate {
                         .reply(&reply_key, accepted.to_string())
                         .encoding(Encoding::APPLICATION_JSON)
                         .wait(),
-                    Err(words) => query.reply_err(words).encoding(Encoding::TEXT_PLAIN).wait(),
+                    Err(refusal) => query
+                        .reply_err(refusal.words)
+                        .encoding(keys::refusal_encoding(refusal.reason))
+                        .wait(),
                 };
             }),
         );

@@ -14,6 +14,7 @@ use usm_shm_schema::{
     WaveformCode,
 };
 
+use crate::command_queue::Refusal;
 use crate::connection::{ConnectError, Connection, ExchangeError, RESPONSE_TIMEOUT, drain, poll};
 use crate::json_command::Command;
 #[cfg(feature = "remote")]
@@ -52,9 +53,13 @@ pub enum CommandError {
         reason: Option<RejectReason>,
         words: String,
     },
-    /// Refused through a gateway: its words are the line usmctl prints.
+    /// Refused through a gateway: its words are the line usmctl prints,
+    /// with the daemon's reason when the daemon refused it.
     #[error("{words}")]
-    Refused { words: String },
+    Refused {
+        words: String,
+        reason: Option<RejectReason>,
+    },
 }
 
 /// A move was not accepted.
@@ -71,9 +76,13 @@ pub enum MoveError {
         reason: Option<RejectReason>,
         words: String,
     },
-    /// Refused through a gateway: its words are the line usmctl prints.
+    /// Refused through a gateway: its words are the line usmctl prints,
+    /// with the daemon's reason when the daemon refused it.
     #[error("{words}")]
-    Refused { words: String },
+    Refused {
+        words: String,
+        reason: Option<RejectReason>,
+    },
 }
 
 /// The daemon's self-check could not be read.
@@ -121,7 +130,7 @@ pub type Interrupt = Box<dyn FnMut() -> bool + Send>;
 
 /// A command relayed by a gateway: the accepted (command id, target
 /// counts), or the refusal's line.
-type Relayed = Result<(u64, i64), String>;
+type Relayed = Result<(u64, i64), Refusal>;
 
 /// How the axis is reached.
 enum Link {
@@ -178,6 +187,16 @@ impl Axis {
             Link::Local(_) => None,
             #[cfg(feature = "remote")]
             Link::Remote(remote) => Some(remote.host()),
+        }
+    }
+
+    /// The axis's gateway link, when it is reached through one: its info,
+    /// the recording's side channels.
+    #[cfg(feature = "remote")]
+    pub fn as_remote(&self) -> Option<&RemoteAxis> {
+        match &self.link {
+            Link::Local(_) => None,
+            Link::Remote(remote) => Some(remote),
         }
     }
 
@@ -258,7 +277,11 @@ impl Axis {
 
     /// Every state sample from now on, in order, with gaps counted.
     pub fn stream(&mut self) -> Result<StateStream, ConnectError> {
-        StateStream::open(self.connection("a state stream")?)
+        match &self.link {
+            Link::Local(_) => StateStream::open(self.connection("a state stream")?),
+            #[cfg(feature = "remote")]
+            Link::Remote(remote) => StateStream::open_remote(remote.again()?),
+        }
     }
 
     /// Sends one command and returns the daemon's reply, accepted or not.
@@ -303,7 +326,7 @@ impl Axis {
                 Ok((command_id, target_counts)) => {
                     Ok(CommandReply::accepted(command_id, target_counts))
                 }
-                Err(words) => Err(CommandError::Refused { words }),
+                Err(Refusal { words, reason }) => Err(CommandError::Refused { words, reason }),
             },
         }
     }
@@ -426,7 +449,7 @@ impl Axis {
                     command_id,
                     target_counts,
                 }),
-                Err(words) => Err(MoveError::Refused { words }),
+                Err(Refusal { words, reason }) => Err(MoveError::Refused { words, reason }),
             };
         }
         let reply = self.request(request)?;

@@ -11,16 +11,40 @@ use std::thread::JoinHandle;
 
 use serde_json::Value;
 use thiserror::Error;
-use usm_shm_schema::InstanceName;
 use usm_shm_schema::cli::error_line;
+use usm_shm_schema::{InstanceName, RejectReason};
 
 use crate::axis::Axis;
 use crate::connection::ConnectError;
 use crate::json_command::Command;
 
-/// What became of a command: the daemon's acceptance as JSON, or the one
-/// line a refusal prints.
-pub type Outcome = Result<Value, String>;
+/// What became of a command: the daemon's acceptance as JSON, or its refusal.
+pub type Outcome = Result<Value, Refusal>;
+
+/// A refused command: the one line usmctl prints, and the daemon's reason
+/// code when the daemon refused it (None for the client's own refusals:
+/// bad input, busy, not sent).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Refusal {
+    pub words: String,
+    pub reason: Option<RejectReason>,
+}
+
+impl Refusal {
+    /// Refused by the client itself, in `words`.
+    pub fn said(words: String) -> Refusal {
+        Refusal {
+            words,
+            reason: None,
+        }
+    }
+}
+
+impl std::fmt::Display for Refusal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.words)
+    }
+}
 
 /// Called once with the outcome, from the worker or at once.
 pub type Respond = Box<dyn FnOnce(Outcome) + Send>;
@@ -101,11 +125,13 @@ impl CommandQueue {
         };
         match queued {
             Ok(()) => {}
-            Err(TrySendError::Full(job)) => (job.respond)(Err(format!(
+            Err(TrySendError::Full(job)) => (job.respond)(Err(Refusal::said(format!(
                 "busy: {} commands are waiting to be sent; send this one again",
                 self.capacity
-            ))),
-            Err(TrySendError::Disconnected(job)) => (job.respond)(Err(not_sent(self.owner))),
+            )))),
+            Err(TrySendError::Disconnected(job)) => {
+                (job.respond)(Err(Refusal::said(not_sent(self.owner))))
+            }
         }
     }
 
@@ -137,11 +163,12 @@ fn not_sent(owner: &str) -> String {
 fn run_worker(mut axis: Axis, jobs: Receiver<Job>, stopping: &AtomicBool, owner: &str) {
     for job in jobs {
         let outcome = if stopping.load(Ordering::Relaxed) {
-            Err(not_sent(owner))
+            Err(Refusal::said(not_sent(owner)))
         } else {
-            job.command
-                .execute(&mut axis)
-                .map_err(|error| error_line(&error))
+            job.command.execute(&mut axis).map_err(|error| Refusal {
+                reason: error.reason(),
+                words: error_line(&error),
+            })
         };
         (job.respond)(outcome);
     }

@@ -6,7 +6,7 @@ use serde::Deserialize;
 use serde_json::{Value, json};
 use thiserror::Error;
 use usm_shm_schema::cli::{parse_acceleration, parse_jerk, parse_position, parse_velocity};
-use usm_shm_schema::{CommandReply, Position, Rate};
+use usm_shm_schema::{CommandReply, Position, Rate, RejectReason};
 
 use crate::axis::{Axis, CommandError, MoveError, MoveProfile};
 
@@ -100,6 +100,22 @@ pub enum ExecuteError {
     Move(#[from] MoveError),
     #[error(transparent)]
     Command(#[from] CommandError),
+}
+
+impl ExecuteError {
+    /// The daemon's reason code, when the daemon (or, remotely, the daemon
+    /// behind a gateway) refused it.
+    pub fn reason(&self) -> Option<RejectReason> {
+        match self {
+            ExecuteError::Move(
+                MoveError::Rejected { reason, .. } | MoveError::Refused { reason, .. },
+            )
+            | ExecuteError::Command(
+                CommandError::Rejected { reason, .. } | CommandError::Refused { reason, .. },
+            ) => *reason,
+            _ => None,
+        }
+    }
 }
 
 /// serde's words without " at line 1 column 17": a command is one line.

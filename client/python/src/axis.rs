@@ -15,6 +15,7 @@ use usm_client::{
 
 use crate::convert::to_py;
 use crate::errors;
+use crate::place::PyPlace;
 use crate::shared::{Interrupted, Shared};
 
 /// The longest duration or timeout taken, seconds (a day).
@@ -74,12 +75,15 @@ pub struct PyAxis {
     parameters: Shared<Axis>,
     /// `state()`, stats and doctor, so reading never waits behind a command.
     reader: Shared<Axis>,
+    /// Here, or the gateways' session: what each wait opens its own
+    /// subscription through.
+    place: Py<PyPlace>,
 }
 
 impl PyAxis {
     /// A subscription of its own for one wait, asking for Ctrl-C.
     fn follower(&self, interrupted: &Interrupted) -> PyResult<Axis> {
-        let mut axis = Axis::open(&self.instance).map_err(errors::open)?;
+        let mut axis = self.place.get().open(&self.instance)?;
         axis.set_interrupt(Some(interrupted.check()));
         axis.follow_state().map_err(errors::connect)?;
         Ok(axis)
@@ -147,20 +151,55 @@ impl PyAxis {
 
 #[pymethods]
 impl PyAxis {
+    /// On this host, or at `place` (`usm._usm.Place`).
     #[new]
-    fn new(instance: &str) -> PyResult<PyAxis> {
-        let commands = Axis::open(instance).map_err(errors::open)?;
-        let mut reader = Axis::open(instance).map_err(errors::open)?;
+    #[pyo3(signature = (instance, place=None))]
+    fn new(py: Python<'_>, instance: &str, place: Option<Py<PyPlace>>) -> PyResult<PyAxis> {
+        let place = match place {
+            Some(place) => place,
+            None => Py::new(py, PyPlace::local())?,
+        };
+        // With the GIL held: an Axis is not Send. A remote one is found
+        // within usm-client's discovery wait (1 s).
+        let at = place.get();
+        let commands = at.open(instance)?;
+        let mut reader = at.open(instance)?;
         // Opening the state service is what finds out whether a daemon
         // serves the instance: fail here, not at the first call.
         reader.follow_state().map_err(errors::connect)?;
-        let parameters = Axis::open(instance).map_err(errors::open)?;
+        let parameters = at.open(instance)?;
         Ok(PyAxis {
             instance: instance.to_string(),
             commands: Shared::new(commands),
             parameters: Shared::new(parameters),
             reader: Shared::new(reader),
+            place,
         })
+    }
+
+    /// The configuration the daemon started with, as its gateway reports
+    /// it (a dict); None for an axis on this host (`parameters()` has the
+    /// live values there) or when the gateway had none.
+    fn remote_config<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let info = py.detach(|| -> PyResult<_> {
+            let reader = self.reader.lock()?;
+            reader
+                .as_remote()
+                .map(|remote| remote.info().map_err(errors::remote))
+                .transpose()
+        })?;
+        let Some(config) = info.and_then(|info| info.config_json) else {
+            return Ok(None);
+        };
+        let value: serde_json::Value = serde_json::from_str(&config)
+            .map_err(|error| errors::Kind::UsmError.new_err(error.to_string()))?;
+        Ok(Some(to_py(py, &value)?))
+    }
+
+    /// Where it is reached: `usm._usm.Place`.
+    #[getter]
+    fn place(&self, py: Python<'_>) -> Py<PyPlace> {
+        self.place.clone_ref(py)
     }
 
     #[getter]

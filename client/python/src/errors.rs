@@ -5,6 +5,7 @@
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyType;
+use usm_client::remote::{RemoteConnectError, RemoteOpenError};
 use usm_client::{
     CommandError, ConnectError, DoctorError, ExchangeError, MoveError, OpenError, RejectReason,
     RemoteError, SetError, TransportError, WaitError,
@@ -23,6 +24,7 @@ pub enum Kind {
     Timeout,
     MotionFailed,
     ConnectionLost,
+    HostUnreachable,
     BadRecording,
 }
 
@@ -36,6 +38,7 @@ impl Kind {
             Kind::Timeout => "Timeout",
             Kind::MotionFailed => "MotionFailed",
             Kind::ConnectionLost => "ConnectionLost",
+            Kind::HostUnreachable => "HostUnreachable",
             Kind::BadRecording => "BadRecording",
         }
     }
@@ -85,6 +88,7 @@ pub fn connect(error: ConnectError) -> PyErr {
         | ConnectError::Directory(usm_shm_schema::instance_dir::InstanceDirError::OwnedByOther {
             ..
         }) => Kind::PermissionDenied.new_err(message),
+        ConnectError::Remote(error) => remote(error),
         _ => Kind::UsmError.new_err(message),
     }
 }
@@ -95,12 +99,40 @@ pub fn exchange(error: ExchangeError) -> PyErr {
         ExchangeError::Timeout(_) => Kind::Timeout.new_err(message),
         ExchangeError::Lost { .. } => Kind::ConnectionLost.new_err(message),
         ExchangeError::CommandsNotOpen(_) => Kind::UsmError.new_err(message),
-        ExchangeError::Remote(RemoteError::Lost { .. }) => Kind::ConnectionLost.new_err(message),
-        ExchangeError::Remote(RemoteError::NoAnswer { .. } | RemoteError::Silent { .. }) => {
-            Kind::Timeout.new_err(message)
-        }
-        ExchangeError::Remote(RemoteError::DaemonGone { .. }) => Kind::NoDaemon.new_err(message),
-        ExchangeError::Remote(_) => Kind::UsmError.new_err(message),
+        ExchangeError::Remote(error) => remote(error),
+    }
+}
+
+/// A remote axis's failure: the link, the daemon behind the gateway, or
+/// the gateway's access control.
+pub fn remote(error: RemoteError) -> PyErr {
+    let message = words(&error);
+    match error {
+        RemoteError::Lost { .. } => Kind::ConnectionLost.new_err(message),
+        RemoteError::NoAnswer { .. } | RemoteError::Silent { .. } => Kind::Timeout.new_err(message),
+        RemoteError::DaemonGone { .. } => Kind::NoDaemon.new_err(message),
+        RemoteError::NotPermitted { .. } => Kind::PermissionDenied.new_err(message),
+        _ => Kind::UsmError.new_err(message),
+    }
+}
+
+/// Connecting to the gateways failed: unreachable, or a bad endpoint or file.
+pub fn remote_connect(error: RemoteConnectError) -> PyErr {
+    let message = words(&error);
+    match error {
+        RemoteConnectError::Unreachable { .. } => Kind::HostUnreachable.new_err(message),
+        RemoteConnectError::ReadConfig { .. } => Kind::UsmError.new_err(message),
+        _ => PyValueError::new_err(message),
+    }
+}
+
+/// Finding the axis behind the gateways failed.
+pub fn remote_open(error: RemoteOpenError) -> PyErr {
+    let message = words(&error);
+    match error {
+        RemoteOpenError::NotFound { .. } => Kind::NoDaemon.new_err(message),
+        RemoteOpenError::Ambiguous { .. } => PyValueError::new_err(message),
+        RemoteOpenError::Remote(error) => remote(error),
     }
 }
 
@@ -123,7 +155,7 @@ pub fn command(error: CommandError) -> PyErr {
     match error {
         CommandError::Transport(e) => transport(e),
         CommandError::Rejected { reason, .. } => refused(message, reason),
-        CommandError::Refused { .. } => refused(message, None),
+        CommandError::Refused { reason, .. } => refused(message, reason),
     }
 }
 
@@ -132,7 +164,7 @@ pub fn moving(error: MoveError) -> PyErr {
     match error {
         MoveError::Transport(e) => transport(e),
         MoveError::Rejected { reason, .. } => refused(message, reason),
-        MoveError::Refused { .. } => refused(message, None),
+        MoveError::Refused { reason, .. } => refused(message, reason),
     }
 }
 

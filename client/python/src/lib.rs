@@ -5,6 +5,7 @@
 mod axis;
 mod convert;
 mod errors;
+mod place;
 mod recording;
 mod shared;
 mod stream;
@@ -14,6 +15,7 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _usm(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_class::<axis::PyAxis>()?;
+    module.add_class::<place::PyPlace>()?;
     module.add_class::<stream::PyStateStream>()?;
     module.add_function(wrap_pyfunction!(stream::collect_states, module)?)?;
     module.add_function(wrap_pyfunction!(recording::read_recording, module)?)?;

@@ -11,6 +11,7 @@ use usm_client::{Axis, StateSample, StateStream, format};
 use crate::axis::duration;
 use crate::convert::{samples_to_bytes, to_py};
 use crate::errors;
+use crate::place::PyPlace;
 use crate::shared::{Interrupted, Shared};
 
 /// The longest `collect_states` takes, seconds: 10 minutes of ticks are
@@ -21,8 +22,11 @@ const LONGEST_COLLECT_S: f64 = 600.0;
 /// (to look for Ctrl-C).
 const SLICE: Duration = Duration::from_millis(50);
 
-fn open(instance: &str) -> PyResult<(Axis, StateStream)> {
-    let mut axis = Axis::open(instance).map_err(errors::open)?;
+fn open(instance: &str, place: Option<&Py<PyPlace>>) -> PyResult<(Axis, StateStream)> {
+    let mut axis = match place {
+        Some(place) => place.get().open(instance)?,
+        None => PyPlace::local().open(instance)?,
+    };
     let stream = axis.stream().map_err(errors::connect)?;
     Ok((axis, stream))
 }
@@ -30,12 +34,13 @@ fn open(instance: &str) -> PyResult<(Axis, StateStream)> {
 /// Every sample for `duration_s` from the first one received: (their bytes, how many the
 /// subscription missed).
 #[pyfunction]
-#[pyo3(signature = (instance, duration_s, cancel=None))]
+#[pyo3(signature = (instance, duration_s, cancel=None, place=None))]
 pub fn collect_states<'py>(
     py: Python<'py>,
     instance: &str,
     duration_s: f64,
     cancel: Option<Py<PyAny>>,
+    place: Option<Py<PyPlace>>,
 ) -> PyResult<(Bound<'py, PyBytes>, u64)> {
     let span = duration("duration", duration_s)?;
     if duration_s > LONGEST_COLLECT_S {
@@ -45,7 +50,7 @@ pub fn collect_states<'py>(
     }
     let interrupted = Interrupted::with_cancel(cancel);
     let (samples, missed) = py.detach(|| -> PyResult<(Vec<StateSample>, u64)> {
-        let (_axis, mut stream) = open(instance)?;
+        let (_axis, mut stream) = open(instance, place.as_ref())?;
         let mut check = interrupted.check();
         // A tick is 1.024 ms; room for a tenth more.
         let mut samples = Vec::with_capacity((span.as_secs_f64() * 1100.0) as usize + 64);
@@ -102,10 +107,11 @@ impl PyStateStream {
 #[pymethods]
 impl PyStateStream {
     #[new]
-    fn new(instance: &str) -> PyResult<PyStateStream> {
+    #[pyo3(signature = (instance, place=None))]
+    fn new(instance: &str, place: Option<Py<PyPlace>>) -> PyResult<PyStateStream> {
         Ok(PyStateStream {
             instance: instance.to_string(),
-            inner: Shared::new(open(instance)?),
+            inner: Shared::new(open(instance, place.as_ref())?),
         })
     }
 

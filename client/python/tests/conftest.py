@@ -8,6 +8,7 @@ import gc
 import itertools
 import os
 import signal
+import socket
 import subprocess
 import time
 import uuid
@@ -32,6 +33,10 @@ def usmd_path() -> str:
 
 def usmctl_path() -> str:
     return os.environ.get("USMCTL") or str(REPO / "target" / "debug" / "usmctl")
+
+
+def gateway_path() -> str:
+    return os.environ.get("USM_GATEWAY") or str(REPO / "target" / "debug" / "usm-gateway")
 
 
 def unique_instance(tag: str) -> str:
@@ -124,3 +129,40 @@ def start_daemon(tmp_path):
         d.stop()
         gc.collect()
         assert leftovers(d.instance) == []
+
+
+def free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+class Gateway:
+    """A usm-gateway on a loopback port of its own, serving one instance."""
+
+    def __init__(self, instance: str, tmp_path: Path) -> None:
+        self.endpoint = f"tcp/127.0.0.1:{free_port()}"
+        self.host = unique_instance("gw")
+        self.log = tmp_path / f"gateway-{self.host}.log"
+        args = [gateway_path(), "--listen", self.endpoint, "--host", self.host,
+                "--instance", instance]
+        with open(self.log, "wb") as log:
+            self.process = subprocess.Popen(args, stdin=subprocess.DEVNULL,
+                                            stdout=subprocess.DEVNULL, stderr=log)
+        deadline = time.monotonic() + START_LIMIT_S
+        while f"serving instance '{instance}'" not in self.log.read_text():
+            if self.process.poll() is not None or time.monotonic() > deadline:
+                self.stop()
+                raise RuntimeError(f"usm-gateway did not serve: {self.log.read_text()}")
+            time.sleep(0.05)
+
+    def stop(self) -> None:
+        stop_process(self.process, signal.SIGTERM)
+
+
+@pytest.fixture
+def gateway(daemon, tmp_path):
+    """(instance, endpoint): a fresh daemon behind a usm-gateway of its own."""
+    started = Gateway(daemon, tmp_path)
+    yield daemon, started.endpoint
+    started.stop()

@@ -19,6 +19,7 @@ use zenoh::{Session, Wait};
 
 use super::feed::{Feed, from_json};
 use super::{RemoteError, keys, zenoh_error};
+use crate::command_queue::Refusal;
 use crate::connection::{POLL_INTERVAL, RESPONSE_TIMEOUT};
 use crate::json_command::Command;
 use crate::report::stats_from_json;
@@ -98,6 +99,11 @@ impl RemoteAxis {
             state: None,
             _presence_subscriber: subscriber,
         })
+    }
+
+    /// The same axis with subscriptions of its own (a state stream's).
+    pub fn again(&self) -> Result<RemoteAxis, RemoteError> {
+        RemoteAxis::open(self.session.clone(), self.host.clone(), &self.instance)
     }
 
     pub(super) fn session(&self) -> &Session {
@@ -245,7 +251,7 @@ impl RemoteAxis {
 
     /// Sends `command` through the gateway: the daemon's acceptance, or
     /// the line the refusal prints (the gateway's words, which are usmctl's).
-    pub fn command(&self, command: &Command) -> Result<Result<Accepted, String>, RemoteError> {
+    pub fn command(&self, command: &Command) -> Result<Result<Accepted, Refusal>, RemoteError> {
         let sent = Instant::now();
         let replies = self
             .session
@@ -292,11 +298,14 @@ impl RemoteAxis {
                     target_counts: value["target_counts"].as_i64().unwrap_or(0),
                 }))
             }
-            Err(refusal) => Ok(Err(refusal
-                .payload()
-                .try_to_string()
-                .map(|words| words.into_owned())
-                .unwrap_or_else(|_| "refused (the reply is not text)".to_string()))),
+            Err(refusal) => Ok(Err(Refusal {
+                words: refusal
+                    .payload()
+                    .try_to_string()
+                    .map(|words| words.into_owned())
+                    .unwrap_or_else(|_| "refused (the reply is not text)".to_string()),
+                reason: keys::reason_of(&refusal.encoding().to_string()),
+            })),
         }
     }
 

@@ -1,6 +1,9 @@
 //! The zenoh key expressions of usm: `usm/<host>/<instance>/<topic>`, and
 //! the host names that may stand in them.
 
+use usm_shm_schema::RejectReason;
+use zenoh::bytes::Encoding;
+
 /// What the gateway publishes for each instance, and the queryable it
 /// answers commands on.
 pub const STATE: &str = "state";
@@ -16,6 +19,24 @@ pub const COMMAND_LOG: &str = "command_log";
 /// The gateway's own counters for the instance (states passed and lost,
 /// commands), once a second.
 pub const GATEWAY: &str = "gateway";
+
+/// A refusal's encoding: `text/plain`, with the daemon's reason by name as
+/// its schema when the daemon refused (`text/plain;reason=DriveDisabled`).
+pub fn refusal_encoding(reason: Option<RejectReason>) -> Encoding {
+    match reason {
+        Some(reason) => Encoding::TEXT_PLAIN.with_schema(format!("reason={reason:?}")),
+        None => Encoding::TEXT_PLAIN,
+    }
+}
+
+/// The reason a refusal's encoding names (see [`refusal_encoding`]).
+pub fn reason_of(encoding: &str) -> Option<RejectReason> {
+    let name = encoding.split_once(";reason=")?.1;
+    RejectReason::ALL
+        .iter()
+        .copied()
+        .find(|reason| format!("{reason:?}") == name)
+}
 
 /// The liveliness key of every axis of every host: `usm/*/*`.
 pub const EVERY_AXIS: &str = "usm/*/*";
@@ -90,5 +111,19 @@ mod tests {
         assert_eq!(topic("h1", "x", STATE), "usm/h1/x/state");
         assert_eq!(instance_token("h1", "x"), "usm/h1/x");
         assert_eq!(host_token("h1"), "usm/h1");
+    }
+
+    #[test]
+    fn a_refusals_reason_goes_in_its_encoding_and_comes_back() {
+        for reason in RejectReason::ALL {
+            let encoding = refusal_encoding(Some(*reason)).to_string();
+            assert_eq!(reason_of(&encoding), Some(*reason), "{encoding}");
+        }
+        assert_eq!(
+            refusal_encoding(Some(RejectReason::DriveDisabled)).to_string(),
+            "text/plain;reason=DriveDisabled"
+        );
+        assert_eq!(reason_of(&refusal_encoding(None).to_string()), None);
+        assert_eq!(reason_of("text/plain;reason=Nonsense"), None);
     }
 }

@@ -14,6 +14,7 @@ Bluesky (install with the `ophyd` extra).
 from ._errors import (
     BadRecording,
     ConnectionLost,
+    HostUnreachable,
     MotionFailed,
     NoDaemon,
     PermissionDenied,
@@ -33,6 +34,7 @@ __all__ = [
     "ConnectionLost",
     "DEFAULT_INSTANCE",
     "Event",
+    "HostUnreachable",
     "MotionFailed",
     "NoDaemon",
     "PermissionDenied",

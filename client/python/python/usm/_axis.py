@@ -32,6 +32,10 @@ PER_REV = {"deg": 360.0, "°": 360.0, "rad": 2 * math.pi, "rev": 1.0}
 """A unit's size in revolutions ("counts" goes by counts_per_rev instead)."""
 
 
+REMOTE_MOTION_FALLBACK = {"velocity_deg_per_s": 50.0, "acceleration_deg_per_s2": 500.0}
+"""The `[motion]` defaults, for a remote axis whose gateway sent no configuration."""
+
+
 def planned_move_s(travel: float, velocity: float, acceleration: float) -> float:
     """An upper bound of a profiled move's duration, in the units' seconds:
     the travel at the speed limit plus both ramps (a jerk limit lengthens
@@ -155,14 +159,37 @@ class Axis:
     `Axis()` opens `$USM_INSTANCE`, or "default"; `Axis("x")` opens the
     daemon started as `usmd --instance x`. A missing daemon raises
     `usm.NoDaemon` with the words `usmctl` prints.
+
+    `Axis("x", connect="tcp/HOST:7447")` reaches instance x on another
+    host through its usm-gateway (docs/remote.md), without this host's
+    shared memory: the same calls, waits and errors, plus
+    `usm.HostUnreachable` and `usm.ConnectionLost`. `zenoh_config=` names a
+    zenoh configuration file (users and passwords), `host=` the host when
+    several serve an instance of that name. `home`, `track`, `set` and
+    `get` work on the axis's own host only.
     """
 
-    def __init__(self, instance: str | None = None) -> None:
+    def __init__(
+        self,
+        instance: str | None = None,
+        *,
+        connect: str | None = None,
+        zenoh_config: str | os.PathLike[str] | None = None,
+        host: str | None = None,
+    ) -> None:
         instance = default_instance(instance)
         self._instance = instance
-        self._handle = _usm.Axis(instance)
+        self._connect = connect
+        place = None
+        if connect is not None or zenoh_config is not None or host is not None:
+            config = None if zenoh_config is None else os.fspath(zenoh_config)
+            place = _usm.Place(connect=connect, zenoh_config=config, host=host)
+        self._place = place
+        self._handle = _usm.Axis(instance, place)
 
     def __repr__(self) -> str:
+        if self._place is not None:
+            return f"usm.Axis({self._instance!r}, connect={self._place.via!r})"
         return f"usm.Axis({self._instance!r})"
 
     def __enter__(self) -> "Axis":
@@ -203,7 +230,9 @@ class Axis:
         of buffer) show as gaps in `seq` and a RuntimeWarning. At most 600 s
         (every tick is held in memory); `stream()` is for longer captures.
         """
-        raw, missed = _usm.collect_states(self.instance, seconds(duration), cancel=_cancel)
+        raw, missed = _usm.collect_states(
+            self.instance, seconds(duration), cancel=_cancel, place=self._place
+        )
         states = states_from_bytes(raw)
         if missed:
             warnings.warn(
@@ -215,7 +244,7 @@ class Axis:
 
     def stream(self, timeout: float | str = 2.0) -> "StateStream":
         """Every tick from now on, as `State`s, for `for state in axis.stream(): ...`."""
-        return StateStream(self.instance, seconds(timeout, "timeout"))
+        return StateStream(self.instance, seconds(timeout, "timeout"), self._place)
 
     def events(self, wait: float | str = 0.2) -> list[Event]:
         """The changes of mode the daemon kept (the last 16), and those within `wait`."""
@@ -346,7 +375,13 @@ class Axis:
         counts_per_unit = state.counts_per_rev / PER_REV.get(unit.lower(), state.counts_per_rev)
         target = _number("position", position) * counts_per_unit
         travel_counts = abs(target) if relative else abs(target - state.reference_counts)
-        motion = self.get()["motion"]
+        if self._place is None:
+            motion = self.get()["motion"]
+        else:
+            # `get` works on the axis's own host only: the limits the
+            # daemon started with, as its gateway reports them.
+            motion = (self._native.remote_config() or {}).get("motion") or {}
+            motion = {**REMOTE_MOTION_FALLBACK, **motion}
         counts_per_deg = state.counts_per_rev / 360.0
         v = (_number("velocity", velocity) * counts_per_unit if velocity is not None
              else motion["velocity_deg_per_s"] * counts_per_deg)
@@ -481,8 +516,8 @@ class StateStream:
     Raises `usm.Timeout` when no sample came for `timeout` seconds.
     """
 
-    def __init__(self, instance: str, timeout_s: float) -> None:
-        self._native = _usm.StateStream(instance)
+    def __init__(self, instance: str, timeout_s: float, place: Any = None) -> None:
+        self._native = _usm.StateStream(instance, place)
         self._instance = instance
         self._timeout_s = timeout_s
         self._buffer: deque[dict[str, Any]] = deque()

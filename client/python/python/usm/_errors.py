@@ -35,5 +35,10 @@ class ConnectionLost(UsmError, ConnectionError):
     """The connection to the daemon broke."""
 
 
+class HostUnreachable(UsmError, ConnectionError):
+    """No usm-gateway answered at the endpoint given (`connect=`): nothing
+    listens there, the network is down, or the gateway refused the credentials."""
+
+
 class BadRecording(UsmError, ValueError):
     """A file is not a usm recording, or is cut off or damaged."""

@@ -8,7 +8,7 @@ use anyhow::Result;
 use foxglove::Schema;
 use foxglove::websocket::service::{Handler, Request, Responder, Service, ServiceSchema};
 use foxglove::websocket::{Client, ClientChannel, ServerListener, Status};
-use usm_client::command_queue::{CommandQueue, Outcome, Respond};
+use usm_client::command_queue::{CommandQueue, Outcome, Refusal, Respond};
 use usm_client::json_command::{self, COMMAND_NAMES, Command, ParseCommandError};
 use usm_shm_schema::InstanceName;
 use usm_shm_schema::cli::error_line;
@@ -52,10 +52,10 @@ impl Gate {
     ) {
         let Some(queue) = &self.queue else {
             eprintln!("usmctl foxglove: {who}: refused a command: commands are off");
-            respond(Err(format!(
+            respond(Err(Refusal::said(format!(
                 "commands are off: start usmctl foxglove with --allow-commands to accept {}",
                 COMMAND_NAMES.join(", ")
-            )));
+            ))));
             return;
         };
         let command = match read() {
@@ -63,7 +63,7 @@ impl Gate {
             Err(error) => {
                 let words = error_line(&error);
                 eprintln!("usmctl foxglove: {who}: refused: {words}");
-                respond(Err(words));
+                respond(Err(Refusal::said(words)));
                 return;
             }
         };
@@ -76,7 +76,9 @@ impl Gate {
                     Ok(accepted) => {
                         eprintln!("usmctl foxglove: {who}: {name} accepted: {accepted}")
                     }
-                    Err(words) => eprintln!("usmctl foxglove: {who}: {name} refused: {words}"),
+                    Err(refusal) => {
+                        eprintln!("usmctl foxglove: {who}: {name} refused: {refusal}")
+                    }
                 }
                 respond(outcome);
             }),
@@ -140,7 +142,11 @@ impl Handler for ServiceCall {
             &who,
             || json_command::parse_named_command(name, request.payload()),
             Box::new(move |outcome: Outcome| {
-                responder.respond(outcome.map(|accepted| accepted.to_string()))
+                responder.respond(
+                    outcome
+                        .map(|accepted| accepted.to_string())
+                        .map_err(|refusal| refusal.words),
+                )
             }),
         );
     }
@@ -167,7 +173,7 @@ impl ServerListener for Listener {
             Box::new(move |outcome: Outcome| {
                 client.send_status(match outcome {
                     Ok(accepted) => Status::info(format!("accepted: {accepted}")),
-                    Err(words) => Status::error(words),
+                    Err(refusal) => Status::error(refusal.words),
                 })
             }),
         );
