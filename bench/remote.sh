@@ -13,7 +13,8 @@
 #      fraction each axis delivered.
 # Needs the binaries and the remote_bench example built in one profile
 # (BIN), e.g.
-#   cargo build --profile deb-ci -p usmd -p usmctl -p usm-gateway --example remote_bench
+#   cargo build --profile deb-ci -p usmd -p usmctl -p usm-gateway --bins
+#   cargo build --profile deb-ci -p usm-gateway --example remote_bench
 #   BIN=target/deb-ci bench/remote.sh
 set -euo pipefail
 SECONDS_FULL=${SECONDS_FULL:-60}
