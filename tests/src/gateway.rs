@@ -33,6 +33,8 @@ pub struct Gateway {
     /// address it listens on there.
     netns: Option<String>,
     ip: String,
+    /// "tcp", or "tls" (the certificates in its config file).
+    protocol: &'static str,
 }
 
 impl Gateway {
@@ -48,6 +50,22 @@ impl Gateway {
 
     /// In network namespace `netns` (None: this one), listening on `ip`.
     pub fn start_in(netns: Option<&str>, ip: &str, instances: &[&str], extra: &[&str]) -> Gateway {
+        Gateway::launch(netns, ip, "tcp", instances, extra)
+    }
+
+    /// On `tls/127.0.0.1:PORT`, with `extra` options (its `--config` names
+    /// the certificates).
+    pub fn start_tls(instances: &[&str], extra: &[&str]) -> Gateway {
+        Gateway::launch(None, "127.0.0.1", "tls", instances, extra)
+    }
+
+    fn launch(
+        netns: Option<&str>,
+        ip: &str,
+        protocol: &'static str,
+        instances: &[&str],
+        extra: &[&str],
+    ) -> Gateway {
         let host = unique_instance("gwhost");
         let log = std::env::temp_dir().join(format!("usm-gateway-{host}.log"));
         let mut gateway = Gateway {
@@ -59,6 +77,7 @@ impl Gateway {
             extra: extra.iter().map(|s| s.to_string()).collect(),
             netns: netns.map(str::to_string),
             ip: ip.to_string(),
+            protocol,
         };
         gateway.spawn();
         gateway
@@ -85,9 +104,9 @@ impl Gateway {
         self.child = Some(child);
     }
 
-    /// `tcp/IP:PORT`, what a remote client connects to.
+    /// `tcp/IP:PORT` (or `tls/…`), what a remote client connects to.
     pub fn endpoint(&self) -> String {
-        format!("tcp/{}:{}", self.ip, self.port)
+        format!("{}/{}:{}", self.protocol, self.ip, self.port)
     }
 
     pub fn stderr(&self) -> String {

@@ -5,6 +5,7 @@
 //! The binaries are the ones `cargo test --workspace` builds next to the
 //! test executables (target/<profile>/usmd and usmctl).
 
+pub mod certificates;
 pub mod gateway;
 pub mod netns;
 pub mod units;

@@ -57,16 +57,21 @@ pub fn gateway_config(file: Option<&Path>, listen: &[String]) -> Result<Config> 
     Ok(config)
 }
 
-/// A `--listen` endpoint: `tcp/HOST:PORT`, the one transport this build
-/// has (with zenoh's `?metadata` or `#config` after it, if any).
+/// A `--listen` endpoint: `tcp/HOST:PORT` or `tls/HOST:PORT`, the
+/// transports this build has (with zenoh's `?metadata` or `#config` after
+/// it, if any). TLS takes its certificates from the config file.
 pub fn parse_endpoint(text: &str) -> Result<String, String> {
     let refuse = || {
         format!(
             "'{text}' is not an endpoint to listen on: use tcp/IP:PORT such as {DEFAULT_LISTEN} \
-             (tcp/0.0.0.0:7447 for every interface)"
+             (tcp/0.0.0.0:7447 for every interface), or tls/IP:PORT with a --config that names \
+             the certificates"
         )
     };
-    let address = text.strip_prefix("tcp/").ok_or_else(refuse)?;
+    let address = text
+        .strip_prefix("tcp/")
+        .or_else(|| text.strip_prefix("tls/"))
+        .ok_or_else(refuse)?;
     let address = address.split(['?', '#']).next().unwrap_or_default();
     let (host, port) = address.rsplit_once(':').ok_or_else(refuse)?;
     if host.is_empty() || port.parse::<u16>().is_err() {
@@ -97,6 +102,7 @@ mod tests {
             "tcp/[::1]:7447",
             "tcp/bench2:7447",
             "tcp/0.0.0.0:0",
+            "tls/0.0.0.0:7447",
         ] {
             assert_eq!(parse_endpoint(good).as_deref(), Ok(good));
         }

@@ -168,9 +168,13 @@ mod tests {
         std::fs::write(&path, r#"{ listen: { endpoints: ["tcp/0.0.0.0:7447"] } }"#).unwrap();
         let warning = file_openness(&path).unwrap().unwrap();
         assert!(warning.contains("no authentication"), "{warning}");
-        let secure = include_str!("../../../../dist/gateway/gateway-secure.json5");
-        std::fs::write(&path, secure).unwrap();
-        assert_eq!(file_openness(&path), Ok(None));
+        for secure in [
+            include_str!("../../../../dist/gateway/gateway-secure.json5"),
+            include_str!("../../../../dist/gateway/gateway-tls.json5"),
+        ] {
+            std::fs::write(&path, secure).unwrap();
+            assert_eq!(file_openness(&path), Ok(None));
+        }
         std::fs::remove_file(&path).unwrap();
     }
 }

@@ -53,7 +53,7 @@ pub enum RemoteConnectError {
     )]
     BadConfig { path: PathBuf, words: String },
     #[error(
-        "'{0}' is not an endpoint to connect to: use tcp/HOST:PORT, such as tcp/192.0.2.10:7447 (a usm-gateway listens on port 7447 unless told otherwise; this build has no TLS)"
+        "'{0}' is not an endpoint to connect to: use tcp/HOST:PORT, such as tcp/192.0.2.10:7447, or tls/HOST:PORT with --zenoh-config naming the certificates (a usm-gateway listens on port 7447 unless told otherwise)"
     )]
     BadEndpoint(String),
     #[error("cannot set {key} in the zenoh configuration: {words}")]
@@ -232,12 +232,12 @@ fn read_config(path: &Path) -> Result<Config, RemoteConnectError> {
     })
 }
 
-/// `tcp/HOST:PORT`, the one transport this build has, with zenoh's
-/// `?metadata` or `#config` after it, if any.
+/// `tcp/HOST:PORT` or `tls/HOST:PORT`, the transports this build has, with
+/// zenoh's `?metadata` or `#config` after it, if any.
 pub fn parse_connect_endpoint(text: &str) -> Result<String, RemoteConnectError> {
     let refuse = || RemoteConnectError::BadEndpoint(text.to_string());
     let (protocol, address) = text.split_once('/').ok_or_else(refuse)?;
-    if protocol != "tcp" {
+    if protocol != "tcp" && protocol != "tls" {
         return Err(refuse());
     }
     let address = address.split(['?', '#']).next().unwrap_or_default();
@@ -285,6 +285,7 @@ mod tests {
             "tcp/127.0.0.1:7447",
             "tcp/[::1]:7447",
             "tcp/bench2.lab:7447",
+            "tls/bench2.lab:7447",
         ] {
             assert_eq!(parse_connect_endpoint(good).ok().as_deref(), Some(good));
         }
