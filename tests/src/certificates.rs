@@ -42,27 +42,36 @@ impl Certificates {
         Some(certificates)
     }
 
+    /// `openssl req` with a new P-256 key into `key`, and `rest`.
+    fn request_with_new_key(&self, key: &str, rest: &[&str]) {
+        let mut args = vec![
+            "req",
+            "-newkey",
+            "ec",
+            "-pkeyopt",
+            "ec_paramgen_curve:prime256v1",
+            "-nodes",
+            "-keyout",
+            key,
+        ];
+        args.extend_from_slice(rest);
+        openssl(&self.dir, &args);
+    }
+
     /// A CA of its own (`NAME.pem`, `NAME-key.pem`).
     pub fn authority(&self, name: &str) {
         let (key, cert) = (format!("{name}-key.pem"), format!("{name}.pem"));
-        openssl(
-            &self.dir,
+        let subject = format!("/CN=usm test {name}");
+        self.request_with_new_key(
+            &key,
             &[
-                "req",
                 "-x509",
-                "-newkey",
-                "ec",
-                "-pkeyopt",
-                "ec_paramgen_curve:prime256v1",
-                "-nodes",
-                "-keyout",
-                &key,
                 "-out",
                 &cert,
                 "-days",
                 "2",
                 "-subj",
-                &format!("/CN=usm test {name}"),
+                &subject,
                 "-addext",
                 "basicConstraints=critical,CA:TRUE",
                 "-addext",
@@ -79,23 +88,8 @@ impl Certificates {
             format!("{name}.csr"),
             format!("{name}.pem"),
         );
-        openssl(
-            &self.dir,
-            &[
-                "req",
-                "-newkey",
-                "ec",
-                "-pkeyopt",
-                "ec_paramgen_curve:prime256v1",
-                "-nodes",
-                "-keyout",
-                &key,
-                "-out",
-                &request,
-                "-subj",
-                &format!("/CN={name}"),
-            ],
-        );
+        let subject = format!("/CN={name}");
+        self.request_with_new_key(&key, &["-out", &request, "-subj", &subject]);
         let extensions = self.dir.join(format!("{name}.ext"));
         std::fs::write(
             &extensions,

@@ -213,3 +213,38 @@ impl Drop for Gateway {
         let _ = std::fs::remove_file(&self.log);
     }
 }
+
+/// A zenoh client configuration with a user and password.
+pub fn credentials(tag: &str, user: &str, password: &str) -> PathBuf {
+    crate::config_file(
+        tag,
+        &format!(
+            r#"{{ transport: {{ auth: {{ usrpwd: {{ user: "{user}", password: "{password}" }} }} }} }}"#
+        ),
+    )
+}
+
+/// The shipped dist/gateway/gateway-secure.json5 with a users' file of the
+/// test's own (alice watches, bob operates): the config file's path, and
+/// the users' file's, both to remove.
+pub fn secure_config() -> (PathBuf, PathBuf) {
+    let users = crate::config_file("gwusers", "alice:alice-watches\nbob:bob-operates\n");
+    let secure = include_str!("../../dist/gateway/gateway-secure.json5")
+        .replace("/etc/usm/gateway-users.txt", &users.display().to_string());
+    (crate::config_file("gwsecure", &secure), users)
+}
+
+/// Waits until the axis of `instance` is on target at `target` counts
+/// (a move that goes on without its client); its last status.
+pub fn wait_arrived(instance: &str, target: i64) -> serde_json::Value {
+    let start = Instant::now();
+    let mut status = crate::status_json(instance);
+    while (status["position_counts"].as_i64().unwrap_or(0) - target).abs()
+        > crate::on_target_counts()
+    {
+        assert!(start.elapsed() < LIMIT, "the axis never arrived: {status}");
+        std::thread::sleep(Duration::from_millis(50));
+        status = crate::status_json(instance);
+    }
+    status
+}

@@ -98,8 +98,14 @@ fn a_36deg_move_at_50deg_per_s_ends_on_target_within_its_limits() {
         checked >= 100,
         "only {checked} of {windows} windows without a missed tick"
     );
+    // No overshoot beyond the on-target window: a clean run stops at 1000
+    // exactly, but a tick the loaded machine delays lets the simulated
+    // rotor run on for it (one CI run ended at 1001).
     let highest = states.iter().map(|s| s.position_counts).max().unwrap();
-    assert_eq!(highest, 1000, "no overshoot");
+    assert!(
+        highest <= 1000 + usm_tests::on_target_counts(),
+        "overshoot: {highest} counts"
+    );
     // The reference never jumps: its speed changes by at most the
     // acceleration limit in a tick.
     let acceleration_counts_per_s2 = 500.0 * 10_000.0 / 360.0;

@@ -8,7 +8,7 @@ use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
-use usm_tests::gateway::{Gateway, LIMIT, free_port};
+use usm_tests::gateway::{Gateway, LIMIT, credentials, free_port, secure_config, wait_arrived};
 use usm_tests::{
     Background, Daemon, config_file, leftover_files, run_bounded, stderr, stdout, usmctl,
     usmctl_path,
@@ -71,6 +71,45 @@ fn strace_missing() -> bool {
     missing
 }
 
+/// usmctl under `strace -f` of every file and network call, into `trace`
+/// (usmctl alone where strace is missing).
+fn traced_usmctl(trace: &std::path::Path) -> Command {
+    if strace_missing() {
+        return Command::new(usmctl_path());
+    }
+    let mut strace = Command::new("strace");
+    // --seccomp-bpf: only the traced calls stop the process, so a
+    // recorder under trace keeps up with the states.
+    strace
+        .args(["-f", "--seccomp-bpf", "-e", "trace=%file,%network", "-o"])
+        .arg(trace)
+        .arg(usmctl_path());
+    strace
+}
+
+/// The trace shows a connection and no path of local shared memory: no
+/// /dev/shm, no iceoryx2, nothing under the instances' base.
+fn assert_no_local_shared_memory(trace: &std::path::Path) {
+    let Ok(traced) = std::fs::read_to_string(trace) else {
+        return;
+    };
+    let _ = std::fs::remove_file(trace);
+    let base = &usm_shm_schema::instance_dir::this_users_base().path;
+    let base = base.display().to_string();
+    let touched: Vec<&str> = traced
+        .lines()
+        .filter(|line| {
+            line.contains("/dev/shm") || line.contains("iceoryx2") || line.contains(&base)
+        })
+        .collect();
+    assert!(
+        touched.is_empty(),
+        "a remote usmctl touched local shared memory:\n{}",
+        touched.join("\n")
+    );
+    assert!(traced.contains("connect("), "the trace shows no connection");
+}
+
 /// The one-line error, asserted to be one line without a panic.
 fn refusal(output: &Output, what: &str) -> String {
     assert!(!output.status.success(), "{what} was accepted");
@@ -93,39 +132,14 @@ fn a_remote_usmctl_moves_and_reads_the_axis_without_shared_memory() {
 
     // The move of the issue, traced: every file it opens or names.
     let trace = std::env::temp_dir().join(format!("{instance}.strace"));
-    let mut command = if strace_missing() {
-        Command::new(usmctl_path())
-    } else {
-        let mut strace = Command::new("strace");
-        strace
-            .args(["-f", "-e", "trace=%file,%network", "-o"])
-            .arg(&trace)
-            .arg(usmctl_path());
-        strace
-    };
+    let mut command = traced_usmctl(&trace);
     command
         .args(["--connect", &gateway.endpoint(), "--instance", &instance])
         .args(["move", "36deg", "--wait"])
         .env_remove("USM_INSTANCE");
     let moved = ok(run_bounded(command), "move 36deg --wait");
     assert!(moved.contains("on target at"), "{moved}");
-    if let Ok(traced) = std::fs::read_to_string(&trace) {
-        let _ = std::fs::remove_file(&trace);
-        let base = &usm_shm_schema::instance_dir::this_users_base().path;
-        let base = base.display().to_string();
-        let touched: Vec<&str> = traced
-            .lines()
-            .filter(|line| {
-                line.contains("/dev/shm") || line.contains("iceoryx2") || line.contains(&base)
-            })
-            .collect();
-        assert!(
-            touched.is_empty(),
-            "a remote usmctl touched local shared memory:\n{}",
-            touched.join("\n")
-        );
-        assert!(traced.contains("connect("), "the trace shows no connection");
-    }
+    assert_no_local_shared_memory(&trace);
     let status = remote_status(&gateway, &instance);
     usm_tests::assert_on_target(&status["position_counts"], 1000, &status.to_string());
     assert_eq!(status["instance"], instance.as_str());
@@ -178,7 +192,10 @@ fn a_remote_recording_has_every_tick_and_re_executes() {
     let file = std::env::temp_dir().join(format!("{instance}.mcap"));
     let path = file.to_str().expect("temp paths are UTF-8");
     let endpoint = gateway.endpoint();
-    let mut recorder = Background::start(
+    // Traced too: a remote recorder touches no local shared memory.
+    let trace = std::env::temp_dir().join(format!("{instance}-record.strace"));
+    let mut recorder = Background::start_as(
+        traced_usmctl(&trace),
         &instance,
         &["--connect", &endpoint, "record", path, "--duration", "4s"],
     );
@@ -203,6 +220,7 @@ fn a_remote_recording_has_every_tick_and_re_executes() {
     // disable, enable and the setpoint, as the daemon logged them.
     assert!(count(" commands") >= 3, "{words}");
     assert!(count(" events") >= 2, "{words}");
+    assert_no_local_shared_memory(&trace);
 
     // Re-executed from its first snapshot, bit for bit, with no gap: the
     // file a local recorder writes.
@@ -383,15 +401,7 @@ fn a_cut_link_ends_a_remote_move_in_words_and_the_axis_finishes_it() {
     assert_eq!(words.trim().lines().count(), 1, "{words}");
 
     // The network's silence did not stop the axis: it arrives.
-    let start = Instant::now();
-    let mut status = usm_tests::status_json(&instance);
-    while (status["position_counts"].as_i64().unwrap_or(0) - 2500).abs()
-        > usm_tests::on_target_counts()
-    {
-        assert!(start.elapsed() < LIMIT, "the axis never arrived: {status}");
-        std::thread::sleep(Duration::from_millis(50));
-        status = usm_tests::status_json(&instance);
-    }
+    let status = wait_arrived(&instance, 2500);
     assert_eq!(status["mode"], "enabled", "{status}");
     gateway.resume();
 }
@@ -508,25 +518,12 @@ fn two_gateways_routed_together_list_every_axis_and_reach_both() {
     let _ = std::fs::remove_file(&joined);
 }
 
-/// A zenoh client configuration with a user and password.
-fn credentials(tag: &str, user: &str, password: &str) -> std::path::PathBuf {
-    config_file(
-        tag,
-        &format!(
-            r#"{{ transport: {{ auth: {{ usrpwd: {{ user: "{user}", password: "{password}" }} }} }} }}"#
-        ),
-    )
-}
-
 #[test]
 fn without_credentials_nothing_is_seen_and_a_watcher_commands_nothing() {
     let daemon = Daemon::start("rmtacl", &[]);
     let instance = daemon.instance.clone();
     // The shipped example, with a users' file of the test's own.
-    let users = config_file("gwusers", "alice:alice-watches\nbob:bob-operates\n");
-    let secure = include_str!("../../dist/gateway/gateway-secure.json5")
-        .replace("/etc/usm/gateway-users.txt", &users.display().to_string());
-    let secure = config_file("gwsecure", &secure);
+    let (secure, users) = secure_config();
     let gateway = Gateway::start_with(&[&instance], &["--config", &secure.display().to_string()]);
     gateway.wait_serving();
     let alice = credentials("alice", "alice", "alice-watches");

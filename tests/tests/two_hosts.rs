@@ -3,12 +3,14 @@
 //! axis and its gateway on 10.77.0.1; host B has its own axis and gateway,
 //! joined to A's, and the operator's usmctl, which reaches A only over the
 //! link. Skipped, with the reason, where the machine cannot make the
-//! namespaces (not root, no `ip`).
+//! namespaces (not root, no `ip`): the listing, move and recording of the
+//! far axis, a link taken down mid-move, and the secure gateway's users,
+//! roles and restart.
 
 use std::process::Output;
 use std::time::{Duration, Instant};
 
-use usm_tests::gateway::{Gateway, LIMIT};
+use usm_tests::gateway::{Gateway, LIMIT, credentials, secure_config, wait_arrived};
 use usm_tests::netns::{A_IP, TwoHosts};
 use usm_tests::{Background, Daemon, config_file, run_bounded, stderr, stdout, usmctl_path};
 
@@ -160,14 +162,91 @@ fn a_link_taken_down_mid_move_is_a_lost_connection_and_the_axis_finishes() {
     assert_eq!(words.trim().lines().count(), 1, "{words}");
 
     // The link's silence did not stop the axis: it arrives.
-    let start = Instant::now();
-    let mut status = usm_tests::status_json(&instance);
-    while (status["position_counts"].as_i64().unwrap_or(0) - 2500).abs()
-        > usm_tests::on_target_counts()
-    {
-        assert!(start.elapsed() < LIMIT, "the axis never arrived: {status}");
-        std::thread::sleep(Duration::from_millis(50));
-        status = usm_tests::status_json(&instance);
-    }
+    let status = wait_arrived(&instance, 2500);
     assert_eq!(status["mode"], "enabled", "{status}");
+}
+
+/// The one-line error of a refused command, without a panic.
+fn refused(output: &Output, what: &str) -> String {
+    assert!(!output.status.success(), "{what} was accepted");
+    let words = stderr(output);
+    assert_eq!(words.trim().lines().count(), 1, "{what}: {words}");
+    assert!(!words.contains("panicked"), "{what}: {words}");
+    words
+}
+
+#[test]
+fn the_secure_gateway_of_another_host_lets_in_its_users_alone_and_comes_back_after_a_kill() {
+    let Some(hosts) = TwoHosts::make("acl") else {
+        return;
+    };
+    let daemon = Daemon::start("nsacl", &[]);
+    let instance = daemon.instance.clone();
+    let (secure, users) = secure_config();
+    let secure_path = secure.display().to_string();
+    let mut gateway = Gateway::start_in(
+        Some(&hosts.a),
+        A_IP,
+        &[&instance],
+        &["--config", &secure_path],
+    );
+    gateway.wait_serving();
+    let endpoint = gateway.endpoint();
+    let alice = credentials("nsalice", "alice", "alice-watches");
+    let bob = credentials("nsbob", "bob", "bob-operates");
+    let mallory = credentials("nsmallory", "bob", "guessed");
+    let (watch, operate, wrong) = (
+        alice.display().to_string(),
+        bob.display().to_string(),
+        mallory.display().to_string(),
+    );
+    let from_b = |args: &[&str]| usmctl_on(&hosts.b, &endpoint, &instance, args);
+
+    // From host B: no credentials, or a wrong password, open no session.
+    for (who, args) in [
+        ("no credentials", vec!["list"]),
+        ("a wrong password", vec!["--zenoh-config", &wrong, "list"]),
+    ] {
+        let output = from_b(&args);
+        let words = refused(&output, who);
+        assert!(words.contains("host unreachable"), "{who}: {words}");
+        assert!(!stdout(&output).contains(&instance), "{who} saw the axis");
+    }
+    // The watcher reads and commands nothing; the operator moves the axis.
+    ok(
+        from_b(&["--zenoh-config", &watch, "status"]),
+        "status as a watcher",
+    );
+    let words = refused(
+        &from_b(&["--zenoh-config", &watch, "disable"]),
+        "disable as a watcher",
+    );
+    assert!(words.contains("watch, not operate"), "{words}");
+    assert_eq!(usm_tests::status_json(&instance)["mode"], "enabled");
+    ok(
+        from_b(&["--zenoh-config", &operate, "setpoint", "36deg", "--wait"]),
+        "setpoint as an operator",
+    );
+    usm_tests::assert_position_on_target(&instance, 1000);
+
+    // Host A's gateway killed: B is told the host is unreachable; started
+    // again, B reaches the axis again, and the daemon never noticed.
+    gateway.kill();
+    let words = refused(
+        &from_b(&["--zenoh-config", &operate, "status"]),
+        "status with the gateway down",
+    );
+    assert!(words.contains("host unreachable"), "{words}");
+    gateway.restart();
+    gateway.wait_serving();
+    ok(
+        from_b(&["--zenoh-config", &operate, "setpoint", "0deg", "--wait"]),
+        "setpoint after the restart",
+    );
+    let local = usm_tests::status_json(&instance);
+    assert_eq!(local["mode"], "enabled", "{local}");
+    assert_eq!(local["fault"], "none", "{local}");
+    for path in [secure, users, alice, bob, mallory] {
+        let _ = std::fs::remove_file(path);
+    }
 }
