@@ -12,10 +12,13 @@ started=$SECONDS
 venv=target/python-ci-venv
 python3 -m venv --clear "$venv"
 # Built in the dev profile that `cargo test --workspace` has just built,
-# whose compiled dependencies (zenoh, iceoryx2, mcap, pyo3: the benches
-# step builds usm-python) it reuses: the install took 30 s so here instead
-# of minutes in the package's own `python` profile. A user's install
-# optimises.
+# to reuse what of its compiled dependencies it can. Alone, usm-python
+# resolves other features than the workspace for 16 crates (tokio's
+# `signal` among them), so in a clean clone zenoh's subtree is compiled
+# again: the install took 257 s there (30 to 54 s where those variants
+# were built already). Not measured side by side against the package's own
+# `python` profile at opt-level 0, which would compile everything. A
+# user's install optimises.
 export MATURIN_PEP517_ARGS=${MATURIN_PEP517_ARGS:---profile dev}
 "$venv/bin/python" -m pip install -q --disable-pip-version-check "./client/python[test]"
 installed=$((SECONDS - started))
