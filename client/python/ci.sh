@@ -15,10 +15,10 @@ python3 -m venv --clear "$venv"
 # to reuse what of its compiled dependencies it can. Alone, usm-python
 # resolves other features than the workspace for 16 crates (tokio's
 # `signal` among them), so in a clean clone zenoh's subtree is compiled
-# again: the install took 257 s there (30 to 54 s where those variants
-# were built already). Not measured side by side against the package's own
-# `python` profile at opt-level 0, which would compile everything. A
-# user's install optimises.
+# again: the install took 257 s in one clean clone and 339 s in a rerun
+# of another; the package's own `python` profile at opt-level 0, which
+# compiles everything, took 315 s in that clone just after (2 cores,
+# 2026-12-17). About even; this one stays. A user's install optimises.
 export MATURIN_PEP517_ARGS=${MATURIN_PEP517_ARGS:---profile dev}
 "$venv/bin/python" -m pip install -q --disable-pip-version-check "./client/python[test]"
 installed=$((SECONDS - started))
