@@ -248,3 +248,41 @@ pub fn wait_arrived(instance: &str, target: i64) -> serde_json::Value {
     }
     status
 }
+
+/// `move 90deg` at 30 deg/s with `--wait`: 2500 counts, three seconds of
+/// move for a link to be cut in.
+pub const SLOW_MOVE: [&str; 7] = [
+    "move",
+    "90deg",
+    "--velocity",
+    "30deg/s",
+    "--wait",
+    "--timeout",
+    "20s",
+];
+
+/// Waits until the daemon of `instance` has answered command `id`.
+pub fn wait_for_command(instance: &str, id: u64) {
+    let start = Instant::now();
+    while crate::status_json(instance)["last_command_id"].as_u64() < Some(id) {
+        assert!(
+            start.elapsed() < LIMIT,
+            "command {id} never reached the daemon"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// `usmctl replay --verify FILE` re-executes the recording bit for bit;
+/// the file is removed.
+pub fn assert_reexecutes(instance: &str, file: &std::path::Path) {
+    let path = file.to_str().expect("temp paths are UTF-8");
+    let verified = crate::usmctl(instance, &["replay", "--verify", path]);
+    let _ = std::fs::remove_file(file);
+    assert!(
+        verified.status.success() && crate::stdout(&verified).starts_with("reproduced:"),
+        "{}{}",
+        crate::stdout(&verified),
+        crate::stderr(&verified)
+    );
+}

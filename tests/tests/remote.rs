@@ -8,7 +8,10 @@ use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
-use usm_tests::gateway::{Gateway, LIMIT, credentials, free_port, secure_config, wait_arrived};
+use usm_tests::gateway::{
+    Gateway, LIMIT, SLOW_MOVE, assert_reexecutes, credentials, free_port, secure_config,
+    wait_arrived, wait_for_command,
+};
 use usm_tests::{
     Background, Daemon, config_file, leftover_files, run_bounded, stderr, stdout, usmctl,
     usmctl_path,
@@ -224,14 +227,7 @@ fn a_remote_recording_has_every_tick_and_re_executes() {
 
     // Re-executed from its first snapshot, bit for bit, with no gap: the
     // file a local recorder writes.
-    let verified = usmctl(&instance, &["replay", "--verify", path]);
-    let _ = std::fs::remove_file(&file);
-    assert!(
-        verified.status.success() && stdout(&verified).starts_with("reproduced:"),
-        "{}{}",
-        stdout(&verified),
-        stderr(&verified)
-    );
+    assert_reexecutes(&instance, &file);
 }
 
 #[test]
@@ -375,23 +371,9 @@ fn a_cut_link_ends_a_remote_move_in_words_and_the_axis_finishes_it() {
     let endpoint = gateway.endpoint();
     let mut mover = Background::start(
         &instance,
-        &[
-            "--connect",
-            &endpoint,
-            "move",
-            "90deg",
-            "--velocity",
-            "30deg/s",
-            "--wait",
-            "--timeout",
-            "20s",
-        ],
+        &[&["--connect", endpoint.as_str()][..], &SLOW_MOVE[..]].concat(),
     );
-    let start = Instant::now();
-    while usm_tests::status_json(&instance)["last_command_id"].as_u64() < Some(2) {
-        assert!(start.elapsed() < LIMIT, "the move never reached the daemon");
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_for_command(&instance, 2);
     std::thread::sleep(Duration::from_millis(500));
     gateway.pause();
     let exit = mover.finish(None);

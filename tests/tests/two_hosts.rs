@@ -10,7 +10,10 @@
 use std::process::Output;
 use std::time::{Duration, Instant};
 
-use usm_tests::gateway::{Gateway, LIMIT, credentials, secure_config, wait_arrived};
+use usm_tests::gateway::{
+    Gateway, LIMIT, SLOW_MOVE, assert_reexecutes, credentials, secure_config, wait_arrived,
+    wait_for_command,
+};
 use usm_tests::netns::{A_IP, TwoHosts};
 use usm_tests::{Background, Daemon, config_file, run_bounded, stderr, stdout, usmctl_path};
 
@@ -105,15 +108,8 @@ fn an_axis_on_another_host_is_listed_moved_and_recorded_over_the_link() {
         "{}",
         recorder.stderr()
     );
-    let verified = usm_tests::usmctl(&far.instance, &["replay", "--verify", path]);
-    let _ = std::fs::remove_file(&file);
     let _ = std::fs::remove_file(&joined);
-    assert!(
-        verified.status.success() && stdout(&verified).starts_with("reproduced:"),
-        "{}{}",
-        stdout(&verified),
-        stderr(&verified)
-    );
+    assert_reexecutes(&far.instance, &file);
 }
 
 #[test]
@@ -132,27 +128,9 @@ fn a_link_taken_down_mid_move_is_a_lost_connection_and_the_axis_finishes() {
     let mut mover = Background::start_as(
         TwoHosts::command_in(&hosts.b, &usmctl_path()),
         &instance,
-        &[
-            "--connect",
-            &endpoint,
-            "move",
-            "90deg",
-            "--velocity",
-            "30deg/s",
-            "--wait",
-            "--timeout",
-            "20s",
-        ],
+        &[&["--connect", endpoint.as_str()][..], &SLOW_MOVE[..]].concat(),
     );
-    let start = Instant::now();
-    while usm_tests::status_json(&instance)["last_command_id"].as_u64() < Some(1) {
-        assert!(
-            start.elapsed() < LIMIT,
-            "the move never reached the daemon: {}",
-            mover.stderr()
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_for_command(&instance, 1);
     std::thread::sleep(Duration::from_millis(500));
     hosts.cut();
     let exit = mover.finish(None);

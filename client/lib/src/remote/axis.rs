@@ -8,7 +8,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
-use usm_shm_schema::event_json::event_from_json;
 use usm_shm_schema::services::STATE_CLIENT_BUFFER;
 use usm_shm_schema::{DoctorReport, InstanceName, ModeEvent, StateSample, StatsSample};
 use zenoh::bytes::Encoding;
@@ -17,7 +16,7 @@ use zenoh::query::ConsolidationMode;
 use zenoh::sample::{Sample, SampleKind};
 use zenoh::{Session, Wait};
 
-use super::feed::{Feed, from_json};
+use super::feed::{Feed, event, from_json};
 use super::{RemoteError, keys, zenoh_error};
 use crate::command_queue::Refusal;
 use crate::connection::{POLL_INTERVAL, RESPONSE_TIMEOUT};
@@ -378,11 +377,7 @@ impl RemoteAxis {
             what: "an event",
             words: "fields are missing".to_string(),
         };
-        let read = |sample: &Sample| {
-            serde_json::from_slice::<Value>(&sample.payload().to_bytes())
-                .ok()
-                .and_then(|value| event_from_json(&value))
-        };
+        let read = |sample: &Sample| event(&sample.payload().to_bytes()).ok();
         // Subscribed before asking for the kept ones: none falls between.
         let live = self
             .session

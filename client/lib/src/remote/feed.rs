@@ -6,6 +6,8 @@ use std::collections::VecDeque;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
+use usm_shm_schema::ModeEvent;
+use usm_shm_schema::event_json::event_from_json;
 use zenoh::pubsub::Subscriber;
 use zenoh::sample::Sample;
 use zenoh::{Session, Wait};
@@ -14,6 +16,13 @@ use super::{RemoteError, zenoh_error};
 
 /// What a message's JSON reads into, or why it does not.
 pub(super) type Parse<T> = fn(&[u8]) -> Result<T, String>;
+
+/// An event from its JSON (`usmctl events --json`'s form).
+pub(super) fn event(bytes: &[u8]) -> Result<ModeEvent, String> {
+    let value: serde_json::Value =
+        serde_json::from_slice(bytes).map_err(|error| error.to_string())?;
+    event_from_json(&value).ok_or_else(|| format!("fields are missing in {value}"))
+}
 
 /// `T` from its JSON, as the gateway writes it.
 pub(super) fn from_json<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, String> {

@@ -4,12 +4,11 @@
 //! file it writes can be re-executed (`usmctl replay --verify`).
 
 use serde_json::Value;
-use usm_shm_schema::event_json::event_from_json;
 use usm_shm_schema::services::SIDE_CHANNEL_BUFFER;
 use usm_shm_schema::{CommandLogEntry, ControllerSnapshot, ModeEvent};
 use zenoh::Wait;
 
-use super::feed::{Feed, from_json};
+use super::feed::{Feed, event, from_json};
 use super::{RemoteAxis, RemoteError, keys, zenoh_error};
 use crate::connection::RESPONSE_TIMEOUT;
 
@@ -29,11 +28,6 @@ pub struct RecordingFeeds {
     snapshots: Feed<ControllerSnapshot>,
     commands: Feed<CommandLogEntry>,
     events: Feed<ModeEvent>,
-}
-
-fn event(bytes: &[u8]) -> Result<ModeEvent, String> {
-    let value: Value = serde_json::from_slice(bytes).map_err(|error| error.to_string())?;
-    event_from_json(&value).ok_or_else(|| format!("fields are missing in {value}"))
 }
 
 impl RemoteAxis {
