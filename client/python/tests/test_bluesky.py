@@ -182,6 +182,8 @@ def test_stop_fails_the_set_and_leaves_the_axis_short(daemon, RE):
             await asyncio.sleep(0.02)
         assert not status.done
         await motor.stop()
+        # ophyd-async 0.22: the stop returns once the motion has ended.
+        assert (await axis.state_async()).motion == "idle"
         with pytest.raises((RuntimeError, usm.MotionFailed)) as caught:
             await asyncio.wait_for(asyncio.ensure_future(status), 5)
         state = await at_rest(axis)

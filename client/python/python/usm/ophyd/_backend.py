@@ -10,7 +10,7 @@ import time
 from collections.abc import Awaitable, Callable
 from typing import Any, TypeVar
 
-from bluesky.protocols import Reading
+from bluesky.protocols import Location, Reading
 from event_model import DataKey
 from ophyd_async.core import Callback, SignalBackend, SignalMetadata, make_datakey
 
@@ -79,8 +79,12 @@ class _AxisBackend(SignalBackend[T]):
     async def get_value(self) -> T:
         return (await self.get_reading())["value"]
 
-    async def get_setpoint(self) -> T:
+    async def get_setpoint(self) -> T:  # ophyd-async 0.21
         return await self.get_value()
+
+    async def get_location(self) -> Location[T]:  # ophyd-async 0.22
+        value = await self.get_value()
+        return Location(setpoint=value, readback=value)
 
     def set_callback(self, callback: Callback[Reading[T]] | None) -> None:
         if callback is not None and self._poll is not None:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import asyncio
 import math
+import time
 from dataclasses import dataclass
 
 from ophyd_async.core import DEFAULT_TIMEOUT, MovableLogic, SignalRW, TimeoutCalculator
@@ -15,6 +16,7 @@ from .._errors import Timeout
 from ._link import _Link
 
 _WAIT_CHUNK_S = 3600.0  # a move with timeout=None waits in chunks this long
+_STOP_POLL_S = 0.01  # how often a stop looks whether the axis has come to rest
 
 
 @dataclass
@@ -26,7 +28,7 @@ class _UsmMoveLogic(MovableLogic[float]):
     moves: int = 0
     """Moves of this device in progress (sent, not yet ended)."""
 
-    async def stop(self) -> None:
+    async def ensure_stopped(self) -> None:
         """`axis.stop()` when there is something to stop: a move of ours in
         progress, or the daemon reporting motion. At rest it does nothing, so
         the RunEngine's stop at the end of every plan leaves the setpoint be."""
@@ -37,6 +39,15 @@ class _UsmMoveLogic(MovableLogic[float]):
         if state.mode != "enabled" or (not self.moves and state.motion == "idle"):
             return
         await asyncio.to_thread(axis.stop)
+        # ophyd-async 0.22 asks ensure_stopped to return once the motion has
+        # stopped: the stop's ramp is within the [motion] limits, so this
+        # waits a bounded time and gives up quietly (the state says the rest).
+        deadline = time.monotonic() + DEFAULT_TIMEOUT
+        while time.monotonic() < deadline:
+            state, _ = await self.link.state()
+            if state.mode != "enabled" or state.motion == "idle":
+                return
+            await asyncio.sleep(_STOP_POLL_S)
 
     async def calculate_timeout(self, old_position: float, new_position: float) -> float:
         velocity = await self.velocity.get_value()
@@ -76,3 +87,10 @@ class _UsmMoveLogic(MovableLogic[float]):
             except Timeout:
                 if remaining is not None:
                     raise
+
+
+# ophyd-async 0.21 calls the logic's `stop`; 0.22 calls `ensure_stopped` and
+# warns about a class that defines `stop` (set here after the class is made,
+# so 0.22's check does not see it).
+if not hasattr(MovableLogic, "ensure_stopped"):
+    _UsmMoveLogic.stop = _UsmMoveLogic.ensure_stopped  # type: ignore[attr-defined]

@@ -104,19 +104,24 @@ class UsmMotor(StandardReadable, StandardMovable[float]):
         )
 
     async def _move_setpoint(self, value: float) -> None:
-        logic = self.movable_logic
+        logic = self.logic
         timeout = await logic.calculate_timeout(await self.user_readback.get_value(), value)
         deadline = time.monotonic() + timeout
         await logic.move(value, lambda: max(0.0, deadline - time.monotonic()))
 
     @cached_property
-    def movable_logic(self) -> _UsmMoveLogic:
+    def logic(self) -> _UsmMoveLogic:
         return _UsmMoveLogic(
             setpoint=self.user_setpoint,
             readback=self.user_readback,
             link=self._link,
             velocity=self.velocity,
         )
+
+    @property
+    def movable_logic(self) -> _UsmMoveLogic:
+        """The same logic, by the name ophyd-async 0.21 asks for (0.22: `logic`)."""
+        return self.logic
 
     @property
     def axis(self) -> Axis:
