@@ -9,7 +9,7 @@ use std::sync::atomic::Ordering;
 use anyhow::{Context as _, Result};
 use usm_client::command_queue::{CommandQueue, Outcome};
 use usm_client::json_command;
-use usm_client::remote::keys;
+use usm_client::remote::{self, keys};
 use usm_shm_schema::InstanceName;
 use usm_shm_schema::cli::error_line;
 use zenoh::bytes::Encoding;
@@ -19,7 +19,8 @@ use zenoh::{Session, Wait};
 use crate::bridge::Counters;
 
 /// Commands waiting to be sent; more are refused as "busy", as they are
-/// from a Foxglove viewer.
+/// from a Foxglove viewer. One that waited past `QUEUE_WAIT_LIMIT` is not
+/// sent: its client has already said it failed.
 const QUEUE: usize = 16;
 
 pub struct CommandGate {
@@ -33,7 +34,7 @@ impl CommandGate {
     pub fn start(instance: &InstanceName, counters: Arc<Counters>) -> Result<Arc<CommandGate>> {
         let queue = CommandQueue::start(
             instance,
-            QUEUE,
+            (QUEUE, Some(remote::QUEUE_WAIT_LIMIT)),
             "usm-gateway",
             &format!("gw-cmd-{instance}"),
         )

@@ -2,12 +2,16 @@
 //! sent to one instance in the order they came by a thread of its own that
 //! owns the axis. A full queue refuses at once ("busy"), so a flooding
 //! client cannot queue minutes of moves; at shutdown what is still queued
-//! is answered "not sent". Used by `usmctl foxglove` and `usm-gateway`.
+//! is answered "not sent". A queue may also refuse a command that waited
+//! longer than its sender waits for the answer ("not sent: waited"), so
+//! that a command its sender was told had failed does not move the axis
+//! later. Used by `usmctl foxglove` and `usm-gateway`.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 use serde_json::Value;
 use thiserror::Error;
@@ -52,6 +56,7 @@ pub type Respond = Box<dyn FnOnce(Outcome) + Send>;
 struct Job {
     command: Command,
     respond: Respond,
+    queued: Instant,
 }
 
 #[derive(Debug, Error)]
@@ -76,10 +81,12 @@ pub struct CommandQueue {
 
 impl CommandQueue {
     /// Opens the worker's own connection to the instance first, so that a
-    /// missing daemon is said here, not at the first command.
+    /// missing daemon is said here, not at the first command. A command
+    /// that has waited longer than `max_wait` when its turn comes is not
+    /// sent (None: every command is sent, however long it waited).
     pub fn start(
         instance: &InstanceName,
-        capacity: usize,
+        (capacity, max_wait): (usize, Option<Duration>),
         owner: &'static str,
         thread_name: &str,
     ) -> Result<CommandQueue, CommandQueueStartError> {
@@ -93,7 +100,7 @@ impl CommandQueue {
             .spawn(move || match Axis::open_instance(&name) {
                 Ok(axis) => {
                     let _ = opened.send(Ok(()));
-                    run_worker(axis, jobs, &worker_stopping, owner);
+                    run_worker(axis, jobs, (&worker_stopping, max_wait), owner);
                 }
                 Err(error) => {
                     let _ = opened.send(Err(error));
@@ -115,7 +122,11 @@ impl CommandQueue {
     /// Queues the command, or refuses it at once when the queue is full or
     /// stopping; `respond` gets the outcome either way.
     pub fn submit(&self, command: Command, respond: Respond) {
-        let job = Job { command, respond };
+        let job = Job {
+            command,
+            respond,
+            queued: Instant::now(),
+        };
         let queued = match self.queue.lock() {
             Ok(queue) => match queue.as_ref() {
                 Some(queue) => queue.try_send(job),
@@ -160,10 +171,22 @@ fn not_sent(owner: &str) -> String {
     format!("not sent: {owner} is stopping")
 }
 
-fn run_worker(mut axis: Axis, jobs: Receiver<Job>, stopping: &AtomicBool, owner: &str) {
+fn run_worker(
+    mut axis: Axis,
+    jobs: Receiver<Job>,
+    (stopping, max_wait): (&AtomicBool, Option<Duration>),
+    owner: &str,
+) {
     for job in jobs {
+        let waited = job.queued.elapsed();
         let outcome = if stopping.load(Ordering::Relaxed) {
             Err(Refusal::said(not_sent(owner)))
+        } else if let Some(limit) = max_wait.filter(|&limit| waited > limit) {
+            Err(Refusal::said(format!(
+                "not sent: it waited {} ms in {owner}'s queue behind other commands, longer than the {} ms after which its sender no longer hears the answer; send it again",
+                waited.as_millis(),
+                limit.as_millis()
+            )))
         } else {
             job.command.execute(&mut axis).map_err(|error| Refusal {
                 reason: error.reason(),

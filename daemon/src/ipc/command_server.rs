@@ -70,6 +70,9 @@ pub struct CommandCounters {
     pub accepted: u64,
     pub rejected: u64,
     pub reply_failures: u64,
+    /// Requests whose client had stopped waiting before the server read
+    /// them (it was told "not responding"): not carried out.
+    pub abandoned: u64,
     /// Accepted setpoints replaced by a newer one before the loop took them.
     pub superseded: u64,
 }
@@ -484,6 +487,23 @@ impl CommandServer {
         let mut served = 0;
         while let Some(request) = self.server.receive().map_err(CommandServerError::Receive)? {
             served += 1;
+            // The client timed out (this thread was held up past its
+            // RESPONSE_TIMEOUT) and told its user the command failed: it
+            // must not move the axis now, seconds later.
+            if !request.is_connected() {
+                self.dispatcher.counters.abandoned += 1;
+                let payload = request.payload();
+                let kind = usm_shm_schema::CommandKind::from_code(payload.kind);
+                tracing::warn!(
+                    "a command whose client had stopped waiting for the answer was not carried out: {} {}",
+                    kind.map_or_else(
+                        || format!("kind {}", payload.kind),
+                        |kind| format!("{kind:?}")
+                    ),
+                    payload.value
+                );
+                continue;
+            }
             let reply = self.dispatcher.answer(request.payload());
             // Recorders subscribe to this; nobody listening is not an error.
             let _ = self.log.send(CommandLogEntry {

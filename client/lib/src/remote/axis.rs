@@ -19,13 +19,24 @@ use zenoh::{Session, Wait};
 use super::feed::{Feed, event, from_json};
 use super::{RemoteError, keys, zenoh_error};
 use crate::command_queue::Refusal;
-use crate::connection::{POLL_INTERVAL, RESPONSE_TIMEOUT};
+use crate::connection::{BUSY_RETRY, POLL_INTERVAL, RESPONSE_TIMEOUT};
 use crate::json_command::Command;
 use crate::report::stats_from_json;
 
 /// How long a command's reply may take: the gateway's own wait for the
 /// daemon, and the network.
-const COMMAND_TIMEOUT: Duration = Duration::from_secs(4);
+pub const COMMAND_TIMEOUT: Duration = Duration::from_secs(4);
+
+/// The longest a command may wait in a gateway's queue and still be sent:
+/// sent then, the daemon's answer (within RESPONSE_TIMEOUT, after busy
+/// retries for up to BUSY_RETRY) still reaches a client that waits
+/// [`COMMAND_TIMEOUT`], with most of a second to spare for the network.
+/// Later, the client has said the command failed, and it must not run.
+pub const QUEUE_WAIT_LIMIT: Duration = Duration::from_secs(1);
+const _: () = assert!(
+    QUEUE_WAIT_LIMIT.as_millis() + RESPONSE_TIMEOUT.as_millis() + BUSY_RETRY.as_millis() + 500
+        <= COMMAND_TIMEOUT.as_millis()
+);
 
 /// The gateway sends statistics once a second and the self-check every 2 s.
 const PERIODIC_WAIT: Duration = Duration::from_secs(3);

@@ -17,7 +17,7 @@ use thiserror::Error;
 use zenoh::{Config, Session, Wait};
 
 pub use crate::remote_error::{RemoteError, ZenohCause, ZenohError, zenoh_words};
-pub use axis::{Accepted, RemoteAxis};
+pub use axis::{Accepted, COMMAND_TIMEOUT, QUEUE_WAIT_LIMIT, RemoteAxis};
 pub use recording::{RecordingFeeds, RemoteInfo};
 
 /// How long `list` and a host lookup wait for the gateways' answers.

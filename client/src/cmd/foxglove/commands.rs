@@ -32,7 +32,8 @@ impl Gate {
         let queue = if allow {
             Some(CommandQueue::start(
                 instance,
-                QUEUE,
+                // A viewer's call waits until it is answered.
+                (QUEUE, None),
                 "usmctl foxglove",
                 "foxglove-commands",
             )?)

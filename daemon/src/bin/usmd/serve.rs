@@ -280,7 +280,7 @@ impl<'a> Running<'a> {
         stop_line_supervisor(self.lines);
         let timing = latency_summary(self.publisher.latest_stats.as_ref());
         tracing::info!(
-            "usmd stopped: drive off, {} ticks, {} overruns{timing}, {} samples dropped, {} publish failures, commands accepted {} rejected {} superseded {}",
+            "usmd stopped: drive off, {} ticks, {} overruns{timing}, {} samples dropped, {} publish failures, commands accepted {} rejected {} superseded {} abandoned {}",
             ended.ticks,
             ended.overruns,
             ended.samples_dropped,
@@ -288,6 +288,7 @@ impl<'a> Running<'a> {
             counters.accepted,
             counters.rejected,
             counters.superseded,
+            counters.abandoned,
         );
         Ok(())
     }

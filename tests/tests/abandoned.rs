@@ -1,0 +1,127 @@
+//! A command its sender was told had failed does not move the axis later.
+//! Held up behind a daemon that stopped answering (SIGSTOP, the loop's
+//! stall fault off so that the axis stays enabled), the gateway says so
+//! for the command under way, sends none of those that waited past
+//! `QUEUE_WAIT_LIMIT` behind it, and the daemon, running again, carries
+//! out none of the requests whose client had stopped waiting; nor one
+//! from a local usmctl that said "not responding".
+
+use std::time::{Duration, Instant};
+
+use nix::sys::signal::Signal;
+use serde_json::Value;
+use usm_tests::gateway::{Gateway, LIMIT};
+use usm_tests::{Daemon, config_file, status_json, stderr, usmctl};
+use zenoh::Wait;
+
+#[test]
+fn commands_given_up_on_behind_a_stopped_daemon_are_not_carried_out_later() {
+    let config = config_file("abandon", "[supervisor]\nmax_missed_periods = 0\n");
+    let daemon = Daemon::start(
+        "abandon",
+        &["--config", config.to_str().expect("temp paths are UTF-8")],
+    );
+    let _ = std::fs::remove_file(&config);
+    let instance = daemon.instance.clone();
+    let gateway = Gateway::start(&instance);
+    gateway.wait_serving();
+    let before = status_json(&instance);
+    let session = gateway.client();
+    let key = gateway.key(&instance, "command");
+
+    daemon.signal(Signal::SIGSTOP);
+    let sent = Instant::now();
+    let replies: Vec<_> = [10, 20, 30]
+        .iter()
+        .map(|degrees| {
+            session
+                .get(&key)
+                .payload(format!(
+                    r#"{{"command":"setpoint","position":"{degrees}deg"}}"#
+                ))
+                .timeout(LIMIT)
+                .wait()
+                .expect("send a query")
+        })
+        .collect();
+    let words: Vec<String> = replies
+        .iter()
+        .enumerate()
+        .map(|(n, replies)| {
+            let reply = replies
+                .recv()
+                .unwrap_or_else(|_| panic!("command {n} got no reply: {}", gateway.stderr()));
+            match reply.result() {
+                Ok(sample) => panic!(
+                    "command {n} was accepted from a stopped daemon: {:?}",
+                    sample.payload().try_to_string()
+                ),
+                Err(refusal) => refusal
+                    .payload()
+                    .try_to_string()
+                    .unwrap_or_default()
+                    .to_string(),
+            }
+        })
+        .collect();
+    let answered_after = sent.elapsed();
+    daemon.signal(Signal::SIGCONT);
+
+    assert!(words[0].contains("is not responding"), "{words:?}");
+    for later in &words[1..] {
+        assert!(
+            later.starts_with("not sent: it waited") && later.contains("send it again"),
+            "{words:?}"
+        );
+    }
+    // The two behind it were refused when their turn came, not sent to
+    // wait out a timeout of their own.
+    assert!(
+        answered_after < Duration::from_secs(4),
+        "answered after {answered_after:?}"
+    );
+
+    // Running again, the daemon answers (status waits for it), and the
+    // stale requests leave no trace on the axis.
+    std::thread::sleep(Duration::from_millis(300));
+    let after = status_json(&instance);
+    for field in ["setpoint_counts", "last_command_id", "mode"] {
+        assert_eq!(after[field], before[field], "{field}: {after}");
+    }
+    assert_eq!(after["mode"], Value::from("enabled"), "{after}");
+    let start = Instant::now();
+    while !daemon
+        .log()
+        .contains("was not carried out: SetpointAbsolute 10")
+    {
+        assert!(start.elapsed() < LIMIT, "log:\n{}", daemon.log());
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn a_local_command_that_timed_out_is_not_carried_out_later() {
+    let config = config_file("abandonl", "[supervisor]\nmax_missed_periods = 0\n");
+    let daemon = Daemon::start(
+        "abandonl",
+        &["--config", config.to_str().expect("temp paths are UTF-8")],
+    );
+    let _ = std::fs::remove_file(&config);
+    let before = status_json(&daemon.instance);
+
+    daemon.signal(Signal::SIGSTOP);
+    let timed_out = usmctl(&daemon.instance, &["setpoint", "10deg"]);
+    daemon.signal(Signal::SIGCONT);
+    assert_eq!(timed_out.status.code(), Some(1), "{}", stderr(&timed_out));
+    assert!(
+        stderr(&timed_out).contains("is not responding"),
+        "{}",
+        stderr(&timed_out)
+    );
+
+    std::thread::sleep(Duration::from_millis(300));
+    let after = status_json(&daemon.instance);
+    for field in ["setpoint_counts", "last_command_id", "mode"] {
+        assert_eq!(after[field], before[field], "{field}: {after}");
+    }
+}
