@@ -19,6 +19,10 @@
 //! Each direction has its own φ̂: a load takes more phase to move against
 //! it than with it, and one φ̂ for both ran the rotor past the target when
 //! moving with a load.
+//!
+//! On an encoder whose reading flickers (noise), each flicker would look
+//! like motion and like a pass of the target: there the learner judges the
+//! mean of the controller's last readings instead, and ramps faster.
 
 use crate::state::DeadZoneState;
 
@@ -26,6 +30,10 @@ use crate::state::DeadZoneState;
 const STALL_TICKS: u32 = 10;
 /// Growth of φ̂ per stalled tick, degrees (1° in 5 ticks).
 const RAMP_DEG_PER_TICK: f64 = 0.2;
+/// The same on a flickering encoder: the mean it judges by lags the rotor,
+/// so a stall is seen later, and the noise leaves more room past the target
+/// (0.4°–0.6° a tick did equally well on the family).
+const NOISY_RAMP_DEG_PER_TICK: f64 = 0.5;
 /// Factor φ̂ is cut by when the rotor passes the target.
 const BACK_OFF: f64 = 0.8;
 /// φ̂ never exceeds this, degrees.
@@ -36,6 +44,12 @@ const MAX_ESTIMATE_DEG: f64 = 45.0;
 /// first step on a 8.8° dead-zone a count past; 2° to 6° do equally well
 /// on the family).
 const BREAKAWAY_MARGIN_DEG: f64 = 2.0;
+/// On a flickering encoder, the rotor moves when the mean of the newer half
+/// of the course differs from the older half's by this many counts.
+const NOISY_MOTION_COUNTS: f64 = 1.0;
+/// A reading flickers when it goes a count and back this often within the
+/// course: a rotor that turns at the peak of a wave does so once.
+const MIN_FLICKERS: usize = 2;
 
 #[derive(Debug, Clone, Default)]
 pub struct DeadZoneLearner {
@@ -75,7 +89,47 @@ impl DeadZoneLearner {
         phase_deg: f64,
         previous_phase_deg: f64,
     ) -> f64 {
-        let moved = self.last_position != Some(position_counts);
+        self.compensate_along(
+            &[position_counts],
+            error_counts,
+            phase_deg,
+            previous_phase_deg,
+        )
+    }
+
+    /// [`Self::compensate`] on the readings y(k), y(k−1), … (`course`, at
+    /// least one): on an encoder whose reading flickers (a count and back)
+    /// the learner judges the mean of the course, so that the noise neither
+    /// hides a stall nor passes the target.
+    pub fn compensate_along(
+        &mut self,
+        course: &[f64],
+        error_counts: f64,
+        phase_deg: f64,
+        previous_phase_deg: f64,
+    ) -> f64 {
+        let Some(&position_counts) = course.first() else {
+            return phase_deg;
+        };
+        // Noise flickers again and again; a rotor that turns back at the
+        // peak of a wave goes a count and back once.
+        let flickers = course
+            .windows(3)
+            .filter(|w| w[0] == w[2] && w[0] != w[1])
+            .count()
+            >= MIN_FLICKERS;
+        let (moved, error_counts) = if flickers && course.len() >= 4 {
+            let half = course.len() / 2;
+            let mean = |part: &[f64]| part.iter().sum::<f64>() / part.len() as f64;
+            let trend = mean(&course[..half]) - mean(&course[half..]);
+            let filtered = mean(course);
+            (
+                trend.abs() >= NOISY_MOTION_COUNTS,
+                error_counts + position_counts - filtered,
+            )
+        } else {
+            (self.last_position != Some(position_counts), error_counts)
+        };
         let broke_away = moved && self.ticks_without_motion >= STALL_TICKS;
         self.last_position = Some(position_counts);
         self.ticks_without_motion = if moved {
@@ -110,7 +164,12 @@ impl DeadZoneLearner {
         let stalled = self.ticks_without_motion >= STALL_TICKS;
         let estimate = self.towards(direction);
         if stalled {
-            *estimate = (*estimate + RAMP_DEG_PER_TICK).min(MAX_ESTIMATE_DEG);
+            let ramp = if flickers {
+                NOISY_RAMP_DEG_PER_TICK
+            } else {
+                RAMP_DEG_PER_TICK
+            };
+            *estimate = (*estimate + ramp).min(MAX_ESTIMATE_DEG);
         }
         // The estimate now is the one applied the tick before (no ramp on
         // a tick that moved), so the phase that moved the rotor was the
@@ -215,6 +274,53 @@ mod tests {
         let ramped = learner.estimate_deg();
         learner.compensate(101.0, 2.0, 4.0, -10.0);
         assert_eq!(learner.estimate_deg(), ramped);
+    }
+
+    /// y(k), y(k−1), … of eight readings flickering between `low` and
+    /// `low + 1`, the newest `newest_low` or not.
+    fn flickering(low: f64, newest_low: bool) -> [f64; 8] {
+        let mut course = [0.0; 8];
+        for (i, reading) in course.iter_mut().enumerate() {
+            *reading = low + f64::from(u8::from((i % 2 == 0) != newest_low));
+        }
+        course
+    }
+
+    #[test]
+    fn a_flickering_encoder_still_shows_a_stall_and_a_move() {
+        // Stalled three counts short, the reading flickers a count each tick:
+        // a stall all the same, so φ̂ ramps (counting each flicker as motion,
+        // it never did).
+        let mut learner = DeadZoneLearner::default();
+        for tick in 0..STALL_TICKS + 10 {
+            let course = flickering(100.0, tick % 2 == 0);
+            learner.compensate_along(&course, 103.0 - course[0], 2.0, 2.0);
+        }
+        let ramped = learner.estimate_deg();
+        assert!(ramped >= 5.0 * NOISY_RAMP_DEG_PER_TICK, "{ramped}");
+        // Moving, two counts over the course, with the flicker on top: the
+        // ramp stops.
+        let moving = [104.0, 103.0, 104.0, 103.0, 102.0, 101.0, 102.0, 101.0];
+        learner.compensate_along(&moving, 2.0, 2.0, 2.0);
+        learner.compensate_along(&moving, 2.0, 2.0, 2.0);
+        assert!(learner.estimate_deg() >= ramped);
+        let after = learner.estimate_deg();
+        learner.compensate_along(&moving, 2.0, 2.0, 2.0);
+        assert_eq!(learner.estimate_deg(), after);
+        // On target by the course's mean (100.5 against a target of 100.5),
+        // the flicker is not a pass of the target: nothing is added and
+        // nothing backs off.
+        let mut learner = DeadZoneLearner {
+            positive_deg: 5.0,
+            negative_deg: 5.0,
+            ..DeadZoneLearner::default()
+        };
+        for tick in 0..20 {
+            let course = flickering(100.0, tick % 2 == 0);
+            let phase = learner.compensate_along(&course, 100.5 - course[0], 0.5, 0.5);
+            assert_eq!(phase, 0.5);
+        }
+        assert_eq!((learner.positive_deg, learner.negative_deg), (5.0, 5.0));
     }
 
     #[test]
