@@ -14,14 +14,21 @@ use usm_tests::gateway::{Gateway, LIMIT};
 use usm_tests::{Daemon, config_file, status_json, stderr, usmctl};
 use zenoh::Wait;
 
-#[test]
-fn commands_given_up_on_behind_a_stopped_daemon_are_not_carried_out_later() {
-    let config = config_file("abandon", "[supervisor]\nmax_missed_periods = 0\n");
+/// A daemon that a SIGSTOP of seconds leaves enabled: the loop's stall
+/// fault is off, as under qemu (docs/fpga-core.md).
+fn stoppable_daemon(tag: &str) -> Daemon {
+    let config = config_file(tag, "[supervisor]\nmax_missed_periods = 0\n");
     let daemon = Daemon::start(
-        "abandon",
+        tag,
         &["--config", config.to_str().expect("temp paths are UTF-8")],
     );
     let _ = std::fs::remove_file(&config);
+    daemon
+}
+
+#[test]
+fn commands_given_up_on_behind_a_stopped_daemon_are_not_carried_out_later() {
+    let daemon = stoppable_daemon("abandon");
     let instance = daemon.instance.clone();
     let gateway = Gateway::start(&instance);
     gateway.wait_serving();
@@ -101,12 +108,7 @@ fn commands_given_up_on_behind_a_stopped_daemon_are_not_carried_out_later() {
 
 #[test]
 fn a_local_command_that_timed_out_is_not_carried_out_later() {
-    let config = config_file("abandonl", "[supervisor]\nmax_missed_periods = 0\n");
-    let daemon = Daemon::start(
-        "abandonl",
-        &["--config", config.to_str().expect("temp paths are UTF-8")],
-    );
-    let _ = std::fs::remove_file(&config);
+    let daemon = stoppable_daemon("abandonl");
     let before = status_json(&daemon.instance);
 
     daemon.signal(Signal::SIGSTOP);
