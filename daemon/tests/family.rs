@@ -76,7 +76,7 @@ fn the_family_runs_deterministically() {
     let summary = &first.summary;
     // Every motor ends every step and the move on target (within a count on
     // the 11 noisy encoders): the dead-zone learner sees a stall through
-    // the flicker of a noisy reading (31 of 33 before it did).
+    // the flicker of a noisy reading (32 of 33 before it did).
     assert_eq!(summary.default.final_error, summary.motors, "{summary:?}");
     for (column, tally) in [&summary.default, &summary.pid, &summary.paper]
         .into_iter()

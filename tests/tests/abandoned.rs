@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 use nix::sys::signal::Signal;
 use serde_json::Value;
 use usm_tests::gateway::{Gateway, LIMIT};
-use usm_tests::{Daemon, config_file, status_json, stderr, usmctl};
+use usm_tests::{Daemon, config_file, status_json, stderr, usmctl, usmctl_path};
 use zenoh::Wait;
 
 /// A daemon that a SIGSTOP of seconds leaves enabled: the loop's stall
@@ -99,7 +99,7 @@ fn commands_given_up_on_behind_a_stopped_daemon_are_not_carried_out_later() {
     let start = Instant::now();
     while !daemon
         .log()
-        .contains("was not carried out: SetpointAbsolute 10")
+        .contains("were not carried out (the last: SetpointAbsolute 10)")
     {
         assert!(start.elapsed() < LIMIT, "log:\n{}", daemon.log());
         std::thread::sleep(Duration::from_millis(20));
@@ -120,6 +120,32 @@ fn a_local_command_that_timed_out_is_not_carried_out_later() {
         "{}",
         stderr(&timed_out)
     );
+
+    std::thread::sleep(Duration::from_millis(300));
+    let after = status_json(&daemon.instance);
+    for field in ["setpoint_counts", "last_command_id", "mode"] {
+        assert_eq!(after[field], before[field], "{field}: {after}");
+    }
+}
+
+#[test]
+fn a_command_from_a_client_killed_while_it_waited_is_not_carried_out() {
+    let daemon = stoppable_daemon("abandonk");
+    let before = status_json(&daemon.instance);
+
+    daemon.signal(Signal::SIGSTOP);
+    let mut client = std::process::Command::new(usmctl_path())
+        .args(["--instance", &daemon.instance, "setpoint", "20deg"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("start usmctl");
+    // Within its 2 s wait for the answer: it has sent the request, and
+    // dies without taking it back (as under Ctrl-C or the OOM killer).
+    std::thread::sleep(Duration::from_secs(1));
+    client.kill().expect("kill usmctl");
+    client.wait().expect("reap usmctl");
+    daemon.signal(Signal::SIGCONT);
 
     std::thread::sleep(Duration::from_millis(300));
     let after = status_json(&daemon.instance);

@@ -57,7 +57,8 @@ fn client_certificates_the_ca_signed_get_in_in_their_roles_and_no_one_else() {
     let moved = as_client(&gateway, &instance, &bob, &["setpoint", "36deg", "--wait"]);
     assert!(
         moved.status.success(),
-        "{}{}\n{}",
+        "{:?}: {}{}\n{}",
+        moved.status,
         stdout(&moved),
         stderr(&moved),
         gateway.stderr()

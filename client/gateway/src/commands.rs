@@ -20,7 +20,7 @@ use crate::bridge::Counters;
 
 /// Commands waiting to be sent; more are refused as "busy", as they are
 /// from a Foxglove viewer. One that waited past `QUEUE_WAIT_LIMIT` is not
-/// sent: its client has already said it failed.
+/// sent: its answer could come after its client has stopped waiting.
 const QUEUE: usize = 16;
 
 pub struct CommandGate {

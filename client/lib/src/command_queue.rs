@@ -2,10 +2,11 @@
 //! sent to one instance in the order they came by a thread of its own that
 //! owns the axis. A full queue refuses at once ("busy"), so a flooding
 //! client cannot queue minutes of moves; at shutdown what is still queued
-//! is answered "not sent". A queue may also refuse a command that waited
-//! longer than its sender waits for the answer ("not sent: waited"), so
-//! that a command its sender was told had failed does not move the axis
-//! later. Used by `usmctl foxglove` and `usm-gateway`.
+//! is answered "not sent". A queue may also refuse a command that waited so
+//! long that its answer could come after its sender has stopped waiting
+//! ("not sent: it waited"), so that a command its sender was told had
+//! failed does not move the axis later. Used by `usmctl foxglove` and
+//! `usm-gateway`.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError};
@@ -183,7 +184,7 @@ fn run_worker(
             Err(Refusal::said(not_sent(owner)))
         } else if let Some(limit) = max_wait.filter(|&limit| waited > limit) {
             Err(Refusal::said(format!(
-                "not sent: it waited {} ms in {owner}'s queue behind other commands, longer than the {} ms after which its sender no longer hears the answer; send it again",
+                "not sent: it waited {} ms in {owner}'s queue behind other commands, past the {} ms after which its answer could come too late for its sender; send it again",
                 waited.as_millis(),
                 limit.as_millis()
             )))

@@ -47,9 +47,27 @@ const BREAKAWAY_MARGIN_DEG: f64 = 2.0;
 /// On a flickering encoder, the rotor moves when the mean of the newer half
 /// of the course differs from the older half's by this many counts.
 const NOISY_MOTION_COUNTS: f64 = 1.0;
-/// A reading flickers when it goes a count and back this often within the
-/// course: a rotor that turns at the peak of a wave does so once.
+/// A reading flickers when it turns back this often within the course: a
+/// rotor that turns at the peak of a wave, or after passing the target,
+/// does so once.
 const MIN_FLICKERS: usize = 2;
+
+/// How often the readings turn back (y(k), y(k−1), …; ticks without a
+/// change do not count).
+fn direction_changes(course: &[f64]) -> usize {
+    let mut changes = 0;
+    let mut last = 0.0;
+    for pair in course.windows(2) {
+        let step = (pair[0] - pair[1]).signum() * f64::from(u8::from(pair[0] != pair[1]));
+        if step != 0.0 {
+            if last != 0.0 && step != last {
+                changes += 1;
+            }
+            last = step;
+        }
+    }
+    changes
+}
 
 #[derive(Debug, Clone, Default)]
 pub struct DeadZoneLearner {
@@ -113,11 +131,7 @@ impl DeadZoneLearner {
         };
         // Noise flickers again and again; a rotor that turns back at the
         // peak of a wave goes a count and back once.
-        let flickers = course
-            .windows(3)
-            .filter(|w| w[0] == w[2] && w[0] != w[1])
-            .count()
-            >= MIN_FLICKERS;
+        let flickers = direction_changes(course) >= MIN_FLICKERS;
         let (moved, error_counts) = if flickers && course.len() >= 4 {
             let half = course.len() / 2;
             let mean = |part: &[f64]| part.iter().sum::<f64>() / part.len() as f64;
@@ -321,6 +335,30 @@ mod tests {
             assert_eq!(phase, 0.5);
         }
         assert_eq!((learner.positive_deg, learner.negative_deg), (5.0, 5.0));
+    }
+
+    #[test]
+    fn a_stall_behind_seeded_encoder_noise_ramps() {
+        use crate::motor::{MotorParams, SimulatedMotor};
+        // A rotor held three counts short, read through 0.5 counts of
+        // noise: the course as the controller keeps it, eight readings.
+        let mut motor = SimulatedMotor::new(MotorParams {
+            encoder_noise_counts: 0.5,
+            seed: 7,
+            ..MotorParams::default()
+        })
+        .expect("valid motor");
+        let (mut along, mut raw) = (DeadZoneLearner::default(), DeadZoneLearner::default());
+        let mut course = [motor.encoder_counts() as f64; 8];
+        for _ in 0..200 {
+            course.copy_within(0..7, 1);
+            course[0] = motor.encoder_counts() as f64;
+            along.compensate_along(&course, 3.0 - course[0], 2.0, 2.0);
+            raw.compensate(course[0], 3.0 - course[0], 2.0, 2.0);
+        }
+        // Reading each change as motion, the raw learner hardly ramps.
+        let (along, raw) = (along.estimate_deg(), raw.estimate_deg());
+        assert!(along >= 10.0 && along >= 3.0 * raw, "{along} against {raw}");
     }
 
     #[test]

@@ -64,6 +64,9 @@ pub enum CommandServerError {
     Receive(#[source] iceoryx2::port::ReceiveError),
 }
 
+/// At most one line a second about abandoned requests.
+const ABANDONED_LOG_INTERVAL: std::time::Duration = std::time::Duration::from_secs(1);
+
 /// Counters of what the server did, for the shutdown log.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct CommandCounters {
@@ -372,6 +375,9 @@ pub struct CommandServer {
     _node: Node<ipc::Service>,
     log: Channel<CommandLogEntry>,
     dispatcher: CommandDispatcher,
+    /// When abandoned requests were last logged, and the count then.
+    abandoned_logged: Option<std::time::Instant>,
+    abandoned_at_log: u64,
 }
 
 impl CommandServer {
@@ -469,6 +475,8 @@ impl CommandServer {
             dispatcher: CommandDispatcher::new(to_loop, rules, loop_view)
                 .with_tuning(tuning, period_ns)
                 .with_points(to_points),
+            abandoned_logged: None,
+            abandoned_at_log: 0,
         })
     }
 
@@ -482,6 +490,31 @@ impl CommandServer {
         self.dispatcher.observe(LoopView::from_sample(sample));
     }
 
+    /// Counts a request whose client stopped waiting; the first is logged,
+    /// then at most one line a second says how many more.
+    fn abandoned(&mut self, request: &CommandRequest) {
+        let counters = &mut self.dispatcher.counters;
+        counters.abandoned += 1;
+        let due = self
+            .abandoned_logged
+            .is_none_or(|logged| logged.elapsed() >= ABANDONED_LOG_INTERVAL);
+        if !due {
+            return;
+        }
+        let kind = usm_shm_schema::CommandKind::from_code(request.kind);
+        let since = counters.abandoned - self.abandoned_at_log;
+        tracing::warn!(
+            "{since} command(s) whose client had stopped waiting for the answer were not carried out (the last: {} {})",
+            kind.map_or_else(
+                || format!("kind {}", request.kind),
+                |kind| format!("{kind:?}")
+            ),
+            request.value
+        );
+        self.abandoned_logged = Some(std::time::Instant::now());
+        self.abandoned_at_log = counters.abandoned;
+    }
+
     /// Answers every request waiting now; returns how many there were.
     pub fn serve_pending(&mut self) -> Result<usize, CommandServerError> {
         let mut served = 0;
@@ -491,17 +524,7 @@ impl CommandServer {
             // RESPONSE_TIMEOUT) and told its user the command failed: it
             // must not move the axis now, seconds later.
             if !request.is_connected() {
-                self.dispatcher.counters.abandoned += 1;
-                let payload = request.payload();
-                let kind = usm_shm_schema::CommandKind::from_code(payload.kind);
-                tracing::warn!(
-                    "a command whose client had stopped waiting for the answer was not carried out: {} {}",
-                    kind.map_or_else(
-                        || format!("kind {}", payload.kind),
-                        |kind| format!("{kind:?}")
-                    ),
-                    payload.value
-                );
+                self.abandoned(request.payload());
                 continue;
             }
             let reply = self.dispatcher.answer(request.payload());
@@ -522,6 +545,11 @@ impl CommandServer {
             .map_err(CommandServerError::Receive)?
         {
             served += 1;
+            // A `usmctl set` that timed out is not applied later either.
+            if !request.is_connected() {
+                self.dispatcher.counters.abandoned += 1;
+                continue;
+            }
             let reply = self.dispatcher.tune(request.payload());
             if !reply.is_accepted() {
                 self.dispatcher.counters.rejected += 1;

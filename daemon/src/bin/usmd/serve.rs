@@ -31,6 +31,8 @@ const STATE_QUEUE: usize = 4096;
 
 /// How often the main thread removes what dead clients left on the instance.
 const DEAD_NODE_SWEEP_INTERVAL: Duration = Duration::from_secs(2);
+/// A pass this long after the one before follows a stall of the main thread.
+const STALLED_PASS: Duration = Duration::from_secs(1);
 
 /// Read when no --config is given and the file exists.
 pub const DEFAULT_CONFIG: &str = "/etc/usmd/usmd.toml";
@@ -154,6 +156,8 @@ struct Running<'a> {
     supervision: Supervision,
     lines: Option<LineSupervisor>,
     last_sweep: Instant,
+    /// When the last pass began: a pass long after it follows a stall.
+    last_pass: Instant,
     /// Held while the daemon runs: dropping it releases the request.
     _idle_guard: Option<CpuLatencyGuard>,
 }
@@ -230,6 +234,7 @@ impl<'a> Running<'a> {
             supervision,
             lines,
             last_sweep: Instant::now(),
+            last_pass: Instant::now(),
             _idle_guard: idle_guard,
         })
     }
@@ -246,6 +251,14 @@ impl<'a> Running<'a> {
     /// One pass of the main thread: publishes what the loop queued, answers
     /// requests, watches the loop, and now and then sweeps dead clients.
     fn serve_once(&mut self) -> Result<()> {
+        // Held up (stopped, starved) long enough for clients to give up:
+        // a client killed meanwhile still looks connected to its requests
+        // until its node is swept, so sweep before answering them.
+        if self.last_pass.elapsed() >= STALLED_PASS {
+            sweep_dead_nodes(self.instance);
+            self.last_sweep = Instant::now();
+        }
+        self.last_pass = Instant::now();
         self.publisher.publish_pending(&mut self.from_loop);
         // Before serving: the server judges requests on the loop as clients saw it.
         if let Some(sample) = &self.publisher.latest_state {
