@@ -169,7 +169,7 @@ impl SelfTuningController {
             let previous_phase_deg = self.phase(self.u0_past[1]);
             let compensated =
                 self.dead_zone
-                    .compensate_along(&course, error, phase_deg, previous_phase_deg);
+                    .compensate(&course, error, phase_deg, previous_phase_deg);
             if coasting {
                 0.0
             } else {

@@ -57,14 +57,12 @@ const MIN_FLICKERS: usize = 2;
 fn direction_changes(course: &[f64]) -> usize {
     let mut changes = 0;
     let mut last = 0.0;
-    for pair in course.windows(2) {
-        let step = (pair[0] - pair[1]).signum() * f64::from(u8::from(pair[0] != pair[1]));
-        if step != 0.0 {
-            if last != 0.0 && step != last {
-                changes += 1;
-            }
-            last = step;
+    for pair in course.windows(2).filter(|pair| pair[0] != pair[1]) {
+        let step = (pair[0] - pair[1]).signum();
+        if last != 0.0 && step != last {
+            changes += 1;
         }
+        last = step;
     }
     changes
 }
@@ -98,28 +96,12 @@ impl DeadZoneLearner {
     }
 
     /// The compensated phase for this tick (before the ±90° limit), from
-    /// the law's phase now and the one it gave the tick before (both
-    /// before compensation).
+    /// the readings y(k), y(k−1), … (`course`, at least one), the law's
+    /// phase now and the one it gave the tick before (both before
+    /// compensation). On an encoder whose reading flickers the learner
+    /// judges the mean of the course, so that the noise neither hides a
+    /// stall nor passes the target.
     pub fn compensate(
-        &mut self,
-        position_counts: f64,
-        error_counts: f64,
-        phase_deg: f64,
-        previous_phase_deg: f64,
-    ) -> f64 {
-        self.compensate_along(
-            &[position_counts],
-            error_counts,
-            phase_deg,
-            previous_phase_deg,
-        )
-    }
-
-    /// [`Self::compensate`] on the readings y(k), y(k−1), … (`course`, at
-    /// least one): on an encoder whose reading flickers (a count and back)
-    /// the learner judges the mean of the course, so that the noise neither
-    /// hides a stall nor passes the target.
-    pub fn compensate_along(
         &mut self,
         course: &[f64],
         error_counts: f64,
@@ -129,10 +111,9 @@ impl DeadZoneLearner {
         let Some(&position_counts) = course.first() else {
             return phase_deg;
         };
-        // Noise flickers again and again; a rotor that turns back at the
-        // peak of a wave goes a count and back once.
+        // Two turns take at least four readings, so both halves hold two.
         let flickers = direction_changes(course) >= MIN_FLICKERS;
-        let (moved, error_counts) = if flickers && course.len() >= 4 {
+        let (moved, error_counts) = if flickers {
             let half = course.len() / 2;
             let mean = |part: &[f64]| part.iter().sum::<f64>() / part.len() as f64;
             let trend = mean(&course[..half]) - mean(&course[half..]);
@@ -233,11 +214,11 @@ mod tests {
     fn ramps_while_stalled_and_stops_ramping_once_moving() {
         let mut learner = DeadZoneLearner::default();
         for _ in 0..STALL_TICKS {
-            assert_eq!(learner.compensate(100.0, 3.0, 2.0, 2.0), 2.0);
+            assert_eq!(learner.compensate(&[100.0], 3.0, 2.0, 2.0), 2.0);
         }
         let mut position = 100.0;
         for tick in 0..40 {
-            learner.compensate(position, 3.0, 2.0, 2.0);
+            learner.compensate(&[position], 3.0, 2.0, 2.0);
             if tick == 30 {
                 position += 1.0;
             }
@@ -247,7 +228,7 @@ mod tests {
         // Moving again: no more growth for STALL_TICKS.
         for _ in 0..5 {
             position += 1.0;
-            learner.compensate(position, 2.0, 2.0, 2.0);
+            learner.compensate(&[position], 2.0, 2.0, 2.0);
         }
         assert_eq!(learner.estimate_deg(), after_breakaway);
     }
@@ -259,11 +240,11 @@ mod tests {
             negative_deg: 5.0,
             ..DeadZoneLearner::default()
         };
-        assert_eq!(learner.compensate(0.0, 2.0, 3.0, 3.0), 8.0);
+        assert_eq!(learner.compensate(&[0.0], 2.0, 3.0, 3.0), 8.0);
         // Passed moving positive: that way's φ̂ backs off, the other's not.
-        assert_eq!(learner.compensate(3.0, -1.0, -2.0, -2.0), -2.0 - 5.0);
+        assert_eq!(learner.compensate(&[3.0], -1.0, -2.0, -2.0), -2.0 - 5.0);
         assert_eq!(learner.positive_deg, 4.0);
-        assert_eq!(learner.compensate(2.0, 0.0, 0.3, 0.3), 0.3);
+        assert_eq!(learner.compensate(&[2.0], 0.0, 0.3, 0.3), 0.3);
     }
 
     #[test]
@@ -271,22 +252,22 @@ mod tests {
         let mut learner = DeadZoneLearner::default();
         // The law asks 10° and the rotor does not move until φ̂ has ramped.
         for _ in 0..STALL_TICKS + 20 {
-            learner.compensate(100.0, 3.0, 10.0, 10.0);
+            learner.compensate(&[100.0], 3.0, 10.0, 10.0);
         }
         let ramped = learner.estimate_deg();
         assert!(ramped > 0.0);
         // It moved on 10° + φ̂; now one count from the target the law asks
         // only 4°, and that with the new φ̂ is more than moved it.
-        let phase = learner.compensate(101.0, 2.0, 4.0, 10.0);
+        let phase = learner.compensate(&[101.0], 2.0, 4.0, 10.0);
         assert_eq!(learner.estimate_deg(), 10.0 + ramped - BREAKAWAY_MARGIN_DEG);
         assert!(phase > 10.0 + ramped, "{phase}");
         // A count that came while the drive was the other way learns nothing.
         let mut learner = DeadZoneLearner::default();
         for _ in 0..STALL_TICKS + 5 {
-            learner.compensate(100.0, 3.0, 10.0, 10.0);
+            learner.compensate(&[100.0], 3.0, 10.0, 10.0);
         }
         let ramped = learner.estimate_deg();
-        learner.compensate(101.0, 2.0, 4.0, -10.0);
+        learner.compensate(&[101.0], 2.0, 4.0, -10.0);
         assert_eq!(learner.estimate_deg(), ramped);
     }
 
@@ -308,18 +289,18 @@ mod tests {
         let mut learner = DeadZoneLearner::default();
         for tick in 0..STALL_TICKS + 10 {
             let course = flickering(100.0, tick % 2 == 0);
-            learner.compensate_along(&course, 103.0 - course[0], 2.0, 2.0);
+            learner.compensate(&course, 103.0 - course[0], 2.0, 2.0);
         }
         let ramped = learner.estimate_deg();
         assert!(ramped >= 5.0 * NOISY_RAMP_DEG_PER_TICK, "{ramped}");
         // Moving, two counts over the course, with the flicker on top: the
         // ramp stops.
         let moving = [104.0, 103.0, 104.0, 103.0, 102.0, 101.0, 102.0, 101.0];
-        learner.compensate_along(&moving, 2.0, 2.0, 2.0);
-        learner.compensate_along(&moving, 2.0, 2.0, 2.0);
+        learner.compensate(&moving, 2.0, 2.0, 2.0);
+        learner.compensate(&moving, 2.0, 2.0, 2.0);
         assert!(learner.estimate_deg() >= ramped);
         let after = learner.estimate_deg();
-        learner.compensate_along(&moving, 2.0, 2.0, 2.0);
+        learner.compensate(&moving, 2.0, 2.0, 2.0);
         assert_eq!(learner.estimate_deg(), after);
         // On target by the course's mean (100.5 against a target of 100.5),
         // the flicker is not a pass of the target: nothing is added and
@@ -331,7 +312,7 @@ mod tests {
         };
         for tick in 0..20 {
             let course = flickering(100.0, tick % 2 == 0);
-            let phase = learner.compensate_along(&course, 100.5 - course[0], 0.5, 0.5);
+            let phase = learner.compensate(&course, 100.5 - course[0], 0.5, 0.5);
             assert_eq!(phase, 0.5);
         }
         assert_eq!((learner.positive_deg, learner.negative_deg), (5.0, 5.0));
@@ -353,8 +334,8 @@ mod tests {
         for _ in 0..200 {
             course.copy_within(0..7, 1);
             course[0] = motor.encoder_counts() as f64;
-            along.compensate_along(&course, 3.0 - course[0], 2.0, 2.0);
-            raw.compensate(course[0], 3.0 - course[0], 2.0, 2.0);
+            along.compensate(&course, 3.0 - course[0], 2.0, 2.0);
+            raw.compensate(&course[..1], 3.0 - course[0], 2.0, 2.0);
         }
         // Reading each change as motion, the raw learner hardly ramps.
         let (along, raw) = (along.estimate_deg(), raw.estimate_deg());
@@ -366,7 +347,7 @@ mod tests {
         let mut learner = DeadZoneLearner::default();
         // Stalled short of a target above: only the positive φ̂ grows.
         for _ in 0..STALL_TICKS + 10 {
-            learner.compensate(100.0, 3.0, 2.0, 2.0);
+            learner.compensate(&[100.0], 3.0, 2.0, 2.0);
         }
         assert!(learner.positive_deg > 0.0);
         assert_eq!(learner.negative_deg, 0.0);

@@ -491,8 +491,9 @@ impl CommandServer {
     }
 
     /// Counts a request whose client stopped waiting; the first is logged,
-    /// then at most one line a second says how many more.
-    fn abandoned(&mut self, request: &CommandRequest) {
+    /// then at most one line a second says how many more. `describe` names
+    /// the request (only when a line is due).
+    fn abandoned(&mut self, describe: impl FnOnce() -> String) {
         let counters = &mut self.dispatcher.counters;
         counters.abandoned += 1;
         let due = self
@@ -501,15 +502,10 @@ impl CommandServer {
         if !due {
             return;
         }
-        let kind = usm_shm_schema::CommandKind::from_code(request.kind);
         let since = counters.abandoned - self.abandoned_at_log;
         tracing::warn!(
-            "{since} command(s) whose client had stopped waiting for the answer were not carried out (the last: {} {})",
-            kind.map_or_else(
-                || format!("kind {}", request.kind),
-                |kind| format!("{kind:?}")
-            ),
-            request.value
+            "{since} command(s) whose client had stopped waiting for the answer were not carried out (the last: {})",
+            describe()
         );
         self.abandoned_logged = Some(std::time::Instant::now());
         self.abandoned_at_log = counters.abandoned;
@@ -524,7 +520,14 @@ impl CommandServer {
             // RESPONSE_TIMEOUT) and told its user the command failed: it
             // must not move the axis now, seconds later.
             if !request.is_connected() {
-                self.abandoned(request.payload());
+                let payload = *request.payload();
+                self.abandoned(|| {
+                    let kind = CommandKind::from_code(payload.kind).map_or_else(
+                        || format!("kind {}", payload.kind),
+                        |kind| format!("{kind:?}"),
+                    );
+                    format!("{kind} {}", payload.value)
+                });
                 continue;
             }
             let reply = self.dispatcher.answer(request.payload());
@@ -547,7 +550,8 @@ impl CommandServer {
             served += 1;
             // A `usmctl set` that timed out is not applied later either.
             if !request.is_connected() {
-                self.dispatcher.counters.abandoned += 1;
+                let payload = *request.payload();
+                self.abandoned(|| format!("set {}", payload.text()));
                 continue;
             }
             let reply = self.dispatcher.tune(request.payload());

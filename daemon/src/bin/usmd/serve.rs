@@ -248,17 +248,18 @@ impl<'a> Running<'a> {
         Ok(())
     }
 
-    /// One pass of the main thread: publishes what the loop queued, answers
-    /// requests, watches the loop, and now and then sweeps dead clients.
+    /// One pass of the main thread: now and then sweeps dead clients,
+    /// publishes what the loop queued, answers requests, watches the loop.
     fn serve_once(&mut self) -> Result<()> {
-        // Held up (stopped, starved) long enough for clients to give up:
-        // a client killed meanwhile still looks connected to its requests
-        // until its node is swept, so sweep before answering them.
-        if self.last_pass.elapsed() >= STALLED_PASS {
+        // Before answering: a client killed while this thread was held up
+        // (stopped, starved) still looks connected to its requests until
+        // its node is swept, so after a stall the sweep comes at once.
+        let stalled = self.last_pass.elapsed() >= STALLED_PASS;
+        self.last_pass = Instant::now();
+        if stalled || self.last_sweep.elapsed() >= DEAD_NODE_SWEEP_INTERVAL {
             sweep_dead_nodes(self.instance);
             self.last_sweep = Instant::now();
         }
-        self.last_pass = Instant::now();
         self.publisher.publish_pending(&mut self.from_loop);
         // Before serving: the server judges requests on the loop as clients saw it.
         if let Some(sample) = &self.publisher.latest_state {
@@ -270,10 +271,6 @@ impl<'a> Running<'a> {
             anyhow::bail!("the control loop stopped on its own");
         }
         self.supervision.poll(&self.status);
-        if self.last_sweep.elapsed() >= DEAD_NODE_SWEEP_INTERVAL {
-            sweep_dead_nodes(self.instance);
-            self.last_sweep = Instant::now();
-        }
         Ok(())
     }
 
