@@ -409,3 +409,22 @@ def test_another_users_instance_raises_permission_denied(daemon):
         pytest.skip(f"the package is not readable by another user here: {child.stderr[-200:]}")
     assert child.returncode == 3, child.stderr
     assert f"permission denied for instance '{daemon}' (owned by user 'root')" in child.stdout
+
+
+def test_a_setting_given_up_on_is_not_applied_later(start_daemon):
+    # The loop's stall fault off, so that a SIGSTOP leaves the axis enabled.
+    stopped = start_daemon(config="[supervisor]\nmax_missed_periods = 0\n")
+    axis = usm.Axis(stopped.instance)
+    before = axis.get()
+    assert before["controller"]["kp"] != 7
+    os.kill(stopped.process.pid, signal.SIGSTOP)
+    try:
+        with pytest.raises(usm.UsmError, match="not responding"):
+            axis.set(kp=7)
+    finally:
+        os.kill(stopped.process.pid, signal.SIGCONT)
+    # Running again, the daemon finds the request this still-open client
+    # gave up on; it must not apply it.
+    time.sleep(0.3)
+    assert axis.get() == before
+    assert axis.set(kp=7)["controller"]["kp"] == 7
