@@ -89,7 +89,8 @@ fn the_family_runs_deterministically() {
 
 /// Where the default configuration stands on the extremes it now holds:
 /// braking keeps the longest lag's rotor from running past the target (13
-/// counts before it), and dead-zone learning ends the loaded steps on
+/// counts before it; the count it still overshot by went with the last
+/// count's pulses), and dead-zone learning ends the loaded steps on
 /// target (6 counts short before it).
 #[test]
 fn the_default_brakes_ahead_of_the_longest_lag_and_ends_loaded_steps_on_target() {
@@ -99,7 +100,7 @@ fn the_default_brakes_ahead_of_the_longest_lag_and_ends_loaded_steps_on_target()
     };
     let longest_lag = family::outcome(&family[3], default).unwrap();
     assert_eq!(family[3].label, "longest lag");
-    assert!(longest_lag.worst_overshoot_counts() <= 1, "{longest_lag:?}");
+    assert_eq!(longest_lag.worst_overshoot_counts(), 0, "{longest_lag:?}");
     assert_eq!(longest_lag.worst_error_counts(), 0, "{longest_lag:?}");
     assert!(longest_lag.met.settle, "{longest_lag:?}");
     for loaded in [&family[4], &family[5]] {
@@ -124,17 +125,18 @@ fn the_default_brakes_ahead_of_the_longest_lag_and_ends_loaded_steps_on_target()
 }
 
 /// The extremes on which the default configuration meets every target of
-/// issue 15 today: the nominal motor, the fastest, the slowest with the
-/// widest dead-zone, 0.5 counts of encoder noise, thermal drift and the
-/// USR60-class motor (the longest lag and the ±30 % loads do not yet).
+/// issue 15: the nominal motor, the fastest, the slowest with the widest
+/// dead-zone, the longest lag, the ±30 % loads, 0.5 counts of encoder
+/// noise, thermal drift and the USR60-class motor. The longest lag does
+/// only since the last count is driven in pulses (it overshot ±20-count
+/// steps by a count).
 #[test]
-fn the_default_meets_every_target_on_six_extremes() {
+fn the_default_meets_every_target_on_nine_extremes() {
     let family = members(FAMILY_SEED);
     let default = || -> Result<SelfTuningController, ReproduceError> {
         Ok(SelfTuningController::new(ControllerConfig::default())?)
     };
-    for index in [0, 1, 2, 6, 7, 8] {
-        let member = &family[index];
+    for member in &family[..9] {
         let outcome = family::outcome(member, default).unwrap();
         assert!(outcome.met.all(), "{}: {:?}", member.label, outcome.met);
     }

@@ -72,8 +72,9 @@ pub struct ControllerConfig {
     pub feedforward: bool,
     /// On a held reference (a step), turn the drive off once the rotor would
     /// coast onto the target within its speed lag, measured from the motor
-    /// (see `brake` and `lag`): the lag no longer carries it past. Set as
-    /// the loop starts.
+    /// (see `brake` and `lag`): the lag no longer carries it past. With
+    /// dead-zone learning, the last count is driven in pulses. Set as the
+    /// loop starts.
     pub braking: bool,
 }
 

@@ -7,9 +7,9 @@
 //! for, the default; or u0 as the law computed it before the ±90° limit,
 //! which is the paper taken literally and what reproduces its Table 2.
 
-use crate::brake::should_coast;
+use crate::brake::{rests_between_pulses, should_coast};
 use crate::config::{ControllerConfig, ControllerConfigError, LiveSettings, U0History};
-use crate::dead_zone::DeadZoneLearner;
+use crate::dead_zone::{DeadZoneLearner, flickers};
 use crate::lag::LagEstimator;
 use crate::law::{LawInputs, control_input};
 use crate::orders::{MAX_N, ModelOrders};
@@ -163,14 +163,22 @@ impl SelfTuningController {
         let phase_deg = if self.config.dead_zone_learning {
             let error = setpoint_counts - position_counts;
             let limit = self.config.phase_limit_deg;
-            // The learner follows the motion while coasting, but the drive
-            // stays off.
+            // The learner follows the motion while coasting and between
+            // pulses, but the drive stays off.
             // The law's phase the tick before, from its remembered u0.
             let previous_phase_deg = self.phase(self.u0_past[1]);
             let compensated =
                 self.dead_zone
                     .compensate(&course, error, phase_deg, previous_phase_deg);
-            if coasting {
+            // A noisy reading is never at rest for long: there the rotor
+            // is driven on, as the learner judges the mean.
+            let pulsing = braking
+                && !moving
+                && error != 0.0
+                && error.abs() <= 1.0
+                && !flickers(&course)
+                && rests_between_pulses(self.lag.lag_ticks(), self.ticks_at_rest);
+            if coasting || pulsing {
                 0.0
             } else {
                 compensated.clamp(-limit, limit)

@@ -52,6 +52,12 @@ const NOISY_MOTION_COUNTS: f64 = 1.0;
 /// does so once.
 const MIN_FLICKERS: usize = 2;
 
+/// Whether the readings y(k), y(k−1), … flicker: the encoder's noise, not
+/// the rotor, moves them.
+pub fn flickers(course: &[f64]) -> bool {
+    direction_changes(course) >= MIN_FLICKERS
+}
+
 /// How often the readings turn back (y(k), y(k−1), …; ticks without a
 /// change do not count).
 fn direction_changes(course: &[f64]) -> usize {
@@ -112,7 +118,7 @@ impl DeadZoneLearner {
             return phase_deg;
         };
         // Two turns take at least four readings, so both halves hold two.
-        let flickers = direction_changes(course) >= MIN_FLICKERS;
+        let flickers = flickers(course);
         let (moved, error_counts) = if flickers {
             let half = course.len() / 2;
             let mean = |part: &[f64]| part.iter().sum::<f64>() / part.len() as f64;
