@@ -424,7 +424,10 @@ def test_a_setting_given_up_on_is_not_applied_later(start_daemon):
     finally:
         os.kill(stopped.process.pid, signal.SIGCONT)
     # Running again, the daemon finds the request this still-open client
-    # gave up on; it must not apply it.
-    time.sleep(0.3)
+    # gave up on, and says it did not carry it out.
+    deadline = time.monotonic() + 5
+    while "were not carried out (the last: set kp=7)" not in stopped.log.read_text():
+        assert time.monotonic() < deadline, stopped.log.read_text()
+        time.sleep(0.02)
     assert axis.get() == before
     assert axis.set(kp=7)["controller"]["kp"] == 7

@@ -7,11 +7,9 @@
 //! that reaches the target the drive is turned off, the rotor coasts onto
 //! it, and the law takes over again for the last counts. τ is measured
 //! from the motor (`lag`). The last count itself is driven in pulses
-//! ([`rests_between_pulses`]).
+//! (`pulse`).
 
-/// A rotor at rest one count from the target is driven one tick in every
-/// this many lags (plus one tick), and coasts in between.
-const PULSE_PERIOD_LAGS: f64 = 2.0;
+use crate::lag::MAX_LAG_TICKS;
 
 /// Whether to coast this tick: the reference is held at `setpoint_counts`,
 /// the rotor moves towards it, and with the drive off it would come to rest
@@ -43,19 +41,9 @@ pub fn should_coast(lag_ticks: f64, y_recent: &[f64], setpoint_counts: f64) -> b
     speed * lag_ticks + next_tick + 1.0 >= remaining.abs()
 }
 
-/// Whether to leave the drive off this tick, the rotor being at rest for
-/// `ticks_at_rest` ticks one count from a held target: it is driven one
-/// tick in every 2τ + 1, the first after that long at rest. Driven on
-/// instead, it creeps, and the count shows only once it carries a coast
-/// of more than a count under a lag of several ms (the last count's drift,
-/// docs/reproduction.md §5); a pulse's travel has died out before the
-/// next, and the dead-zone learner's ramp makes each pulse a little
-/// stronger than the one before.
-pub fn rests_between_pulses(lag_ticks: f64, ticks_at_rest: u32) -> bool {
-    // lag_ticks is at most the lag estimator's 40.
-    let period = (PULSE_PERIOD_LAGS * lag_ticks).ceil().max(0.0) as u32 + 1;
-    ticks_at_rest % period != period - 1
-}
+/// Counts a rotor must have moved since rest before its speed is taken
+/// from them.
+const MIN_MOVED_COUNTS: f64 = 2.0;
 
 /// A rotor that has just left rest, as first-order lag sees it: its speed
 /// now, and the speed it is driven towards (the travel one more tick of
@@ -66,25 +54,27 @@ struct FromRest {
 }
 
 /// Just after leaving rest the rotor is still gaining speed, so the last
-/// ticks' average is well below its speed now (a third of it two ticks
+/// ticks' average is well below its speed now (about half of it two ticks
 /// into a 7.8 ms lag): the course since rest then says more. Driven for k
 /// ticks towards v from rest, it has moved v·(k − τ·e) and goes at v·e,
-/// with e = 1 − e^(−k/τ). None unless the two oldest readings are at rest
-/// and it left them two or more ticks ago (after one, the count it moved
-/// is mostly the encoder's rounding).
+/// with e = 1 − e^(−k/τ). None unless the two oldest readings are at rest,
+/// it left them two or more ticks ago and has moved two counts or more
+/// (before that, the counts moved are mostly the encoder's rounding, which
+/// under a long lag this multiplies: at k = 2 and τ = 40 ticks, v is 20
+/// times the counts moved), or for a lag the estimator would not give.
 fn speed_from_rest(lag_ticks: f64, y_recent: &[f64], direction: f64) -> Option<FromRest> {
     let (&rest, older) = y_recent.split_last()?;
-    if older.last() != Some(&rest) || lag_ticks <= 0.0 {
+    if older.last() != Some(&rest) || !(lag_ticks > 0.0 && lag_ticks <= MAX_LAG_TICKS) {
         return None;
     }
     // The drive began with the newest reading still at rest.
     let ticks = y_recent.iter().position(|&y| y == rest)?;
-    if ticks < 2 {
+    let moved = (y_recent[0] - rest) * direction;
+    if ticks < 2 || moved < MIN_MOVED_COUNTS {
         return None;
     }
-    let moved = (y_recent[0] - rest) * direction;
     let ticks = ticks as f64;
-    let gained = 1.0 - (-ticks / lag_ticks).exp();
+    let gained = -(-ticks / lag_ticks).exp_m1();
     let now = moved * gained / (ticks - lag_ticks * gained);
     Some(FromRest {
         now,
@@ -137,16 +127,6 @@ mod tests {
         // One tick off rest, or with no rest in the course: no such estimate.
         assert!(speed_from_rest(8.0, &[1.0, 0.0, 0.0, 0.0], 1.0).is_none());
         assert!(speed_from_rest(8.0, &[9.0, 7.0, 5.0, 3.0], 1.0).is_none());
-    }
-
-    #[test]
-    fn the_last_count_is_driven_one_tick_in_two_lags() {
-        let driven: Vec<u32> = (0..40)
-            .filter(|&ticks| !rests_between_pulses(8.0, ticks))
-            .collect();
-        assert_eq!(driven, [16, 33]);
-        // Without lag, every tick, as the law alone would.
-        assert!((0..4).all(|ticks| !rests_between_pulses(0.0, ticks)));
     }
 
     #[test]

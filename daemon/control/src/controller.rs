@@ -7,13 +7,14 @@
 //! for, the default; or u0 as the law computed it before the ±90° limit,
 //! which is the paper taken literally and what reproduces its Table 2.
 
-use crate::brake::{rests_between_pulses, should_coast};
+use crate::brake::should_coast;
 use crate::config::{ControllerConfig, ControllerConfigError, LiveSettings, U0History};
 use crate::dead_zone::{DeadZoneLearner, flickers};
 use crate::lag::LagEstimator;
 use crate::law::{LawInputs, control_input};
 use crate::orders::{MAX_N, ModelOrders};
 use crate::position_controller::{ActiveLaw, ControlOutput, Health, PositionController, Telemetry};
+use crate::pulse::last_count_pulse;
 use crate::rls::{Rls, RlsConfig, THETA_CAPACITY, Vector};
 use crate::state::{ControllerState, HISTORY_LEN as HISTORY};
 use crate::trend::ReferenceTrend;
@@ -150,9 +151,28 @@ impl SelfTuningController {
         let mut course = [position_counts; HISTORY + 1];
         course[1..].copy_from_slice(&self.y_past);
         let braking = self.config.braking;
+        let learning = self.config.dead_zone_learning;
         let coasting =
             braking && !moving && should_coast(self.lag.lag_ticks(), &course, setpoint_counts);
-        let phase_deg = if coasting { 0.0 } else { self.phase(u0) };
+        let error = setpoint_counts - position_counts;
+        // On a held target, clean reading and all, the last count is driven
+        // in pulses, and on the target the drive is off: the law's answer
+        // to the rotor's arrival, a reverse phase of a few degrees, would
+        // push it back out where a load helps that way. A noisy reading is
+        // never at rest for long: there the rotor is driven on, as the
+        // dead-zone learner judges the mean.
+        let held = braking && learning && !moving && !flickers(&course);
+        let on_target = held && error == 0.0;
+        let last_count = held && error != 0.0 && error.abs() <= 1.0;
+        let pulse = last_count.then(|| {
+            last_count_pulse(
+                self.lag.lag_ticks(),
+                self.ticks_at_rest,
+                self.dead_zone.ticks_stalled(),
+            )
+        });
+        let drive_off = coasting || on_target || pulse.is_some_and(|pulse| !pulse.drive);
+        let phase_deg = if drive_off { 0.0 } else { self.phase(u0) };
         let remembered = match self.config.u0_history {
             U0History::Applied => (phase_deg - self.config.phase_bias_deg) / self.config.kp,
             U0History::Commanded => u0,
@@ -160,25 +180,22 @@ impl SelfTuningController {
         self.push_history(position_counts, remembered);
         // The inverse dead-zone linearises the motor, so the estimator keeps
         // seeing the law's own (uncompensated) input.
-        let phase_deg = if self.config.dead_zone_learning {
-            let error = setpoint_counts - position_counts;
+        let phase_deg = if learning {
             let limit = self.config.phase_limit_deg;
-            // The learner follows the motion while coasting and between
-            // pulses, but the drive stays off.
             // The law's phase the tick before, from its remembered u0.
             let previous_phase_deg = self.phase(self.u0_past[1]);
-            let compensated =
-                self.dead_zone
-                    .compensate(&course, error, phase_deg, previous_phase_deg);
-            // A noisy reading is never at rest for long: there the rotor
-            // is driven on, as the learner judges the mean.
-            let pulsing = braking
-                && !moving
-                && error != 0.0
-                && error.abs() <= 1.0
-                && !flickers(&course)
-                && rests_between_pulses(self.lag.lag_ticks(), self.ticks_at_rest);
-            if coasting || pulsing {
+            // The learner follows the motion while the drive is off too.
+            let compensated = match pulse {
+                Some(pulse) => {
+                    self.dead_zone
+                        .compensate_pulsed(&course, error, phase_deg, previous_phase_deg)
+                        + error.signum() * pulse.boost_deg
+                }
+                None => self
+                    .dead_zone
+                    .compensate(&course, error, phase_deg, previous_phase_deg),
+            };
+            if drive_off {
                 0.0
             } else {
                 compensated.clamp(-limit, limit)
@@ -417,6 +434,46 @@ mod tests {
         assert!((output.u0 - 1000.0 / 1.1).abs() < 1e-9, "{}", output.u0);
         let output = controller.next_control_output(0.0, -1000.0);
         assert_eq!(output.phase_deg, -90.0);
+    }
+
+    /// The ticks of 40 on which a rotor held still at `position` is driven.
+    fn driven_ticks(config: ControllerConfig, position: f64, moving: bool) -> Vec<usize> {
+        let mut controller = SelfTuningController::new(config).unwrap();
+        (0..40)
+            .filter(|_| {
+                controller
+                    .next_control_output_along(position, 1000.0, moving)
+                    .phase_deg
+                    != 0.0
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_last_count_of_a_held_target_is_pulsed_and_the_target_left_undriven() {
+        let default = ControllerConfig::default();
+        // Under the 8-tick prior lag: one tick in 17, after 16 at rest
+        // (the first reading already counts as one).
+        assert_eq!(driven_ticks(default, 999.0, false), [15, 32]);
+        assert_eq!(driven_ticks(default, 1001.0, false), [15, 32]);
+        assert!(driven_ticks(default, 1000.0, false).is_empty());
+        // Two counts out, on a moving reference, without braking or
+        // without the learner: driven every tick, as the law alone.
+        let every_tick: Vec<usize> = (0..40).collect();
+        assert_eq!(driven_ticks(default, 998.0, false), every_tick);
+        assert_eq!(driven_ticks(default, 999.0, true), every_tick);
+        for config in [
+            ControllerConfig {
+                braking: false,
+                ..default
+            },
+            ControllerConfig {
+                dead_zone_learning: false,
+                ..default
+            },
+        ] {
+            assert_eq!(driven_ticks(config, 999.0, false), every_tick);
+        }
     }
 
     /// A controller restored from a snapshot continues bit for bit.

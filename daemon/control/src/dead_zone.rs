@@ -101,6 +101,26 @@ impl DeadZoneLearner {
         }
     }
 
+    /// [`Self::compensate`] for a tick of the last count's pulses, or of the
+    /// rest between two: the rotor is meant to rest there, so φ̂ does not
+    /// ramp (a pulse of one tick breaks away above the dead-zone a steady
+    /// drive needs; the pulses grow on their own, by
+    /// [`Self::ticks_stalled`]).
+    pub fn compensate_pulsed(
+        &mut self,
+        course: &[f64],
+        error_counts: f64,
+        phase_deg: f64,
+        previous_phase_deg: f64,
+    ) -> f64 {
+        self.compensate_ramping(course, error_counts, phase_deg, previous_phase_deg, false)
+    }
+
+    /// Ticks since the rotor last moved while off target (0 on target).
+    pub fn ticks_stalled(&self) -> u32 {
+        self.ticks_without_motion
+    }
+
     /// The compensated phase for this tick (before the ±90° limit), from
     /// the readings y(k), y(k−1), … (`course`, at least one), the law's
     /// phase now and the one it gave the tick before (both before
@@ -113,6 +133,17 @@ impl DeadZoneLearner {
         error_counts: f64,
         phase_deg: f64,
         previous_phase_deg: f64,
+    ) -> f64 {
+        self.compensate_ramping(course, error_counts, phase_deg, previous_phase_deg, true)
+    }
+
+    fn compensate_ramping(
+        &mut self,
+        course: &[f64],
+        error_counts: f64,
+        phase_deg: f64,
+        previous_phase_deg: f64,
+        ramp_when_stalled: bool,
     ) -> f64 {
         let Some(&position_counts) = course.first() else {
             return phase_deg;
@@ -162,7 +193,7 @@ impl DeadZoneLearner {
         } else {
             error_sign
         };
-        let stalled = self.ticks_without_motion >= STALL_TICKS;
+        let stalled = ramp_when_stalled && self.ticks_without_motion >= STALL_TICKS;
         let estimate = self.towards(direction);
         if stalled {
             let ramp = if flickers {

@@ -20,6 +20,7 @@ pub mod motor;
 mod orders;
 mod pid;
 mod position_controller;
+mod pulse;
 mod rls;
 mod state;
 mod trend;
