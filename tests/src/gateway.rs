@@ -115,15 +115,7 @@ impl Gateway {
 
     /// Waits until its stderr says `text`.
     pub fn wait_for(&self, text: &str) {
-        let start = Instant::now();
-        while !self.stderr().contains(text) {
-            assert!(
-                start.elapsed() < LIMIT,
-                "usm-gateway never printed {text:?}:\n{}",
-                self.stderr()
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        crate::wait_until_contains(|| self.stderr(), text, LIMIT, "usm-gateway");
     }
 
     /// Waits until it serves every one of its instances.

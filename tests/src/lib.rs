@@ -281,6 +281,23 @@ pub fn final_error_counts(text: &str) -> Option<i64> {
 
 /// Polls `status --json` until `done` holds, for at most 5 s; returns the
 /// last status either way (the caller asserts what it needed).
+/// Waits, at most `limit`, until what `read` returns contains `text`;
+/// fails with what it last read, in `who`'s name.
+pub fn wait_until_contains(read: impl Fn() -> String, text: &str, limit: Duration, who: &str) {
+    let start = Instant::now();
+    loop {
+        let now = read();
+        if now.contains(text) {
+            return;
+        }
+        assert!(
+            start.elapsed() < limit,
+            "{who} never printed {text:?}:\n{now}"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
 pub fn wait_for_status(
     instance: &str,
     done: impl Fn(&serde_json::Value) -> bool,
@@ -354,15 +371,7 @@ impl Background {
 
     /// Waits until its stderr contains `text` (it has started), or fails.
     pub fn wait_for(&self, text: &str) {
-        let start = Instant::now();
-        while !self.stderr().contains(text) {
-            assert!(
-                start.elapsed() < HANG_LIMIT,
-                "never printed {text:?}: {}",
-                self.stderr()
-            );
-            std::thread::sleep(Duration::from_millis(10));
-        }
+        wait_until_contains(|| self.stderr(), text, HANG_LIMIT, "it");
     }
 
     /// Sends `signal` (if given) and waits for the exit status.
@@ -541,6 +550,11 @@ impl Daemon {
     /// What the daemon has logged so far.
     pub fn log(&self) -> String {
         std::fs::read_to_string(&self.log_path).unwrap_or_default()
+    }
+
+    /// Waits until its log contains `text`, or fails.
+    pub fn wait_for_log(&self, text: &str) {
+        wait_until_contains(|| self.log(), text, HANG_LIMIT, "usmd");
     }
 
     fn wait_until_serving(&self) {

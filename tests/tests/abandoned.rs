@@ -6,7 +6,7 @@
 //! out none of the requests whose client had stopped waiting; nor one
 //! from a local usmctl that said "not responding".
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use nix::sys::signal::Signal;
 use serde_json::Value;
@@ -90,10 +90,7 @@ fn commands_given_up_on_behind_a_stopped_daemon_are_not_carried_out_later() {
         assert_eq!(after[field], before[field], "{field}: {after}");
     }
     assert_eq!(after["mode"], Value::from("enabled"), "{after}");
-    wait_logged(
-        &daemon,
-        "were not carried out (the last: SetpointAbsolute 10)",
-    );
+    daemon.wait_for_log("were not carried out (the last: SetpointAbsolute 10)");
 }
 
 #[test]
@@ -137,19 +134,6 @@ fn kill_while_it_waits(daemon: &Daemon, args: &[&str]) {
     std::thread::sleep(Duration::from_millis(300));
 }
 
-/// Waits (bounded) until the daemon has logged `words`.
-fn wait_logged(daemon: &Daemon, words: &str) {
-    let start = Instant::now();
-    while !daemon.log().contains(words) {
-        assert!(
-            start.elapsed() < LIMIT,
-            "no '{words}' in the log:\n{}",
-            daemon.log()
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
 #[test]
 fn a_command_from_a_client_killed_while_it_waited_is_not_carried_out() {
     let daemon = stoppable_daemon("abandonk");
@@ -157,7 +141,7 @@ fn a_command_from_a_client_killed_while_it_waited_is_not_carried_out() {
     kill_while_it_waits(&daemon, &["setpoint", "20deg"]);
     // It found the client dead (and with it its request) before
     // answering: without that sweep the axis moved (to 556 counts).
-    wait_logged(&daemon, "removed what a dead process left");
+    daemon.wait_for_log("removed what a dead process left");
     let after = status_json(&daemon.instance);
     for field in ["setpoint_counts", "last_command_id", "mode"] {
         assert_eq!(after[field], before[field], "{field}: {after}");
@@ -177,7 +161,7 @@ fn a_setting_from_a_client_killed_while_it_waited_is_not_applied() {
     kill_while_it_waits(&daemon, &["set", "kp=7"]);
     // It found the client dead (and with it its request) before
     // answering: without that sweep the axis moved (to 556 counts).
-    wait_logged(&daemon, "removed what a dead process left");
+    daemon.wait_for_log("removed what a dead process left");
     let after = settings(&daemon);
     assert_eq!(after, before);
     // The same request from a client that waits is applied: the check

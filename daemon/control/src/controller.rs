@@ -185,16 +185,13 @@ impl SelfTuningController {
             // The law's phase the tick before, from its remembered u0.
             let previous_phase_deg = self.phase(self.u0_past[1]);
             // The learner follows the motion while the drive is off too.
-            let compensated = match pulse {
-                Some(pulse) => {
-                    self.dead_zone
-                        .compensate_pulsed(&course, error, phase_deg, previous_phase_deg)
-                        + error.signum() * pulse.boost_deg
-                }
-                None => self
-                    .dead_zone
-                    .compensate(&course, error, phase_deg, previous_phase_deg),
-            };
+            let compensated = self.dead_zone.compensate_with(
+                &course,
+                error,
+                phase_deg,
+                previous_phase_deg,
+                pulse.is_none(),
+            ) + pulse.map_or(0.0, |pulse| error.signum() * pulse.boost_deg);
             if drive_off {
                 0.0
             } else {

@@ -101,32 +101,13 @@ impl DeadZoneLearner {
         }
     }
 
-    /// [`Self::compensate`] for a tick of the last count's pulses, or of the
-    /// rest between two: the rotor is meant to rest there, so φ̂ does not
-    /// ramp (a pulse of one tick breaks away above the dead-zone a steady
-    /// drive needs; the pulses grow on their own, by
-    /// [`Self::ticks_stalled`]).
-    pub fn compensate_pulsed(
-        &mut self,
-        course: &[f64],
-        error_counts: f64,
-        phase_deg: f64,
-        previous_phase_deg: f64,
-    ) -> f64 {
-        self.compensate_ramping(course, error_counts, phase_deg, previous_phase_deg, false)
-    }
-
     /// Ticks since the rotor last moved while off target (0 on target).
     pub fn ticks_stalled(&self) -> u32 {
         self.ticks_without_motion
     }
 
-    /// The compensated phase for this tick (before the ±90° limit), from
-    /// the readings y(k), y(k−1), … (`course`, at least one), the law's
-    /// phase now and the one it gave the tick before (both before
-    /// compensation). On an encoder whose reading flickers the learner
-    /// judges the mean of the course, so that the noise neither hides a
-    /// stall nor passes the target.
+    /// [`Self::compensate_with`] as a stall ramps φ̂.
+    #[cfg(test)]
     pub fn compensate(
         &mut self,
         course: &[f64],
@@ -134,10 +115,20 @@ impl DeadZoneLearner {
         phase_deg: f64,
         previous_phase_deg: f64,
     ) -> f64 {
-        self.compensate_ramping(course, error_counts, phase_deg, previous_phase_deg, true)
+        self.compensate_with(course, error_counts, phase_deg, previous_phase_deg, true)
     }
 
-    fn compensate_ramping(
+    /// The compensated phase for this tick (before the ±90° limit), from
+    /// the readings y(k), y(k−1), … (`course`, at least one), the law's
+    /// phase now and the one it gave the tick before (both before
+    /// compensation). On an encoder whose reading flickers the learner
+    /// judges the mean of the course, so that the noise neither hides a
+    /// stall nor passes the target. A stall ramps φ̂ only when
+    /// `ramp_when_stalled`: not during the last count's pulses and the
+    /// rests between them, where the rotor is meant to rest and a pulse of
+    /// one tick breaks away above the dead-zone a steady drive needs (the
+    /// pulses grow on their own, by [`Self::ticks_stalled`]).
+    pub fn compensate_with(
         &mut self,
         course: &[f64],
         error_counts: f64,
