@@ -89,8 +89,9 @@ fn the_family_runs_deterministically() {
 
 /// Where the default configuration stands on the extremes it now holds:
 /// braking keeps the longest lag's rotor from running past the target (13
-/// counts before it; the count it still overshot by went with the last
-/// count's pulses), and dead-zone learning ends the loaded steps on
+/// counts before it; the count it still overshot by went with the speed
+/// the brake takes from the counts moved since rest), and dead-zone
+/// learning ends the loaded steps on
 /// target (6 counts short before it).
 #[test]
 fn the_default_brakes_ahead_of_the_longest_lag_and_ends_loaded_steps_on_target() {
@@ -128,8 +129,8 @@ fn the_default_brakes_ahead_of_the_longest_lag_and_ends_loaded_steps_on_target()
 /// issue 15: the nominal motor, the fastest, the slowest with the widest
 /// dead-zone, the longest lag, the ±30 % loads, 0.5 counts of encoder
 /// noise, thermal drift and the USR60-class motor. The longest lag does
-/// only since the last count is driven in pulses (it overshot ±20-count
-/// steps by a count).
+/// only since the brake takes a rotor's speed from the counts moved since
+/// rest (it overshot ±20-count steps by a count).
 #[test]
 fn the_default_meets_every_target_on_nine_extremes() {
     let family = members(FAMILY_SEED);

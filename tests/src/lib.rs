@@ -279,8 +279,6 @@ pub fn final_error_counts(text: &str) -> Option<i64> {
     rest.split(' ').next()?.parse().ok()
 }
 
-/// Polls `status --json` until `done` holds, for at most 5 s; returns the
-/// last status either way (the caller asserts what it needed).
 /// Waits, at most `limit`, until what `read` returns contains `text`;
 /// fails with what it last read, in `who`'s name.
 pub fn wait_until_contains(read: impl Fn() -> String, text: &str, limit: Duration, who: &str) {
@@ -298,6 +296,8 @@ pub fn wait_until_contains(read: impl Fn() -> String, text: &str, limit: Duratio
     }
 }
 
+/// Polls `status --json` until `done` holds, for at most 5 s; returns the
+/// last status either way (the caller asserts what it needed).
 pub fn wait_for_status(
     instance: &str,
     done: impl Fn(&serde_json::Value) -> bool,

@@ -34,7 +34,8 @@ impl CommandGate {
     pub fn start(instance: &InstanceName, counters: Arc<Counters>) -> Result<Arc<CommandGate>> {
         let queue = CommandQueue::start(
             instance,
-            (QUEUE, Some(remote::QUEUE_WAIT_LIMIT)),
+            QUEUE,
+            Some(remote::QUEUE_WAIT_LIMIT),
             "usm-gateway",
             &format!("gw-cmd-{instance}"),
         )

@@ -87,7 +87,8 @@ impl CommandQueue {
     /// sent (None: every command is sent, however long it waited).
     pub fn start(
         instance: &InstanceName,
-        (capacity, max_wait): (usize, Option<Duration>),
+        capacity: usize,
+        max_wait: Option<Duration>,
         owner: &'static str,
         thread_name: &str,
     ) -> Result<CommandQueue, CommandQueueStartError> {
@@ -101,7 +102,7 @@ impl CommandQueue {
             .spawn(move || match Axis::open_instance(&name) {
                 Ok(axis) => {
                     let _ = opened.send(Ok(()));
-                    run_worker(axis, jobs, (&worker_stopping, max_wait), owner);
+                    run_worker(axis, jobs, &worker_stopping, max_wait, owner);
                 }
                 Err(error) => {
                     let _ = opened.send(Err(error));
@@ -175,7 +176,8 @@ fn not_sent(owner: &str) -> String {
 fn run_worker(
     mut axis: Axis,
     jobs: Receiver<Job>,
-    (stopping, max_wait): (&AtomicBool, Option<Duration>),
+    stopping: &AtomicBool,
+    max_wait: Option<Duration>,
     owner: &str,
 ) {
     for job in jobs {

@@ -9,7 +9,7 @@
 
 use crate::brake::should_coast;
 use crate::config::{ControllerConfig, ControllerConfigError, LiveSettings, U0History};
-use crate::dead_zone::{DeadZoneLearner, flickers};
+use crate::dead_zone::{Course, DeadZoneLearner};
 use crate::lag::LagEstimator;
 use crate::law::{LawInputs, control_input};
 use crate::orders::{MAX_N, ModelOrders};
@@ -161,7 +161,8 @@ impl SelfTuningController {
         // push it back out where a load helps that way. A noisy reading is
         // never at rest for long: there the rotor is driven on, as the
         // dead-zone learner judges the mean.
-        let held = braking && learning && !moving && !flickers(&course);
+        let readings = Course::new(&course);
+        let held = braking && learning && !moving && !readings.flickers;
         let on_target = held && error == 0.0;
         let last_count = held && error != 0.0 && error.abs() <= 1.0;
         let pulse = last_count.then(|| {
@@ -186,7 +187,7 @@ impl SelfTuningController {
             let previous_phase_deg = self.phase(self.u0_past[1]);
             // The learner follows the motion while the drive is off too.
             let compensated = self.dead_zone.compensate_with(
-                &course,
+                &readings,
                 error,
                 phase_deg,
                 previous_phase_deg,

@@ -52,10 +52,22 @@ const NOISY_MOTION_COUNTS: f64 = 1.0;
 /// does so once.
 const MIN_FLICKERS: usize = 2;
 
-/// Whether the readings y(k), y(k−1), … flicker: the encoder's noise, not
-/// the rotor, moves them.
-pub fn flickers(course: &[f64]) -> bool {
-    direction_changes(course) >= MIN_FLICKERS
+/// The controller's readings y(k), y(k−1), … (at least one for the
+/// learner), and whether they flicker: the encoder's noise, not the rotor,
+/// moves them. Judged once a tick, for the learner and the pulses both.
+#[derive(Debug, Clone, Copy)]
+pub struct Course<'a> {
+    pub readings: &'a [f64],
+    pub flickers: bool,
+}
+
+impl<'a> Course<'a> {
+    pub fn new(readings: &'a [f64]) -> Course<'a> {
+        Course {
+            readings,
+            flickers: direction_changes(readings) >= MIN_FLICKERS,
+        }
+    }
 }
 
 /// How often the readings turn back (y(k), y(k−1), …; ticks without a
@@ -115,11 +127,17 @@ impl DeadZoneLearner {
         phase_deg: f64,
         previous_phase_deg: f64,
     ) -> f64 {
-        self.compensate_with(course, error_counts, phase_deg, previous_phase_deg, true)
+        self.compensate_with(
+            &Course::new(course),
+            error_counts,
+            phase_deg,
+            previous_phase_deg,
+            true,
+        )
     }
 
     /// The compensated phase for this tick (before the ±90° limit), from
-    /// the readings y(k), y(k−1), … (`course`, at least one), the law's
+    /// the readings y(k), y(k−1), … (`course`), the law's
     /// phase now and the one it gave the tick before (both before
     /// compensation). On an encoder whose reading flickers the learner
     /// judges the mean of the course, so that the noise neither hides a
@@ -130,22 +148,22 @@ impl DeadZoneLearner {
     /// pulses grow on their own, by [`Self::ticks_stalled`]).
     pub fn compensate_with(
         &mut self,
-        course: &[f64],
+        course: &Course,
         error_counts: f64,
         phase_deg: f64,
         previous_phase_deg: f64,
         ramp_when_stalled: bool,
     ) -> f64 {
-        let Some(&position_counts) = course.first() else {
+        let Course { readings, flickers } = *course;
+        let Some(&position_counts) = readings.first() else {
             return phase_deg;
         };
         // Two turns take at least four readings, so both halves hold two.
-        let flickers = flickers(course);
         let (moved, error_counts) = if flickers {
-            let half = course.len() / 2;
+            let half = readings.len() / 2;
             let mean = |part: &[f64]| part.iter().sum::<f64>() / part.len() as f64;
-            let trend = mean(&course[..half]) - mean(&course[half..]);
-            let filtered = mean(course);
+            let trend = mean(&readings[..half]) - mean(&readings[half..]);
+            let filtered = mean(readings);
             (
                 trend.abs() >= NOISY_MOTION_COUNTS,
                 error_counts + position_counts - filtered,

@@ -32,8 +32,9 @@ impl Gate {
         let queue = if allow {
             Some(CommandQueue::start(
                 instance,
+                QUEUE,
                 // A viewer's call waits until it is answered.
-                (QUEUE, None),
+                None,
                 "usmctl foxglove",
                 "foxglove-commands",
             )?)
