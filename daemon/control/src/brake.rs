@@ -41,6 +41,22 @@ pub fn should_coast(lag_ticks: f64, y_recent: &[f64], setpoint_counts: f64) -> b
     speed * lag_ticks + next_tick + 1.0 >= remaining.abs()
 }
 
+/// Whether a coast goes on: the drive was off last tick (the brake, or a
+/// pulse), the reference is held, and the rotor still came a count or
+/// more towards the target over the last two ticks, more than a count
+/// from it. Driven again while it slows, the rotor passes the target: the
+/// law, which knows no lag, answers the counts still to go with tens of
+/// degrees, and a tick or two of that under a lag of several ms carries
+/// it a dozen counts (motor 13 of the family: 43° and 31° from 971 came
+/// to rest on 983).
+pub fn keeps_coasting(y_recent: &[f64], setpoint_counts: f64) -> bool {
+    let (Some(&now), Some(&two_ticks_ago)) = (y_recent.first(), y_recent.get(2)) else {
+        return false;
+    };
+    let remaining = setpoint_counts - now;
+    remaining.abs() > 1.0 && (now - two_ticks_ago) * remaining.signum() >= 1.0
+}
+
 /// Counts a rotor must have moved since rest before its speed is taken
 /// from them.
 const MIN_MOVED_COUNTS: f64 = 2.0;
@@ -127,6 +143,18 @@ mod tests {
         // One tick off rest, or with no rest in the course: no such estimate.
         assert!(speed_from_rest(8.0, &[1.0, 0.0, 0.0, 0.0], 1.0).is_none());
         assert!(speed_from_rest(8.0, &[9.0, 7.0, 5.0, 3.0], 1.0).is_none());
+    }
+
+    #[test]
+    fn a_coast_goes_on_while_the_rotor_still_comes_towards_the_target() {
+        // A count in two ticks, nine to go: still coasting, either way.
+        assert!(keeps_coasting(&[971.0, 970.0, 970.0], 980.0));
+        assert!(keeps_coasting(&[-971.0, -970.0, -970.0], -980.0));
+        // At rest, moving away, or in the last count: over.
+        assert!(!keeps_coasting(&[971.0, 971.0, 971.0], 980.0));
+        assert!(!keeps_coasting(&[983.0, 982.0, 981.0], 980.0));
+        assert!(!keeps_coasting(&[979.0, 978.0, 977.0], 980.0));
+        assert!(!keeps_coasting(&[971.0], 980.0));
     }
 
     #[test]

@@ -7,7 +7,7 @@
 //! for, the default; or u0 as the law computed it before the ±90° limit,
 //! which is the paper taken literally and what reproduces its Table 2.
 
-use crate::brake::should_coast;
+use crate::brake::{keeps_coasting, should_coast};
 use crate::config::{ControllerConfig, ControllerConfigError, LiveSettings, U0History};
 use crate::dead_zone::{Course, DeadZoneLearner};
 use crate::lag::LagEstimator;
@@ -152,8 +152,14 @@ impl SelfTuningController {
         course[1..].copy_from_slice(&self.y_past);
         let braking = self.config.braking;
         let learning = self.config.dead_zone_learning;
-        let coasting =
-            braking && !moving && should_coast(self.lag.lag_ticks(), &course, setpoint_counts);
+        let readings = Course::new(&course);
+        // The law's phase applied last tick, from its remembered u0: zero
+        // when the drive was off.
+        let drive_was_off = self.phase(self.u0_past[0]).abs() < 1e-9;
+        let coasting = braking
+            && !moving
+            && (should_coast(self.lag.lag_ticks(), &course, setpoint_counts)
+                || (drive_was_off && keeps_coasting(&course, setpoint_counts)));
         let error = setpoint_counts - position_counts;
         // On a held target, clean reading and all, the last count is driven
         // in pulses, and on the target the drive is off: the law's answer
@@ -161,7 +167,6 @@ impl SelfTuningController {
         // push it back out where a load helps that way. A noisy reading is
         // never at rest for long: there the rotor is driven on, as the
         // dead-zone learner judges the mean.
-        let readings = Course::new(&course);
         let held = braking && learning && !moving && !readings.flickers;
         let on_target = held && error == 0.0;
         let last_count = held && error != 0.0 && error.abs() <= 1.0;
@@ -472,6 +477,35 @@ mod tests {
         ] {
             assert_eq!(driven_ticks(config, 999.0, false), every_tick);
         }
+    }
+
+    #[test]
+    fn once_braked_the_drive_stays_off_while_the_rotor_comes_on() {
+        let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+        let mut phase_at = |position: f64| {
+            controller
+                .next_control_output_along(position, 1000.0, false)
+                .phase_deg
+        };
+        // At rest 100 counts out the law drives; at 9 counts a tick, the
+        // prior lag's coast of 72 counts reaches the target: the brake.
+        assert!(phase_at(900.0) != 0.0);
+        for position in [909.0, 918.0, 927.0, 936.0] {
+            phase_at(position);
+        }
+        assert_eq!(phase_at(945.0), 0.0);
+        // Slowed to a count a tick, well short: its coast no longer
+        // reaches the target, but the drive stays off while a count comes
+        // in two ticks, as the law would drive it on with tens of degrees.
+        for position in [950.0, 955.0, 960.0] {
+            assert_eq!(phase_at(position), 0.0, "at {position}");
+        }
+        for position in 961..=975 {
+            assert_eq!(phase_at(f64::from(position)), 0.0, "at {position}");
+        }
+        // At rest short of it, driven again (once the brake's history,
+        // which still holds the move, has seen the rest).
+        assert!((0..HISTORY + 1).any(|_| phase_at(975.0) != 0.0));
     }
 
     /// A controller restored from a snapshot continues bit for bit.
