@@ -19,7 +19,7 @@ pub const CONFIG_JSON_CAPACITY: usize = 8192;
 /// computation bit for bit from the next tick.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
-#[type_name("usm.v4.ControllerSnapshot")]
+#[type_name("usm.v5.ControllerSnapshot")]
 pub struct ControllerSnapshot {
     /// The snapshot is the state at the end of this tick.
     pub tick: u64,
@@ -55,6 +55,13 @@ pub struct ControllerSnapshot {
     pub lag_run_start_counts: f64,
     pub lag_run_line_counts: f64,
     pub lag_run_direction: f64,
+    /// The top speed measured on such runs, scaled to a phase of 90°,
+    /// counts per tick: towards positive, towards negative (0 until
+    /// measured; absent from recordings of schema 4).
+    #[serde(default)]
+    pub lag_full_speed_positive: f64,
+    #[serde(default)]
+    pub lag_full_speed_negative: f64,
     pub lag_run_ticks: u32,
     pub lag_run_active: u32,
     pub ticks_at_rest: u32,
@@ -96,6 +103,8 @@ impl Default for ControllerSnapshot {
             lag_run_start_counts: 0.0,
             lag_run_line_counts: 0.0,
             lag_run_direction: 0.0,
+            lag_full_speed_positive: 0.0,
+            lag_full_speed_negative: 0.0,
             lag_run_ticks: 0,
             lag_run_active: 0,
             ticks_at_rest: 0,
@@ -114,7 +123,7 @@ impl Default for ControllerSnapshot {
 /// history, so a subscriber that comes later still gets it).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("usm.v4.InfoSample")]
+#[type_name("usm.v5.InfoSample")]
 pub struct InfoSample {
     /// The daemon's version, UTF-8, NUL-padded.
     pub daemon_version: [u8; 32],
@@ -169,7 +178,7 @@ impl InfoSample {
 /// One request the daemon answered, and its answer.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
-#[type_name("usm.v4.CommandLogEntry")]
+#[type_name("usm.v5.CommandLogEntry")]
 pub struct CommandLogEntry {
     /// CLOCK_MONOTONIC time the daemon answered, ns.
     pub answered_ns: u64,

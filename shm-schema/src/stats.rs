@@ -117,7 +117,7 @@ impl LatencyHistogram {
 /// The loop's timing since it started, published about once a second.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("usm.v4.StatsSample")]
+#[type_name("usm.v5.StatsSample")]
 pub struct StatsSample {
     /// The tick these statistics end with.
     pub tick: u64,
@@ -135,12 +135,14 @@ pub struct StatsSample {
     pub exec_max_tick: u64,
     pub wakeup_latency: LatencyHistogram,
     pub exec_time: LatencyHistogram,
-    /// Requests the daemon accepted and refused, and accepted setpoints a
-    /// newer one replaced before the loop took them (filled by the daemon's
-    /// command server, not the loop).
+    /// Requests the daemon accepted and refused, accepted setpoints a
+    /// newer one replaced before the loop took them, and requests not run
+    /// because their client had gone or given up waiting (filled by the
+    /// daemon's command server, not the loop).
     pub commands_accepted: u64,
     pub commands_rejected: u64,
     pub commands_superseded: u64,
+    pub commands_abandoned: u64,
     pub period_ns: u32,
     pub schema_version: u32,
 }
@@ -161,6 +163,7 @@ impl Default for StatsSample {
             commands_accepted: 0,
             commands_rejected: 0,
             commands_superseded: 0,
+            commands_abandoned: 0,
             period_ns: 0,
             schema_version: crate::SCHEMA_VERSION,
         }

@@ -91,6 +91,34 @@ fn commands_given_up_on_behind_a_stopped_daemon_are_not_carried_out_later() {
     }
     assert_eq!(after["mode"], Value::from("enabled"), "{after}");
     daemon.wait_for_log("were not carried out (the last: SetpointAbsolute 10)");
+    // And counted where the operator looks.
+    let abandoned = abandoned_in_stats(&instance);
+    assert!(abandoned >= 1, "{abandoned}");
+    let text = usmctl(&instance, &["stats"]);
+    assert!(
+        String::from_utf8_lossy(&text.stdout).contains(&format!("{abandoned} abandoned")),
+        "{}",
+        String::from_utf8_lossy(&text.stdout)
+    );
+}
+
+/// `commands.abandoned` of `usmctl stats --json`, once a statistics
+/// sample (published about once a second) counts any; 0 after 5 s.
+fn abandoned_in_stats(instance: &str) -> u64 {
+    let mut abandoned = 0;
+    for _ in 0..50 {
+        let out = usmctl(instance, &["stats", "--json"]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let stats: Value = serde_json::from_slice(&out.stdout).expect("stats --json prints JSON");
+        abandoned = stats["commands"]["abandoned"]
+            .as_u64()
+            .expect("an abandoned count");
+        if abandoned > 0 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    abandoned
 }
 
 #[test]

@@ -58,6 +58,7 @@ pub fn stats_json(instance: &str, stats: &StatsSample, window_s: Option<f64>) ->
             "accepted": stats.commands_accepted,
             "rejected": stats.commands_rejected,
             "superseded": stats.commands_superseded,
+            "abandoned": stats.commands_abandoned,
         },
         "wakeup_latency_us": part(&stats.wakeup_latency, stats.wakeup_max_ns, stats.wakeup_max_tick),
         "exec_time_us": part(&stats.exec_time, stats.exec_max_ns, stats.exec_max_tick),
@@ -108,13 +109,14 @@ pub fn stats_from_json(value: &Value) -> Option<StatsSample> {
         commands_accepted: integer(&value["commands"]["accepted"])?,
         commands_rejected: integer(&value["commands"]["rejected"])?,
         commands_superseded: integer(&value["commands"]["superseded"])?,
+        commands_abandoned: integer(&value["commands"]["abandoned"])?,
         period_ns: u32::try_from(ns(&value["period_us"])?).ok()?,
         ..StatsSample::default()
     })
 }
 
 /// The schema name of [`stats_json`]'s objects.
-pub const STATS_SCHEMA: &str = "usm.v4.Stats";
+pub const STATS_SCHEMA: &str = "usm.v5.Stats";
 
 /// The JSON schema of [`stats_json`]'s objects.
 pub fn stats_schema() -> Value {
@@ -150,6 +152,7 @@ pub fn stats_schema() -> Value {
                     "accepted": {"type": "integer"},
                     "rejected": {"type": "integer"},
                     "superseded": {"type": "integer"},
+                    "abandoned": {"type": "integer", "description": "not run: the client had gone or given up waiting"},
                 },
             },
             "wakeup_latency_us": percentiles,
@@ -177,6 +180,7 @@ mod tests {
             commands_accepted: 7,
             commands_rejected: 3,
             commands_superseded: 1,
+            commands_abandoned: 4,
             period_ns: 1_024_000,
             ..StatsSample::default()
         };

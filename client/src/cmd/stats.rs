@@ -89,6 +89,9 @@ fn window_between(first: &StatsSample, last: &StatsSample) -> Span {
         commands_superseded: last
             .commands_superseded
             .saturating_sub(first.commands_superseded),
+        commands_abandoned: last
+            .commands_abandoned
+            .saturating_sub(first.commands_abandoned),
         period_ns: last.period_ns,
         schema_version: last.schema_version,
     };
@@ -106,13 +109,14 @@ fn to_text(instance: &InstanceName, span: &Span) -> String {
         None => format!("instance '{instance}', since start: "),
     };
     text.push_str(&format!(
-        "{} ticks, {} overruns, {} samples dropped; commands {} accepted, {} rejected, {} superseded\n\n",
+        "{} ticks, {} overruns, {} samples dropped; commands {} accepted, {} rejected, {} superseded, {} abandoned\n\n",
         stats.ticks,
         stats.overruns,
         stats.samples_dropped,
         stats.commands_accepted,
         stats.commands_rejected,
-        stats.commands_superseded
+        stats.commands_superseded,
+        stats.commands_abandoned
     ));
     text.push_str(&format!(
         "{:<12}{:>11}{:>11}{:>11}{:>11}\n",

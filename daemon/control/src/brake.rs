@@ -9,12 +9,18 @@
 //! from the motor (`lag`). The last count itself is driven in pulses
 //! (`pulse`).
 
-use crate::lag::MAX_LAG_TICKS;
-
 /// Whether to coast this tick: the reference is held at `setpoint_counts`,
 /// the rotor moves towards it, and with the drive off it would come to rest
-/// on or past it. `y_recent` holds y(k), y(k−1), … (at least two entries).
-pub fn should_coast(lag_ticks: f64, y_recent: &[f64], setpoint_counts: f64) -> bool {
+/// on or past it. `y_recent` holds y(k), y(k−1), … (at least two entries);
+/// `lag_ticks` is the estimator's (in (0, `MAX_LAG_TICKS`]);
+/// `driven_speed` the speed this tick's drive would take the rotor
+/// towards, counts per tick (0 when not known).
+pub fn should_coast(
+    lag_ticks: f64,
+    y_recent: &[f64],
+    setpoint_counts: f64,
+    driven_speed: f64,
+) -> bool {
     let (Some(&now), Some(&before), Some(&oldest)) =
         (y_recent.first(), y_recent.get(1), y_recent.last())
     else {
@@ -32,11 +38,17 @@ pub fn should_coast(lag_ticks: f64, y_recent: &[f64], setpoint_counts: f64) -> b
     }
     // Not coasting now means one more tick of drive before the next
     // chance: brake if the coast from there would reach the target, or
-    // come within the count the encoder cannot resolve.
+    // come within the count the encoder cannot resolve. A first-order
+    // rotor going at ω, driven one tick towards v and then let coast,
+    // comes to rest ω·τ + v from here, whatever ω: so the tick's drive
+    // counts at the speed it drives towards. Just off rest the counts
+    // moved give that speed; otherwise it is the speed now, or the
+    // drive's from the measured top speed where that is faster (a rotor
+    // slowed by a coast and driven again at tens of degrees).
     let speed = speed_towards(y_recent, direction);
     let (speed, next_tick) = match speed_from_rest(lag_ticks, y_recent, direction) {
         Some(from_rest) if from_rest.now > speed => (from_rest.now, from_rest.driven),
-        _ => (speed, speed),
+        _ => (speed, speed.max(driven_speed)),
     };
     speed * lag_ticks + next_tick + 1.0 >= remaining.abs()
 }
@@ -77,10 +89,10 @@ struct FromRest {
 /// it left them two or more ticks ago and has moved two counts or more
 /// (before that, the counts moved are mostly the encoder's rounding, which
 /// under a long lag this multiplies: at k = 2 and τ = 40 ticks, v is 20
-/// times the counts moved), or for a lag the estimator would not give.
+/// times the counts moved).
 fn speed_from_rest(lag_ticks: f64, y_recent: &[f64], direction: f64) -> Option<FromRest> {
     let (&rest, older) = y_recent.split_last()?;
-    if older.last() != Some(&rest) || !(lag_ticks > 0.0 && lag_ticks <= MAX_LAG_TICKS) {
+    if older.last() != Some(&rest) {
         return None;
     }
     // The drive began with the newest reading still at rest.
@@ -118,14 +130,14 @@ mod tests {
     fn coasts_once_the_coast_reaches_the_target_and_not_before() {
         // 5 counts a tick and 8 ticks of lag: a coast of 40 counts.
         let up = |now: f64| [now, now - 5.0, now - 10.0, now - 15.0];
-        assert!(!should_coast(8.0, &up(950.0), 1000.0));
-        assert!(should_coast(8.0, &up(965.0), 1000.0));
+        assert!(!should_coast(8.0, &up(950.0), 1000.0, 0.0));
+        assert!(should_coast(8.0, &up(965.0), 1000.0, 0.0));
         let down = |now: f64| [now, now + 5.0, now + 10.0, now + 15.0];
-        assert!(should_coast(8.0, &down(-965.0), -1000.0));
-        assert!(!should_coast(8.0, &down(-950.0), -1000.0));
+        assert!(should_coast(8.0, &down(-965.0), -1000.0, 0.0));
+        assert!(!should_coast(8.0, &down(-950.0), -1000.0, 0.0));
         // A shorter lag coasts later.
-        assert!(!should_coast(2.0, &up(965.0), 1000.0));
-        assert!(should_coast(2.0, &up(991.0), 1000.0));
+        assert!(!should_coast(2.0, &up(965.0), 1000.0, 0.0));
+        assert!(should_coast(2.0, &up(991.0), 1000.0, 0.0));
     }
 
     #[test]
@@ -134,8 +146,8 @@ mod tests {
         // 1.9 counts a tick now, and driven towards 8.7.
         let course = [2.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
         // The last tick's count alone would coast 8 · 1 + 1 + 1 counts.
-        assert!(should_coast(8.0, &course, 20.0));
-        assert!(!should_coast(8.0, &course, 30.0));
+        assert!(should_coast(8.0, &course, 20.0, 0.0));
+        assert!(!should_coast(8.0, &course, 30.0, 0.0));
         // Its speed now, and the speed the drive takes it to.
         let from_rest = speed_from_rest(8.0, &course, 1.0).expect("it left rest");
         assert!((from_rest.now - 1.9).abs() < 0.05, "{}", from_rest.now);
@@ -143,6 +155,16 @@ mod tests {
         // One tick off rest, or with no rest in the course: no such estimate.
         assert!(speed_from_rest(8.0, &[1.0, 0.0, 0.0, 0.0], 1.0).is_none());
         assert!(speed_from_rest(8.0, &[9.0, 7.0, 5.0, 3.0], 1.0).is_none());
+    }
+
+    #[test]
+    fn a_slow_rotor_driven_fast_is_braked_for_the_speed_the_drive_gives() {
+        // A count a tick, 12 to go under an 8-tick lag: the coast alone
+        // (8 + 1 + 1) stops short; a tick towards 4 counts a tick does not.
+        let slowing = [970.0, 969.0, 968.0, 967.0];
+        assert!(!should_coast(8.0, &slowing, 982.0, 0.0));
+        assert!(!should_coast(8.0, &slowing, 982.0, 1.0));
+        assert!(should_coast(8.0, &slowing, 982.0, 4.0));
     }
 
     #[test]
@@ -159,8 +181,8 @@ mod tests {
 
     #[test]
     fn a_rotor_at_rest_moving_away_or_on_target_is_left_to_the_law() {
-        assert!(!should_coast(8.0, &[995.0, 995.0, 995.0], 1000.0));
-        assert!(!should_coast(8.0, &[995.0, 996.0, 997.0], 1000.0));
-        assert!(!should_coast(8.0, &[1000.0, 995.0, 990.0], 1000.0));
+        assert!(!should_coast(8.0, &[995.0, 995.0, 995.0], 1000.0, 0.0));
+        assert!(!should_coast(8.0, &[995.0, 996.0, 997.0], 1000.0, 0.0));
+        assert!(!should_coast(8.0, &[1000.0, 995.0, 990.0], 1000.0, 0.0));
     }
 }

@@ -153,14 +153,22 @@ impl SelfTuningController {
         let braking = self.config.braking;
         let learning = self.config.dead_zone_learning;
         let readings = Course::new(&course);
+        let error = setpoint_counts - position_counts;
+        // The speed the law's phase would drive the rotor towards, where
+        // it drives towards the target.
+        let law_phase_deg = self.phase(u0);
+        let driven_speed = if law_phase_deg * error > 0.0 {
+            self.lag.driven_speed_counts_per_tick(law_phase_deg)
+        } else {
+            0.0
+        };
         // The law's phase applied last tick, from its remembered u0: zero
         // when the drive was off.
         let drive_was_off = self.phase(self.u0_past[0]).abs() < 1e-9;
         let coasting = braking
             && !moving
-            && (should_coast(self.lag.lag_ticks(), &course, setpoint_counts)
+            && (should_coast(self.lag.lag_ticks(), &course, setpoint_counts, driven_speed)
                 || (drive_was_off && keeps_coasting(&course, setpoint_counts)));
-        let error = setpoint_counts - position_counts;
         // On a held target, clean reading and all, the last count is driven
         // in pulses, and on the target the drive is off: the law's answer
         // to the rotor's arrival, a reverse phase of a few degrees, would
@@ -178,7 +186,7 @@ impl SelfTuningController {
             )
         });
         let drive_off = coasting || on_target || pulse.is_some_and(|pulse| !pulse.drive);
-        let phase_deg = if drive_off { 0.0 } else { self.phase(u0) };
+        let phase_deg = if drive_off { 0.0 } else { law_phase_deg };
         let remembered = match self.config.u0_history {
             U0History::Applied => (phase_deg - self.config.phase_bias_deg) / self.config.kp,
             U0History::Commanded => u0,
@@ -506,6 +514,39 @@ mod tests {
         // At rest short of it, driven again (once the brake's history,
         // which still holds the move, has seen the rest).
         assert!((0..HISTORY + 1).any(|_| phase_at(975.0) != 0.0));
+    }
+
+    #[test]
+    fn a_measured_top_speed_brakes_a_slow_rotor_before_the_law_drives_it_on() {
+        // A rotor creeping a count a tick towards 1000: the phases of a
+        // controller that knows nothing of the motor's top speed, and of
+        // one that has measured 9 counts a tick at 90° each way.
+        let phases = |full_speed: f64| {
+            let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+            let mut state = controller.state();
+            state.lag.full_speed_counts_per_tick = [full_speed; 2];
+            controller.restore(&state);
+            (960..=990)
+                .map(|position| {
+                    let output =
+                        controller.next_control_output_along(f64::from(position), 1000.0, false);
+                    (position, output.phase_deg)
+                })
+                .collect::<Vec<_>>()
+        };
+        let braked = |phases: &[(i32, f64)]| {
+            phases
+                .iter()
+                .find(|(_, phase_deg)| *phase_deg == 0.0)
+                .map(|(position, _)| *position)
+        };
+        let (unknown, measured) = (phases(0.0), phases(9.0));
+        // The prior lag's coast of 8 counts, the tick, and the count the
+        // encoder cannot resolve: braked 10 counts out, driven until then.
+        assert_eq!(braked(&unknown), Some(990));
+        // The law's phase (80° there) drives towards 9·sin φ counts a
+        // tick: braked once 8 + 8.9 + 1 reaches the counts to go, 17.
+        assert_eq!(braked(&measured), Some(983), "{measured:?}");
     }
 
     /// A controller restored from a snapshot continues bit for bit.

@@ -3,7 +3,8 @@
 //! on a straight line at the top speed, τ behind where a motor without lag
 //! would be. The identified model cannot give τ: at the phase limit its
 //! input stops changing and the estimator's pole drifts (0.3 where the
-//! motor's is 0.88).
+//! motor's is 0.88). The same line gives the rotor's top speed each way,
+//! which says how far a tick of drive at a given phase will carry it.
 
 /// Until a run has been measured: the long end of the motors usm is
 /// tuned for (8 ms), so that braking starts early rather than late.
@@ -31,6 +32,10 @@ pub struct LagState {
     pub run_line_counts: f64,
     /// The sign of the run's phase.
     pub run_direction: f64,
+    /// The line's speed scaled to a phase of 90°, counts per tick, towards
+    /// positive and towards negative (a load makes them differ); 0 until
+    /// a run that way has been measured.
+    pub full_speed_counts_per_tick: [f64; 2],
 }
 
 impl Default for LagState {
@@ -41,6 +46,7 @@ impl Default for LagState {
             run_start_counts: 0.0,
             run_line_counts: 0.0,
             run_direction: 0.0,
+            full_speed_counts_per_tick: [0.0; 2],
         }
     }
 }
@@ -71,7 +77,7 @@ impl LagEstimator {
                 self.state.run_line_counts = now;
             }
             if ticks == LINE_TO_TICK {
-                self.finish_run(now);
+                self.finish_run(now, phase_limit_deg);
             }
         }
         let at_limit = phase_deg.abs() >= phase_limit_deg;
@@ -88,19 +94,33 @@ impl LagEstimator {
     }
 
     /// The line through the run's last ticks meets the start's position
-    /// τ ticks after the run began.
-    fn finish_run(&mut self, now: f64) {
+    /// τ ticks after the run began; its slope is the top speed at the
+    /// limit, which is where the run's phase stayed.
+    fn finish_run(&mut self, now: f64, phase_limit_deg: f64) {
         self.state.run_ticks = None;
         let speed = (now - self.state.run_line_counts) * self.state.run_direction
             / f64::from(LINE_TO_TICK - LINE_FROM_TICK);
         if speed < MIN_LINE_SPEED {
             return;
         }
+        let full_speed = speed / phase_limit_deg.to_radians().sin();
+        if full_speed.is_finite() {
+            self.state.full_speed_counts_per_tick[way(self.state.run_direction)] = full_speed;
+        }
         let travelled = (now - self.state.run_start_counts) * self.state.run_direction;
         let lag = f64::from(LINE_TO_TICK) - travelled / speed;
         if lag.is_finite() && lag > 0.0 && lag <= MAX_LAG_TICKS {
             self.state.lag_ticks = lag;
         }
+    }
+
+    /// How fast a steady drive at `phase_deg` would carry the rotor,
+    /// counts per tick: the top speed that way times sin φ (the motor's
+    /// speed ∝ sin φ past its dead-zone, which this leaves out, so it errs
+    /// fast, towards braking early). 0 before a run that way.
+    pub fn driven_speed_counts_per_tick(&self, phase_deg: f64) -> f64 {
+        let full_speed = self.state.full_speed_counts_per_tick[way(phase_deg)];
+        full_speed * phase_deg.abs().min(90.0).to_radians().sin()
     }
 
     /// The drive is off: a run in progress ends unmeasured.
@@ -112,9 +132,34 @@ impl LagEstimator {
         self.state
     }
 
+    /// Continues from `state`. A state restored from a file is not
+    /// trusted: a lag past what the estimator gives (or not a number) is
+    /// taken as its longest, one of 0 or less as the prior, a speed that
+    /// is not a finite positive number as not measured. So the lag is
+    /// always in (0, [`MAX_LAG_TICKS`]], which the pulses' period and the
+    /// brake's speed from rest rely on. A state it saved comes back
+    /// unchanged.
     pub fn load(&mut self, state: &LagState) {
         self.state = *state;
+        let lag = state.lag_ticks;
+        self.state.lag_ticks = if lag > 0.0 && lag <= MAX_LAG_TICKS {
+            lag
+        } else if lag > 0.0 || lag.is_nan() {
+            MAX_LAG_TICKS
+        } else {
+            PRIOR_LAG_TICKS
+        };
+        for speed in &mut self.state.full_speed_counts_per_tick {
+            if !(speed.is_finite() && *speed > 0.0) {
+                *speed = 0.0;
+            }
+        }
     }
+}
+
+/// Index of a direction's entry: 0 towards positive, 1 towards negative.
+fn way(direction: f64) -> usize {
+    usize::from(direction < 0.0)
 }
 
 #[cfg(test)]
@@ -161,6 +206,60 @@ mod tests {
                 (backwards - truth).abs() < 0.3,
                 "{lag_ms} ms back: {backwards}"
             );
+        }
+    }
+
+    #[test]
+    fn measures_the_top_speed_each_way_and_the_speed_a_phase_drives() {
+        // 170°/s is 4.84 counts a tick; a +30 % load takes 30 % of it
+        // away going up, and gives it going down.
+        let motor = MotorParams {
+            load_fraction: 0.3,
+            ..MotorParams::default()
+        };
+        let up = run(motor, 90.0, 120);
+        let down = run(motor, -90.0, 120);
+        let full_speed = 170.0 * 10_000.0 / 360.0 * 1.024e-3;
+        let at_90 =
+            |estimator: &LagEstimator, phase_deg| estimator.driven_speed_counts_per_tick(phase_deg);
+        assert!((at_90(&up, 90.0) - 0.7 * full_speed).abs() < 0.05);
+        assert!((at_90(&down, -90.0) - 1.3 * full_speed).abs() < 0.05);
+        // sin φ below the limit; nothing known the other way.
+        assert!((at_90(&up, 30.0) - 0.35 * full_speed).abs() < 0.05);
+        assert_eq!(at_90(&up, -90.0), 0.0);
+        // Measured at a lower limit, scaled up to 90°.
+        let mut estimator = LagEstimator::default();
+        let line = |tick: u32| f64::from(tick) * 2.0;
+        for tick in 0..=LINE_TO_TICK {
+            let now = if tick == 0 { 0.0 } else { line(tick) - 8.0 };
+            estimator.observe(&[now.max(0.0)], 30.0, 30.0);
+        }
+        assert!((estimator.driven_speed_counts_per_tick(90.0) - 4.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_state_from_a_file_is_brought_within_what_the_estimator_gives() {
+        let loaded = |lag_ticks: f64, speed: f64| {
+            let mut estimator = LagEstimator::default();
+            estimator.load(&LagState {
+                lag_ticks,
+                full_speed_counts_per_tick: [speed, 3.0],
+                ..LagState::default()
+            });
+            (
+                estimator.lag_ticks(),
+                estimator.save().full_speed_counts_per_tick,
+            )
+        };
+        assert_eq!(loaded(5.5, 4.0), (5.5, [4.0, 3.0]));
+        for lag_ticks in [f64::INFINITY, f64::NAN, 3.0e9] {
+            assert_eq!(loaded(lag_ticks, 4.0).0, MAX_LAG_TICKS);
+        }
+        for lag_ticks in [0.0, -1.0, f64::NEG_INFINITY] {
+            assert_eq!(loaded(lag_ticks, 4.0).0, PRIOR_LAG_TICKS);
+        }
+        for speed in [f64::NAN, f64::INFINITY, -2.0] {
+            assert_eq!(loaded(5.5, speed).1, [0.0, 3.0]);
         }
     }
 

@@ -6,8 +6,6 @@
 //! in every 2τ + 1 (τ in ticks): each pulse moves the rotor a fraction of
 //! a count and has died out before the next.
 
-use crate::lag::MAX_LAG_TICKS;
-
 /// The period, in lags (plus one tick).
 const PERIOD_LAGS: f64 = 2.0;
 /// Each pulse is stronger than the one before by this, while the reading
@@ -30,14 +28,9 @@ pub struct Pulse {
 /// has ended, and each is stronger by the pulses that came before since
 /// the rotor last moved (a rest on the target before the move does not
 /// count: the dead-zone learner's stall counter starts at a new target).
+/// `lag_ticks` is the estimator's, in (0, `MAX_LAG_TICKS`]: a period of
+/// at most 82 ticks.
 pub fn last_count_pulse(lag_ticks: f64, ticks_at_rest: u32, ticks_stalled: u32) -> Pulse {
-    // A lag restored from a snapshot is not checked; the estimator gives
-    // at most MAX_LAG_TICKS.
-    let lag_ticks = if lag_ticks.is_finite() {
-        lag_ticks.clamp(0.0, MAX_LAG_TICKS)
-    } else {
-        MAX_LAG_TICKS
-    };
     let period = (PERIOD_LAGS * lag_ticks).ceil() as u32 + 1;
     Pulse {
         drive: ticks_at_rest % period == period - 1,
@@ -61,16 +54,5 @@ mod tests {
         assert!((0..4).all(|ticks| last_count_pulse(0.0, ticks, ticks).drive));
         // A long rest before the move makes the first pulse no stronger.
         assert_eq!(last_count_pulse(8.0, 3399, 16).boost_deg, 0.0);
-    }
-
-    #[test]
-    fn a_lag_past_the_estimators_is_taken_as_its_longest() {
-        let longest = |ticks| last_count_pulse(MAX_LAG_TICKS, ticks, ticks);
-        for lag_ticks in [f64::INFINITY, f64::NAN, 3.0e9] {
-            for ticks in [0, 80, 81, u32::MAX] {
-                assert_eq!(last_count_pulse(lag_ticks, ticks, ticks), longest(ticks));
-            }
-        }
-        assert!(last_count_pulse(-1.0, 0, 0).drive);
     }
 }

@@ -34,6 +34,8 @@ pub fn to_snapshot(state: &ControllerState, tick: u64, seq: u64) -> ControllerSn
         lag_run_start_counts: state.lag.run_start_counts,
         lag_run_line_counts: state.lag.run_line_counts,
         lag_run_direction: state.lag.run_direction,
+        lag_full_speed_positive: state.lag.full_speed_counts_per_tick[0],
+        lag_full_speed_negative: state.lag.full_speed_counts_per_tick[1],
         lag_run_ticks: state.lag.run_ticks.unwrap_or(0),
         lag_run_active: u32::from(state.lag.run_ticks.is_some()),
         kp: state.live.kp,
@@ -88,6 +90,10 @@ pub fn to_state(snapshot: &ControllerSnapshot) -> ControllerState {
             run_start_counts: snapshot.lag_run_start_counts,
             run_line_counts: snapshot.lag_run_line_counts,
             run_direction: snapshot.lag_run_direction,
+            full_speed_counts_per_tick: [
+                snapshot.lag_full_speed_positive,
+                snapshot.lag_full_speed_negative,
+            ],
         },
     }
 }
@@ -125,7 +131,9 @@ mod tests {
         for tick in 0..200 {
             controller.next_control_output_along(f64::from(tick % 37), f64::from(tick), true);
         }
-        let state = controller.state();
+        let mut state = controller.state();
+        // Measured only on a run of 96 ticks at the phase limit.
+        state.lag.full_speed_counts_per_tick = [4.5, 3.25];
         let snapshot = to_snapshot(&state, 7, 9);
         assert_eq!((snapshot.tick, snapshot.seq), (7, 9));
         assert_eq!(to_state(&snapshot), state);

@@ -102,12 +102,12 @@ impl RecordingWriter {
             crate::json_schema::<StateSample>(),
         )?;
         let snapshot_channel = channel(
-            "usm.v4.ControllerSnapshot",
+            "usm.v5.ControllerSnapshot",
             SNAPSHOT_TOPIC,
             crate::json_schema::<ControllerSnapshot>(),
         )?;
         let command_channel = channel(
-            "usm.v4.CommandLogEntry",
+            "usm.v5.CommandLogEntry",
             COMMAND_TOPIC,
             crate::json_schema::<CommandLogEntry>(),
         )?;

@@ -206,6 +206,7 @@ impl TelemetryPublisher {
             stats.commands_accepted = self.command_counts.accepted;
             stats.commands_rejected = self.command_counts.rejected;
             stats.commands_superseded = self.command_counts.superseded;
+            stats.commands_abandoned = self.command_counts.abandoned;
             if !self.channels.stats.send(stats) {
                 self.send_failures += 1;
             }
