@@ -109,7 +109,8 @@ pub fn stats_from_json(value: &Value) -> Option<StatsSample> {
         commands_accepted: integer(&value["commands"]["accepted"])?,
         commands_rejected: integer(&value["commands"]["rejected"])?,
         commands_superseded: integer(&value["commands"]["superseded"])?,
-        commands_abandoned: integer(&value["commands"]["abandoned"])?,
+        // Not counted before schema 5: a gateway of schema 4 says nothing.
+        commands_abandoned: integer(&value["commands"]["abandoned"]).unwrap_or(0),
         period_ns: u32::try_from(ns(&value["period_us"])?).ok()?,
         ..StatsSample::default()
     })
@@ -199,6 +200,13 @@ mod tests {
             Some(stats)
         );
         assert_eq!(stats_from_json(&serde_json::json!({"ticks": 1})), None);
+        // From a gateway of schema 4, which did not count them.
+        let mut older = stats_json("x", &stats, None);
+        older["commands"]
+            .as_object_mut()
+            .map(|commands| commands.remove("abandoned"));
+        let read = stats_from_json(&older).expect("schema 4 statistics");
+        assert_eq!(read.commands_abandoned, 0);
     }
 
     #[test]

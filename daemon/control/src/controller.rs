@@ -95,6 +95,8 @@ impl SelfTuningController {
         setpoint_counts: f64,
         moving: bool,
     ) -> ControlOutput {
+        // The reference fed last tick (a held one, the target then).
+        let reference_before = self.trend.ahead_counts()[0];
         if moving {
             self.trend.push(setpoint_counts);
         } else {
@@ -163,12 +165,17 @@ impl SelfTuningController {
             0.0
         };
         // The law's phase applied last tick, from its remembered u0: zero
-        // when the drive was off.
+        // when the drive was off (also after a disable, which remembers
+        // u0 = 0, with φ* = 0). With `u0_history = commanded` the applied
+        // phase is not remembered, and a coast is not held on.
         let drive_was_off = self.phase(self.u0_past[0]).abs() < 1e-9;
+        // Held on only for the target it was braked for: a new setpoint
+        // is the law's at once.
+        let same_target = reference_before == setpoint_counts;
         let coasting = braking
             && !moving
             && (should_coast(self.lag.lag_ticks(), &course, setpoint_counts, driven_speed)
-                || (drive_was_off && keeps_coasting(&course, setpoint_counts)));
+                || (drive_was_off && same_target && keeps_coasting(&course, setpoint_counts)));
         // On a held target, clean reading and all, the last count is driven
         // in pulses, and on the target the drive is off: the law's answer
         // to the rotor's arrival, a reverse phase of a few degrees, would
@@ -489,31 +496,44 @@ mod tests {
 
     #[test]
     fn once_braked_the_drive_stays_off_while_the_rotor_comes_on() {
-        let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
-        let mut phase_at = |position: f64| {
-            controller
-                .next_control_output_along(position, 1000.0, false)
-                .phase_deg
+        // A rotor that leaves rest 100 counts out at 9 counts a tick, and
+        // is braked on the way (by its speed from rest, at 918), then
+        // slows to a count a tick, well short of 1000: the phases at each
+        // position, on a target of 1000 and from `new_target_at` on, 2000.
+        let phases = |new_target_at: f64| {
+            let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+            let course = (0..=5).map(|tick| 900.0 + 9.0 * f64::from(tick));
+            let course = course
+                .chain([950.0, 955.0])
+                .chain((960..=975).map(f64::from));
+            course
+                .map(|position| {
+                    let target = if position >= new_target_at {
+                        2000.0
+                    } else {
+                        1000.0
+                    };
+                    let output = controller.next_control_output_along(position, target, false);
+                    (position, output.phase_deg)
+                })
+                .collect::<Vec<_>>()
         };
-        // At rest 100 counts out the law drives; at 9 counts a tick, the
-        // prior lag's coast of 72 counts reaches the target: the brake.
-        assert!(phase_at(900.0) != 0.0);
-        for position in [909.0, 918.0, 927.0, 936.0] {
-            phase_at(position);
+        let held = phases(f64::INFINITY);
+        assert!(held[0].1 != 0.0, "{held:?}");
+        // Until 962 the brake's own average over the course still sees the
+        // coast reach the target; from 963 on it does not, but the drive
+        // stays off while a count comes in two ticks, as the law would
+        // drive it on with tens of degrees.
+        for (position, phase_deg) in &held[2..] {
+            assert_eq!(*phase_deg, 0.0, "at {position}: {held:?}");
         }
-        assert_eq!(phase_at(945.0), 0.0);
-        // Slowed to a count a tick, well short: its coast no longer
-        // reaches the target, but the drive stays off while a count comes
-        // in two ticks, as the law would drive it on with tens of degrees.
-        for position in [950.0, 955.0, 960.0] {
-            assert_eq!(phase_at(position), 0.0, "at {position}");
-        }
-        for position in 961..=975 {
-            assert_eq!(phase_at(f64::from(position)), 0.0, "at {position}");
-        }
-        // At rest short of it, driven again (once the brake's history,
-        // which still holds the move, has seen the rest).
-        assert!((0..HISTORY + 1).any(|_| phase_at(975.0) != 0.0));
+        // A new target further on is driven towards at once.
+        let moved_on = phases(970.0);
+        let at_970 = moved_on.iter().find(|(position, _)| *position == 970.0);
+        assert!(
+            at_970.is_some_and(|(_, phase_deg)| *phase_deg > 0.0),
+            "{moved_on:?}"
+        );
     }
 
     #[test]

@@ -51,7 +51,8 @@ impl Default for LagState {
     }
 }
 
-/// Its whole state is [`LagState`]; saving and loading copy it.
+/// Its whole state is [`LagState`]: saving copies it, loading copies it
+/// within what the estimator gives ([`LagEstimator::load`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LagEstimator {
     state: LagState,
@@ -103,6 +104,8 @@ impl LagEstimator {
         if speed < MIN_LINE_SPEED {
             return;
         }
+        // The line's speed is the top speed at the limit even where the
+        // lag below is not believed.
         let full_speed = speed / phase_limit_deg.to_radians().sin();
         if full_speed.is_finite() {
             self.state.full_speed_counts_per_tick[way(self.state.run_direction)] = full_speed;
@@ -115,9 +118,11 @@ impl LagEstimator {
     }
 
     /// How fast a steady drive at `phase_deg` would carry the rotor,
-    /// counts per tick: the top speed that way times sin φ (the motor's
-    /// speed ∝ sin φ past its dead-zone, which this leaves out, so it errs
-    /// fast, towards braking early). 0 before a run that way.
+    /// counts per tick: the top speed that way times sin φ. The motor's
+    /// speed goes as sin φ past its dead-zone, which this leaves out (too
+    /// fast near it), and where a load helps the motion it jumps to the
+    /// load's share at the dead-zone, which this leaves out too (too slow
+    /// there). 0 before a run that way.
     pub fn driven_speed_counts_per_tick(&self, phase_deg: f64) -> f64 {
         let full_speed = self.state.full_speed_counts_per_tick[way(phase_deg)];
         full_speed * phase_deg.abs().min(90.0).to_radians().sin()
@@ -135,12 +140,17 @@ impl LagEstimator {
     /// Continues from `state`. A state restored from a file is not
     /// trusted: a lag past what the estimator gives (or not a number) is
     /// taken as its longest, one of 0 or less as the prior, a speed that
-    /// is not a finite positive number as not measured. So the lag is
+    /// is not a finite positive number as not measured, a run past its
+    /// last tick as none. So the lag is
     /// always in (0, [`MAX_LAG_TICKS`]], which the pulses' period and the
     /// brake's speed from rest rely on. A state it saved comes back
     /// unchanged.
     pub fn load(&mut self, state: &LagState) {
         self.state = *state;
+        // A run finishes at LINE_TO_TICK: one past it is no run.
+        if state.run_ticks.is_some_and(|ticks| ticks >= LINE_TO_TICK) {
+            self.state.run_ticks = None;
+        }
         let lag = state.lag_ticks;
         self.state.lag_ticks = if lag > 0.0 && lag <= MAX_LAG_TICKS {
             lag
@@ -261,6 +271,17 @@ mod tests {
         for speed in [f64::NAN, f64::INFINITY, -2.0] {
             assert_eq!(loaded(5.5, speed).1, [0.0, 3.0]);
         }
+        // A run past its last tick would overflow its count: none.
+        let mut estimator = LagEstimator::default();
+        let run = |ticks| LagState {
+            run_ticks: Some(ticks),
+            run_direction: 1.0,
+            ..LagState::default()
+        };
+        estimator.load(&run(u32::MAX));
+        assert_eq!(estimator.save().run_ticks, None);
+        estimator.load(&run(LINE_TO_TICK - 1));
+        assert_eq!(estimator.save().run_ticks, Some(LINE_TO_TICK - 1));
     }
 
     #[test]

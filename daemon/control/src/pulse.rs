@@ -29,7 +29,7 @@ pub struct Pulse {
 /// the rotor last moved (a rest on the target before the move does not
 /// count: the dead-zone learner's stall counter starts at a new target).
 /// `lag_ticks` is the estimator's, in (0, `MAX_LAG_TICKS`]: a period of
-/// at most 82 ticks.
+/// at most 81 ticks.
 pub fn last_count_pulse(lag_ticks: f64, ticks_at_rest: u32, ticks_stalled: u32) -> Pulse {
     let period = (PERIOD_LAGS * lag_ticks).ceil() as u32 + 1;
     Pulse {

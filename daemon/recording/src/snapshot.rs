@@ -138,4 +138,19 @@ mod tests {
         assert_eq!((snapshot.tick, snapshot.seq), (7, 9));
         assert_eq!(to_state(&snapshot), state);
     }
+
+    #[test]
+    fn a_schema_4_snapshot_reads_as_no_top_speed_measured() {
+        let snapshot = ControllerSnapshot {
+            lag_full_speed_positive: 4.5,
+            lag_full_speed_negative: 3.25,
+            ..ControllerSnapshot::default()
+        };
+        let mut json = serde_json::to_value(snapshot).unwrap();
+        let fields = json.as_object_mut().unwrap();
+        assert!(fields.remove("lag_full_speed_positive").is_some());
+        assert!(fields.remove("lag_full_speed_negative").is_some());
+        let read: ControllerSnapshot = serde_json::from_value(json).unwrap();
+        assert_eq!(to_state(&read).lag.full_speed_counts_per_tick, [0.0, 0.0]);
+    }
 }
