@@ -28,12 +28,18 @@ use crate::state::DeadZoneState;
 
 /// Ticks without an encoder count, off target, that mean "stalled" (10 ms).
 const STALL_TICKS: u32 = 10;
-/// Growth of φ̂ per stalled tick, degrees (1° in 5 ticks).
+/// Growth of φ̂ per stalled tick, degrees (1° in 5 ticks), in the last
+/// count of a clean encoder.
 const RAMP_DEG_PER_TICK: f64 = 0.2;
-/// The same on a flickering encoder: the mean it judges by lags the rotor,
-/// so a stall is seen later, and the noise leaves more room past the target
-/// (0.4°–0.6° a tick did equally well on the family).
-const NOISY_RAMP_DEG_PER_TICK: f64 = 0.5;
+/// The same on a flickering encoder (the mean it judges by lags the rotor,
+/// so a stall is seen later, and the noise leaves more room past the
+/// target: 0.4°–0.6° a tick did equally well on the family), and
+/// [`QUICK_RAMP_COUNTS`] or more from the target, where a rotor stalled
+/// against a load waited tens of ticks for φ̂ and there is room to pass
+/// (0.5°–0.7° a tick did equally well there).
+const QUICK_RAMP_DEG_PER_TICK: f64 = 0.5;
+/// Counts from the target from which a stall ramps at the quick rate.
+const QUICK_RAMP_COUNTS: f64 = 2.0;
 /// Factor φ̂ is cut by when the rotor passes the target.
 const BACK_OFF: f64 = 0.8;
 /// φ̂ never exceeds this, degrees.
@@ -205,8 +211,8 @@ impl DeadZoneLearner {
         let stalled = ramp_when_stalled && self.ticks_without_motion >= STALL_TICKS;
         let estimate = self.towards(direction);
         if stalled {
-            let ramp = if flickers {
-                NOISY_RAMP_DEG_PER_TICK
+            let ramp = if flickers || error_counts.abs() >= QUICK_RAMP_COUNTS {
+                QUICK_RAMP_DEG_PER_TICK
             } else {
                 RAMP_DEG_PER_TICK
             };
@@ -280,6 +286,21 @@ mod tests {
     }
 
     #[test]
+    fn a_stall_two_counts_out_ramps_quicker_than_in_the_last_count() {
+        let ramped = |error_counts: f64| {
+            let mut learner = DeadZoneLearner::default();
+            for _ in 0..STALL_TICKS + 10 {
+                learner.compensate(&[100.0], error_counts, 2.0, 2.0);
+            }
+            learner.estimate_deg()
+        };
+        // The first reading is motion; stalled from the eleventh: 10 ramps.
+        assert!((ramped(1.0) - 10.0 * RAMP_DEG_PER_TICK).abs() < 1e-9);
+        assert!((ramped(2.0) - 10.0 * QUICK_RAMP_DEG_PER_TICK).abs() < 1e-9);
+        assert!((ramped(30.0) - 10.0 * QUICK_RAMP_DEG_PER_TICK).abs() < 1e-9);
+    }
+
+    #[test]
     fn passing_the_target_backs_off_and_on_target_adds_nothing() {
         let mut learner = DeadZoneLearner {
             positive_deg: 5.0,
@@ -338,7 +359,7 @@ mod tests {
             learner.compensate(&course, 103.0 - course[0], 2.0, 2.0);
         }
         let ramped = learner.estimate_deg();
-        assert!(ramped >= 5.0 * NOISY_RAMP_DEG_PER_TICK, "{ramped}");
+        assert!(ramped >= 5.0 * QUICK_RAMP_DEG_PER_TICK, "{ramped}");
         // Moving, two counts over the course, with the flicker on top: the
         // ramp stops.
         let moving = [104.0, 103.0, 104.0, 103.0, 102.0, 101.0, 102.0, 101.0];
