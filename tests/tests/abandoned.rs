@@ -188,7 +188,7 @@ fn a_setting_from_a_client_killed_while_it_waited_is_not_applied() {
     assert_ne!(before["controller"]["kp"], Value::from(7.0), "{before}");
     kill_while_it_waits(&daemon, &["set", "kp=7"]);
     // It found the client dead (and with it its request) before
-    // answering: without that sweep the axis moved (to 556 counts).
+    // answering.
     daemon.wait_for_log("removed what a dead process left");
     let after = settings(&daemon);
     assert_eq!(after, before);

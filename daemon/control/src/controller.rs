@@ -156,26 +156,10 @@ impl SelfTuningController {
         let learning = self.config.dead_zone_learning;
         let readings = Course::new(&course);
         let error = setpoint_counts - position_counts;
-        // The speed the law's phase would drive the rotor towards, where
-        // it drives towards the target.
         let law_phase_deg = self.phase(u0);
-        let driven_speed = if law_phase_deg * error > 0.0 {
-            self.lag.driven_speed_counts_per_tick(law_phase_deg)
-        } else {
-            0.0
-        };
-        // The law's phase applied last tick, from its remembered u0: zero
-        // when the drive was off (also after a disable, which remembers
-        // u0 = 0, with φ* = 0). With `u0_history = commanded` the applied
-        // phase is not remembered, and a coast is not held on.
-        let drive_was_off = self.phase(self.u0_past[0]).abs() < 1e-9;
-        // Held on only for the target it was braked for: a new setpoint
-        // is the law's at once.
-        let same_target = reference_before == setpoint_counts;
         let coasting = braking
             && !moving
-            && (should_coast(self.lag.lag_ticks(), &course, setpoint_counts, driven_speed)
-                || (drive_was_off && same_target && keeps_coasting(&course, setpoint_counts)));
+            && self.coasts(&course, setpoint_counts, reference_before, law_phase_deg);
         // On a held target, clean reading and all, the last count is driven
         // in pulses, and on the target the drive is off: the law's answer
         // to the rotor's arrival, a reverse phase of a few degrees, would
@@ -335,6 +319,37 @@ impl SelfTuningController {
         self.lag.load(&state.lag);
         self.trend = ReferenceTrend::from_ahead_counts(state.reference_past);
         self.retune(&state.live);
+    }
+
+    /// Whether the drive is off this tick for a coast, on a held reference
+    /// at `setpoint_counts` (`reference_before` the one fed last tick):
+    /// the brake's, with this tick's drive at the speed the law's phase
+    /// would take the rotor to where it drives towards the target; or one
+    /// held on after it.
+    fn coasts(
+        &self,
+        course: &[f64],
+        setpoint_counts: f64,
+        reference_before: f64,
+        law_phase_deg: f64,
+    ) -> bool {
+        let driven_speed = if law_phase_deg * (setpoint_counts - course[0]) > 0.0 {
+            self.lag.driven_speed_counts_per_tick(law_phase_deg)
+        } else {
+            0.0
+        };
+        if should_coast(self.lag.lag_ticks(), course, setpoint_counts, driven_speed) {
+            return true;
+        }
+        // The law's phase applied last tick, from its remembered u0: zero
+        // when the drive was off (also after a disable, which remembers
+        // u0 = 0, with φ* = 0). With `u0_history = commanded` the applied
+        // phase is not remembered, and a coast is not held on.
+        let drive_was_off = self.phase(self.u0_past[0]).abs() < 1e-9;
+        // Held on only for the target it was braked for: a new setpoint
+        // is the law's at once.
+        let same_target = reference_before == setpoint_counts;
+        drive_was_off && same_target && keeps_coasting(course, setpoint_counts)
     }
 
     /// The first measurement fills the past as if the motor had been at rest.

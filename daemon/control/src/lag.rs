@@ -19,7 +19,7 @@ const REST_COUNTS: f64 = 2.0;
 /// Below this line speed, counts per tick, a run says nothing about τ.
 const MIN_LINE_SPEED: f64 = 0.5;
 /// An estimate past this is not believed (a stalled or loaded run).
-pub(crate) const MAX_LAG_TICKS: f64 = 40.0;
+const MAX_LAG_TICKS: f64 = 40.0;
 
 /// A lag estimator's state, to continue from later.
 #[derive(Debug, Clone, Copy, PartialEq)]
