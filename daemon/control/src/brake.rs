@@ -53,6 +53,42 @@ pub fn should_coast(
     speed * lag_ticks + next_tick + 1.0 >= remaining.abs()
 }
 
+/// A coast aims this far short of the target's count, counts: the rotor
+/// lies anywhere in the count it reads, so it comes to rest within half a
+/// count of the target's middle, never past it.
+const AIM_SHORT_COUNTS: f64 = 0.5;
+/// The course's average speed is at least this share of the top speed: a
+/// cruise.
+const CRUISE_SHARE: f64 = 0.9;
+
+/// The brake's first tick out of a cruise at the phase limit: the speed to
+/// drive towards for this one tick, counts per tick, before the coast, or 0
+/// for none. Coasting from now the rotor comes to rest ω·τ on; a tick
+/// towards v adds v to that (see [`should_coast`]). The brake comes on a
+/// tick before the coast would pass the target, so coasting from now ends
+/// anywhere up to a tick's travel short, and the rest is a re-drive from
+/// rest; this tick drives that gap instead. ω is the larger of the top
+/// speed (`top_speed`, measured) and the course's average; nothing unless
+/// the course shows a cruise near the top speed, where both are known.
+pub fn last_tick_speed(
+    lag_ticks: f64,
+    y_recent: &[f64],
+    setpoint_counts: f64,
+    top_speed: f64,
+) -> f64 {
+    let (Some(&now), Some(&oldest)) = (y_recent.first(), y_recent.last()) else {
+        return 0.0;
+    };
+    let ticks = y_recent.len() - 1;
+    let remaining = setpoint_counts - now;
+    let average = (now - oldest) * remaining.signum() / ticks as f64;
+    if ticks == 0 || average < CRUISE_SHARE * top_speed {
+        return 0.0;
+    }
+    let coast = average.max(top_speed) * lag_ticks;
+    (remaining.abs() - AIM_SHORT_COUNTS - coast).clamp(0.0, top_speed)
+}
+
 /// Whether a coast goes on: the drive was off last tick (the brake, or a
 /// pulse), the reference is held, and the rotor still came a count or
 /// more towards the target over the last two ticks, more than a count
@@ -165,6 +201,27 @@ mod tests {
         assert!(!should_coast(8.0, &slowing, 982.0, 0.0));
         assert!(!should_coast(8.0, &slowing, 982.0, 1.0));
         assert!(should_coast(8.0, &slowing, 982.0, 4.0));
+    }
+
+    #[test]
+    fn the_last_tick_out_of_a_cruise_drives_what_the_coast_leaves_short() {
+        // 5 counts a tick and 8 ticks of lag: the coast from 955 ends on
+        // 995, 4.5 short of 1000 less half a count.
+        let cruise = |now: f64| [now, now - 5.0, now - 10.0, now - 15.0];
+        assert_eq!(last_tick_speed(8.0, &cruise(955.0), 1000.0, 5.0), 4.5);
+        // The gap is the tick's at most, and none once the coast reaches.
+        assert_eq!(last_tick_speed(8.0, &cruise(940.0), 1000.0, 5.0), 5.0);
+        assert_eq!(last_tick_speed(8.0, &cruise(960.0), 1000.0, 5.0), 0.0);
+        // Either way.
+        let down = |now: f64| [now, now + 5.0, now + 10.0, now + 15.0];
+        assert_eq!(last_tick_speed(8.0, &down(-957.0), -1000.0, 5.0), 2.5);
+        // Not at cruise (still gaining speed), or no top speed measured:
+        // nothing, the coast alone.
+        let gaining = [960.0, 958.0, 957.0, 956.0];
+        assert_eq!(last_tick_speed(8.0, &gaining, 1000.0, 5.0), 0.0);
+        assert_eq!(last_tick_speed(8.0, &cruise(955.0), 1000.0, 0.0), 0.0);
+        // A course faster than the top speed measured counts at its own.
+        assert_eq!(last_tick_speed(8.0, &cruise(958.0), 1000.0, 4.5), 1.5);
     }
 
     #[test]

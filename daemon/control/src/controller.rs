@@ -7,7 +7,7 @@
 //! for, the default; or u0 as the law computed it before the ±90° limit,
 //! which is the paper taken literally and what reproduces its Table 2.
 
-use crate::brake::{keeps_coasting, should_coast};
+use crate::brake::{keeps_coasting, last_tick_speed, should_coast};
 use crate::config::{ControllerConfig, ControllerConfigError, LiveSettings, U0History};
 use crate::dead_zone::{Course, DeadZoneLearner};
 use crate::lag::LagEstimator;
@@ -160,6 +160,12 @@ impl SelfTuningController {
         let coasting = braking
             && !moving
             && self.coasts(&course, setpoint_counts, reference_before, law_phase_deg);
+        // The coast's first tick out of a cruise drives the gap it leaves.
+        let coast_deg = if coasting {
+            self.last_tick_deg(&course, setpoint_counts)
+        } else {
+            0.0
+        };
         // On a held target, clean reading and all, the last count is driven
         // in pulses, and on the target the drive is off: the law's answer
         // to the rotor's arrival, a reverse phase of a few degrees, would
@@ -177,7 +183,7 @@ impl SelfTuningController {
             )
         });
         let drive_off = coasting || on_target || pulse.is_some_and(|pulse| !pulse.drive);
-        let phase_deg = if drive_off { 0.0 } else { law_phase_deg };
+        let phase_deg = if drive_off { coast_deg } else { law_phase_deg };
         let remembered = match self.config.u0_history {
             U0History::Applied => (phase_deg - self.config.phase_bias_deg) / self.config.kp,
             U0History::Commanded => u0,
@@ -198,7 +204,7 @@ impl SelfTuningController {
                 pulse.is_none(),
             ) + pulse.map_or(0.0, |pulse| error.signum() * pulse.boost_deg);
             if drive_off {
-                0.0
+                coast_deg
             } else {
                 compensated.clamp(-limit, limit)
             }
@@ -350,6 +356,26 @@ impl SelfTuningController {
         // is the law's at once.
         let same_target = reference_before == setpoint_counts;
         drive_was_off && same_target && keeps_coasting(course, setpoint_counts)
+    }
+
+    /// The phase of a coast's first tick, degrees: 0, or where the law
+    /// drove at the phase limit towards the target last tick, the phase
+    /// that takes the rotor towards [`last_tick_speed`] (v_top·sin φ).
+    /// Not applied through the inverse dead-zone: short of the speed is
+    /// short of the target, which the last count's pulses finish.
+    fn last_tick_deg(&self, course: &[f64], setpoint_counts: f64) -> f64 {
+        let limit = self.config.phase_limit_deg;
+        let direction = (setpoint_counts - course[0]).signum();
+        let at_limit = self.phase(self.u0_past[0]) * direction >= limit;
+        let Some(top_speed) = self.lag.settled_top_speed(direction, limit) else {
+            return 0.0;
+        };
+        let speed = last_tick_speed(self.lag.lag_ticks(), course, setpoint_counts, top_speed);
+        let full_speed = self.lag.driven_speed_counts_per_tick(direction * 90.0);
+        if !at_limit || speed <= 0.0 || full_speed <= 0.0 {
+            return 0.0;
+        }
+        direction * (speed / full_speed).min(1.0).asin().to_degrees().min(limit)
     }
 
     /// The first measurement fills the past as if the motor had been at rest.

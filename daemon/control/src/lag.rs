@@ -20,6 +20,10 @@ const REST_COUNTS: f64 = 2.0;
 const MIN_LINE_SPEED: f64 = 0.5;
 /// An estimate past this is not believed (a stalled or loaded run).
 const MAX_LAG_TICKS: f64 = 40.0;
+/// The longest lag whose run has died out to 1 % by `LINE_FROM_TICK`
+/// (40 / ln 100): past it the line runs below the top speed and the lag
+/// comes out short, so neither is good enough to aim a coast with.
+const SETTLED_LINE_LAG_TICKS: f64 = 8.7;
 
 /// A lag estimator's state, to continue from later.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -126,6 +130,14 @@ impl LagEstimator {
     pub fn driven_speed_counts_per_tick(&self, phase_deg: f64) -> f64 {
         let full_speed = self.state.full_speed_counts_per_tick[way(phase_deg)];
         full_speed * phase_deg.abs().min(90.0).to_radians().sin()
+    }
+
+    /// The top speed towards `direction` at the phase limit, counts per
+    /// tick, where a run measured it and the lag is short enough for the
+    /// run's line to be the top speed (8.7 ticks); None otherwise.
+    pub fn settled_top_speed(&self, direction: f64, phase_limit_deg: f64) -> Option<f64> {
+        let top = self.driven_speed_counts_per_tick(direction.signum() * phase_limit_deg);
+        (top > 0.0 && self.state.lag_ticks <= SETTLED_LINE_LAG_TICKS).then_some(top)
     }
 
     /// The drive is off: a run in progress ends unmeasured.
