@@ -360,9 +360,10 @@ impl SelfTuningController {
 
     /// The phase of a coast's first tick, degrees: 0, or where the law
     /// drove at the phase limit towards the target last tick, the phase
-    /// that takes the rotor towards [`last_tick_speed`] (v_top·sin φ).
-    /// Not applied through the inverse dead-zone: short of the speed is
-    /// short of the target, which the last count's pulses finish.
+    /// that takes the rotor towards [`last_tick_speed`] (v_top·sin φ),
+    /// plus the dead-zone learned that way (none yet on a first move:
+    /// short of the speed is short of the target, which the last count's
+    /// pulses finish).
     fn last_tick_deg(&self, course: &[f64], setpoint_counts: f64) -> f64 {
         let limit = self.config.phase_limit_deg;
         let direction = (setpoint_counts - course[0]).signum();
@@ -375,7 +376,9 @@ impl SelfTuningController {
         if !at_limit || speed <= 0.0 || full_speed <= 0.0 {
             return 0.0;
         }
-        direction * (speed / full_speed).min(1.0).asin().to_degrees().min(limit)
+        let phase_deg = (speed / full_speed).min(1.0).asin().to_degrees()
+            + self.dead_zone.estimate_towards_deg(direction);
+        direction * phase_deg.min(limit)
     }
 
     /// The first measurement fills the past as if the motor had been at rest.

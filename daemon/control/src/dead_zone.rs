@@ -104,7 +104,12 @@ pub struct DeadZoneLearner {
 impl DeadZoneLearner {
     /// φ̂ of the direction the target last lay in (positive before any).
     pub fn estimate_deg(&self) -> f64 {
-        if self.last_error_sign < 0.0 {
+        self.estimate_towards_deg(self.last_error_sign)
+    }
+
+    /// φ̂ towards `direction` (positive for 0).
+    pub fn estimate_towards_deg(&self, direction: f64) -> f64 {
+        if direction < 0.0 {
             self.negative_deg
         } else {
             self.positive_deg
