@@ -232,6 +232,26 @@ mod tests {
     }
 
     #[test]
+    fn the_top_speed_is_aimed_with_only_where_the_run_settled() {
+        // Before any run, none.
+        assert_eq!(LagEstimator::default().settled_top_speed(1.0, 90.0), None);
+        // 4 ms: the run has died out by its line; 4.84 counts a tick, up
+        // only (no run down yet).
+        let motor = |lag_ms| MotorParams {
+            lag_ms,
+            ..MotorParams::default()
+        };
+        let short = run(motor(4.0), 90.0, 120);
+        let top = short.settled_top_speed(1.0, 90.0).expect("measured");
+        assert!((top - 4.84).abs() < 0.05, "{top}");
+        assert_eq!(short.settled_top_speed(-1.0, 90.0), None);
+        // 12 ms (11.7 ticks): past 8.7 ticks, the line is not the top speed.
+        let long = run(motor(12.0), 90.0, 120);
+        assert!(long.lag_ticks() > SETTLED_LINE_LAG_TICKS);
+        assert_eq!(long.settled_top_speed(1.0, 90.0), None);
+    }
+
+    #[test]
     fn measures_the_top_speed_each_way_and_the_speed_a_phase_drives() {
         // 170°/s is 4.84 counts a tick; a +30 % load takes 30 % of it
         // away going up, and gives it going down.
