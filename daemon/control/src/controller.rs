@@ -19,6 +19,12 @@ use crate::rls::{Rls, RlsConfig, THETA_CAPACITY, Vector};
 use crate::state::{ControllerState, HISTORY_LEN as HISTORY};
 use crate::trend::ReferenceTrend;
 
+/// The dead-zone the coast's first tick is driven through until the
+/// learner has one that way: the calibrated motor's, degrees. Without it
+/// that tick is often inside a first move's dead-zone, and the coast
+/// rests counts short (1.5–3° did alike on the family).
+const PRIOR_DEAD_ZONE_DEG: f64 = 2.2;
+
 /// The motor counts as resting after this many ticks without an encoder
 /// count (about 50 ms); only then may the estimator's covariance be reset.
 const REST_TICKS: u32 = 50;
@@ -361,9 +367,9 @@ impl SelfTuningController {
     /// The phase of a coast's first tick, degrees: 0, or where the law
     /// drove at the phase limit towards the target last tick, the phase
     /// that takes the rotor towards [`last_tick_speed`] (v_top·sin φ),
-    /// plus the dead-zone learned that way (none yet on a first move:
-    /// short of the speed is short of the target, which the last count's
-    /// pulses finish).
+    /// plus the dead-zone learned that way, or before one is, the
+    /// calibrated motor's ([`PRIOR_DEAD_ZONE_DEG`]). Short of the speed is
+    /// short of the target, which the last count's pulses finish.
     fn last_tick_deg(&self, course: &[f64], setpoint_counts: f64) -> f64 {
         let limit = self.config.phase_limit_deg;
         let direction = (setpoint_counts - course[0]).signum();
@@ -376,8 +382,13 @@ impl SelfTuningController {
         if !at_limit || speed <= 0.0 || full_speed <= 0.0 {
             return 0.0;
         }
-        let phase_deg = (speed / full_speed).min(1.0).asin().to_degrees()
-            + self.dead_zone.estimate_towards_deg(direction);
+        let learned_deg = self.dead_zone.estimate_towards_deg(direction);
+        let dead_zone_deg = if learned_deg > 0.0 {
+            learned_deg
+        } else {
+            PRIOR_DEAD_ZONE_DEG
+        };
+        let phase_deg = (speed / full_speed).min(1.0).asin().to_degrees() + dead_zone_deg;
         direction * phase_deg.min(limit)
     }
 

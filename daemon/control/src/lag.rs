@@ -13,6 +13,12 @@ pub const PRIOR_LAG_TICKS: f64 = 8.0;
 /// of up to 8 ticks has died out to 1 %).
 const LINE_FROM_TICK: u32 = 40;
 const LINE_TO_TICK: u32 = 96;
+/// From this tick of a run on, the line so far gives the lag and the top
+/// speed, refined each tick to the run's end: a fast motor's 980-count
+/// step reaches its brake before tick 96 (a 380°/s motor braked at tick
+/// 89 on the 8 ms prior, its lag 5.4 ms, and came to rest 35 counts
+/// short). 56–72 did alike on the family.
+const PROVISIONAL_FROM_TICK: u32 = 72;
 /// A run starts from rest: no more than this many counts moved over the
 /// controller's history (encoder noise moves a resting rotor's reading).
 const REST_COUNTS: f64 = 2.0;
@@ -83,6 +89,8 @@ impl LagEstimator {
             }
             if ticks == LINE_TO_TICK {
                 self.finish_run(now, phase_limit_deg);
+            } else if ticks >= PROVISIONAL_FROM_TICK {
+                self.measure_line(now, f64::from(ticks), phase_limit_deg);
             }
         }
         let at_limit = phase_deg.abs() >= phase_limit_deg;
@@ -98,13 +106,18 @@ impl LagEstimator {
         }
     }
 
-    /// The line through the run's last ticks meets the start's position
-    /// τ ticks after the run began; its slope is the top speed at the
-    /// limit, which is where the run's phase stayed.
     fn finish_run(&mut self, now: f64, phase_limit_deg: f64) {
         self.state.run_ticks = None;
+        self.measure_line(now, f64::from(LINE_TO_TICK), phase_limit_deg);
+    }
+
+    /// The line through the run's ticks from `LINE_FROM_TICK` to
+    /// `to_tick` (where it is at `now`) meets the start's position τ ticks
+    /// after the run began; its slope is the top speed at the limit,
+    /// which is where the run's phase stayed.
+    fn measure_line(&mut self, now: f64, to_tick: f64, phase_limit_deg: f64) {
         let speed = (now - self.state.run_line_counts) * self.state.run_direction
-            / f64::from(LINE_TO_TICK - LINE_FROM_TICK);
+            / (to_tick - f64::from(LINE_FROM_TICK));
         if speed < MIN_LINE_SPEED {
             return;
         }
@@ -115,7 +128,7 @@ impl LagEstimator {
             self.state.full_speed_counts_per_tick[way(self.state.run_direction)] = full_speed;
         }
         let travelled = (now - self.state.run_start_counts) * self.state.run_direction;
-        let lag = f64::from(LINE_TO_TICK) - travelled / speed;
+        let lag = to_tick - travelled / speed;
         if lag.is_finite() && lag > 0.0 && lag <= MAX_LAG_TICKS {
             self.state.lag_ticks = lag;
         }
@@ -232,6 +245,25 @@ mod tests {
     }
 
     #[test]
+    fn a_run_gives_its_lag_before_its_end() {
+        let motor = MotorParams {
+            lag_ms: 4.0,
+            ..MotorParams::default()
+        };
+        let truth = 4.0 / 1.024;
+        let provisional = run(motor, 90.0, PROVISIONAL_FROM_TICK as usize + 1);
+        assert!(
+            (provisional.lag_ticks() - truth).abs() < 0.5,
+            "{}",
+            provisional.lag_ticks()
+        );
+        let top = provisional.settled_top_speed(1.0, 90.0).expect("measured");
+        assert!((top - 4.84).abs() < 0.1, "{top}");
+        // The run goes on to its end and is still one run.
+        assert!(provisional.save().run_ticks.is_some());
+    }
+
+    #[test]
     fn the_top_speed_is_aimed_with_only_where_the_run_settled() {
         // Before any run, none.
         assert_eq!(LagEstimator::default().settled_top_speed(1.0, 90.0), None);
@@ -320,6 +352,8 @@ mod tests {
     fn a_run_below_the_limit_or_cut_short_keeps_the_prior() {
         let motor = MotorParams::default();
         assert_eq!(run(motor, 60.0, 120).lag_ticks(), PRIOR_LAG_TICKS);
-        assert_eq!(run(motor, 90.0, 90).lag_ticks(), PRIOR_LAG_TICKS);
+        // Cut short before its line gives a provisional lag.
+        let cut_short = run(motor, 90.0, PROVISIONAL_FROM_TICK as usize);
+        assert_eq!(cut_short.lag_ticks(), PRIOR_LAG_TICKS);
     }
 }
