@@ -76,13 +76,16 @@ pub fn last_tick_speed(
     setpoint_counts: f64,
     top_speed: f64,
 ) -> f64 {
-    let (Some(&now), Some(&oldest)) = (y_recent.first(), y_recent.last()) else {
+    let Some(&now) = y_recent.first() else {
         return 0.0;
     };
     let ticks = y_recent.len() - 1;
+    if ticks == 0 {
+        return 0.0;
+    }
     let remaining = setpoint_counts - now;
-    let average = (now - oldest) * remaining.signum() / ticks as f64;
-    if ticks == 0 || average < CRUISE_SHARE * top_speed {
+    let average = average_towards(y_recent, remaining.signum(), ticks);
+    if average < CRUISE_SHARE * top_speed {
         return 0.0;
     }
     let coast = average.max(top_speed) * lag_ticks;
@@ -152,10 +155,15 @@ fn speed_from_rest(lag_ticks: f64, y_recent: &[f64], direction: f64) -> Option<F
 /// is (a speed seen too high brakes early, which costs a few ticks; seen
 /// too low it overshoots).
 fn speed_towards(y_recent: &[f64], direction: f64) -> f64 {
-    let average = |ticks: usize| (y_recent[0] - y_recent[ticks]) * direction / ticks as f64;
-    let recent = average(2.min(y_recent.len() - 1));
-    let longer = average(y_recent.len() - 1);
+    let recent = average_towards(y_recent, direction, 2.min(y_recent.len() - 1));
+    let longer = average_towards(y_recent, direction, y_recent.len() - 1);
     recent.max(longer)
+}
+
+/// The rotor's average speed towards `direction` over the last `ticks`
+/// ticks of `y_recent` (y(k), y(k−1), …), counts per tick.
+fn average_towards(y_recent: &[f64], direction: f64, ticks: usize) -> f64 {
+    (y_recent[0] - y_recent[ticks]) * direction / ticks as f64
 }
 
 #[cfg(test)]

@@ -374,12 +374,15 @@ impl SelfTuningController {
         let limit = self.config.phase_limit_deg;
         let direction = (setpoint_counts - course[0]).signum();
         let at_limit = self.phase(self.u0_past[0]) * direction >= limit;
-        let Some(top_speed) = self.lag.settled_top_speed(direction, limit) else {
+        let Some(top_speed) = self
+            .lag
+            .settled_top_speed(direction, limit)
+            .filter(|_| at_limit)
+        else {
             return 0.0;
         };
         let speed = last_tick_speed(self.lag.lag_ticks(), course, setpoint_counts, top_speed);
-        let full_speed = self.lag.driven_speed_counts_per_tick(direction * 90.0);
-        if !at_limit || speed <= 0.0 || full_speed <= 0.0 {
+        if speed <= 0.0 {
             return 0.0;
         }
         let learned_deg = self.dead_zone.estimate_towards_deg(direction);
@@ -388,8 +391,8 @@ impl SelfTuningController {
         } else {
             PRIOR_DEAD_ZONE_DEG
         };
-        let phase_deg = (speed / full_speed).min(1.0).asin().to_degrees() + dead_zone_deg;
-        direction * phase_deg.min(limit)
+        let phase_deg = self.lag.phase_for_speed_deg(direction, speed) + direction * dead_zone_deg;
+        phase_deg.clamp(-limit, limit)
     }
 
     /// The first measurement fills the past as if the motor had been at rest.

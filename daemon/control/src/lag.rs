@@ -145,6 +145,18 @@ impl LagEstimator {
         full_speed * phase_deg.abs().min(90.0).to_radians().sin()
     }
 
+    /// The phase whose steady drive carries the rotor at `speed` counts
+    /// per tick towards `direction`, degrees (of `direction`'s sign): the
+    /// inverse of [`Self::driven_speed_counts_per_tick`], at most 90°.
+    /// 0 before a run that way.
+    pub fn phase_for_speed_deg(&self, direction: f64, speed: f64) -> f64 {
+        let full_speed = self.state.full_speed_counts_per_tick[way(direction)];
+        if full_speed <= 0.0 {
+            return 0.0;
+        }
+        direction.signum() * (speed / full_speed).clamp(0.0, 1.0).asin().to_degrees()
+    }
+
     /// The top speed towards `direction` at the phase limit, counts per
     /// tick, where a run measured it and the lag is short enough for the
     /// run's line to be the top speed (8.7 ticks); None otherwise.
@@ -301,6 +313,11 @@ mod tests {
         // sin φ below the limit; nothing known the other way.
         assert!((at_90(&up, 30.0) - 0.35 * full_speed).abs() < 0.05);
         assert_eq!(at_90(&up, -90.0), 0.0);
+        // And back from a speed to its phase.
+        let half = at_90(&up, 30.0);
+        assert!((up.phase_for_speed_deg(1.0, half) - 30.0).abs() < 1e-9);
+        assert!((down.phase_for_speed_deg(-1.0, at_90(&down, -30.0)) + 30.0).abs() < 1e-9);
+        assert_eq!(up.phase_for_speed_deg(-1.0, half), 0.0);
         // Measured at a lower limit, scaled up to 90°.
         let mut estimator = LagEstimator::default();
         let line = |tick: u32| f64::from(tick) * 2.0;

@@ -132,7 +132,7 @@ mod tests {
             controller.next_control_output_along(f64::from(tick % 37), f64::from(tick), true);
         }
         let mut state = controller.state();
-        // Measured only on a run of 96 ticks at the phase limit.
+        // Measured only on a run at the phase limit, which this is not.
         state.lag.full_speed_counts_per_tick = [4.5, 3.25];
         let snapshot = to_snapshot(&state, 7, 9);
         assert_eq!((snapshot.tick, snapshot.seq), (7, 9));
