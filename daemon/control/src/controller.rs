@@ -25,6 +25,27 @@ use crate::trend::ReferenceTrend;
 /// rests counts short (1.5–3° did alike on the family).
 const PRIOR_DEAD_ZONE_DEG: f64 = 2.2;
 
+/// On a flickering reading the rotor is on target, and the drive off,
+/// while the median of the course is within this of the target, counts:
+/// most readings are the target's count, or as many the target's as a
+/// neighbour's (a rotor near the edge of its count). The median, not the
+/// mean: on a motor whose load makes a tick of drive more than a count,
+/// one reading two off moved the mean out, and the drive it then gave
+/// threw the rotor two counts past.
+const NOISY_ON_TARGET_COUNTS: f64 = 0.5;
+
+/// The median of a course of readings, counts.
+fn median(course: &[f64; HISTORY + 1]) -> f64 {
+    let mut sorted = *course;
+    sorted.sort_unstable_by(f64::total_cmp);
+    let half = sorted.len() / 2;
+    if sorted.len().is_multiple_of(2) {
+        (sorted[half - 1] + sorted[half]) / 2.0
+    } else {
+        sorted[half]
+    }
+}
+
 /// The motor counts as resting after this many ticks without an encoder
 /// count (about 50 ms); only then may the estimator's covariance be reset.
 const REST_TICKS: u32 = 50;
@@ -177,9 +198,14 @@ impl SelfTuningController {
         // to the rotor's arrival, a reverse phase of a few degrees, would
         // push it back out where a load helps that way. A noisy reading is
         // never at rest for long: there the rotor is driven on, as the
-        // dead-zone learner judges the mean.
-        let held = braking && learning && !moving && !readings.flickers;
-        let on_target = held && error == 0.0;
+        // dead-zone learner judges the mean, until the readings' median
+        // says it is in the target's count.
+        let settling = braking && learning && !moving;
+        let held = settling && !readings.flickers;
+        let on_target = (held && error == 0.0)
+            || (settling
+                && readings.flickers
+                && (setpoint_counts - median(&course)).abs() <= NOISY_ON_TARGET_COUNTS);
         let last_count = held && error != 0.0 && error.abs() <= 1.0;
         let pulse = last_count.then(|| {
             last_count_pulse(
@@ -549,6 +575,46 @@ mod tests {
             },
         ] {
             assert_eq!(driven_ticks(config, 999.0, false), every_tick);
+        }
+    }
+
+    #[test]
+    fn a_flickering_reading_is_on_target_by_its_median() {
+        // Readings that flicker around `centre` (a count or two either
+        // way), on a held target of 1000: the phases once the course has
+        // turned back twice (its fourth reading).
+        let phases = |centre: f64| {
+            let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+            let offsets = [
+                0.0, 1.0, -1.0, 0.0, 1.0, -2.0, 0.0, -1.0, 0.0, 1.0, 0.0, -1.0, 2.0,
+            ];
+            let phases: Vec<f64> = offsets
+                .iter()
+                .map(|offset| {
+                    controller
+                        .next_control_output_along(centre + offset, 1000.0, false)
+                        .phase_deg
+                })
+                .collect();
+            phases[3..].to_vec()
+        };
+        // Most readings on the target: the drive is off, whatever the
+        // reading of the tick (up to two counts off).
+        assert!(
+            phases(1000.0).iter().all(|phase| *phase == 0.0),
+            "{:?}",
+            phases(1000.0)
+        );
+        // Two counts short: driven towards the target (but for the ticks
+        // the brake sees the reading come a count nearer).
+        for (centre, direction) in [(998.0, 1.0), (1002.0, -1.0)] {
+            let phases = phases(centre);
+            let driven = phases.iter().filter(|phase| **phase * direction > 0.0);
+            assert!(driven.count() >= 7, "{phases:?}");
+            assert!(
+                phases.iter().all(|phase| *phase * direction >= 0.0),
+                "{phases:?}"
+            );
         }
     }
 
