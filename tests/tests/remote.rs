@@ -359,6 +359,61 @@ fn remote_mistakes_are_said_in_one_line() {
     assert!(no_connect.contains("--connect"), "{no_connect}");
 }
 
+/// A gateway of another release (here a zenoh router that answers as one,
+/// with the schema after ours) is refused by name before anything of it is
+/// read, for status and for a command alike.
+#[test]
+fn a_gateway_of_another_schema_is_refused_by_name() {
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let config = format!(
+        r#"{{ mode: "router", listen: {{ endpoints: ["{endpoint}"] }},
+             scouting: {{ multicast: {{ enabled: false }}, gossip: {{ enabled: false }} }} }}"#
+    );
+    let config = zenoh::Config::from_json5(&config).expect("router config");
+    let session = zenoh::open(config).wait().expect("open the router");
+    let liveliness = session.liveliness();
+    let _host = liveliness
+        .declare_token("usm/elder")
+        .wait()
+        .expect("host token");
+    let _axis = liveliness
+        .declare_token("usm/elder/rmtschema")
+        .wait()
+        .expect("axis token");
+    let theirs = usm_shm_schema::SCHEMA_VERSION + 1;
+    let info = serde_json::json!({
+        "host": "elder",
+        "instance": "rmtschema",
+        "daemon_version": "0.0.0",
+        "schema_version": theirs,
+        "monotonic_minus_realtime_ns": null,
+        "config": null,
+    })
+    .to_string();
+    let _queryable = session
+        .declare_queryable("usm/elder/rmtschema/info")
+        .callback(move |query| {
+            let _ = query
+                .reply("usm/elder/rmtschema/info", info.as_str())
+                .wait();
+        })
+        .wait()
+        .expect("info queryable");
+    for args in [&["status"][..], &["setpoint", "10counts"][..]] {
+        let mut all = vec!["--connect", endpoint.as_str()];
+        all.extend_from_slice(args);
+        let output = usmctl("rmtschema", &all);
+        assert_eq!(output.status.code(), Some(1), "{}", stderr(&output));
+        let words = refusal(&output, "a gateway of another schema");
+        let expected = format!(
+            "serves instance 'rmtschema' in usm schema {theirs}, and this client speaks schema {}",
+            usm_shm_schema::SCHEMA_VERSION
+        );
+        assert!(words.contains(&expected), "{words}");
+        assert!(words.contains("host 'elder'"), "{words}");
+    }
+}
+
 #[test]
 fn a_cut_link_ends_a_remote_move_in_words_and_the_axis_finishes_it() {
     let daemon = Daemon::start("rmtcut", &[]);

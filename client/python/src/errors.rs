@@ -132,6 +132,7 @@ pub fn remote_open(error: RemoteOpenError) -> PyErr {
     match error {
         RemoteOpenError::NotFound { .. } => Kind::NoDaemon.new_err(message),
         RemoteOpenError::Ambiguous { .. } => PyValueError::new_err(message),
+        RemoteOpenError::Schema { .. } => Kind::UsmError.new_err(message),
         RemoteOpenError::Remote(error) => remote(error),
     }
 }

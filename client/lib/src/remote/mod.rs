@@ -92,6 +92,15 @@ pub enum RemoteOpenError {
         instance: String,
         hosts: Vec<String>,
     },
+    #[error(
+        "the usm-gateway of host '{host}' serves instance '{instance}' in usm schema {gateway}, and this client speaks schema {client}: use a client of the same usm release as the gateway and daemon there"
+    )]
+    Schema {
+        host: String,
+        instance: String,
+        gateway: u64,
+        client: u32,
+    },
     #[error(transparent)]
     Remote(#[from] RemoteError),
 }
@@ -159,7 +168,25 @@ impl Remote {
                 });
             }
         };
-        Ok(RemoteAxis::open(self.session.clone(), host, instance)?)
+        let axis = RemoteAxis::open(self.session.clone(), host, instance)?;
+        // A gateway of another release sends states and snapshots whose
+        // fields this client would misread: refuse it by name, once.
+        let info = axis.info()?;
+        match info.schema_version {
+            Some(gateway) if gateway == u64::from(usm_shm_schema::SCHEMA_VERSION) => Ok(axis),
+            Some(gateway) => Err(RemoteOpenError::Schema {
+                host: axis.host().to_string(),
+                instance: instance.to_string(),
+                gateway,
+                client: usm_shm_schema::SCHEMA_VERSION,
+            }),
+            None => Err(RemoteError::Unreadable {
+                host: axis.host().to_string(),
+                what: "the info",
+                words: "it names no schema_version".to_string(),
+            }
+            .into()),
+        }
     }
 
     fn axes(&self, pattern: &str) -> Result<Vec<RemoteAxisName>, RemoteError> {

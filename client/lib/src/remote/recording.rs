@@ -20,6 +20,9 @@ pub struct RemoteInfo {
     pub config_json: Option<String>,
     /// CLOCK_MONOTONIC minus CLOCK_REALTIME at the daemon's start, ns.
     pub monotonic_minus_realtime_ns: Option<i64>,
+    /// The shared-memory schema the daemon (or, without one, the gateway)
+    /// speaks; None when the gateway did not say.
+    pub schema_version: Option<u64>,
 }
 
 /// The side channels of a recording, subscribed to.
@@ -59,6 +62,7 @@ impl RemoteAxis {
             daemon_version: value["daemon_version"].as_str().unwrap_or("").to_string(),
             config_json: (!value["config"].is_null()).then(|| value["config"].to_string()),
             monotonic_minus_realtime_ns: value["monotonic_minus_realtime_ns"].as_i64(),
+            schema_version: value["schema_version"].as_u64(),
         })
     }
 
