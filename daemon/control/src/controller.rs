@@ -202,10 +202,12 @@ impl SelfTuningController {
         // says it is in the target's count.
         let settling = braking && learning && !moving;
         let held = settling && !readings.flickers;
-        let on_target = (held && error == 0.0)
-            || (settling
-                && readings.flickers
-                && (setpoint_counts - median(&course)).abs() <= NOISY_ON_TARGET_COUNTS);
+        let on_target = settling
+            && if readings.flickers {
+                (setpoint_counts - median(&course)).abs() <= NOISY_ON_TARGET_COUNTS
+            } else {
+                error == 0.0
+            };
         let last_count = held && error != 0.0 && error.abs() <= 1.0;
         let pulse = last_count.then(|| {
             last_count_pulse(
@@ -600,11 +602,8 @@ mod tests {
         };
         // Most readings on the target: the drive is off, whatever the
         // reading of the tick (up to two counts off).
-        assert!(
-            phases(1000.0).iter().all(|phase| *phase == 0.0),
-            "{:?}",
-            phases(1000.0)
-        );
+        let on_target = phases(1000.0);
+        assert!(on_target.iter().all(|phase| *phase == 0.0), "{on_target:?}");
         // Two counts short: driven towards the target (but for the ticks
         // the brake sees the reading come a count nearer).
         for (centre, direction) in [(998.0, 1.0), (1002.0, -1.0)] {

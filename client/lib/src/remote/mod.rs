@@ -150,6 +150,16 @@ impl Remote {
         host: Option<&str>,
         instance: &usm_shm_schema::InstanceName,
     ) -> Result<RemoteAxis, RemoteOpenError> {
+        Ok(self.axis_with_info(host, instance)?.0)
+    }
+
+    /// [`Self::axis`], with the daemon's info that opening it asked of the
+    /// gateway (a recorder needs it at once).
+    pub fn axis_with_info(
+        &self,
+        host: Option<&str>,
+        instance: &usm_shm_schema::InstanceName,
+    ) -> Result<(RemoteAxis, RemoteInfo), RemoteOpenError> {
         let pattern = keys::instance_token(host.unwrap_or("*"), instance.as_str());
         let found = self.axes(&pattern)?;
         let host = match found.as_slice() {
@@ -173,7 +183,9 @@ impl Remote {
         // fields this client would misread: refuse it by name, once.
         let info = axis.info()?;
         match info.schema_version {
-            Some(gateway) if gateway == u64::from(usm_shm_schema::SCHEMA_VERSION) => Ok(axis),
+            Some(gateway) if gateway == u64::from(usm_shm_schema::SCHEMA_VERSION) => {
+                Ok((axis, info))
+            }
             Some(gateway) => Err(RemoteOpenError::Schema {
                 host: axis.host().to_string(),
                 instance: instance.to_string(),

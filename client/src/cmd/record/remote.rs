@@ -27,10 +27,9 @@ pub(super) fn open(
     host: Option<&str>,
     instance: &InstanceName,
 ) -> Result<(Box<dyn super::Source>, RecordingStart)> {
-    let mut axis = remote.axis(host, instance)?;
+    let (mut axis, info) = remote.axis_with_info(host, instance)?;
     axis.follow_state()?;
     let feeds = axis.follow_recording()?;
-    let info = axis.info()?;
     if info.config_json.is_none() {
         super::warn_no_description(instance.as_str());
     }
