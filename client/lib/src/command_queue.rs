@@ -182,14 +182,18 @@ fn run_worker(
 ) {
     for job in jobs {
         let waited = job.queued.elapsed();
-        let outcome = if stopping.load(Ordering::Relaxed) {
-            Err(Refusal::said(not_sent(owner)))
-        } else if let Some(limit) = max_wait.filter(|&limit| waited > limit) {
+        // The wait is judged first: a bridge that stops because its daemon
+        // went silent stops while the command ahead is still waiting for
+        // that daemon, and the words for what waited behind it must not
+        // depend on which of the two timeouts ran out first.
+        let outcome = if let Some(limit) = max_wait.filter(|&limit| waited > limit) {
             Err(Refusal::said(format!(
                 "not sent: it waited {} ms in {owner}'s queue behind other commands, past the {} ms after which its answer could come too late for its sender; send it again",
                 waited.as_millis(),
                 limit.as_millis()
             )))
+        } else if stopping.load(Ordering::Relaxed) {
+            Err(Refusal::said(not_sent(owner)))
         } else {
             job.command.execute(&mut axis).map_err(|error| Refusal {
                 reason: error.reason(),
