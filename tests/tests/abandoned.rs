@@ -143,6 +143,39 @@ fn a_local_command_that_timed_out_is_not_carried_out_later() {
     }
 }
 
+/// The daemon's own check, not the sweep of dead clients: a client that
+/// gave up on a command and lives on (a script that caught the error, the
+/// Python package) has its request still queued, and the daemon must see
+/// that nobody waits for the answer any more. The usmctl of the test above
+/// exits, and the dead-client sweep alone keeps that axis still.
+#[test]
+fn a_command_a_living_client_stopped_waiting_for_is_not_carried_out() {
+    let daemon = stoppable_daemon("abandonv");
+    let before = status_json(&daemon.instance);
+    let mut axis = usm_client::Axis::open(&daemon.instance).expect("open the instance");
+
+    daemon.signal(Signal::SIGSTOP);
+    let timed_out = axis.move_to(usm_client::Position::parse("10deg").expect("a position"));
+    daemon.signal(Signal::SIGCONT);
+    let words = match timed_out {
+        Ok(ticket) => panic!("a stopped daemon accepted the move: {ticket:?}"),
+        Err(error) => error.to_string(),
+    };
+    assert!(words.contains("is not responding"), "{words}");
+
+    daemon.wait_for_log("were not carried out (the last: SetpointAbsolute 10)");
+    let after = status_json(&daemon.instance);
+    for field in ["setpoint_counts", "last_command_id", "mode"] {
+        assert_eq!(after[field], before[field], "{field}: {after}");
+    }
+    // Still open, the client is answered again.
+    let state = axis.state().expect("the state after the daemon runs again");
+    assert_eq!(
+        Some(state.setpoint_counts),
+        before["setpoint_counts"].as_i64()
+    );
+}
+
 /// Starts `usmctl args…` against a stopped daemon and kills it within its
 /// 2 s wait for the answer: it has sent the request and dies without
 /// taking it back (as under Ctrl-C or the OOM killer).
