@@ -585,11 +585,11 @@ mod tests {
         // Readings that flicker around `centre` (a count or two either
         // way), on a held target of 1000: the phases once the course has
         // turned back twice (its fourth reading).
-        let phases = |centre: f64| {
+        let flicker = [
+            0.0, 1.0, -1.0, 0.0, 1.0, -2.0, 0.0, -1.0, 0.0, 1.0, 0.0, -1.0, 2.0,
+        ];
+        let phases_along = |centre: f64, offsets: &[f64]| {
             let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
-            let offsets = [
-                0.0, 1.0, -1.0, 0.0, 1.0, -2.0, 0.0, -1.0, 0.0, 1.0, 0.0, -1.0, 2.0,
-            ];
             let phases: Vec<f64> = offsets
                 .iter()
                 .map(|offset| {
@@ -600,9 +600,22 @@ mod tests {
                 .collect();
             phases[3..].to_vec()
         };
+        let phases = |centre: f64| phases_along(centre, &flicker);
         // Most readings on the target: the drive is off, whatever the
         // reading of the tick (up to two counts off).
         let on_target = phases(1000.0);
+        assert!(on_target.iter().all(|phase| *phase == 0.0), "{on_target:?}");
+        // Also where readings over the target come often enough to move
+        // the course's mean out of the half-count band (0.75 from the
+        // eighth on), while half of them are on it: a band on the mean
+        // drove the rotor out of its count here.
+        let lopsided = [0.0, 2.0, 0.0, 1.0].repeat(3);
+        let most_mean = lopsided
+            .windows(HISTORY + 1)
+            .map(|window| window.iter().sum::<f64>() / window.len() as f64)
+            .fold(0.0, f64::max);
+        assert!(most_mean > NOISY_ON_TARGET_COUNTS, "{most_mean}");
+        let on_target = phases_along(1000.0, &lopsided);
         assert!(on_target.iter().all(|phase| *phase == 0.0), "{on_target:?}");
         // Two counts short: driven towards the target (but for the ticks
         // the brake sees the reading come a count nearer).
