@@ -35,6 +35,24 @@ fn controller_tick(c: &mut Criterion) {
     );
 }
 
+/// The same on a held target whose reading flickers a count or two around
+/// it: the ticks on which the on-target test sorts the course for its
+/// median.
+fn controller_tick_flickering(c: &mut Criterion) {
+    let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+    let flicker = [0.0, 1.0, -1.0, 0.0, 1.0, -2.0, 0.0, -1.0, 0.0, 1.0, 0.0, -1.0];
+    let mut readings = flicker.iter().cycle();
+    c.bench_function(
+        "controller_tick_flickering (the same, held on target, reading flickering ±2)",
+        |b| {
+            b.iter(|| {
+                let offset = readings.next().copied().unwrap_or(0.0);
+                controller.next_control_output(black_box(1000.0 + offset), black_box(1000.0))
+            })
+        },
+    );
+}
+
 /// One loop tick on the simulated motor, kept moving by `command`, which
 /// sends a new target every `every` ticks.
 fn bench_loop(
@@ -247,6 +265,6 @@ criterion_group! {
     // Criterion's own plots would draw text through the workspace's plotters
     // build, which has no system fonts; the numbers are what matter here.
     config = Criterion::default().without_plots();
-    targets = controller_tick, loop_tick, loop_tick_profiled, loop_tick_wave, iceoryx2_publish, mmap_backend_tick, stats_record, offline_throughput
+    targets = controller_tick, controller_tick_flickering, loop_tick, loop_tick_profiled, loop_tick_wave, iceoryx2_publish, mmap_backend_tick, stats_record, offline_throughput
 }
 criterion_main!(benches);
