@@ -40,7 +40,9 @@ fn controller_tick(c: &mut Criterion) {
 /// median.
 fn controller_tick_flickering(c: &mut Criterion) {
     let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
-    let flicker = [0.0, 1.0, -1.0, 0.0, 1.0, -2.0, 0.0, -1.0, 0.0, 1.0, 0.0, -1.0];
+    let flicker = [
+        0.0, 1.0, -1.0, 0.0, 1.0, -2.0, 0.0, -1.0, 0.0, 1.0, 0.0, -1.0,
+    ];
     let mut readings = flicker.iter().cycle();
     c.bench_function(
         "controller_tick_flickering (the same, held on target, reading flickering ±2)",

@@ -170,7 +170,7 @@ complete -c usmctl -n "__fish_usmctl_using_subcommand foxglove" -l instance -d '
 complete -c usmctl -n "__fish_usmctl_using_subcommand foxglove" -l connect -d 'Reach the axes through a usm-gateway (tcp/HOST:PORT, docs/remote.md) instead of this host\'s shared memory' -r
 complete -c usmctl -n "__fish_usmctl_using_subcommand foxglove" -l zenoh-config -d 'A zenoh configuration (json5) for the remote connection: endpoints, TLS, user and password (--connect replaces its endpoints)' -r -F
 complete -c usmctl -n "__fish_usmctl_using_subcommand foxglove" -l host -d 'The host of the instance, when several reachable hosts have one of that name (remote only)' -r
-complete -c usmctl -n "__fish_usmctl_using_subcommand foxglove" -l allow-commands -d 'Accept setpoint, move, stop, enable, disable and reset from viewers (refused otherwise). Anyone who reaches the port can then move the axis'
+complete -c usmctl -n "__fish_usmctl_using_subcommand foxglove" -l allow-commands -d 'Accept setpoint, move, stop, enable, disable, reset and snapshot from viewers (refused otherwise). Anyone who reaches the port can then move the axis'
 complete -c usmctl -n "__fish_usmctl_using_subcommand foxglove" -s h -l help -d 'Print help'
 complete -c usmctl -n "__fish_usmctl_using_subcommand record" -l duration -d 'Stop after this long (e.g. 3s, 10min is 600s); until Ctrl-C without it' -r
 complete -c usmctl -n "__fish_usmctl_using_subcommand record" -l instance -d 'Instance (axis) to talk to' -r

@@ -8,6 +8,7 @@ use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
+use usm_shm_schema::CommandKind;
 use usm_tests::gateway::{
     Gateway, LIMIT, SLOW_MOVE, assert_reexecutes, credentials, free_port, secure_config,
     wait_arrived, wait_for_command,
@@ -224,6 +225,20 @@ fn a_remote_recording_has_every_tick_and_re_executes() {
     assert!(count(" commands") >= 3, "{words}");
     assert!(count(" events") >= 2, "{words}");
     assert_no_local_shared_memory(&trace);
+    // It asked for a snapshot at its start, before the operator's first
+    // command, as a local recorder does (without, the first came within a
+    // second, and the ticks before it could not be re-executed).
+    let recording = usm_recording::Recording::open(&file).expect("read the recording");
+    let kinds: Vec<_> = recording
+        .commands
+        .iter()
+        .map(|(_, _, entry)| CommandKind::from_code(entry.request.kind))
+        .collect();
+    assert_eq!(
+        kinds.first(),
+        Some(&Some(CommandKind::Snapshot)),
+        "{kinds:?}"
+    );
 
     // Re-executed from its first snapshot, bit for bit, with no gap: the
     // file a local recorder writes.

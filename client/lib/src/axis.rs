@@ -286,7 +286,8 @@ impl Axis {
 
     /// Sends one command and returns the daemon's reply, accepted or not.
     pub fn request(&mut self, request: CommandRequest) -> Result<CommandReply, TransportError> {
-        const WHAT: &str = "a command other than setpoint, move, stop, enable, disable and reset";
+        const WHAT: &str =
+            "a command other than setpoint, move, stop, enable, disable, reset and snapshot";
         if !self.commands_open {
             self.connection(WHAT)?.open_commands()?;
             self.commands_open = true;
@@ -314,7 +315,8 @@ impl Axis {
         None
     }
 
-    /// Enable, disable, reset, stop: locally `request`, remotely `command`.
+    /// Enable, disable, reset, stop, snapshot: locally `request`, remotely
+    /// `command`.
     fn simple(
         &mut self,
         command: Command,
@@ -363,7 +365,7 @@ impl Axis {
 
     /// Asks for a controller snapshot after the next tick.
     pub fn snapshot(&mut self) -> Result<CommandReply, CommandError> {
-        self.accepted(CommandRequest::snapshot())
+        self.simple(Command::Snapshot, CommandRequest::snapshot())
     }
 
     /// The paper's step to `position`.

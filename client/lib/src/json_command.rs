@@ -45,6 +45,8 @@ pub enum JsonCommand {
     Disable {},
     /// Leave a latched fault.
     Reset {},
+    /// Publish a controller snapshot after the next tick.
+    Snapshot {},
 }
 
 /// A command whose values are checked and typed, ready to send.
@@ -63,10 +65,15 @@ pub enum Command {
     Enable,
     Disable,
     Reset,
+    /// A controller snapshot after the next tick (what a recorder asks for
+    /// at its start, so that the file re-executes from its first ticks).
+    Snapshot,
 }
 
 /// The command names, as the `command` field and a service name take them.
-pub const COMMAND_NAMES: [&str; 6] = ["setpoint", "move", "stop", "enable", "disable", "reset"];
+pub const COMMAND_NAMES: [&str; 7] = [
+    "setpoint", "move", "stop", "enable", "disable", "reset", "snapshot",
+];
 
 fn accepted() -> String {
     format!(
@@ -213,6 +220,7 @@ fn checked(json: JsonCommand) -> Result<Command, ParseCommandError> {
         JsonCommand::Enable {} => Command::Enable,
         JsonCommand::Disable {} => Command::Disable,
         JsonCommand::Reset {} => Command::Reset,
+        JsonCommand::Snapshot {} => Command::Snapshot,
     })
 }
 
@@ -226,6 +234,7 @@ impl Command {
             Command::Enable => "enable",
             Command::Disable => "disable",
             Command::Reset => "reset",
+            Command::Snapshot => "snapshot",
         }
     }
 
@@ -264,7 +273,7 @@ impl Command {
 
     /// Sends it and returns the daemon's acceptance:
     /// `{"command", "command_id", "target_counts"}` (no target for
-    /// enable, disable and reset).
+    /// enable, disable, reset and snapshot).
     pub fn execute(&self, axis: &mut Axis) -> Result<Value, ExecuteError> {
         let reply =
             |reply: CommandReply| json!({"command": self.name(), "command_id": reply.command_id});
@@ -293,6 +302,7 @@ impl Command {
             Command::Enable => reply(axis.enable()?),
             Command::Disable => reply(axis.disable()?),
             Command::Reset => reply(axis.reset()?),
+            Command::Snapshot => reply(axis.snapshot()?),
         })
     }
 }
@@ -417,6 +427,7 @@ mod tests {
             Command::Enable,
             Command::Disable,
             Command::Reset,
+            Command::Snapshot,
         ] {
             let json = serde_json::to_vec(&command.to_json()).unwrap();
             assert_eq!(parse_command(&json).unwrap(), command);
@@ -430,6 +441,7 @@ mod tests {
             ("enable", Command::Enable),
             ("disable", Command::Disable),
             ("reset", Command::Reset),
+            ("snapshot", Command::Snapshot),
         ] {
             assert_eq!(parse_named_command(name, b"").unwrap(), command);
             assert_eq!(parse_named_command(name, b"{}").unwrap(), command);

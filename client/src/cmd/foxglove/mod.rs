@@ -44,8 +44,9 @@ pub struct Args {
     #[arg(long = "rate", value_parser = decimate::parse_rate_hz, value_name = "HZ")]
     rate_hz: Option<f64>,
 
-    /// Accept setpoint, move, stop, enable, disable and reset from viewers
-    /// (refused otherwise). Anyone who reaches the port can then move the axis.
+    /// Accept setpoint, move, stop, enable, disable, reset and snapshot from
+    /// viewers (refused otherwise). Anyone who reaches the port can then move
+    /// the axis.
     #[arg(long)]
     allow_commands: bool,
 }

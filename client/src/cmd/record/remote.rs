@@ -1,9 +1,10 @@
 //! A recording through the axis's gateway: the same messages, read from
 //! the gateway's JSON, so that the file is the one a local recorder writes
-//! (re-executed from its first controller snapshot, which the daemon sends
-//! once a second).
+//! (re-executed from its first controller snapshot, which it asks for at
+//! the start; the daemon sends one a second besides).
 
 use anyhow::Result;
+use usm_client::json_command::Command;
 use usm_client::remote::{RecordingFeeds, Remote, RemoteAxis};
 use usm_client::wall_clock::{WallClock, realtime_ns};
 use usm_recording::{RecordingStart, RecordingWriter};
@@ -30,6 +31,10 @@ pub(super) fn open(
     let (mut axis, info) = remote.axis_with_info(host, instance)?;
     axis.follow_state()?;
     let feeds = axis.follow_recording()?;
+    // Ask for a snapshot now rather than within the next second, as the
+    // local recorder does, so the file re-executes from (nearly) its first
+    // tick. A gateway or daemon that refuses still sends one a second.
+    let _ = axis.command(&Command::Snapshot);
     if info.config_json.is_none() {
         super::warn_no_description(instance.as_str());
     }
