@@ -9,6 +9,8 @@
 //! from the motor (`lag`). The last count itself is driven in pulses
 //! (`pulse`).
 
+use crate::dead_zone::Course;
+
 /// Whether to coast this tick: the reference is held at `setpoint_counts`,
 /// the rotor moves towards it, and with the drive off it would come to rest
 /// on or past it. `y_recent` holds y(k), y(k−1), … (at least two entries);
@@ -99,13 +101,24 @@ pub fn last_tick_speed(
 /// law, which knows no lag, answers the counts still to go with tens of
 /// degrees, and a tick or two of that under a lag of several ms carries
 /// it a dozen counts (motor 13 of the family: 43° and 31° from 971 came
-/// to rest on 983).
-pub fn keeps_coasting(y_recent: &[f64], setpoint_counts: f64) -> bool {
+/// to rest on 983). On a flickering reading two readings say little (a
+/// flicker of a count looks like motion, one the other way like a stop):
+/// there the course's mean and trend stand for them, as the dead-zone
+/// learner judges them.
+pub fn keeps_coasting(course: &Course, setpoint_counts: f64) -> bool {
+    let y_recent = course.readings;
     let (Some(&now), Some(&two_ticks_ago)) = (y_recent.first(), y_recent.get(2)) else {
         return false;
     };
-    let remaining = setpoint_counts - now;
-    remaining.abs() > 1.0 && (now - two_ticks_ago) * remaining.signum() >= 1.0
+    let (remaining, moved) = if course.flickers {
+        (
+            setpoint_counts - course.mean_counts(),
+            course.trend_counts(),
+        )
+    } else {
+        (setpoint_counts - now, now - two_ticks_ago)
+    };
+    remaining.abs() > 1.0 && moved * remaining.signum() >= 1.0
 }
 
 /// Counts a rotor must have moved since rest before its speed is taken
@@ -234,14 +247,35 @@ mod tests {
 
     #[test]
     fn a_coast_goes_on_while_the_rotor_still_comes_towards_the_target() {
+        let keeps = |readings: &[f64], target: f64| keeps_coasting(&Course::new(readings), target);
         // A count in two ticks, nine to go: still coasting, either way.
-        assert!(keeps_coasting(&[971.0, 970.0, 970.0], 980.0));
-        assert!(keeps_coasting(&[-971.0, -970.0, -970.0], -980.0));
+        assert!(keeps(&[971.0, 970.0, 970.0], 980.0));
+        assert!(keeps(&[-971.0, -970.0, -970.0], -980.0));
         // At rest, moving away, or in the last count: over.
-        assert!(!keeps_coasting(&[971.0, 971.0, 971.0], 980.0));
-        assert!(!keeps_coasting(&[983.0, 982.0, 981.0], 980.0));
-        assert!(!keeps_coasting(&[979.0, 978.0, 977.0], 980.0));
-        assert!(!keeps_coasting(&[971.0], 980.0));
+        assert!(!keeps(&[971.0, 971.0, 971.0], 980.0));
+        assert!(!keeps(&[983.0, 982.0, 981.0], 980.0));
+        assert!(!keeps(&[979.0, 978.0, 977.0], 980.0));
+        assert!(!keeps(&[971.0], 980.0));
+    }
+
+    #[test]
+    fn on_a_flickering_reading_the_coast_follows_the_course_trend() {
+        let keeps = |readings: &[f64]| {
+            let course = Course::new(readings);
+            assert!(course.flickers, "{readings:?}");
+            keeps_coasting(&course, 980.0)
+        };
+        // At rest on 970, the reading a count up now: no motion in the
+        // course, the coast is over (two readings said it went on).
+        assert!(!keeps(&[
+            971.0, 970.0, 970.0, 969.0, 970.0, 971.0, 970.0, 970.0
+        ]));
+        // Still coming on, about a count a tick, with the flicker on top
+        // (the reading now a count behind the one two ticks ago, which
+        // said it had stopped): it goes on.
+        assert!(keeps(&[
+            969.0, 971.0, 970.0, 968.0, 969.0, 966.0, 964.0, 963.0
+        ]));
     }
 
     #[test]

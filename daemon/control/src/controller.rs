@@ -186,7 +186,7 @@ impl SelfTuningController {
         let law_phase_deg = self.phase(u0);
         let coasting = braking
             && !moving
-            && self.coasts(&course, setpoint_counts, reference_before, law_phase_deg);
+            && self.coasts(&readings, setpoint_counts, reference_before, law_phase_deg);
         // The coast's first tick out of a cruise drives the gap it leaves.
         let coast_deg = if coasting {
             self.last_tick_deg(&course, setpoint_counts)
@@ -368,11 +368,12 @@ impl SelfTuningController {
     /// held on after it.
     fn coasts(
         &self,
-        course: &[f64],
+        readings: &Course,
         setpoint_counts: f64,
         reference_before: f64,
         law_phase_deg: f64,
     ) -> bool {
+        let course = readings.readings;
         let driven_speed = if law_phase_deg * (setpoint_counts - course[0]) > 0.0 {
             self.lag.driven_speed_counts_per_tick(law_phase_deg)
         } else {
@@ -389,7 +390,7 @@ impl SelfTuningController {
         // Held on only for the target it was braked for: a new setpoint
         // is the law's at once.
         let same_target = reference_before == setpoint_counts;
-        drive_was_off && same_target && keeps_coasting(course, setpoint_counts)
+        drive_was_off && same_target && keeps_coasting(readings, setpoint_counts)
     }
 
     /// The phase of a coast's first tick, degrees: 0, or where the law

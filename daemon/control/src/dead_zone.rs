@@ -74,6 +74,26 @@ impl<'a> Course<'a> {
             flickers: direction_changes(readings) >= MIN_FLICKERS,
         }
     }
+
+    /// The readings' mean, counts (0 for none).
+    pub fn mean_counts(&self) -> f64 {
+        mean(self.readings)
+    }
+
+    /// How far the mean of the newer half of the readings lies from the
+    /// older half's, counts: the motion a flickering reading still shows.
+    /// Two turns take at least four readings, so both halves hold two.
+    pub fn trend_counts(&self) -> f64 {
+        let half = self.readings.len() / 2;
+        mean(&self.readings[..half]) - mean(&self.readings[half..])
+    }
+}
+
+fn mean(readings: &[f64]) -> f64 {
+    if readings.is_empty() {
+        return 0.0;
+    }
+    readings.iter().sum::<f64>() / readings.len() as f64
 }
 
 /// How often the readings turn back (y(k), y(k−1), …; ticks without a
@@ -169,15 +189,10 @@ impl DeadZoneLearner {
         let Some(&position_counts) = readings.first() else {
             return phase_deg;
         };
-        // Two turns take at least four readings, so both halves hold two.
         let (moved, error_counts) = if flickers {
-            let half = readings.len() / 2;
-            let mean = |part: &[f64]| part.iter().sum::<f64>() / part.len() as f64;
-            let trend = mean(&readings[..half]) - mean(&readings[half..]);
-            let filtered = mean(readings);
             (
-                trend.abs() >= NOISY_MOTION_COUNTS,
-                error_counts + position_counts - filtered,
+                course.trend_counts().abs() >= NOISY_MOTION_COUNTS,
+                error_counts + position_counts - course.mean_counts(),
             )
         } else {
             (self.last_position != Some(position_counts), error_counts)
