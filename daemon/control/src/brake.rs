@@ -9,7 +9,7 @@
 //! from the motor (`lag`). The last count itself is driven in pulses
 //! (`pulse`).
 
-use crate::dead_zone::Course;
+use crate::course::Course;
 
 /// Whether to coast this tick: the reference is held at `setpoint_counts`,
 /// the rotor moves towards it, and with the drive off it would come to rest

@@ -9,7 +9,8 @@
 
 use crate::brake::{keeps_coasting, last_tick_speed, should_coast};
 use crate::config::{ControllerConfig, ControllerConfigError, LiveSettings, U0History};
-use crate::dead_zone::{Course, DeadZoneLearner};
+use crate::course::{COURSE_LEN, Course};
+use crate::dead_zone::DeadZoneLearner;
 use crate::lag::LagEstimator;
 use crate::law::{LawInputs, control_input};
 use crate::orders::{MAX_N, ModelOrders};
@@ -33,18 +34,6 @@ const PRIOR_DEAD_ZONE_DEG: f64 = 2.2;
 /// one reading two off moved the mean out, and the drive it then gave
 /// threw the rotor two counts past.
 const NOISY_ON_TARGET_COUNTS: f64 = 0.5;
-
-/// The median of a course of readings, counts.
-fn median(course: &[f64; HISTORY + 1]) -> f64 {
-    let mut sorted = *course;
-    sorted.sort_unstable_by(f64::total_cmp);
-    let half = sorted.len() / 2;
-    if sorted.len().is_multiple_of(2) {
-        (sorted[half - 1] + sorted[half]) / 2.0
-    } else {
-        sorted[half]
-    }
-}
 
 /// The motor counts as resting after this many ticks without an encoder
 /// count (about 50 ms); only then may the estimator's covariance be reset.
@@ -177,7 +166,7 @@ impl SelfTuningController {
         // refuse) must not poison the history.
         let u0 = if u0.is_finite() { u0 } else { 0.0 };
         // y(k), y(k−1), …: the course braking and the lag estimate read.
-        let mut course = [position_counts; HISTORY + 1];
+        let mut course = [position_counts; COURSE_LEN];
         course[1..].copy_from_slice(&self.y_past);
         let braking = self.config.braking;
         let learning = self.config.dead_zone_learning;
@@ -204,7 +193,7 @@ impl SelfTuningController {
         let held = settling && !readings.flickers;
         let on_target = settling
             && if readings.flickers {
-                (setpoint_counts - median(&course)).abs() <= NOISY_ON_TARGET_COUNTS
+                (setpoint_counts - readings.median_counts()).abs() <= NOISY_ON_TARGET_COUNTS
             } else {
                 error == 0.0
             };
@@ -612,8 +601,8 @@ mod tests {
         // drove the rotor out of its count here.
         let lopsided = [0.0, 2.0, 0.0, 1.0].repeat(3);
         let most_mean = lopsided
-            .windows(HISTORY + 1)
-            .map(|window| window.iter().sum::<f64>() / window.len() as f64)
+            .windows(COURSE_LEN)
+            .map(|window| Course::new(window).mean_counts())
             .fold(0.0, f64::max);
         assert!(most_mean > NOISY_ON_TARGET_COUNTS, "{most_mean}");
         let on_target = phases_along(1000.0, &lopsided);

@@ -24,6 +24,7 @@
 //! like motion and like a pass of the target: there the learner judges the
 //! mean of the controller's last readings instead, and ramps faster.
 
+use crate::course::Course;
 use crate::state::DeadZoneState;
 
 /// Ticks without an encoder count, off target, that mean "stalled" (10 ms).
@@ -53,64 +54,6 @@ const BREAKAWAY_MARGIN_DEG: f64 = 2.0;
 /// On a flickering encoder, the rotor moves when the mean of the newer half
 /// of the course differs from the older half's by this many counts.
 const NOISY_MOTION_COUNTS: f64 = 1.0;
-/// A reading flickers when it turns back this often within the course: a
-/// rotor that turns at the peak of a wave, or after passing the target,
-/// does so once.
-const MIN_FLICKERS: usize = 2;
-
-/// The controller's readings y(k), y(k−1), … (at least one for the
-/// learner), and whether they flicker: the encoder's noise, not the rotor,
-/// moves them. Judged once a tick, for the learner and the pulses both.
-#[derive(Debug, Clone, Copy)]
-pub struct Course<'a> {
-    pub readings: &'a [f64],
-    pub flickers: bool,
-}
-
-impl<'a> Course<'a> {
-    pub fn new(readings: &'a [f64]) -> Course<'a> {
-        Course {
-            readings,
-            flickers: direction_changes(readings) >= MIN_FLICKERS,
-        }
-    }
-
-    /// The readings' mean, counts (0 for none).
-    pub fn mean_counts(&self) -> f64 {
-        mean(self.readings)
-    }
-
-    /// How far the mean of the newer half of the readings lies from the
-    /// older half's, counts: the motion a flickering reading still shows.
-    /// Two turns take at least four readings, so both halves hold two.
-    pub fn trend_counts(&self) -> f64 {
-        let half = self.readings.len() / 2;
-        mean(&self.readings[..half]) - mean(&self.readings[half..])
-    }
-}
-
-fn mean(readings: &[f64]) -> f64 {
-    if readings.is_empty() {
-        return 0.0;
-    }
-    readings.iter().sum::<f64>() / readings.len() as f64
-}
-
-/// How often the readings turn back (y(k), y(k−1), …; ticks without a
-/// change do not count).
-fn direction_changes(course: &[f64]) -> usize {
-    let mut changes = 0;
-    let mut last = 0.0;
-    for pair in course.windows(2).filter(|pair| pair[0] != pair[1]) {
-        let step = (pair[0] - pair[1]).signum();
-        if last != 0.0 && step != last {
-            changes += 1;
-        }
-        last = step;
-    }
-    changes
-}
-
 #[derive(Debug, Clone, Default)]
 pub struct DeadZoneLearner {
     /// φ̂ towards positive and towards negative.

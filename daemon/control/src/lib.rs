@@ -9,6 +9,7 @@ mod axis_inputs;
 mod brake;
 mod config;
 mod controller;
+mod course;
 mod dead_zone;
 mod diophantine;
 mod drive;
