@@ -7,7 +7,6 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use iceoryx2::prelude::{NodeBuilder, ServiceName, ipc};
 use usm_control::ControllerConfig;
@@ -23,38 +22,48 @@ use usmd::motion_config::MotionConfig;
 use usmd::offline::simulated_loop;
 use usmd::points::PointQueue;
 use usmd::rt::MonotonicClock;
-use usmd::runner::{LoopStatus, Runner, StateQueue, StateSink};
+use usmd::runner::{LoopStatus, Runner, StateQueue, StateSink, VirtualClock};
 
 struct CountingAllocator;
 
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-
 thread_local! {
     static COUNTING: Cell<bool> = const { Cell::new(false) };
+    // Per thread, so that the tests, which run in parallel, count only
+    // their own loop's ticks.
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
 }
 
 fn counting() -> bool {
     COUNTING.try_with(Cell::get).unwrap_or(false)
 }
 
+fn count_one() {
+    let _ = ALLOCATIONS.try_with(|count| count.set(count.get() + 1));
+}
+
+/// Allocations and frees counted on this thread so far.
+fn allocations() -> u64 {
+    ALLOCATIONS.with(Cell::get)
+}
+
 unsafe impl GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         if counting() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+            count_one();
         }
         unsafe { System.alloc(layout) }
     }
 
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         if counting() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+            count_one();
         }
         unsafe { System.dealloc(ptr, layout) }
     }
 
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         if counting() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+            count_one();
         }
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -230,7 +239,7 @@ fn a_steady_state_tick_allocates_nothing() {
             "the subscriber saw only {received} samples"
         );
         assert_eq!(
-            ALLOCATIONS.load(Ordering::Relaxed),
+            allocations(),
             0,
             "{counted_ticks} steady-state ticks allocated"
         );
@@ -247,4 +256,59 @@ fn a_steady_state_tick_allocates_nothing() {
         assert_eq!(referencing.attempts(), 2, "here, then the index");
         assert_eq!(referencing.offset_counts(), -400, "the mark at 400 reads 0");
     }
+}
+
+/// The same on a noisy encoder, where the controller judges a flickering
+/// reading by the course's mean, trend and median (the brake's coast, the
+/// dead-zone learner and the on-target test): a step, then the held
+/// target with the reading flickering about it, allocates nothing either.
+#[test]
+fn a_flickering_reading_allocates_nothing() {
+    let body = simulated_loop(
+        MotorParams {
+            encoder_noise_counts: 0.5,
+            ..MotorParams::default()
+        },
+        ControllerConfig::default(),
+        PERIOD_NS,
+        true,
+    )
+    .unwrap();
+    let (mut to_loop, from_server) = rtrb::RingBuffer::<LoopCommand>::new(8);
+    let (states, mut from_loop) = StateQueue::new(4096);
+    let mut runner = Runner::new(
+        body,
+        VirtualClock::new(PERIOD_NS.into()),
+        from_server,
+        states,
+    );
+    let status = LoopStatus::default();
+    let mut readings = std::collections::BTreeSet::new();
+    for tick in 0..3000u64 {
+        // After the first ticks, which hold the position the loop found.
+        if tick == 10 {
+            to_loop
+                .push(LoopCommand::SetpointAbsolute {
+                    id: 1,
+                    counts: 1000,
+                })
+                .unwrap();
+        }
+        let measure = tick >= 100;
+        COUNTING.with(|c| c.set(measure));
+        runner.step(&status);
+        COUNTING.with(|c| c.set(false));
+        while let Ok(sample) = from_loop.samples.pop() {
+            if tick >= 2000 {
+                readings.insert(sample.position_counts);
+            }
+        }
+    }
+    // Held on the target, the reading flickered over a few counts.
+    assert!(readings.len() >= 2, "{readings:?}");
+    assert!(
+        readings.iter().all(|counts| (counts - 1000).abs() <= 3),
+        "{readings:?}"
+    );
+    assert_eq!(allocations(), 0, "flickering ticks allocated");
 }
