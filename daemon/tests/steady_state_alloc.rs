@@ -19,10 +19,11 @@ use usmd::homing::HomingPlan;
 use usmd::ipc::TelemetryPublisher;
 use usmd::loop_body::LoopCommand;
 use usmd::motion_config::MotionConfig;
+use usmd::offline::scenario::virtual_runner;
 use usmd::offline::simulated_loop;
 use usmd::points::PointQueue;
 use usmd::rt::MonotonicClock;
-use usmd::runner::{LoopStatus, Runner, StateQueue, StateSink, VirtualClock};
+use usmd::runner::{LoopStatus, Runner, StateQueue, StateSink};
 
 struct CountingAllocator;
 
@@ -258,57 +259,60 @@ fn a_steady_state_tick_allocates_nothing() {
     }
 }
 
+/// The readings a run showed after `from_tick`: the lowest and highest,
+/// kept without allocating, inside the tick.
+struct Readings {
+    from_tick: u64,
+    lowest: i64,
+    highest: i64,
+}
+
+impl StateSink for Readings {
+    fn publish(&mut self, sample: &StateSample) {
+        if sample.tick >= self.from_tick {
+            self.lowest = self.lowest.min(sample.position_counts);
+            self.highest = self.highest.max(sample.position_counts);
+        }
+    }
+}
+
 /// The same on a noisy encoder, where the controller judges a flickering
 /// reading by the course's mean, trend and median (the brake's coast, the
 /// dead-zone learner and the on-target test): a step, then the held
 /// target with the reading flickering about it, allocates nothing either.
 #[test]
 fn a_flickering_reading_allocates_nothing() {
-    let body = simulated_loop(
-        MotorParams {
-            encoder_noise_counts: 0.5,
-            ..MotorParams::default()
+    let motor = MotorParams {
+        encoder_noise_counts: 0.5,
+        ..MotorParams::default()
+    };
+    let controller = usm_control::SelfTuningController::new(ControllerConfig::default()).unwrap();
+    let readings = Readings {
+        from_tick: 2000,
+        lowest: i64::MAX,
+        highest: i64::MIN,
+    };
+    // After the first ticks, which hold the position the loop found.
+    let script = vec![(
+        10,
+        LoopCommand::SetpointAbsolute {
+            id: 1,
+            counts: 1000,
         },
-        ControllerConfig::default(),
-        PERIOD_NS,
-        true,
-    )
-    .unwrap();
-    let (mut to_loop, from_server) = rtrb::RingBuffer::<LoopCommand>::new(8);
-    let (states, mut from_loop) = StateQueue::new(4096);
-    let mut runner = Runner::new(
-        body,
-        VirtualClock::new(PERIOD_NS.into()),
-        from_server,
-        states,
-    );
+    )];
+    let mut runner = virtual_runner(motor, controller, PERIOD_NS, script, readings).unwrap();
     let status = LoopStatus::default();
-    let mut readings = std::collections::BTreeSet::new();
     for tick in 0..3000u64 {
-        // After the first ticks, which hold the position the loop found.
-        if tick == 10 {
-            to_loop
-                .push(LoopCommand::SetpointAbsolute {
-                    id: 1,
-                    counts: 1000,
-                })
-                .unwrap();
-        }
         let measure = tick >= 100;
         COUNTING.with(|c| c.set(measure));
         runner.step(&status);
         COUNTING.with(|c| c.set(false));
-        while let Ok(sample) = from_loop.samples.pop() {
-            if tick >= 2000 {
-                readings.insert(sample.position_counts);
-            }
-        }
     }
     // Held on the target, the reading flickered over a few counts.
-    assert!(readings.len() >= 2, "{readings:?}");
-    assert!(
-        readings.iter().all(|counts| (counts - 1000).abs() <= 3),
-        "{readings:?}"
-    );
+    let Readings {
+        lowest, highest, ..
+    } = runner.sink;
+    assert!(lowest < highest, "{lowest}..{highest}");
+    assert!(lowest >= 997 && highest <= 1003, "{lowest}..{highest}");
     assert_eq!(allocations(), 0, "flickering ticks allocated");
 }
