@@ -142,3 +142,40 @@ fn every_move_of_a_sequence_ends_exactly_on_target() {
         start = target;
     }
 }
+
+/// Commands the loop takes before its first tick (a client quick off the
+/// mark while usmd starts) are carried out, not overwritten by the first
+/// tick's "hold where it stands"; a relative one counts from that place.
+#[test]
+fn commands_taken_before_the_first_tick_are_carried_out() {
+    let run = |command: LoopCommand| {
+        let motor = MotorParams {
+            initial_position_counts: 1000,
+            ..MotorParams::default()
+        };
+        let body = simulated_loop(motor, ControllerConfig::default(), PERIOD_NS, true).unwrap();
+        let mut runner = Runner::new(
+            body,
+            VirtualClock::new(PERIOD_NS.into()),
+            ScriptedCommands::new(vec![(0, command)]),
+            RecordingSink::default(),
+        );
+        let status = LoopStatus::default();
+        for _ in 0..1500 {
+            runner.step(&status);
+        }
+        let last = *runner.sink.samples.last().unwrap();
+        (
+            last.setpoint_counts,
+            last.position_counts,
+            last.last_command_id,
+        )
+    };
+    let absolute = LoopCommand::SetpointAbsolute { id: 7, counts: 500 };
+    assert_eq!(run(absolute), (500, 500, 7));
+    let relative = LoopCommand::SetpointRelative {
+        id: 8,
+        delta_counts: 100,
+    };
+    assert_eq!(run(relative), (1100, 1100, 8));
+}

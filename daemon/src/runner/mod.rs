@@ -111,15 +111,16 @@ impl<B: Backend, K: PositionController, C: TickClock, Q: CommandSource, S: State
     }
 
     /// One tick: wait → take commands → read/update/write → publish.
+    /// The first tick takes them after its read instead: that read makes
+    /// the place the rotor stands the setpoint, which would overwrite a
+    /// target taken before it (a client quick off the mark while usmd
+    /// starts), and a relative move counts from that place.
     pub fn step(&mut self, status: &LoopStatus) {
         let timing = self.clock.wait_next();
         let woke_ns = self.clock.now_ns();
-        while let Some(command) = self.commands.next_command() {
-            // A snapshot after this tick: asked for, or the record of new gains.
-            if let LoopCommand::Snapshot { .. } | LoopCommand::Tune { .. } = command {
-                self.ticks_until_snapshot = 0;
-            }
-            self.body.apply(command);
+        let first = self.seq == 0;
+        if !first {
+            self.take_commands();
         }
         let mut sample = StateSample {
             seq: self.seq,
@@ -127,6 +128,9 @@ impl<B: Backend, K: PositionController, C: TickClock, Q: CommandSource, S: State
             ..StateSample::default()
         };
         self.body.tick(&timing, &mut sample);
+        if first {
+            self.take_commands();
+        }
         sample.seq = self.seq;
         self.seq += 1;
         let exec_ns = self.clock.now_ns().saturating_sub(woke_ns);
@@ -151,6 +155,16 @@ impl<B: Backend, K: PositionController, C: TickClock, Q: CommandSource, S: State
         self.ticks_until_snapshot -= 1;
         status.mode.store(sample.mode, Ordering::Relaxed);
         status.ticks.store(timing.tick, Ordering::Relaxed);
+    }
+
+    fn take_commands(&mut self) {
+        while let Some(command) = self.commands.next_command() {
+            // A snapshot after this tick: asked for, or the record of new gains.
+            if let LoopCommand::Snapshot { .. } | LoopCommand::Tune { .. } = command {
+                self.ticks_until_snapshot = 0;
+            }
+            self.body.apply(command);
+        }
     }
 
     /// Ticks until another thread asks the loop to stop, then turns the
