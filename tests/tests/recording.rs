@@ -162,6 +162,33 @@ fn a_live_recording_holds_the_changes_of_mode_made_while_it_ran() {
     std::fs::remove_file(file).unwrap();
 }
 
+/// A recorder whose request for a snapshot at its start is not taken
+/// says so: the file then re-executes only from the daemon's next
+/// once-a-second snapshot. The daemon is stopped while the request waits
+/// (its stall fault off, so it runs on enabled), and the recording goes on.
+#[test]
+fn a_recorder_says_when_its_snapshot_request_was_not_taken() {
+    let config = usm_tests::config_file("recsnap", "[supervisor]\nmax_missed_periods = 0\n");
+    let daemon = Daemon::start(
+        "recsnap",
+        &["--config", config.to_str().expect("temp paths are UTF-8")],
+    );
+    let _ = std::fs::remove_file(&config);
+    let file = temp("snapshot-not-taken.mcap");
+    daemon.signal(Signal::SIGSTOP);
+    let mut recorder = Background::start(
+        &daemon.instance,
+        &["record", path_str(&file), "--duration", "1s"],
+    );
+    recorder.wait_for("did not take the request for a controller snapshot");
+    daemon.signal(Signal::SIGCONT);
+    assert!(recorder.finish(None).success(), "{}", recorder.stderr());
+    let words = recorder.stderr();
+    assert!(words.contains("is not responding"), "{words}");
+    assert!(words.contains("recorded "), "{words}");
+    let _ = std::fs::remove_file(file);
+}
+
 #[test]
 fn a_recorder_killed_with_sigkill_leaves_a_recoverable_file() {
     let daemon = Daemon::start("kill", &[]);

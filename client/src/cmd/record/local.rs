@@ -40,9 +40,13 @@ pub(super) fn open(instance: &InstanceName) -> Result<(Box<dyn super::Source>, R
     let info_subscriber = connection.subscriber::<InfoSample>(&names.info, 1)?;
     // Ask for a snapshot now rather than within the next second, so the
     // recording can be re-executed from (nearly) its first tick. A daemon
-    // that refuses still sends one a second.
+    // that refuses still sends one a second, which the warning says.
     connection.open_commands()?;
-    let _ = connection.command(CommandRequest::snapshot());
+    match connection.command(CommandRequest::snapshot()) {
+        Ok(reply) if reply.is_accepted() => {}
+        Ok(reply) => super::warn_snapshot_not_taken(instance.as_str(), &reply.reason_words()),
+        Err(error) => super::warn_snapshot_not_taken(instance.as_str(), &error),
+    }
     // The daemon's description comes from history.
     let info = connection.newest(&info_subscriber, RESPONSE_TIMEOUT).ok();
     if info.is_none() {

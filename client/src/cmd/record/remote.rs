@@ -33,8 +33,13 @@ pub(super) fn open(
     let feeds = axis.follow_recording()?;
     // Ask for a snapshot now rather than within the next second, as the
     // local recorder does, so the file re-executes from (nearly) its first
-    // tick. A gateway or daemon that refuses still sends one a second.
-    let _ = axis.command(&Command::Snapshot);
+    // tick. A gateway or daemon that refuses still sends one a second,
+    // which the warning says.
+    match axis.command(&Command::Snapshot) {
+        Ok(Ok(_)) => {}
+        Ok(Err(refusal)) => super::warn_snapshot_not_taken(instance.as_str(), &refusal),
+        Err(error) => super::warn_snapshot_not_taken(instance.as_str(), &error),
+    }
     if info.config_json.is_none() {
         super::warn_no_description(instance.as_str());
     }
