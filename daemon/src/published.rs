@@ -17,9 +17,10 @@ pub fn law_code(law: ActiveLaw, in_fallback: bool) -> LawCode {
     }
 }
 
-pub fn motion_code(motion: Motion) -> MotionCode {
+pub fn motion_code(motion: Motion, settling: bool) -> MotionCode {
     match motion {
         Motion::Idle => MotionCode::Idle,
+        Motion::Moving if settling => MotionCode::Settling,
         Motion::Moving => MotionCode::Moving,
         Motion::Tracking => MotionCode::Tracking,
         Motion::Stopping => MotionCode::Stopping,

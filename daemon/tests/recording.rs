@@ -166,3 +166,60 @@ fn files_that_cannot_be_trusted_are_refused_in_one_line() {
         std::fs::remove_file(file).unwrap();
     }
 }
+
+/// A profiled move whose rotor stalls a count or two short in the last
+/// counts (the family's motor 27: a load that helps the motion) hands its
+/// end to the controller as a held target, published as motion
+/// `settling`; the move ends on its target without passing it (3 counts
+/// past when followed to the end by the law), and the recording
+/// re-executes bit for bit, the replay holding the end where the loop did.
+#[test]
+fn a_settling_move_is_recorded_and_re_executed() {
+    use usm_shm_schema::MotionCode;
+    use usmd::motion_config::MotionConfig;
+    use usmd::offline::run_move_into;
+    use usmd::reproduce::family::{FAMILY_SEED, members};
+
+    let motor = members(FAMILY_SEED)[27].motor;
+    let config = ControllerConfig::default();
+    let path = temp("settling.mcap");
+    let start = RecordingStart::simulation(
+        Config {
+            motor,
+            controller: config,
+            ..Config::default()
+        }
+        .to_json(),
+    );
+    let sink = RecordingSink::new(RecordingWriter::create(&path, &start).unwrap());
+    let limits = MotionConfig::default().rules(motor.counts_per_rev).default;
+    let controller = SelfTuningController::new(config).unwrap();
+    let (run, sink) = run_move_into(
+        motor,
+        controller,
+        PERIOD_NS,
+        (0, 1000, limits),
+        (1500, false),
+        sink,
+    )
+    .unwrap();
+    sink.finish().unwrap();
+    let m = run.metrics;
+    assert_eq!((m.overshoot_counts, m.final_error_counts), (0, 0), "{m:?}");
+
+    let recording = Recording::open(&path).unwrap();
+    let motions: Vec<_> = recording
+        .states
+        .iter()
+        .map(|(_, _, s)| s.motion())
+        .collect();
+    let settling = motions
+        .iter()
+        .position(|m| *m == Some(MotionCode::Settling))
+        .expect("the move settles on its end");
+    assert!(motions[..settling].contains(&Some(MotionCode::Moving)));
+    assert_eq!(motions.last(), Some(&Some(MotionCode::Idle)));
+    let report = verify(&recording).unwrap();
+    assert!(report.reproduced(), "{:?}", report.first_difference);
+    std::fs::remove_file(&path).unwrap();
+}
