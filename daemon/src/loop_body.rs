@@ -5,9 +5,7 @@
 
 use usm_shm_schema::{FaultCode, HomingFailure, HomingMethod, Mode, StateSample};
 
-use usm_control::motion::{
-    Motion, MotionLimits, OnTarget, Reference, SettleOnEnd, StreamPoint, Waveform,
-};
+use usm_control::motion::{Motion, MotionLimits, OnTarget, Reference, StreamPoint, Waveform};
 
 use usm_control::{
     ControllerConfigError, FixedGainLaw, Health, LiveSettings, PositionController,
@@ -147,8 +145,6 @@ pub struct LoopBody<B: Backend, C: PositionController = SelfTuningController> {
     ahead_counts: f64,
     on_target: OnTarget,
     on_target_now: bool,
-    /// A move's last counts handed to the controller as a held target.
-    settle: SettleOnEnd,
     /// A streamed trajectory's points, from the command thread.
     points: PointQueue,
     /// Homing, the offset it set, and the switches. Everything else here
@@ -255,7 +251,6 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
                 settings.on_target_settle_periods,
             ),
             on_target_now: false,
-            settle: SettleOnEnd::default(),
             points: PointQueue::default(),
             referencing: Referencing::new(settings.debounce_periods),
         }
@@ -494,7 +489,6 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         let drive = match self.backend.read(timing.elapsed_periods) {
             Ok(reading) => {
                 let moved = reading.position_counts != self.position_counts;
-                self.settle.observe(moved);
                 self.position_counts = reading.position_counts;
                 self.referencing.sense(
                     &reading.inputs,
@@ -600,13 +594,8 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
                 self.advance_reference();
                 let ahead = self.refresh_ahead();
                 // A reference that moves (a profile, a wave) is fed forward
-                // along its course; a held one is the paper's setpoint, and
-                // so is a move's end once its last counts are handed over.
-                let (ahead, moving) = match self.settle.held_target(&self.reference, ahead) {
-                    Some(end) => (end, false),
-                    None => (ahead, self.reference.motion() != Motion::Idle),
-                };
-                self.ahead_counts = ahead;
+                // along its course; a held one is the paper's setpoint.
+                let moving = self.reference.motion() != Motion::Idle;
                 let output = self.controller.step_along(position, ahead, moving);
                 if self.controller.health() != Health::Healthy {
                     return match self.supervisor.config().estimator_fault {
@@ -702,7 +691,7 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             model_m,
             model_d,
             law: law_code(telemetry.law, self.fallback).code(),
-            motion: motion_code(self.reference.motion(), self.settle.settling()).code(),
+            motion: motion_code(self.reference.motion()).code(),
             on_target: u32::from(self.on_target_now),
             stream_dry_count: self.reference.dry_count(),
             referenced: u32::from(referencing.referenced()),

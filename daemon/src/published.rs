@@ -17,10 +17,9 @@ pub fn law_code(law: ActiveLaw, in_fallback: bool) -> LawCode {
     }
 }
 
-pub fn motion_code(motion: Motion, settling: bool) -> MotionCode {
+pub fn motion_code(motion: Motion) -> MotionCode {
     match motion {
         Motion::Idle => MotionCode::Idle,
-        Motion::Moving if settling => MotionCode::Settling,
         Motion::Moving => MotionCode::Moving,
         Motion::Tracking => MotionCode::Tracking,
         Motion::Stopping => MotionCode::Stopping,

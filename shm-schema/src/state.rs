@@ -41,9 +41,6 @@ wire_enum! {
         Tracking = 2,
         /// Slowing to rest after `stop`.
         Stopping = 3,
-        /// A profiled move's last counts, its end held as a step's target
-        /// is (the rotor stalled short of it; docs/motion.md).
-        Settling = 4,
     }
 }
 
@@ -54,7 +51,6 @@ impl MotionCode {
             MotionCode::Moving => "moving",
             MotionCode::Tracking => "tracking",
             MotionCode::Stopping => "stopping",
-            MotionCode::Settling => "settling",
         }
     }
 }

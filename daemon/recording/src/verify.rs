@@ -130,11 +130,7 @@ fn drive(controller: &mut SelfTuningController, sample: &StateSample) -> Option<
         .position_counts
         .saturating_sub(sample.position_offset_counts) as f64;
     if sample.mode() == Some(Mode::Enabled) {
-        // A settling move's end is held, and published as what the law was fed.
-        let moving = !matches!(
-            sample.motion(),
-            None | Some(MotionCode::Idle | MotionCode::Settling)
-        );
+        let moving = !matches!(sample.motion(), None | Some(MotionCode::Idle));
         Some(controller.next_control_output_along(position, law_target_counts(sample), moving))
     } else {
         controller.observe_without_drive(position);

@@ -1,7 +1,6 @@
 //! Motion as a reference the controller tracks: jerk-limited (S-curve) or
 //! trapezoidal moves planned in closed form from whatever state the
-//! reference is in, the wave generator, the on-target judgement, and
-//! the hand-over of a move's last counts to the held target. Pure code, like the rest
+//! reference is in, the wave generator, and the on-target judgement. Pure code, like the rest
 //! of this crate: the loop advances it a tick at a time, so does a test.
 
 mod limits;
@@ -9,7 +8,6 @@ mod on_target;
 mod profile;
 mod ramp;
 mod reference;
-mod settle;
 mod stream;
 mod waveform;
 
@@ -17,6 +15,5 @@ pub use limits::{MotionLimits, MotionLimitsError};
 pub use on_target::OnTarget;
 pub use profile::{Kinematic, MAX_SEGMENTS, Profile};
 pub use reference::{Motion, Reference};
-pub use settle::{SETTLE_WITHIN_COUNTS, STILL_TICKS, SettleOnEnd};
 pub use stream::{NoPoints, PointSource, StreamFollower, StreamPoint, StreamStatus};
 pub use waveform::{WaveShape, Waveform};

@@ -196,13 +196,6 @@ impl Reference {
         }
     }
 
-    /// Where a plain move comes to rest, while one is under way; None at
-    /// rest, in a stop, or on the approach to a wave or a stream.
-    pub fn move_end_counts(&self) -> Option<f64> {
-        (self.motion == Motion::Moving && self.pattern.is_none())
-            .then(|| self.profile.end().position_counts)
-    }
-
     /// The wave approached or followed, if any.
     pub fn wave(&self) -> Option<&Waveform> {
         match &self.pattern {
