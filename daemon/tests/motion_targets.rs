@@ -95,6 +95,36 @@ fn a_36_degree_move_keeps_its_profile_and_ends_on_target() {
     assert!(late <= 0.030, "{m:?}");
 }
 
+/// Under the `[motion]` defaults (an S-curve) the calibrated motor's
+/// moves read their target before the loop reports them on target, from
+/// starts across a few counts (each its own place inside a count) and
+/// either way: `usmctl move --wait` then prints the target, not a count
+/// short. Handing the last counts to the held target's pulses once the
+/// reading stood still for 8 ticks broke this (on target at 999, the
+/// rotor in 20 ms later).
+#[test]
+fn moves_under_the_motion_defaults_arrive_before_they_are_on_target() {
+    let motor = MotorParams::default();
+    let limits = MotionConfig::default().rules(motor.counts_per_rev).default;
+    for (from, to) in [(0, 1000), (20, 1000), (7, -300), (-13, 450), (1000, 0)] {
+        let (run, _) = run_move_into(
+            motor,
+            self_tuning(),
+            PERIOD_NS,
+            (from, to, limits),
+            (2000, false),
+            NullSink,
+        )
+        .expect("the calibrated motor is valid");
+        let m = run.metrics;
+        let arrived = m
+            .move_time_s
+            .unwrap_or_else(|| panic!("{from} -> {to}: {m:?}"));
+        assert!(arrived <= m.profile_duration_s, "{from} -> {to}: {m:?}");
+        assert_eq!((m.overshoot_counts, m.final_error_counts), (0, 0), "{m:?}");
+    }
+}
+
 #[test]
 fn a_sine_is_tracked_within_two_counts_and_at_most_half_the_pid_error() {
     let motor = MotorParams::default();
