@@ -458,6 +458,18 @@ impl Daemon {
         daemon
     }
 
+    /// [`Daemon::start`] with the loop's stall fault off, so that a SIGSTOP
+    /// of seconds leaves it enabled, as under qemu (docs/fpga-core.md).
+    pub fn start_stoppable(tag: &str) -> Daemon {
+        let config = config_file(tag, "[supervisor]\nmax_missed_periods = 0\n");
+        let daemon = Daemon::start(
+            tag,
+            &["--config", config.to_str().expect("temp paths are UTF-8")],
+        );
+        let _ = std::fs::remove_file(&config);
+        daemon
+    }
+
     /// Starts `usmd --backend mmap` on the emulator's register file, with a
     /// hardware watchdog of 200 ms: generous for a shared VM, where a tick
     /// can stall for several ms.

@@ -11,24 +11,12 @@ use std::time::Duration;
 use nix::sys::signal::Signal;
 use serde_json::Value;
 use usm_tests::gateway::{Gateway, LIMIT};
-use usm_tests::{Daemon, config_file, status_json, stderr, usmctl, usmctl_path};
+use usm_tests::{Daemon, status_json, stderr, usmctl, usmctl_path};
 use zenoh::Wait;
-
-/// A daemon that a SIGSTOP of seconds leaves enabled: the loop's stall
-/// fault is off, as under qemu (docs/fpga-core.md).
-fn stoppable_daemon(tag: &str) -> Daemon {
-    let config = config_file(tag, "[supervisor]\nmax_missed_periods = 0\n");
-    let daemon = Daemon::start(
-        tag,
-        &["--config", config.to_str().expect("temp paths are UTF-8")],
-    );
-    let _ = std::fs::remove_file(&config);
-    daemon
-}
 
 #[test]
 fn commands_given_up_on_behind_a_stopped_daemon_are_not_carried_out_later() {
-    let daemon = stoppable_daemon("abandon");
+    let daemon = Daemon::start_stoppable("abandon");
     let instance = daemon.instance.clone();
     let gateway = Gateway::start(&instance);
     gateway.wait_serving();
@@ -123,7 +111,7 @@ fn abandoned_in_stats(instance: &str) -> u64 {
 
 #[test]
 fn a_local_command_that_timed_out_is_not_carried_out_later() {
-    let daemon = stoppable_daemon("abandonl");
+    let daemon = Daemon::start_stoppable("abandonl");
     let before = status_json(&daemon.instance);
 
     daemon.signal(Signal::SIGSTOP);
@@ -150,7 +138,7 @@ fn a_local_command_that_timed_out_is_not_carried_out_later() {
 /// exits, and the dead-client sweep alone keeps that axis still.
 #[test]
 fn a_command_a_living_client_stopped_waiting_for_is_not_carried_out() {
-    let daemon = stoppable_daemon("abandonv");
+    let daemon = Daemon::start_stoppable("abandonv");
     let before = status_json(&daemon.instance);
     let mut axis = usm_client::Axis::open(&daemon.instance).expect("open the instance");
 
@@ -197,7 +185,7 @@ fn kill_while_it_waits(daemon: &Daemon, args: &[&str]) {
 
 #[test]
 fn a_command_from_a_client_killed_while_it_waited_is_not_carried_out() {
-    let daemon = stoppable_daemon("abandonk");
+    let daemon = Daemon::start_stoppable("abandonk");
     let before = status_json(&daemon.instance);
     kill_while_it_waits(&daemon, &["setpoint", "20deg"]);
     // It found the client dead (and with it its request) before
@@ -211,7 +199,7 @@ fn a_command_from_a_client_killed_while_it_waited_is_not_carried_out() {
 
 #[test]
 fn a_setting_from_a_client_killed_while_it_waited_is_not_applied() {
-    let daemon = stoppable_daemon("abandons");
+    let daemon = Daemon::start_stoppable("abandons");
     let settings = |daemon: &Daemon| {
         let out = usmctl(&daemon.instance, &["get", "--json"]);
         assert!(out.status.success(), "{}", stderr(&out));

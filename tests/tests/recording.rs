@@ -168,12 +168,7 @@ fn a_live_recording_holds_the_changes_of_mode_made_while_it_ran() {
 /// (its stall fault off, so it runs on enabled), and the recording goes on.
 #[test]
 fn a_recorder_says_when_its_snapshot_request_was_not_taken() {
-    let config = usm_tests::config_file("recsnap", "[supervisor]\nmax_missed_periods = 0\n");
-    let daemon = Daemon::start(
-        "recsnap",
-        &["--config", config.to_str().expect("temp paths are UTF-8")],
-    );
-    let _ = std::fs::remove_file(&config);
+    let daemon = Daemon::start_stoppable("recsnap");
     let file = temp("snapshot-not-taken.mcap");
     daemon.signal(Signal::SIGSTOP);
     let mut recorder = Background::start(

@@ -137,15 +137,16 @@ fn recording_start(
     }
 }
 
-/// The warning for a daemon that did not say how it is configured.
-/// The request for a snapshot at the start was not taken (`why`): the
-/// file re-executes only from the daemon's next once-a-second snapshot.
+/// The warning for a request for a snapshot at the start that was not
+/// taken (`why`): the file re-executes only from the daemon's next
+/// once-a-second snapshot.
 fn warn_snapshot_not_taken(instance: &str, why: &dyn std::fmt::Display) {
     eprintln!(
         "usmctl: warning: usmd on instance '{instance}' did not take the request for a controller snapshot ({why}); the recording re-executes only from the daemon's next snapshot, up to a second in"
     );
 }
 
+/// The warning for a daemon that did not say how it is configured.
 fn warn_no_description(instance: &str) {
     eprintln!(
         "usmctl: warning: usmd on instance '{instance}' sent no description; the recording will lack its configuration and cannot be re-executed"
