@@ -174,6 +174,12 @@ impl SimulatedMotor {
         (self.angle_counts + noise).floor() as i64
     }
 
+    /// The rotor's angle, counts, not floored: what a model of the motor
+    /// knows and the encoder does not show.
+    pub fn angle_counts(&self) -> f64 {
+        self.angle_counts
+    }
+
     /// The rotor's angle floored to whole counts: what the encoder reads
     /// without its read noise (the reference marks follow this; it draws
     /// nothing from the noise generator).
