@@ -180,6 +180,13 @@ impl SimulatedMotor {
         self.angle_counts
     }
 
+    /// Puts the rotor at `angle_counts`, turning at `speed_counts_per_s`:
+    /// for a model of the motor that the encoder's reading corrects.
+    pub fn place(&mut self, angle_counts: f64, speed_counts_per_s: f64) {
+        self.angle_counts = angle_counts;
+        self.speed_counts_per_s = speed_counts_per_s;
+    }
+
     /// The rotor's angle floored to whole counts: what the encoder reads
     /// without its read noise (the reference marks follow this; it draws
     /// nothing from the noise generator).
