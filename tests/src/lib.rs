@@ -146,6 +146,13 @@ impl Emulator {
     pub fn status(&self) -> serde_json::Value {
         self.try_status().expect("emulator status")
     }
+
+    /// Sends the emulator a signal (SIGSTOP: descheduled, as a loaded
+    /// machine does to it).
+    pub fn signal(&self, signal: Signal) {
+        let child = self.child.as_ref().expect("emulator running");
+        kill(Pid::from_raw(child.id() as i32), signal).expect("signal usm-fpga-emu");
+    }
 }
 
 impl Drop for Emulator {

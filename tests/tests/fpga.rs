@@ -39,6 +39,46 @@ fn setpoint_36deg_reaches_1000_counts_on_the_emulated_fpga() {
 }
 
 #[test]
+fn a_descheduled_emulator_shows_the_daemon_no_encoder_jump() {
+    let emulator = Emulator::start("emu-stall", &[]);
+    let daemon = Daemon::start_on_emulator("hw-stall", &emulator);
+    assert!(usmctl(&daemon.instance, &["enable"]).status.success());
+    assert!(
+        usmctl(&daemon.instance, &["setpoint", "--relative", "360deg"])
+            .status
+            .success()
+    );
+    // At full speed: about 5 counts a period.
+    let start = Instant::now();
+    while status_json(&daemon.instance)["position_counts"]
+        .as_i64()
+        .unwrap_or(0)
+        < 500
+    {
+        assert!(start.elapsed() < HANG_LIMIT, "the rotor never got going");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    // Descheduled for 150 ms, as a loaded machine does (short of the
+    // supervisor's 300 ms stall): caught up 100 ms at once, as the emulator
+    // did, that was 470 counts in one period, against the 200 the
+    // supervisor believes, and an encoder fault.
+    emulator.signal(Signal::SIGSTOP);
+    std::thread::sleep(Duration::from_millis(150));
+    emulator.signal(Signal::SIGCONT);
+    std::thread::sleep(Duration::from_millis(100));
+    let status = status_json(&daemon.instance);
+    assert_eq!(status["mode"], "enabled", "{status}");
+    assert_eq!(status["fault"], "none", "{status}");
+    // And the move still ends on its target.
+    let start = Instant::now();
+    while status_json(&daemon.instance)["on_target"] != true {
+        assert!(start.elapsed() < HANG_LIMIT, "the move never ended");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert_position_on_target(&daemon.instance, 10_000);
+}
+
+#[test]
 fn a_stopped_daemon_trips_the_watchdog_and_the_drive_goes_off() {
     let emulator = Emulator::start("emu-wd", &[]);
     let daemon = Daemon::start_on_emulator("hw-wd", &emulator);

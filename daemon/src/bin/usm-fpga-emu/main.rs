@@ -14,6 +14,14 @@ use usm_control::motor::MotorParams;
 use usmd::backend::fpga::RegisterMap;
 use usmd::backend::fpga::emulator::{EmulatorOptions, FpgaEmulator, RegisterState, index_at_raw};
 
+/// The longest step the emulator takes at once. A core is never
+/// descheduled; a descheduled emulator's motor pauses instead of catching
+/// up, which would show the daemon an encoder jump no motor makes: the
+/// default motor at full speed passes the supervisor's 200 counts a period
+/// in 42 ms, and a loaded machine stalls an emulator that long (10 ms is
+/// 47 counts of it).
+const MAX_CATCH_UP: Duration = Duration::from_millis(10);
+
 #[derive(Debug, Parser)]
 #[command(
     name = "usm-fpga-emu",
@@ -197,8 +205,7 @@ fn run(cli: &Cli) -> Result<()> {
     while !stop.load(Ordering::Relaxed) {
         std::thread::sleep(step);
         let now = Instant::now();
-        // A descheduled emulator catches up, but never by more than 100 ms at once.
-        let dt = now.duration_since(last).min(Duration::from_millis(100));
+        let dt = now.duration_since(last).min(MAX_CATCH_UP);
         last = now;
         emulator.step(dt.as_secs_f64());
     }
