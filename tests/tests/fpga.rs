@@ -38,16 +38,22 @@ fn setpoint_36deg_reaches_1000_counts_on_the_emulated_fpga() {
     assert_eq!(registers["watchdog_enabled"], false, "{registers}");
 }
 
-#[test]
-fn a_descheduled_emulator_shows_the_daemon_no_encoder_jump() {
-    let emulator = Emulator::start("emu-stall", &[]);
-    let daemon = Daemon::start_on_emulator("hw-stall", &emulator);
+/// usmd on the emulated FPGA, enabled and sent a turn on.
+fn turning_a_turn(tag: &str) -> (Emulator, Daemon) {
+    let emulator = Emulator::start(&format!("emu-{tag}"), &[]);
+    let daemon = Daemon::start_on_emulator(&format!("hw-{tag}"), &emulator);
     assert!(usmctl(&daemon.instance, &["enable"]).status.success());
     assert!(
         usmctl(&daemon.instance, &["setpoint", "--relative", "360deg"])
             .status
             .success()
     );
+    (emulator, daemon)
+}
+
+#[test]
+fn a_descheduled_emulator_shows_the_daemon_no_encoder_jump() {
+    let (emulator, daemon) = turning_a_turn("stall");
     // At full speed: about 5 counts a period.
     let start = Instant::now();
     while status_json(&daemon.instance)["position_counts"]
@@ -80,14 +86,7 @@ fn a_descheduled_emulator_shows_the_daemon_no_encoder_jump() {
 
 #[test]
 fn a_stopped_daemon_trips_the_watchdog_and_the_drive_goes_off() {
-    let emulator = Emulator::start("emu-wd", &[]);
-    let daemon = Daemon::start_on_emulator("hw-wd", &emulator);
-    assert!(usmctl(&daemon.instance, &["enable"]).status.success());
-    assert!(
-        usmctl(&daemon.instance, &["setpoint", "--relative", "360deg"])
-            .status
-            .success()
-    );
+    let (emulator, daemon) = turning_a_turn("wd");
     let start = Instant::now();
     while emulator.status()["drive_enabled"] != true {
         assert!(start.elapsed() < HANG_LIMIT, "the drive never came on");
