@@ -22,7 +22,7 @@ const CORRECTION_INSET_COUNTS: f64 = 0.02;
 /// many counts more than the best copy's.
 const SET_ASIDE_COUNTS: f64 = 0.1;
 
-struct Copy {
+struct MotorCopy {
     motor: SimulatedMotor,
     /// Counts the copy's angle had to be moved by to stay in the count read.
     corrected_counts: f64,
@@ -32,7 +32,7 @@ pub struct Planner {
     truth: MotorParams,
     knowledge: Knowledge,
     /// Empty until the first tick with a target away from the rotor.
-    copies: Vec<Copy>,
+    copies: Vec<MotorCopy>,
     fallback: SelfTuningController,
     /// The phase applied since the last tick.
     applied_deg: f64,
@@ -162,7 +162,7 @@ impl PositionController for Planner {
         if self.copies.is_empty() && (exact || direction != 0.0) {
             self.copies = copies(&self.truth, self.knowledge, position_counts, direction)
                 .into_iter()
-                .map(|motor| Copy {
+                .map(|motor| MotorCopy {
                     motor,
                     corrected_counts: 0.0,
                 })
