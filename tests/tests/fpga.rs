@@ -82,6 +82,11 @@ fn a_descheduled_emulator_shows_the_daemon_no_encoder_jump() {
         std::thread::sleep(Duration::from_millis(20));
     }
     assert_position_on_target(&daemon.instance, 10_000);
+    // A rotor stopped at the full drive is no dead-zone to learn.
+    let learned = status_json(&daemon.instance)["dead_zone_estimate_deg"]
+        .as_f64()
+        .unwrap_or(f64::NAN);
+    assert!(learned < 10.0, "dead-zone estimate {learned}°");
 }
 
 #[test]

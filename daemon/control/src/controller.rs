@@ -222,8 +222,8 @@ impl SelfTuningController {
             let compensated = self.dead_zone.compensate_with(
                 &readings,
                 error,
-                phase_deg,
-                previous_phase_deg,
+                (phase_deg, previous_phase_deg),
+                limit,
                 pulse.is_none(),
             ) + pulse.map_or(0.0, |pulse| error.signum() * pulse.boost_deg);
             if drive_off {

@@ -104,8 +104,8 @@ impl DeadZoneLearner {
         self.compensate_with(
             &Course::new(course),
             error_counts,
-            phase_deg,
-            previous_phase_deg,
+            (phase_deg, previous_phase_deg),
+            90.0,
             true,
         )
     }
@@ -119,13 +119,18 @@ impl DeadZoneLearner {
     /// `ramp_when_stalled`: not during the last count's pulses and the
     /// rests between them, where the rotor is meant to rest and a pulse of
     /// one tick breaks away above the dead-zone a steady drive needs (the
-    /// pulses grow on their own, by [`Self::ticks_stalled`]).
+    /// pulses grow on their own, by [`Self::ticks_stalled`]). Nor does a
+    /// rotor stalled with the law's phase at `phase_limit_deg` teach φ̂
+    /// anything: no dead-zone stops a full drive (a blocked rotor, or an
+    /// encoder that stopped counting, does), and φ̂ added to it changes
+    /// nothing; learned there, it reached its 45° ceiling and drove every
+    /// small move after.
     pub fn compensate_with(
         &mut self,
         course: &Course,
         error_counts: f64,
-        phase_deg: f64,
-        previous_phase_deg: f64,
+        (phase_deg, previous_phase_deg): (f64, f64),
+        phase_limit_deg: f64,
         ramp_when_stalled: bool,
     ) -> f64 {
         let Course { readings, flickers } = *course;
@@ -171,7 +176,9 @@ impl DeadZoneLearner {
         } else {
             error_sign
         };
-        let stalled = ramp_when_stalled && self.ticks_without_motion >= STALL_TICKS;
+        let stalled = ramp_when_stalled
+            && self.ticks_without_motion >= STALL_TICKS
+            && phase_deg.abs() < phase_limit_deg;
         let estimate = self.towards(direction);
         if stalled {
             let ramp = if flickers || error_counts.abs() >= QUICK_RAMP_COUNTS {
@@ -184,7 +191,10 @@ impl DeadZoneLearner {
         // The estimate now is the one applied the tick before (no ramp on
         // a tick that moved), so the phase that moved the rotor was the
         // law's then plus it.
-        if broke_away && previous_phase_deg * direction >= 0.0 {
+        if broke_away
+            && previous_phase_deg * direction >= 0.0
+            && previous_phase_deg.abs() < phase_limit_deg
+        {
             let moving_deg = previous_phase_deg.abs() + *estimate;
             *estimate = estimate
                 .max(moving_deg - BREAKAWAY_MARGIN_DEG)
@@ -224,6 +234,22 @@ impl DeadZoneLearner {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_rotor_stalled_at_the_phase_limit_teaches_nothing() {
+        let mut learner = DeadZoneLearner::default();
+        // Blocked for 100 ticks at the full drive, then free again.
+        for _ in 0..100 {
+            assert_eq!(learner.compensate(&[100.0], 500.0, 90.0, 90.0), 90.0);
+        }
+        learner.compensate(&[101.0], 499.0, 90.0, 90.0);
+        assert_eq!(learner.estimate_towards_deg(1.0), 0.0);
+        // Short of the limit, the same stall ramps.
+        for _ in 0..100 {
+            learner.compensate(&[101.0], 499.0, 60.0, 60.0);
+        }
+        assert!(learner.estimate_towards_deg(1.0) > 10.0);
+    }
 
     #[test]
     fn ramps_while_stalled_and_stops_ramping_once_moving() {
