@@ -31,7 +31,7 @@ use planner::Planner;
 
 /// What `outcome` missed on one motor, in the report's words.
 fn misses(member: &Member, outcome: &Outcome) -> Vec<String> {
-    let (error_allowed, overshoot_allowed) = if member.noisy() { (1, 2) } else { (0, 0) };
+    let (error_allowed, overshoot_allowed) = member.allowed_counts();
     let mut missed = Vec::new();
     for step in &outcome.steps {
         if step.final_error_counts.abs() > error_allowed {

@@ -71,6 +71,12 @@ impl Member {
         }
     }
 
+    /// The final error and the overshoot the targets allow this motor,
+    /// counts: a count and two where its encoder is noisy, none otherwise.
+    pub fn allowed_counts(&self) -> (i64, i64) {
+        if self.noisy() { (1, 2) } else { (0, 0) }
+    }
+
     pub fn noisy(&self) -> bool {
         self.motor.encoder_noise_counts > 0.0
     }
@@ -253,7 +259,7 @@ impl Outcome {
     }
 
     fn judge(&mut self, member: &Member) {
-        let (error_bound, overshoot_bound) = if member.noisy() { (1, 2) } else { (0, 0) };
+        let (error_bound, overshoot_bound) = member.allowed_counts();
         self.settle_ratio_980 = self
             .steps
             .iter()
