@@ -144,7 +144,7 @@ fn files_that_cannot_be_trusted_are_refused_in_one_line() {
     }
     let error = Recording::open(&newer).unwrap_err().to_string();
     assert!(
-        error.contains("schema v99") && error.contains("reads schema v5"),
+        error.contains("schema v99") && error.contains("reads schema v6"),
         "{error}"
     );
 

@@ -56,7 +56,7 @@ wire_enum! {
 
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
-#[type_name("usm.v5.CommandRequest")]
+#[type_name("usm.v6.CommandRequest")]
 pub struct CommandRequest {
     pub value: f64,
     /// Limits of a profiled move, per second (squared, cubed) in their
@@ -306,7 +306,7 @@ impl RejectReason {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
-#[type_name("usm.v5.CommandReply")]
+#[type_name("usm.v6.CommandReply")]
 pub struct CommandReply {
     /// Id the loop reports in `StateSample::last_command_id` once applied; 0 if rejected.
     pub command_id: u64,

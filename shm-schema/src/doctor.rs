@@ -86,7 +86,7 @@ impl DoctorReport {
 /// A [`DoctorReport`] as JSON in fixed-size shared memory.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("usm.v5.DoctorSample")]
+#[type_name("usm.v6.DoctorSample")]
 pub struct DoctorSample {
     pub json: [u8; DOCTOR_JSON_CAPACITY],
     pub json_len: u32,

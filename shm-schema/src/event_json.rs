@@ -6,7 +6,7 @@ use crate::{FaultCode, Mode, ModeEvent};
 use serde_json::{Value, json};
 
 /// The schema name of [`event_json`]'s objects.
-pub const EVENT_SCHEMA: &str = "usm.v5.Event";
+pub const EVENT_SCHEMA: &str = "usm.v6.Event";
 
 /// One event: the modes by name, the fault in words (null for none).
 pub fn event_json(event: &ModeEvent) -> Value {

@@ -14,7 +14,7 @@ pub const EVENT_HISTORY: usize = 16;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
-#[type_name("usm.v5.ModeEvent")]
+#[type_name("usm.v6.ModeEvent")]
 pub struct ModeEvent {
     /// Tick of the first sample in the new mode.
     pub tick: u64,

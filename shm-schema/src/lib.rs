@@ -46,7 +46,7 @@ pub use stats::{LatencyHistogram, StatsSample};
 /// Version of the payload layouts in this crate. It is stored in every
 /// payload and is part of every iceoryx2 type name, so a client built against
 /// another version is refused by iceoryx2 and can say so in words.
-pub const SCHEMA_VERSION: u32 = 5;
+pub const SCHEMA_VERSION: u32 = 6;
 
 /// Encoder counts per motor revolution unless configured otherwise:
 /// 2500 pulses/rev, quadrature-decoded ×4 (0.036° per count).

@@ -14,7 +14,7 @@ pub const PARAMETER_REPLY_CAPACITY: usize = 2048;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("usm.v5.ParameterRequest")]
+#[type_name("usm.v6.ParameterRequest")]
 pub struct ParameterRequest {
     /// `kp=4 velocity=80deg/s …`, UTF-8, `len` bytes; none to only read.
     pub text: [u8; PARAMETER_TEXT_CAPACITY],
@@ -44,7 +44,7 @@ impl ParameterRequest {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("usm.v5.ParameterReply")]
+#[type_name("usm.v6.ParameterReply")]
 pub struct ParameterReply {
     /// The loop reports this id in `StateSample::last_command_id` once it
     /// has applied the change; 0 when nothing was to change or refused.

@@ -19,7 +19,7 @@ pub const CONFIG_JSON_CAPACITY: usize = 8192;
 /// computation bit for bit from the next tick.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
-#[type_name("usm.v5.ControllerSnapshot")]
+#[type_name("usm.v6.ControllerSnapshot")]
 pub struct ControllerSnapshot {
     /// The snapshot is the state at the end of this tick.
     pub tick: u64,
@@ -62,6 +62,47 @@ pub struct ControllerSnapshot {
     pub lag_full_speed_positive: f64,
     #[serde(default)]
     pub lag_full_speed_negative: f64,
+    /// The short-move planner (absent from recordings of schema 5: none
+    /// planned): the target it judged, the way it drives (±1, 0 when the
+    /// law does), the top speed its grid is centred on, the strongest
+    /// sin φ that left the rotor on its count, where the rotor lies, the
+    /// burst in hand (sin φ, where it began), and the grid's motors still
+    /// consistent, one bit each.
+    #[serde(default)]
+    pub short_move_target_counts: f64,
+    #[serde(default)]
+    pub short_move_direction: f64,
+    #[serde(default)]
+    pub short_move_measured_speed: f64,
+    #[serde(default)]
+    pub short_move_speed_span: f64,
+    #[serde(default)]
+    pub short_move_floor_sin: f64,
+    #[serde(default)]
+    pub short_move_position_low: f64,
+    #[serde(default)]
+    pub short_move_position_high: f64,
+    #[serde(default)]
+    pub short_move_burst_sin: f64,
+    #[serde(default)]
+    pub short_move_burst_start_counts: f64,
+    #[serde(default)]
+    pub short_move_feasible: [[u64; 32]; 2],
+    /// 1 when `short_move_target_counts` holds a target; the burst's ticks
+    /// and those left; 1 while its travel is yet to be read; the ticks the
+    /// drive has been off and those to wait for rest.
+    #[serde(default)]
+    pub short_move_target_known: u32,
+    #[serde(default)]
+    pub short_move_burst_ticks: u32,
+    #[serde(default)]
+    pub short_move_burst_left: u32,
+    #[serde(default)]
+    pub short_move_pending: u32,
+    #[serde(default)]
+    pub short_move_off_ticks: u32,
+    #[serde(default)]
+    pub short_move_wait_ticks: u32,
     pub lag_run_ticks: u32,
     pub lag_run_active: u32,
     pub ticks_at_rest: u32,
@@ -105,6 +146,22 @@ impl Default for ControllerSnapshot {
             lag_run_direction: 0.0,
             lag_full_speed_positive: 0.0,
             lag_full_speed_negative: 0.0,
+            short_move_target_counts: 0.0,
+            short_move_direction: 0.0,
+            short_move_measured_speed: 0.0,
+            short_move_speed_span: 0.0,
+            short_move_floor_sin: 0.0,
+            short_move_position_low: 0.0,
+            short_move_position_high: 0.0,
+            short_move_burst_sin: 0.0,
+            short_move_burst_start_counts: 0.0,
+            short_move_feasible: [[0; 32]; 2],
+            short_move_target_known: 0,
+            short_move_burst_ticks: 0,
+            short_move_burst_left: 0,
+            short_move_pending: 0,
+            short_move_off_ticks: 0,
+            short_move_wait_ticks: 0,
             lag_run_ticks: 0,
             lag_run_active: 0,
             ticks_at_rest: 0,
@@ -123,7 +180,7 @@ impl Default for ControllerSnapshot {
 /// history, so a subscriber that comes later still gets it).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("usm.v5.InfoSample")]
+#[type_name("usm.v6.InfoSample")]
 pub struct InfoSample {
     /// The daemon's version, UTF-8, NUL-padded.
     pub daemon_version: [u8; 32],
@@ -178,7 +235,7 @@ impl InfoSample {
 /// One request the daemon answered, and its answer.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[repr(C)]
-#[type_name("usm.v5.CommandLogEntry")]
+#[type_name("usm.v6.CommandLogEntry")]
 pub struct CommandLogEntry {
     /// CLOCK_MONOTONIC time the daemon answered, ns.
     pub answered_ns: u64,

@@ -161,7 +161,7 @@ impl FaultCode {
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Serialize, Deserialize, JsonSchema)]
 #[serde(default)]
 #[repr(C)]
-#[type_name("usm.v5.StateSample")]
+#[type_name("usm.v6.StateSample")]
 pub struct StateSample {
     /// Grows by one per published sample; a gap means a subscriber missed samples.
     pub seq: u64,

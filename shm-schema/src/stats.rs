@@ -117,7 +117,7 @@ impl LatencyHistogram {
 /// The loop's timing since it started, published about once a second.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("usm.v5.StatsSample")]
+#[type_name("usm.v6.StatsSample")]
 pub struct StatsSample {
     /// The tick these statistics end with.
     pub tick: u64,

@@ -14,7 +14,7 @@ pub const TRAJECTORY_LOOKAHEAD_S: f64 = 0.5;
 
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("usm.v5.TrajectoryPoint")]
+#[type_name("usm.v6.TrajectoryPoint")]
 pub struct TrajectoryPoint {
     /// Seconds since the stream's first point (which is at 0).
     pub time_s: f64,

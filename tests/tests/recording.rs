@@ -150,7 +150,7 @@ fn a_live_recording_holds_the_changes_of_mode_made_while_it_ran() {
         if message.channel.topic == "/usm/events" {
             assert_eq!(
                 message.channel.schema.as_ref().map(|s| s.name.as_str()),
-                Some("usm.v5.Event")
+                Some("usm.v6.Event")
             );
             events.push(serde_json::from_slice::<serde_json::Value>(&message.data).unwrap());
         }

@@ -117,7 +117,7 @@ pub fn stats_from_json(value: &Value) -> Option<StatsSample> {
 }
 
 /// The schema name of [`stats_json`]'s objects.
-pub const STATS_SCHEMA: &str = "usm.v5.Stats";
+pub const STATS_SCHEMA: &str = "usm.v6.Stats";
 
 /// The JSON schema of [`stats_json`]'s objects.
 pub fn stats_schema() -> Value {

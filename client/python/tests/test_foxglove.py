@@ -158,7 +158,7 @@ def test_channels_and_schemas_are_advertised(bridge):
             assert (channel.encoding, channel.schema_encoding) == ("json", "jsonschema"), topic
             assert isinstance(channel.schema, dict) and channel.schema, topic
         state = client.channels["/usm/state"]
-        assert state.schema_name == "usm.v5.StateSample"
+        assert state.schema_name == "usm.v6.StateSample"
         assert {"seq", "position_counts", "setpoint_counts", "phase_deg"} <= set(
             state.schema["properties"])
 

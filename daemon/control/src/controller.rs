@@ -17,6 +17,7 @@ use crate::orders::{MAX_N, ModelOrders};
 use crate::position_controller::{ActiveLaw, ControlOutput, Health, PositionController, Telemetry};
 use crate::pulse::last_count_pulse;
 use crate::rls::{Rls, RlsConfig, THETA_CAPACITY, Vector};
+use crate::short_move::{MotorFacts, ShortMove};
 use crate::state::{ControllerState, HISTORY_LEN as HISTORY};
 use crate::trend::ReferenceTrend;
 
@@ -60,6 +61,8 @@ pub struct SelfTuningController {
     trend: ReferenceTrend,
     /// The motor's speed lag, for braking on a held reference.
     lag: LagEstimator,
+    /// Short moves from rest on a held reference, planned in bursts.
+    short_move: ShortMove,
 }
 
 impl SelfTuningController {
@@ -85,6 +88,7 @@ impl SelfTuningController {
             ticks_at_rest: 0,
             trend: ReferenceTrend::default(),
             lag: LagEstimator::default(),
+            short_move: ShortMove::default(),
         })
     }
 
@@ -119,17 +123,42 @@ impl SelfTuningController {
             self.trend.rest_at(setpoint_counts);
         }
         self.prime(position_counts);
+        if position_counts == self.y_past[0] {
+            self.ticks_at_rest = self.ticks_at_rest.saturating_add(1);
+        } else {
+            self.ticks_at_rest = 0;
+        }
+        // A short move's bursts are the drive's; the histories see the
+        // drive off, as between enables, so the law takes over cleanly.
+        let settling = self.config.braking && self.config.dead_zone_learning && !moving;
+        let facts = MotorFacts {
+            lag_ticks: self.lag.lag_ticks(),
+            full_speed: [
+                self.lag.driven_speed_counts_per_tick(90.0),
+                self.lag.driven_speed_counts_per_tick(-90.0),
+            ],
+            phase_limit_deg: self.config.phase_limit_deg,
+            ticks_at_rest: self.ticks_at_rest,
+        };
+        if let Some(phase_deg) =
+            self.short_move
+                .next_phase_deg(position_counts, setpoint_counts, settling, &facts)
+        {
+            self.push_history(position_counts, 0.0);
+            self.dead_zone.observe_without_drive(position_counts);
+            self.lag.interrupt();
+            return ControlOutput {
+                u0: 0.0,
+                phase_deg,
+                innovation: 0.0,
+            };
+        }
         let orders = self.orders;
         let (n, m, d) = (orders.n(), orders.m(), orders.d());
         let mut phi = Vector::zeros();
         phi.rows_mut(0, n).copy_from_slice(&self.y_past[..n]);
         phi.rows_mut(n, m + 1)
             .copy_from_slice(&self.u0_past[d - 1..d + m]);
-        if position_counts == self.y_past[0] {
-            self.ticks_at_rest = self.ticks_at_rest.saturating_add(1);
-        } else {
-            self.ticks_at_rest = 0;
-        }
         let at_rest = self.ticks_at_rest >= REST_TICKS;
         let update = self.rls.update(&phi, position_counts, at_rest);
         self.reinitialised = update.reset;
@@ -189,7 +218,6 @@ impl SelfTuningController {
         // never at rest for long: there the rotor is driven on, as the
         // dead-zone learner judges the mean, until the readings' median
         // says it is in the target's count.
-        let settling = braking && learning && !moving;
         let held = settling && !readings.flickers;
         let on_target = settling
             && if readings.flickers {
@@ -326,6 +354,7 @@ impl SelfTuningController {
             primed: self.primed,
             dead_zone: self.dead_zone.save(),
             lag: self.lag.save(),
+            short_move: self.short_move.save(),
             reference_past: self.trend.ahead_counts(),
             live: self.config.live(),
         }
@@ -346,6 +375,7 @@ impl SelfTuningController {
         self.u0_past = state.u0_past;
         self.dead_zone.load(&state.dead_zone);
         self.lag.load(&state.lag);
+        self.short_move.load(&state.short_move);
         self.trend = ReferenceTrend::from_ahead_counts(state.reference_past);
         self.retune(&state.live);
     }
@@ -530,9 +560,12 @@ mod tests {
         assert_eq!(output.phase_deg, -90.0);
     }
 
-    /// The ticks of 40 on which a rotor held still at `position` is driven.
+    /// The ticks of 40 on which a rotor held still at `position` is driven,
+    /// after a first tick on the target: the target is then the law's, as
+    /// at the end of a long move, not a short move's.
     fn driven_ticks(config: ControllerConfig, position: f64, moving: bool) -> Vec<usize> {
         let mut controller = SelfTuningController::new(config).unwrap();
+        controller.next_control_output_along(1000.0, 1000.0, moving);
         (0..40)
             .filter(|_| {
                 controller
@@ -546,10 +579,9 @@ mod tests {
     #[test]
     fn the_last_count_of_a_held_target_is_pulsed_and_the_target_left_undriven() {
         let default = ControllerConfig::default();
-        // Under the 8-tick prior lag: one tick in 17, after 16 at rest
-        // (the first reading already counts as one).
-        assert_eq!(driven_ticks(default, 999.0, false), [15, 32]);
-        assert_eq!(driven_ticks(default, 1001.0, false), [15, 32]);
+        // Under the 8-tick prior lag: one tick in 17, after 16 at rest.
+        assert_eq!(driven_ticks(default, 999.0, false), [16, 33]);
+        assert_eq!(driven_ticks(default, 1001.0, false), [16, 33]);
         assert!(driven_ticks(default, 1000.0, false).is_empty());
         // Two counts out, on a moving reference, without braking or
         // without the learner: driven every tick, as the law alone.
@@ -580,6 +612,8 @@ mod tests {
         ];
         let phases_along = |centre: f64, offsets: &[f64]| {
             let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+            // A first tick on the target makes it the law's, not a short move's.
+            controller.next_control_output_along(1000.0, 1000.0, false);
             let phases: Vec<f64> = offsets
                 .iter()
                 .map(|offset| {
@@ -608,11 +642,12 @@ mod tests {
         let on_target = phases_along(1000.0, &lopsided);
         assert!(on_target.iter().all(|phase| *phase == 0.0), "{on_target:?}");
         // Two counts short: driven towards the target (but for the ticks
-        // the brake sees the reading come a count nearer).
+        // the brake sees the reading come a count nearer: four of ten
+        // from 1002, after the tick on 1000).
         for (centre, direction) in [(998.0, 1.0), (1002.0, -1.0)] {
             let phases = phases(centre);
             let driven = phases.iter().filter(|phase| **phase * direction > 0.0);
-            assert!(driven.count() >= 7, "{phases:?}");
+            assert!(driven.count() >= 6, "{centre} {phases:?}");
             assert!(
                 phases.iter().all(|phase| *phase * direction >= 0.0),
                 "{phases:?}"
@@ -672,7 +707,8 @@ mod tests {
             let mut state = controller.state();
             state.lag.full_speed_counts_per_tick = [full_speed; 2];
             controller.restore(&state);
-            (960..=990)
+            // From 41 counts out: the law's target, not a short move's.
+            (959..=990)
                 .map(|position| {
                     let output =
                         controller.next_control_output_along(f64::from(position), 1000.0, false);

@@ -23,6 +23,7 @@ mod pid;
 mod position_controller;
 mod pulse;
 mod rls;
+mod short_move;
 mod state;
 mod trend;
 
@@ -38,5 +39,8 @@ pub use orders::{MAX_D, MAX_M, MAX_N, ModelOrders, ModelOrdersError};
 pub use pid::{PidConfig, PidConfigError, PidController};
 pub use position_controller::{ActiveLaw, ControlOutput, Health, PositionController, Telemetry};
 pub use rls::{Rls, RlsConfig, RlsUpdate, THETA_CAPACITY, Vector};
-pub use state::{ControllerState, DeadZoneState, HISTORY_LEN, LagState, REFERENCE_PAST_LEN};
+pub use short_move::GRID_WORDS;
+pub use state::{
+    ControllerState, DeadZoneState, HISTORY_LEN, LagState, REFERENCE_PAST_LEN, ShortMoveState,
+};
 pub use trend::ReferenceTrend;

@@ -6,6 +6,7 @@ use crate::config::LiveSettings;
 pub use crate::lag::LagState;
 use crate::orders::{MAX_D, MAX_M, MAX_N};
 use crate::rls::THETA_CAPACITY;
+pub use crate::short_move::ShortMoveState;
 
 /// Entries of the controller's input histories.
 pub const HISTORY_LEN: usize = MAX_D + MAX_M + 1;
@@ -38,6 +39,8 @@ pub struct ControllerState {
     pub dead_zone: DeadZoneState,
     /// The lag estimator's (for braking on a held reference).
     pub lag: LagState,
+    /// The short move's planner's.
+    pub short_move: ShortMoveState,
     /// w(k+d), w(k+d−1), … as fed to the law: the course its feed-forward reads.
     pub reference_past: [f64; REFERENCE_PAST_LEN],
     /// The gains and law in force (they change with `usmctl set`).

@@ -32,7 +32,7 @@ pub const EVENTS_TOPIC: &str = "/usm/events";
 pub const START_METADATA: &str = "usm.recording";
 pub const END_METADATA: &str = "usm.recording.end";
 /// The schema name of the state messages, recorded and live.
-pub const STATE_SCHEMA: &str = "usm.v5.StateSample";
+pub const STATE_SCHEMA: &str = "usm.v6.StateSample";
 
 /// A type's JSON schema as a recording's channel (and the live Foxglove
 /// view's) carries it.

@@ -4,17 +4,20 @@
 //! recording is re-executed from one.
 
 use usm_control::{
-    ControllerState, DeadZoneState, HISTORY_LEN, LagState, Law, LiveSettings, REFERENCE_PAST_LEN,
+    ControllerState, DeadZoneState, GRID_WORDS, HISTORY_LEN, LagState, Law, LiveSettings,
+    REFERENCE_PAST_LEN, ShortMoveState,
 };
 use usm_shm_schema::ControllerSnapshot;
 use usm_shm_schema::snapshot::HISTORY_CAPACITY;
 
-// The wire's histories hold the controller's.
+// The wire's histories hold the controller's, and its grid the planner's.
 const _: () = assert!(HISTORY_LEN <= HISTORY_CAPACITY && REFERENCE_PAST_LEN <= HISTORY_CAPACITY);
+const _: () = assert!(GRID_WORDS == 64);
 
 /// The snapshot of `state` taken after tick `tick` (state sample `seq`).
 pub fn to_snapshot(state: &ControllerState, tick: u64, seq: u64) -> ControllerSnapshot {
     let dead_zone = &state.dead_zone;
+    let short_move = &state.short_move;
     let mut snapshot = ControllerSnapshot {
         tick,
         seq,
@@ -36,6 +39,21 @@ pub fn to_snapshot(state: &ControllerState, tick: u64, seq: u64) -> ControllerSn
         lag_run_direction: state.lag.run_direction,
         lag_full_speed_positive: state.lag.full_speed_counts_per_tick[0],
         lag_full_speed_negative: state.lag.full_speed_counts_per_tick[1],
+        short_move_target_counts: short_move.target_counts,
+        short_move_direction: short_move.direction,
+        short_move_measured_speed: short_move.measured_speed,
+        short_move_speed_span: short_move.speed_span,
+        short_move_floor_sin: short_move.floor_sin,
+        short_move_position_low: short_move.position_low,
+        short_move_position_high: short_move.position_high,
+        short_move_burst_sin: short_move.burst_sin,
+        short_move_burst_start_counts: short_move.burst_start_counts,
+        short_move_target_known: u32::from(short_move.target_known),
+        short_move_burst_ticks: short_move.burst_ticks,
+        short_move_burst_left: short_move.burst_left,
+        short_move_pending: u32::from(short_move.pending),
+        short_move_off_ticks: short_move.off_ticks,
+        short_move_wait_ticks: short_move.wait_ticks,
         lag_run_ticks: state.lag.run_ticks.unwrap_or(0),
         lag_run_active: u32::from(state.lag.run_ticks.is_some()),
         kp: state.live.kp,
@@ -54,7 +72,43 @@ pub fn to_snapshot(state: &ControllerState, tick: u64, seq: u64) -> ControllerSn
     snapshot.y_past[..HISTORY_LEN].copy_from_slice(&state.y_past);
     snapshot.u0_past[..HISTORY_LEN].copy_from_slice(&state.u0_past);
     snapshot.reference_past[..REFERENCE_PAST_LEN].copy_from_slice(&state.reference_past);
+    for (half, words) in snapshot
+        .short_move_feasible
+        .iter_mut()
+        .zip(short_move.feasible.chunks(32))
+    {
+        half.copy_from_slice(words);
+    }
     snapshot
+}
+
+/// The short-move planner's state a snapshot holds.
+fn short_move_state(snapshot: &ControllerSnapshot) -> ShortMoveState {
+    let mut feasible = [0; GRID_WORDS];
+    for (words, half) in feasible
+        .chunks_mut(32)
+        .zip(snapshot.short_move_feasible.iter())
+    {
+        words.copy_from_slice(half);
+    }
+    ShortMoveState {
+        target_known: snapshot.short_move_target_known != 0,
+        target_counts: snapshot.short_move_target_counts,
+        direction: snapshot.short_move_direction,
+        measured_speed: snapshot.short_move_measured_speed,
+        speed_span: snapshot.short_move_speed_span,
+        feasible,
+        floor_sin: snapshot.short_move_floor_sin,
+        position_low: snapshot.short_move_position_low,
+        position_high: snapshot.short_move_position_high,
+        burst_sin: snapshot.short_move_burst_sin,
+        burst_ticks: snapshot.short_move_burst_ticks,
+        burst_left: snapshot.short_move_burst_left,
+        burst_start_counts: snapshot.short_move_burst_start_counts,
+        pending: snapshot.short_move_pending != 0,
+        off_ticks: snapshot.short_move_off_ticks,
+        wait_ticks: snapshot.short_move_wait_ticks,
+    }
 }
 
 /// The state a snapshot holds.
@@ -66,6 +120,7 @@ pub fn to_state(snapshot: &ControllerSnapshot) -> ControllerState {
     let mut reference_past = [0.0; REFERENCE_PAST_LEN];
     reference_past.copy_from_slice(&snapshot.reference_past[..REFERENCE_PAST_LEN]);
     ControllerState {
+        short_move: short_move_state(snapshot),
         reference_past,
         live: live_settings(snapshot),
         theta: snapshot.theta,
@@ -134,6 +189,29 @@ mod tests {
         let mut state = controller.state();
         // Measured only on a run at the phase limit, which this is not.
         state.lag.full_speed_counts_per_tick = [4.5, 3.25];
+        // A short move half planned, its grid's words each different.
+        let mut feasible = [0u64; GRID_WORDS];
+        for (index, word) in feasible.iter_mut().enumerate() {
+            *word = (index as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        }
+        state.short_move = ShortMoveState {
+            target_known: true,
+            target_counts: 225.0,
+            direction: -1.0,
+            measured_speed: 4.75,
+            speed_span: 0.125,
+            feasible,
+            floor_sin: 0.0625,
+            position_low: 231.25,
+            position_high: 231.75,
+            burst_sin: 0.5,
+            burst_ticks: 2,
+            burst_left: 1,
+            burst_start_counts: 240.0,
+            pending: true,
+            off_ticks: 3,
+            wait_ticks: 17,
+        };
         let snapshot = to_snapshot(&state, 7, 9);
         assert_eq!((snapshot.tick, snapshot.seq), (7, 9));
         assert_eq!(to_state(&snapshot), state);

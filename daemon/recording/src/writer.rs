@@ -102,12 +102,12 @@ impl RecordingWriter {
             crate::json_schema::<StateSample>(),
         )?;
         let snapshot_channel = channel(
-            "usm.v5.ControllerSnapshot",
+            "usm.v6.ControllerSnapshot",
             SNAPSHOT_TOPIC,
             crate::json_schema::<ControllerSnapshot>(),
         )?;
         let command_channel = channel(
-            "usm.v5.CommandLogEntry",
+            "usm.v6.CommandLogEntry",
             COMMAND_TOPIC,
             crate::json_schema::<CommandLogEntry>(),
         )?;

@@ -62,7 +62,7 @@ impl Channels {
             doctor: channel(
                 context,
                 DOCTOR_TOPIC,
-                "usm.v5.DoctorReport",
+                "usm.v6.DoctorReport",
                 usm_recording::json_schema::<DoctorReport>(),
             )?,
             json: Vec::with_capacity(4096),

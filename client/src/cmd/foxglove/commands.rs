@@ -100,11 +100,11 @@ impl Gate {
         COMMAND_NAMES
             .iter()
             .map(|name| {
-                let schema = ServiceSchema::new(format!("usm.v5.{name}"))
+                let schema = ServiceSchema::new(format!("usm.v6.{name}"))
                     .with_request(
                         "json",
                         Schema::new(
-                            format!("usm.v5.{name}.Request"),
+                            format!("usm.v6.{name}.Request"),
                             "jsonschema",
                             json_command::arguments_schema(name),
                         ),
@@ -112,7 +112,7 @@ impl Gate {
                     .with_response(
                         "json",
                         Schema::new(
-                            format!("usm.v5.{name}.Response"),
+                            format!("usm.v6.{name}.Response"),
                             "jsonschema",
                             json_command::acceptance_schema(),
                         ),
