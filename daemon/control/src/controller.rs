@@ -144,9 +144,7 @@ impl SelfTuningController {
             self.short_move
                 .next_phase_deg(position_counts, setpoint_counts, settling, &facts)
         {
-            self.push_history(position_counts, 0.0);
-            self.dead_zone.observe_without_drive(position_counts);
-            self.lag.interrupt();
+            self.follow_undriven(position_counts);
             return ControlOutput {
                 u0: 0.0,
                 phase_deg,
@@ -309,6 +307,13 @@ impl SelfTuningController {
     /// the estimator learns nothing, so enabling later starts from the truth.
     pub fn observe_without_drive(&mut self, position_counts: f64) {
         self.prime(position_counts);
+        self.follow_undriven(position_counts);
+        // A short move the drive went off in is judged afresh after.
+        self.short_move.interrupt();
+    }
+
+    /// The histories and learners follow a tick the law did not drive.
+    fn follow_undriven(&mut self, position_counts: f64) {
         self.push_history(position_counts, 0.0);
         self.dead_zone.observe_without_drive(position_counts);
         self.lag.interrupt();

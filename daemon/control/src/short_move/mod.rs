@@ -148,6 +148,12 @@ impl ShortMove {
         self.axes = Axes::new(self.state.measured_speed, self.state.speed_span);
     }
 
+    /// The drive went off: a short move under way is dropped, and its
+    /// target judged afresh on the next tick.
+    pub fn interrupt(&mut self) {
+        self.state = ShortMoveState::default();
+    }
+
     /// This tick's phase, degrees, while a short move drives the rotor
     /// at `position_counts` to a `held` target at `setpoint_counts`; None
     /// when the law drives.
@@ -525,7 +531,7 @@ mod tests {
     }
 
     #[test]
-    fn a_reading_that_goes_back_or_a_long_move_is_the_laws() {
+    fn a_reading_that_goes_back_a_long_move_or_the_drive_off_is_the_laws() {
         let mut planner = ShortMove::default();
         // At rest long enough, 20 counts to go: the first burst.
         assert_eq!(
@@ -542,6 +548,20 @@ mod tests {
         // A new target further than the reach, or a moving reference.
         assert_eq!(planner.next_phase_deg(0.0, 41.0, true, &facts(50)), None);
         assert_eq!(planner.next_phase_deg(0.0, 20.0, false, &facts(50)), None);
+        // The drive off in the middle: the target is judged afresh, a
+        // rotor still moving then is the law's, one at rest planned anew.
+        let mut planner = ShortMove::default();
+        assert_eq!(
+            planner.next_phase_deg(0.0, 20.0, true, &facts(50)),
+            Some(90.0)
+        );
+        planner.interrupt();
+        assert_eq!(planner.next_phase_deg(2.0, 20.0, true, &facts(0)), None);
+        planner.interrupt();
+        assert_eq!(
+            planner.next_phase_deg(3.0, 20.0, true, &facts(50)),
+            Some(90.0)
+        );
         // A reading that changes before the first burst.
         let mut planner = ShortMove::default();
         assert_eq!(
