@@ -133,10 +133,7 @@ impl SelfTuningController {
         let settling = self.config.braking && self.config.dead_zone_learning && !moving;
         let facts = MotorFacts {
             lag_ticks: self.lag.lag_ticks(),
-            full_speed: [
-                self.lag.driven_speed_counts_per_tick(90.0),
-                self.lag.driven_speed_counts_per_tick(-90.0),
-            ],
+            full_speed: self.lag.full_speed_counts_per_tick(),
             phase_limit_deg: self.config.phase_limit_deg,
             ticks_at_rest: self.ticks_at_rest,
         };

@@ -134,6 +134,13 @@ impl LagEstimator {
         }
     }
 
+    /// The top speed scaled to 90°, counts per tick, towards positive and
+    /// towards negative: 0 until a run that way (never negative, never
+    /// not a number: [`Self::load`] sees to a state from a file).
+    pub fn full_speed_counts_per_tick(&self) -> [f64; 2] {
+        self.state.full_speed_counts_per_tick
+    }
+
     /// How fast a steady drive at `phase_deg` would carry the rotor,
     /// counts per tick: the top speed that way times sin φ. The motor's
     /// speed goes as sin φ past its dead-zone, which this leaves out (too

@@ -72,6 +72,8 @@ pub fn to_snapshot(state: &ControllerState, tick: u64, seq: u64) -> ControllerSn
     snapshot.y_past[..HISTORY_LEN].copy_from_slice(&state.y_past);
     snapshot.u0_past[..HISTORY_LEN].copy_from_slice(&state.u0_past);
     snapshot.reference_past[..REFERENCE_PAST_LEN].copy_from_slice(&state.reference_past);
+    // The wire holds the grid's 64 words as two halves: serde takes
+    // arrays of at most 32.
     for (half, words) in snapshot
         .short_move_feasible
         .iter_mut()

@@ -135,16 +135,33 @@ impl ShortMove {
         self.state
     }
 
-    /// Continues from `state`; a speed that is not a finite positive
-    /// number is taken as not measured.
+    /// Continues from `state`. A state from a file is not trusted: one
+    /// whose numbers are not finite, whose way is not ±1 or 0, whose
+    /// burst is not a sin φ in [0, 1] or whose speed is not a positive
+    /// one with a span under 1 (or 0 with none) is dropped, and its target
+    /// judged afresh. A state it saved comes back unchanged.
     pub fn load(&mut self, state: &ShortMoveState) {
-        self.state = *state;
-        let measured = state.measured_speed.is_finite() && state.measured_speed > 0.0;
-        let span = state.speed_span.is_finite() && state.speed_span > 0.0 && state.speed_span < 1.0;
-        if !(measured && span) {
-            self.state.measured_speed = 0.0;
-            self.state.speed_span = 0.0;
-        }
+        let numbers = [
+            state.target_counts,
+            state.measured_speed,
+            state.speed_span,
+            state.floor_sin,
+            state.position_low,
+            state.position_high,
+            state.burst_sin,
+            state.burst_start_counts,
+        ];
+        let prior = state.measured_speed == 0.0 && state.speed_span == 0.0;
+        let measured = state.measured_speed > 0.0 && (0.0..1.0).contains(&state.speed_span);
+        let trusted = numbers.iter().all(|number| number.is_finite())
+            && [-1.0, 0.0, 1.0].contains(&state.direction)
+            && (0.0..=1.0).contains(&state.burst_sin)
+            && (prior || measured);
+        self.state = if trusted {
+            *state
+        } else {
+            ShortMoveState::default()
+        };
         self.axes = Axes::new(self.state.measured_speed, self.state.speed_span);
     }
 
@@ -184,30 +201,32 @@ impl ShortMove {
 
     fn start(&mut self, position_counts: f64, setpoint_counts: f64, facts: &MotorFacts) {
         let error = setpoint_counts - position_counts;
-        self.state = ShortMoveState {
+        let judged = ShortMoveState {
             target_known: true,
             target_counts: setpoint_counts,
             ..ShortMoveState::default()
         };
         if error == 0.0 || error.abs() > REACH_COUNTS || !error.is_finite() {
+            self.state = judged;
             return;
         }
         let direction = error.signum();
-        let measured = facts.full_speed[usize::from(direction < 0.0)];
+        // The lag estimator's: 0 until measured, never negative.
+        let measured_speed = facts.full_speed[usize::from(direction < 0.0)];
         self.state = ShortMoveState {
             direction,
-            measured_speed: if measured.is_finite() && measured > 0.0 {
-                measured
+            measured_speed,
+            speed_span: if measured_speed > 0.0 {
+                MEASURED_SPAN
             } else {
                 0.0
             },
-            speed_span: MEASURED_SPAN,
             feasible: full_grid(),
             position_low: position_counts,
             position_high: position_counts + 1.0,
             off_ticks: facts.ticks_at_rest,
             wait_ticks: START_REST_TICKS,
-            ..self.state
+            ..judged
         };
         self.axes = Axes::new(self.state.measured_speed, self.state.speed_span);
     }
@@ -253,7 +272,7 @@ impl ShortMove {
         if remaining.signum() != self.state.direction {
             return None;
         }
-        let burst = self.plan(limit_deg)?;
+        let burst = self.plan(limit_deg);
         let state = &mut self.state;
         state.burst_sin = burst.sin;
         state.burst_ticks = burst.ticks;
@@ -263,29 +282,29 @@ impl ShortMove {
     }
 
     /// The bursts to choose from, weakest first: one tick at each partial
-    /// phase above the floor, then the limit for 2 ticks and more.
-    fn burst(&self, index: usize, limit_deg: f64) -> Option<Burst> {
-        let partial = partial_bursts(limit_deg);
+    /// phase in [`PHASE_STEP_DEG`] steps up to the limit (`partial` of
+    /// them), then the limit for 2 ticks up to [`MAX_BURST_TICKS`]; an
+    /// index past the last is the last.
+    fn burst(index: usize, partial: usize, limit_deg: f64) -> Burst {
         if index < partial {
             let phase_deg = (index + 1) as f64 * PHASE_STEP_DEG;
-            return Some(Burst {
+            return Burst {
                 sin: phase_deg.to_radians().sin(),
                 ticks: 1,
-            });
+            };
         }
-        let ticks = (index - partial + 2) as u32;
-        (ticks <= MAX_BURST_TICKS).then(|| Burst {
+        Burst {
             sin: limit_deg.to_radians().sin(),
-            ticks,
-        })
+            ticks: ((index - partial + 2) as u32).min(MAX_BURST_TICKS),
+        }
     }
 
     /// The strongest burst above the floor that keeps inside the
     /// target's count on [`SAFE_SHARE`] of the grid's motors, or the
-    /// weakest if none does; None when no burst is left above the floor.
-    /// One pass: each motor's strongest safe burst, from its speed law
-    /// inverted, into a histogram over the bursts.
-    fn plan(&self, limit_deg: f64) -> Option<Burst> {
+    /// weakest above it if none does (those at the limit for 2 ticks and
+    /// more always are). One pass: each motor's strongest safe burst, from
+    /// its speed law inverted, into a histogram over the bursts.
+    fn plan(&self, limit_deg: f64) -> Burst {
         let state = &self.state;
         let allowed = if state.direction > 0.0 {
             state.target_counts + 1.0 - state.position_high
@@ -340,7 +359,7 @@ impl ShortMove {
                 break;
             }
         }
-        self.burst(chosen.unwrap_or(first), limit_deg)
+        Self::burst(chosen.unwrap_or(first), partial, limit_deg)
     }
 
     /// Ticks the drive stays off after the burst in hand, for the rotor to
@@ -572,6 +591,39 @@ mod tests {
     }
 
     #[test]
+    fn a_state_from_a_file_that_cannot_be_is_dropped() {
+        let mut planner = ShortMove::default();
+        planner.next_phase_deg(0.0, 20.0, true, &facts(50));
+        let planned = planner.save();
+        for bad in [
+            ShortMoveState {
+                burst_sin: 2.0,
+                ..planned
+            },
+            ShortMoveState {
+                position_high: f64::NAN,
+                ..planned
+            },
+            ShortMoveState {
+                direction: 0.5,
+                ..planned
+            },
+            ShortMoveState {
+                measured_speed: 4.0,
+                speed_span: 1.5,
+                ..planned
+            },
+        ] {
+            let mut loaded = ShortMove::default();
+            loaded.load(&bad);
+            assert_eq!(loaded.save(), ShortMoveState::default(), "{bad:?}");
+        }
+        let mut loaded = ShortMove::default();
+        loaded.load(&planned);
+        assert_eq!(loaded.save(), planned);
+    }
+
+    #[test]
     fn a_loaded_planner_continues_exactly() {
         let params = MotorParams {
             load_fraction: -0.2,
@@ -579,7 +631,7 @@ mod tests {
         };
         let mut motor = SimulatedMotor::new(params).unwrap();
         let mut planner = ShortMove::default();
-        let mut copy = None::<(ShortMove, SimulatedMotor)>;
+        let mut copy = None::<ShortMove>;
         let mut ticks_at_rest = 1;
         let mut last = motor.encoder_counts() as f64;
         for tick in 0..400 {
@@ -591,7 +643,7 @@ mod tests {
             };
             last = reading;
             let phase = planner.next_phase_deg(reading, 25.0, true, &facts(ticks_at_rest));
-            if let Some((copied, _)) = &mut copy {
+            if let Some(copied) = &mut copy {
                 let again = copied.next_phase_deg(reading, 25.0, true, &facts(ticks_at_rest));
                 assert_eq!(again, phase, "tick {tick}");
             }
@@ -600,7 +652,7 @@ mod tests {
                 assert!(planner.save().feasible != full_grid());
                 let mut loaded = ShortMove::default();
                 loaded.load(&planner.save());
-                copy = Some((loaded, motor.clone()));
+                copy = Some(loaded);
             }
             let drive = DriveCommand {
                 enabled: true,
@@ -608,6 +660,6 @@ mod tests {
             };
             motor.advance(PERIOD_S, drive);
         }
-        assert_eq!(copy.map(|(copied, _)| copied.save()), Some(planner.save()));
+        assert_eq!(copy.map(|copied| copied.save()), Some(planner.save()));
     }
 }
