@@ -185,13 +185,15 @@ impl InstanceDir {
         let deadline = Instant::now() + REMOVAL_WAIT;
         let checks = DirChecks { instance, own_uid };
         loop {
-            if base.private {
-                checks.create(&base.path, PRIVATE_BASE_MODE)?;
-            }
-            // NotFound: the last process of another instance removed the
-            // empty base in the meantime; Retry: the last process of this
-            // one is removing the directory now.
-            match checks.open_locked(&path, base.private) {
+            // Retry: the last process of another instance removed the empty
+            // base in the meantime, or the last process of this one is
+            // removing the directory now.
+            let attempt = if base.private {
+                checks.create_base(&base.path)
+            } else {
+                Ok(())
+            };
+            match attempt.and_then(|()| checks.open_locked(&path, base.private)) {
                 Ok(lock) => {
                     return Ok(InstanceDir {
                         instance: instance.clone(),
@@ -269,10 +271,10 @@ struct DirChecks<'a> {
 }
 
 impl DirChecks<'_> {
-    /// Creates `path` with `mode` unless it exists, then checks it.
-    fn create(&self, path: &Path, mode: u32) -> Result<(), InstanceDirError> {
-        make_dir(path, mode).map_err(|source| self.create_failed(path, source))?;
-        self.check(path).map(drop)
+    /// Creates the private base unless it exists, then checks it.
+    fn create_base(&self, path: &Path) -> Result<(), Attempt> {
+        make_dir(path, PRIVATE_BASE_MODE).map_err(|source| self.create_failed(path, source))?;
+        self.check_if_present(path)?.ok_or(Attempt::Retry).map(drop)
     }
 
     fn create_failed(&self, path: &Path, source: io::Error) -> InstanceDirError {
@@ -318,6 +320,19 @@ impl DirChecks<'_> {
         }
     }
 
+    /// [`DirChecks::check`], but a `path` that is not there is no error:
+    /// the last process of the instance may remove it at any moment.
+    fn check_if_present(&self, path: &Path) -> Result<Option<std::fs::Metadata>, InstanceDirError> {
+        match self.check(path) {
+            Err(InstanceDirError::Inaccessible { source, .. })
+                if source.kind() == io::ErrorKind::NotFound =>
+            {
+                Ok(None)
+            }
+            other => other.map(Some),
+        }
+    }
+
     /// Creates and checks the instance directory (and iceoryx2's
     /// directories in it, if there), and takes the shared lock.
     fn open_locked(&self, path: &Path, private_base: bool) -> Result<Flock<File>, Attempt> {
@@ -328,20 +343,11 @@ impl DirChecks<'_> {
             }
             Err(source) => return Err(self.create_failed(path, source).into()),
         }
-        let metadata = match self.check(path) {
-            Err(InstanceDirError::Inaccessible { source, .. })
-                if source.kind() == io::ErrorKind::NotFound =>
-            {
-                return Err(Attempt::Retry);
-            }
-            other => other?,
-        };
+        let metadata = self.check_if_present(path)?.ok_or(Attempt::Retry)?;
         let config = self.instance.iceoryx2_config_at(path);
         for inner in [config.global.node_dir(), config.global.service_dir()] {
-            let inner = PathBuf::from(inner.as_str());
-            if inner.exists() {
-                self.check(&inner)?;
-            }
+            // Gone with the directory: the lock's check below retries.
+            self.check_if_present(Path::new(inner.as_str()))?;
         }
         let file = match File::open(path) {
             Ok(file) => file,
@@ -499,6 +505,51 @@ mod tests {
             "{error}"
         );
         assert!(error.to_string().contains("is not a directory"), "{error}");
+        std::fs::remove_dir_all(&scratch).unwrap();
+    }
+
+    /// The last process out removes the directory, with iceoryx2's node
+    /// directory in it, and the empty base, while another one opens it: the
+    /// opener waits and opens it anew, it never reports what vanished as a
+    /// directory it cannot open (a CI run saw `cannot open …/nodes: No such
+    /// file`). Fails 5 of 5 without the retries.
+    #[test]
+    fn a_directory_removed_while_another_opens_it_is_opened_anew() {
+        let scratch = scratch_dir("race");
+        let base = Base {
+            path: scratch.join("usm"),
+            private: true,
+        };
+        let uid = std::fs::metadata(&scratch).unwrap().uid();
+        let instance = InstanceName::new(&format!("race-{}", std::process::id())).unwrap();
+        let nodes = PathBuf::from(
+            instance
+                .iceoryx2_config_at(&base.path.join(instance.as_str()))
+                .global
+                .node_dir()
+                .as_str(),
+        );
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        std::thread::scope(|scope| {
+            let remover = scope.spawn(|| {
+                while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    let dir = InstanceDir::open_in(&instance, &base, uid).unwrap();
+                    let _ = std::fs::create_dir(&nodes);
+                    drop(dir);
+                }
+            });
+            for _ in 0..2_000 {
+                match InstanceDir::open_in(&instance, &base, uid) {
+                    Ok(dir) => drop(dir),
+                    Err(error) => {
+                        stop.store(true, std::sync::atomic::Ordering::Relaxed);
+                        panic!("{error}");
+                    }
+                }
+            }
+            stop.store(true, std::sync::atomic::Ordering::Relaxed);
+            remover.join().unwrap();
+        });
         std::fs::remove_dir_all(&scratch).unwrap();
     }
 }
