@@ -99,7 +99,7 @@ fn a_36_degree_move_keeps_its_profile_and_ends_on_target() {
 /// moves read their target before the loop reports them on target, from
 /// starts across a few counts (each its own place inside a count) and
 /// either way: `usmctl move --wait` then prints the target, not a count
-/// short. Handing the last counts to the held target's pulses once the
+/// short. Handing the last counts to the held target's (then) pulses once the
 /// reading stood still for 8 ticks broke this (on target at 999, the
 /// rotor in 20 ms later).
 #[test]

@@ -6,8 +6,8 @@
 //! 170°/s and 8 ms). With the drive off such a rotor coasts v·τ: so once
 //! that reaches the target the drive is turned off, the rotor coasts onto
 //! it, and the law takes over again for the last counts. τ is measured
-//! from the motor (`lag`). The last count itself is driven in pulses
-//! (`pulse`).
+//! from the motor (`lag`). The last count itself is planned from rest
+//! (`short_move`).
 
 use crate::course::Course;
 

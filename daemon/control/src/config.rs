@@ -73,8 +73,9 @@ pub struct ControllerConfig {
     /// On a held reference (a step), turn the drive off once the rotor would
     /// coast onto the target within its speed lag, measured from the motor
     /// (see `brake` and `lag`): the lag no longer carries it past. With
-    /// dead-zone learning, the last count is driven in pulses and the drive
-    /// is off on the target (see `pulse`). Set as the loop starts.
+    /// dead-zone learning, moves of up to 40 counts from rest and the last
+    /// count are planned in bursts and the drive is off on the target (see
+    /// `short_move`). Set as the loop starts.
     pub braking: bool,
 }
 

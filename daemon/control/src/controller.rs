@@ -15,7 +15,6 @@ use crate::lag::LagEstimator;
 use crate::law::{LawInputs, control_input};
 use crate::orders::{MAX_N, ModelOrders};
 use crate::position_controller::{ActiveLaw, ControlOutput, Health, PositionController, Telemetry};
-use crate::pulse::last_count_pulse;
 use crate::rls::{Rls, RlsConfig, THETA_CAPACITY, Vector};
 use crate::short_move::{MotorFacts, ShortMove};
 use crate::state::{ControllerState, HISTORY_LEN as HISTORY};
@@ -206,8 +205,9 @@ impl SelfTuningController {
         } else {
             0.0
         };
-        // On a held target, clean reading and all, the last count is driven
-        // in pulses, and on the target the drive is off: the law's answer
+        // On a held target, clean reading and all, the last count is the
+        // short-move planner's once the rotor rests (the drive is off
+        // until then), and on the target the drive is off: the law's answer
         // to the rotor's arrival, a reverse phase of a few degrees, would
         // push it back out where a load helps that way. A noisy reading is
         // never at rest for long: there the rotor is driven on, as the
@@ -221,14 +221,7 @@ impl SelfTuningController {
                 error == 0.0
             };
         let last_count = held && error != 0.0 && error.abs() <= 1.0;
-        let pulse = last_count.then(|| {
-            last_count_pulse(
-                self.lag.lag_ticks(),
-                self.ticks_at_rest,
-                self.dead_zone.ticks_stalled(),
-            )
-        });
-        let drive_off = coasting || on_target || pulse.is_some_and(|pulse| !pulse.drive);
+        let drive_off = coasting || on_target || last_count;
         let phase_deg = if drive_off { coast_deg } else { law_phase_deg };
         let remembered = match self.config.u0_history {
             U0History::Applied => (phase_deg - self.config.phase_bias_deg) / self.config.kp,
@@ -247,8 +240,8 @@ impl SelfTuningController {
                 error,
                 (phase_deg, previous_phase_deg),
                 limit,
-                pulse.is_none(),
-            ) + pulse.map_or(0.0, |pulse| error.signum() * pulse.boost_deg);
+                !last_count,
+            );
             if drive_off {
                 coast_deg
             } else {
@@ -419,7 +412,7 @@ impl SelfTuningController {
     /// that takes the rotor towards [`last_tick_speed`] (v_top·sin φ),
     /// plus the dead-zone learned that way, or before one is, the
     /// calibrated motor's ([`PRIOR_DEAD_ZONE_DEG`]). Short of the speed is
-    /// short of the target, which the last count's pulses finish.
+    /// short of the target, which the short-move planner finishes.
     fn last_tick_deg(&self, course: &[f64], setpoint_counts: f64) -> f64 {
         let limit = self.config.phase_limit_deg;
         let direction = (setpoint_counts - course[0]).signum();
@@ -579,11 +572,14 @@ mod tests {
     }
 
     #[test]
-    fn the_last_count_of_a_held_target_is_pulsed_and_the_target_left_undriven() {
+    fn the_last_count_of_a_held_target_is_planned_from_rest_and_the_target_left_undriven() {
         let default = ControllerConfig::default();
-        // Under the 8-tick prior lag: one tick in 17, after 16 at rest.
-        assert_eq!(driven_ticks(default, 999.0, false), [16, 33]);
-        assert_eq!(driven_ticks(default, 1001.0, false), [16, 33]);
+        // A count out and at rest, the law's for 3 ticks (the drive off),
+        // then the short-move planner's: one-tick bursts, the first once
+        // the reading has stood 10 ticks, the next once the 8-tick prior
+        // lag has been waited out.
+        assert_eq!(driven_ticks(default, 999.0, false), [9, 30]);
+        assert_eq!(driven_ticks(default, 1001.0, false), [9, 30]);
         assert!(driven_ticks(default, 1000.0, false).is_empty());
         // Two counts out, on a moving reference, without braking or
         // without the learner: driven every tick, as the law alone.

@@ -1,5 +1,5 @@
-//! The controller's last readings as the brake, the dead-zone learner, the
-//! last count's pulses and the on-target test judge them: whether they
+//! The controller's last readings as the brake, the dead-zone learner and
+//! the on-target test judge them: whether they
 //! flicker (the encoder's noise, not the rotor, moves them), and the mean,
 //! trend and median that stand for a flickering reading. Judged once a tick.
 

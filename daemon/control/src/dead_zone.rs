@@ -87,11 +87,6 @@ impl DeadZoneLearner {
         }
     }
 
-    /// Ticks since the rotor last moved while off target (0 on target).
-    pub fn ticks_stalled(&self) -> u32 {
-        self.ticks_without_motion
-    }
-
     /// [`Self::compensate_with`] as a stall ramps φ̂.
     #[cfg(test)]
     pub fn compensate(
@@ -116,10 +111,9 @@ impl DeadZoneLearner {
     /// compensation). On an encoder whose reading flickers the learner
     /// judges the mean of the course, so that the noise neither hides a
     /// stall nor passes the target. A stall ramps φ̂ only when
-    /// `ramp_when_stalled`: not during the last count's pulses and the
-    /// rests between them, where the rotor is meant to rest and a pulse of
-    /// one tick breaks away above the dead-zone a steady drive needs (the
-    /// pulses grow on their own, by [`Self::ticks_stalled`]). Nor does a
+    /// `ramp_when_stalled`: not on the last count, where the rotor is meant
+    /// to rest and the short-move planner's bursts of one tick break away
+    /// above the dead-zone a steady drive needs. Nor does a
     /// rotor stalled with the law's phase at `phase_limit_deg` teach φ̂
     /// anything: no dead-zone stops a full drive (a blocked rotor, or an
     /// encoder that stopped counting, does), and φ̂ added to it changes

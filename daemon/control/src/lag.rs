@@ -186,8 +186,8 @@ impl LagEstimator {
     /// taken as its longest, one of 0 or less as the prior, a speed that
     /// is not a finite positive number as not measured, a run past its
     /// last tick as none. So the lag is
-    /// always in (0, [`MAX_LAG_TICKS`]], which the pulses' period and the
-    /// brake's speed from rest rely on. A state it saved comes back
+    /// always in (0, [`MAX_LAG_TICKS`]], which the short-move planner's wait
+    /// and the brake's speed from rest rely on. A state it saved comes back
     /// unchanged.
     pub fn load(&mut self, state: &LagState) {
         self.state = *state;

@@ -21,7 +21,6 @@ pub mod motor;
 mod orders;
 mod pid;
 mod position_controller;
-mod pulse;
 mod rls;
 mod short_move;
 mod state;

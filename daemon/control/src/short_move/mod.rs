@@ -4,7 +4,8 @@
 //! catches it), whatever its lag: so a move of up to [`REACH_COUNTS`] is
 //! driven as bursts, each the strongest that keeps inside the target's
 //! count on nearly all the motors still consistent with what the move has
-//! seen, with the drive off between bursts until the rotor rests.
+//! seen, with the drive off between bursts until the rotor rests. So is
+//! the last count of any move, once the rotor rests on it.
 //!
 //! The motors are a grid over the top speed that way, the dead-zone and a
 //! load, each speed law v(φ) = A·(sin φ − sin φ_dz)/(1 − sin φ_dz) − load·A
@@ -19,6 +20,13 @@ pub const REACH_COUNTS: f64 = 40.0;
 /// Before its first burst the reading has stood this many ticks: a
 /// reading that changes meanwhile is a noisy one, left to the law.
 const START_REST_TICKS: u32 = 10;
+/// A rotor the law has left at rest this many ticks a count from its held
+/// target (a coast that ended short, a re-drive that went a count past)
+/// is planned from there: the law, driven on, creeps through the count
+/// and past it. All targets met after 2, 3 or 4 ticks: 134, 134, 135
+/// motors on the family and seeds 1-4, 128, 129, 125 on seeds 5-9; from
+/// up to 2 counts out after 3 ticks, 126 and 121.
+const LAST_COUNT_REST_TICKS: u32 = 3;
 /// A burst is chosen so that at least this share of the motors still in
 /// the grid stays inside the target's count. Every motor would be too
 /// timid: where a load helps the motion, the speed jumps at the dead-zone
@@ -186,7 +194,10 @@ impl ShortMove {
             self.state.direction = 0.0;
             return None;
         }
-        if !self.state.target_known || self.state.target_counts != setpoint_counts {
+        let last_count = self.state.direction == 0.0
+            && facts.ticks_at_rest >= LAST_COUNT_REST_TICKS
+            && (setpoint_counts - position_counts).abs() == 1.0;
+        if !self.state.target_known || self.state.target_counts != setpoint_counts || last_count {
             self.start(position_counts, setpoint_counts, facts);
         }
         if self.state.direction == 0.0 {
@@ -266,8 +277,10 @@ impl ShortMove {
             }
         }
         let remaining = self.state.target_counts - position_counts;
+        // At rest on the target the move is done: holding it is the law's
+        // (the drive off there too), whose estimator then sees the rest.
         if remaining == 0.0 {
-            return Some(0.0);
+            return None;
         }
         if remaining.signum() != self.state.direction {
             return None;
@@ -470,7 +483,8 @@ mod tests {
 
     /// Drives `motor` from rest `travel_counts` away for a second with the
     /// planner alone (the law's ticks counted, not driven): the readings,
-    /// and the ticks the law would have had.
+    /// and the ticks the law would have had off the target (on it, at
+    /// rest, holding is the law's).
     fn short_move(params: MotorParams, travel_counts: f64) -> (Vec<f64>, usize) {
         let mut motor = SimulatedMotor::new(params).unwrap();
         let mut planner = ShortMove::default();
@@ -487,7 +501,7 @@ mod tests {
             let phase_deg = planner
                 .next_phase_deg(reading, start + travel_counts, true, &facts(ticks_at_rest))
                 .unwrap_or_else(|| {
-                    law_ticks += 1;
+                    law_ticks += usize::from(reading != start + travel_counts);
                     0.0
                 });
             let drive = DriveCommand {
