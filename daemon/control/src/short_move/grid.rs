@@ -78,16 +78,23 @@ impl Axes {
         axes
     }
 
+    /// The grid's motor `cell`: its dead-zone's and load's indices, and
+    /// its amplitude A.
+    fn motor(&self, cell: usize) -> (usize, usize, f64) {
+        let dead_zone = cell / LOADS % DEAD_ZONES;
+        let load = cell % LOADS;
+        let amplitude = self.full_speeds[cell / (DEAD_ZONES * LOADS)] * self.load_gains[load];
+        (dead_zone, load, amplitude)
+    }
+
     /// The steady speed of the grid's motor `cell` at sin φ = `sin`,
     /// counts per tick.
     pub fn speed(&self, cell: usize, sin: f64) -> f64 {
-        let dead_zone = cell / LOADS % DEAD_ZONES;
+        let (dead_zone, load, amplitude) = self.motor(cell);
         let dead_zone_sin = self.dead_zone_sins[dead_zone];
         if sin <= dead_zone_sin {
             return 0.0;
         }
-        let load = cell % LOADS;
-        let amplitude = self.full_speeds[cell / (DEAD_ZONES * LOADS)] * self.load_gains[load];
         let driven = amplitude * (sin - dead_zone_sin) * self.dead_zone_gains[dead_zone];
         (driven - self.loads[load] * amplitude).max(0.0)
     }
@@ -96,9 +103,7 @@ impl Axes {
     /// than `speed` counts per tick: the speed law inverted, or the
     /// dead-zone's edge where a helping load's jump there is faster.
     pub fn fastest_sin(&self, cell: usize, speed: f64) -> f64 {
-        let dead_zone = cell / LOADS % DEAD_ZONES;
-        let load = cell % LOADS;
-        let amplitude = self.full_speeds[cell / (DEAD_ZONES * LOADS)] * self.load_gains[load];
+        let (dead_zone, load, amplitude) = self.motor(cell);
         let against = self.loads[load] * amplitude;
         let dead_zone_sin = self.dead_zone_sins[dead_zone];
         if speed < -against || amplitude <= 0.0 {
@@ -133,11 +138,14 @@ pub fn for_each_cell(feasible: &[u64; GRID_WORDS], mut each: impl FnMut(usize)) 
     }
 }
 
-/// Every motor of the grid.
-pub fn full_grid() -> [u64; GRID_WORDS] {
+/// Every motor of the grid (worked out by the compiler, not on the loop's
+/// tick that starts a move).
+pub const FULL_GRID: [u64; GRID_WORDS] = {
     let mut grid = [0u64; GRID_WORDS];
-    for cell in 0..CELLS {
+    let mut cell = 0;
+    while cell < CELLS {
         grid[cell / 64] |= 1 << (cell % 64);
+        cell += 1;
     }
     grid
-}
+};

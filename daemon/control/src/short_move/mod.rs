@@ -25,7 +25,7 @@ const START_REST_TICKS: u32 = 10;
 /// is planned from there: the law, driven on, creeps through the count
 /// and past it. All targets met after 2, 3 or 4 ticks: 134, 134, 135
 /// motors on the family and seeds 1-4, 128, 129, 125 on seeds 5-9; from
-/// up to 2 counts out after 3 ticks, 126 and 121.
+/// up to 2 counts out after 3 ticks, 127 and 121.
 const LAST_COUNT_REST_TICKS: u32 = 3;
 /// A burst is chosen so that at least this share of the motors still in
 /// the grid stays inside the target's count. Every motor would be too
@@ -54,7 +54,7 @@ const FULL_SIN: f64 = 0.999_999;
 mod grid;
 
 pub use grid::GRID_WORDS;
-use grid::{Axes, Burst, HOLD_LOSS_COUNTS, for_each_cell, full_grid};
+use grid::{Axes, Burst, FULL_GRID, HOLD_LOSS_COUNTS, for_each_cell};
 
 /// The planner's state between ticks, as plain data (a snapshot holds it).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -232,7 +232,7 @@ impl ShortMove {
             } else {
                 0.0
             },
-            feasible: full_grid(),
+            feasible: FULL_GRID,
             position_low: position_counts,
             position_high: position_counts + 1.0,
             off_ticks: facts.ticks_at_rest,
@@ -278,11 +278,10 @@ impl ShortMove {
         }
         let remaining = self.state.target_counts - position_counts;
         // At rest on the target the move is done: holding it is the law's
-        // (the drive off there too), whose estimator then sees the rest.
-        if remaining == 0.0 {
-            return None;
-        }
-        if remaining.signum() != self.state.direction {
+        // (the drive off there too), whose estimator then sees the rest;
+        // past it, an overshoot, the law's too.
+        let towards = remaining * self.state.direction > 0.0;
+        if !towards {
             return None;
         }
         let burst = self.plan(limit_deg);
@@ -300,9 +299,8 @@ impl ShortMove {
     /// index past the last is the last.
     fn burst(index: usize, partial: usize, limit_deg: f64) -> Burst {
         if index < partial {
-            let phase_deg = (index + 1) as f64 * PHASE_STEP_DEG;
             return Burst {
-                sin: phase_deg.to_radians().sin(),
+                sin: partial_sin(index),
                 ticks: 1,
             };
         }
@@ -327,7 +325,7 @@ impl ShortMove {
         let partial = partial_bursts(limit_deg);
         let mut sins = [0.0; MAX_PARTIAL_BURSTS];
         for (index, sin) in sins.iter_mut().enumerate().take(partial) {
-            *sin = ((index + 1) as f64 * PHASE_STEP_DEG).to_radians().sin();
+            *sin = partial_sin(index);
         }
         let sins = &sins[..partial];
         let count = partial + MAX_BURST_TICKS as usize - 1;
@@ -450,12 +448,17 @@ impl ShortMove {
             if slowest > 0.0 && fastest > slowest {
                 self.state.measured_speed = (slowest + fastest) / 2.0;
                 self.state.speed_span = (fastest - slowest) / (fastest + slowest);
-                self.state.feasible = full_grid();
+                self.state.feasible = FULL_GRID;
                 self.axes = Axes::new(self.state.measured_speed, self.state.speed_span);
             }
         }
         true
     }
+}
+
+/// sin φ of the partial burst `index`: (index + 1)·[`PHASE_STEP_DEG`].
+fn partial_sin(index: usize) -> f64 {
+    ((index + 1) as f64 * PHASE_STEP_DEG).to_radians().sin()
 }
 
 /// The partial phases tried below a phase limit of `limit_deg`.
@@ -663,7 +666,7 @@ mod tests {
             }
             if tick == 120 {
                 // Mid-move, with motors struck out.
-                assert!(planner.save().feasible != full_grid());
+                assert!(planner.save().feasible != FULL_GRID);
                 let mut loaded = ShortMove::default();
                 loaded.load(&planner.save());
                 copy = Some(loaded);
