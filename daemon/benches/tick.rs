@@ -6,7 +6,7 @@
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use iceoryx2::prelude::{NodeBuilder, ServiceName, ipc};
 use usm_control::motor::MotorParams;
 use usm_control::{ControllerConfig, SelfTuningController};
@@ -52,6 +52,65 @@ fn controller_tick_flickering(c: &mut Criterion) {
                 controller.next_control_output(black_box(1000.0 + offset), black_box(1000.0))
             })
         },
+    );
+}
+
+/// The ticks on which a short move's bursts start: a rotor held still a
+/// count from its target gets its first burst on the tick 9 after it
+/// stands (planned over the whole grid of candidate motors), the next on
+/// tick 30 (the first one's travel read, then planned). Each is timed from
+/// a copy of the controller taken just before it. The planner works
+/// through its grid while the drive is off before them (16 of its 64
+/// words a tick), so these finish what is left.
+fn controller_tick_planning(c: &mut Criterion) {
+    let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+    // On the target first: then a count out is the last count's, planned.
+    controller.next_control_output(1000.0, 1000.0);
+    let mut before = Vec::new();
+    for tick in 0..31 {
+        before.push(controller.clone());
+        let phase_deg = controller.next_control_output(999.0, 1000.0).phase_deg;
+        assert_eq!(phase_deg != 0.0, tick == 9 || tick == 30, "tick {tick}");
+    }
+    for (tick, what) in [(9, "first burst"), (30, "next burst")] {
+        let start = &before[tick];
+        let name = format!("controller_tick_planning ({what}, tick {tick} at rest)");
+        c.bench_function(&name, |b| {
+            b.iter_batched(
+                || start.clone(),
+                |mut controller| controller.next_control_output(black_box(999.0), 1000.0),
+                BatchSize::SmallInput,
+            )
+        });
+    }
+}
+
+/// The slowest controller tick of a 20-count step on the calibrated
+/// motor, which the short-move planner drives in bursts: each iteration is
+/// the whole move (1000 ticks), timed tick by tick, and counts its slowest.
+fn controller_tick_slowest_of_short_move(c: &mut Criterion) {
+    use usm_control::DriveCommand;
+    use usm_control::motor::SimulatedMotor;
+    let slowest_tick = || {
+        let mut motor = SimulatedMotor::new(MotorParams::default()).unwrap();
+        let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+        let mut slowest = std::time::Duration::ZERO;
+        for _ in 0..1000 {
+            let reading = motor.encoder_counts() as f64;
+            let started = std::time::Instant::now();
+            let output = controller.next_control_output(black_box(reading), 20.0);
+            slowest = slowest.max(started.elapsed());
+            let drive = DriveCommand {
+                enabled: true,
+                phase_deg: output.phase_deg,
+            };
+            motor.advance(f64::from(PERIOD_NS) * 1e-9, drive);
+        }
+        slowest
+    };
+    c.bench_function(
+        "controller_tick_slowest (the slowest tick of a 20-count short move)",
+        |b| b.iter_custom(|iterations| (0..iterations).map(|_| slowest_tick()).sum()),
     );
 }
 
@@ -267,6 +326,6 @@ criterion_group! {
     // Criterion's own plots would draw text through the workspace's plotters
     // build, which has no system fonts; the numbers are what matter here.
     config = Criterion::default().without_plots();
-    targets = controller_tick, controller_tick_flickering, loop_tick, loop_tick_profiled, loop_tick_wave, iceoryx2_publish, mmap_backend_tick, stats_record, offline_throughput
+    targets = controller_tick, controller_tick_flickering, controller_tick_planning, controller_tick_slowest_of_short_move, loop_tick, loop_tick_profiled, loop_tick_wave, iceoryx2_publish, mmap_backend_tick, stats_record, offline_throughput
 }
 criterion_main!(benches);

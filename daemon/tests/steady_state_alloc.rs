@@ -137,14 +137,17 @@ fn a_steady_state_tick_allocates_nothing() {
 
         let mut received = 0u64;
         let mut counted_ticks = 0u64;
-        for tick in 0..4000u64 {
+        let mut before_short_move = 0;
+        for tick in 0..4100u64 {
             // Commands arrive while the motor moves: steps and profiled
             // moves back and forth, a move replaced mid-way, a stop,
             // waves (with the law's feed-forward) of both shapes, and new
             // gains (`usmctl set`) in the middle of one, and a streamed
             // trajectory that runs dry; then homing: here, and on the
             // index (a search, the latch, the stop and the return), then
-            // a move in the new reference.
+            // a move in the new reference, and a step of 20 counts from
+            // rest there, which the short-move planner drives in bursts
+            // (working through its grid while the drive is off).
             let id = tick + 1;
             let limits = MotionConfig::default().rules(10_000).default;
             let command = match tick {
@@ -211,6 +214,7 @@ fn a_steady_state_tick_allocates_nothing() {
                     target_counts: 100,
                     limits,
                 }),
+                3900 => Some(LoopCommand::SetpointAbsolute { id, counts: 120 }),
                 _ => None,
             };
             if let Some(command) = command {
@@ -224,6 +228,9 @@ fn a_steady_state_tick_allocates_nothing() {
                     last: false,
                 };
                 to_points.push((7, point)).unwrap();
+            }
+            if tick == 3900 {
+                before_short_move = runner.body.position_counts();
             }
             let measure = tick >= 100;
             COUNTING.with(|c| c.set(measure));
@@ -250,12 +257,22 @@ fn a_steady_state_tick_allocates_nothing() {
         let stats = publisher.latest_stats.expect("statistics handed over");
         assert!(stats.ticks > 1000, "{}", stats.ticks);
         assert_eq!(stats.wakeup_latency.total(), stats.ticks);
-        assert_eq!(runner.stats().ticks, 4000);
+        assert_eq!(runner.stats().ticks, 4100);
         assert_eq!(runner.body.stream_dry_count(), 1, "the stream ran dry");
         let referencing = runner.body.referencing();
         assert!(referencing.referenced(), "homed on the index");
         assert_eq!(referencing.attempts(), 2, "here, then the index");
         assert_eq!(referencing.offset_counts(), -400, "the mark at 400 reads 0");
+        // In the homed reference: at rest on 100, then bursts towards 120.
+        let homed = |reading: i64| reading + referencing.offset_counts();
+        let (before, after) = (
+            homed(before_short_move),
+            homed(runner.body.position_counts()),
+        );
+        assert!(
+            before == 100 && (110..=120).contains(&after),
+            "the short move: {before} -> {after}"
+        );
     }
 }
 

@@ -309,6 +309,12 @@ impl SelfTuningController {
         self.lag.interrupt();
     }
 
+    /// Grid words (64 candidate motors each) the short-move planner went
+    /// through on the last tick: what its tick cost, for benches.
+    pub fn short_move_worked_words(&self) -> usize {
+        self.short_move.worked_words()
+    }
+
     /// Learned dead-zone compensation, degrees.
     pub fn dead_zone_estimate_deg(&self) -> f64 {
         self.dead_zone.estimate_deg()

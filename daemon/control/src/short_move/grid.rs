@@ -124,9 +124,19 @@ impl Axes {
     }
 }
 
-/// Calls `each` with every motor of the grid marked in `feasible`.
-pub fn for_each_cell(feasible: &[u64; GRID_WORDS], mut each: impl FnMut(usize)) {
-    for (index, &word) in feasible.iter().enumerate() {
+/// Calls `each` with every motor of the grid marked in `feasible`'s
+/// `words`.
+pub fn for_each_cell_in(
+    feasible: &[u64; GRID_WORDS],
+    words: std::ops::Range<usize>,
+    mut each: impl FnMut(usize),
+) {
+    let first = words.start;
+    let Some(slice) = feasible.get(words) else {
+        return;
+    };
+    for (offset, &word) in slice.iter().enumerate() {
+        let index = first + offset;
         let mut bits = word;
         while bits != 0 {
             let cell = index * 64 + bits.trailing_zeros() as usize;

@@ -42,9 +42,6 @@ const LAG_MARGIN: f64 = 1.15;
 const EDGE_COUNTS: f64 = 0.02;
 /// Bursts at the phase limit last up to this many ticks.
 const MAX_BURST_TICKS: u32 = 6;
-/// Partial phases are tried this far apart, degrees, up to the limit.
-const PHASE_STEP_DEG: f64 = 0.5;
-const MAX_PARTIAL_BURSTS: usize = 180;
 /// The grid's top speeds span the lag estimator's measure this share
 /// either way.
 const MEASURED_SPAN: f64 = 0.04;
@@ -52,9 +49,13 @@ const MEASURED_SPAN: f64 = 0.04;
 const FULL_SIN: f64 = 0.999_999;
 
 mod grid;
+mod ladder;
+mod work;
 
 pub use grid::GRID_WORDS;
-use grid::{Axes, Burst, FULL_GRID, HOLD_LOSS_COUNTS, for_each_cell};
+use grid::{Axes, FULL_GRID};
+use ladder::{Ladder, PHASE_STEP_DEG, RUNGS as MAX_PARTIAL_BURSTS};
+use work::{Outcome, RestPass, RestWait, WORDS_PER_TICK, Work};
 
 /// The planner's state between ticks, as plain data (a snapshot holds it).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -82,7 +83,8 @@ pub struct ShortMoveState {
     pub burst_start_counts: f64,
     /// A burst has ended and its travel is yet to be read.
     pub pending: bool,
-    /// Ticks the drive has been off, and the ticks to wait for rest.
+    /// Ticks the drive has been off, and the ticks to wait for rest (0
+    /// after a burst until the ticks after it have worked them out).
     pub off_ticks: u32,
     pub wait_ticks: u32,
 }
@@ -110,6 +112,17 @@ impl Default for ShortMoveState {
     }
 }
 
+/// The planner's passes over its grid, and what it places sin φ with.
+#[derive(Debug, Clone, PartialEq)]
+struct Passes {
+    ladder: Ladder,
+    /// The passes under way while the drive is off: the wait for rest
+    /// after a burst, and the work towards the next (not in the snapshot:
+    /// a restored planner does it again, alike).
+    rest: RestPass,
+    work: Option<Work>,
+}
+
 /// What the rest of the controller knows of the motor this tick.
 #[derive(Debug, Clone, Copy)]
 pub struct MotorFacts {
@@ -123,10 +136,17 @@ pub struct MotorFacts {
     pub ticks_at_rest: u32,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ShortMove {
     state: ShortMoveState,
     axes: Axes,
+    /// 5 KB, on the heap from construction on, so that the controller's
+    /// own fields stay close together.
+    passes: Box<Passes>,
+    /// Grid words a tick works through ahead of need.
+    words_per_tick: usize,
+    /// Grid words the last tick went through, all passes.
+    worked_words: usize,
 }
 
 impl Default for ShortMove {
@@ -134,11 +154,33 @@ impl Default for ShortMove {
         ShortMove {
             state: ShortMoveState::default(),
             axes: Axes::new(0.0, 0.0),
+            passes: Box::new(Passes {
+                ladder: Ladder::default(),
+                rest: RestPass::default(),
+                work: None,
+            }),
+            words_per_tick: WORDS_PER_TICK,
+            worked_words: 0,
         }
     }
 }
 
 impl ShortMove {
+    /// A planner that works through `words_per_tick` of its grid a tick
+    /// ahead of need (0: all on the tick that needs it).
+    #[cfg(test)]
+    fn working_ahead(words_per_tick: usize) -> ShortMove {
+        ShortMove {
+            words_per_tick,
+            ..ShortMove::default()
+        }
+    }
+
+    /// Grid words (64 motors each) the last tick went through.
+    pub fn worked_words(&self) -> usize {
+        self.worked_words
+    }
+
     pub fn save(&self) -> ShortMoveState {
         self.state
     }
@@ -171,12 +213,15 @@ impl ShortMove {
             ShortMoveState::default()
         };
         self.axes = Axes::new(self.state.measured_speed, self.state.speed_span);
+        self.passes.rest = RestPass::default();
+        self.passes.work = None;
     }
 
     /// The drive went off: a short move under way is dropped, and its
     /// target judged afresh on the next tick.
     pub fn interrupt(&mut self) {
         self.state = ShortMoveState::default();
+        self.passes.work = None;
     }
 
     /// This tick's phase, degrees, while a short move drives the rotor
@@ -189,6 +234,7 @@ impl ShortMove {
         held: bool,
         facts: &MotorFacts,
     ) -> Option<f64> {
+        self.worked_words = 0;
         if !held {
             self.state.target_known = false;
             self.state.direction = 0.0;
@@ -211,6 +257,7 @@ impl ShortMove {
     }
 
     fn start(&mut self, position_counts: f64, setpoint_counts: f64, facts: &MotorFacts) {
+        self.passes.work = None;
         let error = setpoint_counts - position_counts;
         let judged = ShortMoveState {
             target_known: true,
@@ -248,43 +295,64 @@ impl ShortMove {
         if self.state.burst_left > 0 {
             self.state.burst_left -= 1;
             if self.state.burst_left == 0 {
+                // The wait is worked out over the next ticks, with the
+                // drive off: a burst's first tick already plans it.
                 self.state.pending = true;
                 self.state.off_ticks = 0;
-                self.state.wait_ticks = self.rest_wait(facts.lag_ticks);
+                self.state.wait_ticks = 0;
+                self.passes.rest = RestPass::default();
             }
             let phase_deg = self.state.burst_sin.asin().to_degrees().min(limit_deg);
             return Some(self.state.direction * phase_deg);
         }
-        let state = &mut self.state;
         let moved = facts.ticks_at_rest == 0;
         // Between bursts the rotor goes only the burst's way, and before
         // the first not at all: else the reading is noisy.
         if moved {
-            let back = !state.pending
-                || (position_counts - state.burst_start_counts) * state.direction < 0.0;
+            let back = !self.state.pending
+                || (position_counts - self.state.burst_start_counts) * self.state.direction < 0.0;
             if back {
                 return None;
             }
         }
-        state.off_ticks = state.off_ticks.saturating_add(1);
-        if state.off_ticks < state.wait_ticks || facts.ticks_at_rest < 2 {
-            return Some(0.0);
-        }
-        if state.pending {
-            state.pending = false;
-            if !self.learn(position_counts) {
-                return None;
+        self.state.off_ticks = self.state.off_ticks.saturating_add(1);
+        let mut budget = self.words_per_tick;
+        if self.state.pending && self.state.wait_ticks == 0 {
+            let wait = self.rest_wait(facts.lag_ticks, &mut budget);
+            // The motors seen so far keep the drive off this tick, or the
+            // rest of them is needed to tell.
+            let wait = match wait {
+                RestWait::AtLeast(ticks) if ticks <= self.state.off_ticks => {
+                    self.rest_wait(facts.lag_ticks, &mut { usize::MAX })
+                }
+                wait => wait,
+            };
+            if let RestWait::Known(ticks) = wait {
+                self.state.wait_ticks = ticks;
             }
         }
-        let remaining = self.state.target_counts - position_counts;
-        // At rest on the target the move is done: holding it is the law's
-        // (the drive off there too), whose estimator then sees the rest;
-        // past it, an overshoot, the law's too.
-        let towards = remaining * self.state.direction > 0.0;
-        if !towards {
-            return None;
+        let state = &self.state;
+        let waiting = (state.pending && state.wait_ticks == 0)
+            || state.off_ticks < state.wait_ticks
+            || facts.ticks_at_rest < 2;
+        if waiting {
+            // Ahead for the reading that stands, a slice of the grid.
+            if !moved && budget > 0 {
+                self.work_towards_burst(position_counts, limit_deg, &mut budget);
+            }
+            return Some(0.0);
         }
-        let burst = self.plan(limit_deg);
+        let outcome = self.work_towards_burst(position_counts, limit_deg, &mut { usize::MAX });
+        let work = self.passes.work.take()?;
+        self.state = ShortMoveState {
+            off_ticks: self.state.off_ticks,
+            wait_ticks: self.state.wait_ticks,
+            ..work.state
+        };
+        self.axes = work.axes;
+        let Some(Outcome::Burst(burst)) = outcome else {
+            return None;
+        };
         let state = &mut self.state;
         state.burst_sin = burst.sin;
         state.burst_ticks = burst.ticks;
@@ -293,172 +361,36 @@ impl ShortMove {
         self.drive(position_counts, facts)
     }
 
-    /// The bursts to choose from, weakest first: one tick at each partial
-    /// phase in [`PHASE_STEP_DEG`] steps up to the limit (`partial` of
-    /// them), then the limit for 2 ticks up to [`MAX_BURST_TICKS`]; an
-    /// index past the last is the last.
-    fn burst(index: usize, partial: usize, limit_deg: f64) -> Burst {
-        if index < partial {
-            return Burst {
-                sin: partial_sin(index),
-                ticks: 1,
-            };
-        }
-        Burst {
-            sin: limit_deg.to_radians().sin(),
-            ticks: ((index - partial + 2) as u32).min(MAX_BURST_TICKS),
-        }
+    /// The wait for rest after the burst, from up to `budget` more words.
+    fn rest_wait(&mut self, lag_ticks: f64, budget: &mut usize) -> RestWait {
+        let before = *budget;
+        let wait = self
+            .passes
+            .rest
+            .advance(&self.state, &self.axes, lag_ticks, budget);
+        self.worked_words += before - *budget;
+        wait
     }
 
-    /// The strongest burst above the floor that keeps inside the
-    /// target's count on [`SAFE_SHARE`] of the grid's motors, or the
-    /// weakest above it if none does (those at the limit for 2 ticks and
-    /// more always are). One pass: each motor's strongest safe burst, from
-    /// its speed law inverted, into a histogram over the bursts.
-    fn plan(&self, limit_deg: f64) -> Burst {
-        let state = &self.state;
-        let allowed = if state.direction > 0.0 {
-            state.target_counts + 1.0 - state.position_high
-        } else {
-            state.position_low - state.target_counts
-        } - EDGE_COUNTS;
-        let partial = partial_bursts(limit_deg);
-        let mut sins = [0.0; MAX_PARTIAL_BURSTS];
-        for (index, sin) in sins.iter_mut().enumerate().take(partial) {
-            *sin = partial_sin(index);
-        }
-        let sins = &sins[..partial];
-        let count = partial + MAX_BURST_TICKS as usize - 1;
-        let first = sins
-            .iter()
-            .position(|&sin| sin > state.floor_sin)
-            .unwrap_or(partial);
-        // strongest[i + 1]: the motors whose strongest safe burst is i.
-        let mut strongest = [0u32; MAX_PARTIAL_BURSTS + MAX_BURST_TICKS as usize + 1];
-        let limit_sin = limit_deg.to_radians().sin();
-        let fastest_safe = allowed / (1.0 + self.axes.speed_tolerance);
-        let mut all = 0u32;
-        for_each_cell(&self.state.feasible, |cell| {
-            all += 1;
-            let at_limit = self.axes.speed(cell, limit_sin);
-            let index = if at_limit * 2.0 <= fastest_safe {
-                let ticks = if at_limit > 0.0 {
-                    (fastest_safe / at_limit)
-                        .floor()
-                        .min(f64::from(MAX_BURST_TICKS)) as usize
-                } else {
-                    MAX_BURST_TICKS as usize
-                };
-                Some(partial + ticks - 2)
-            } else if at_limit <= fastest_safe {
-                partial.checked_sub(1)
-            } else {
-                let sin = self.axes.fastest_sin(cell, fastest_safe);
-                sins.partition_point(|&candidate| candidate <= sin)
-                    .checked_sub(1)
-            };
-            strongest[index.map_or(0, |index| index + 1)] += 1;
-        });
-        // From the strongest down, the first that enough motors allow.
-        let needed = SAFE_SHARE * f64::from(all);
-        let mut allowing = 0u32;
-        let mut chosen = None;
-        for index in (first..count).rev() {
-            allowing += strongest[index + 1];
-            if f64::from(allowing) >= needed {
-                chosen = Some(index);
-                break;
-            }
-        }
-        Self::burst(chosen.unwrap_or(first), partial, limit_deg)
+    /// Works up to `budget` words towards the next burst from a rest on
+    /// `reading` (afresh if the work under way was for another); the
+    /// outcome once done.
+    fn work_towards_burst(
+        &mut self,
+        reading: f64,
+        limit_deg: f64,
+        budget: &mut usize,
+    ) -> Option<Outcome> {
+        let passes = &mut *self.passes;
+        let work = match &mut passes.work {
+            Some(work) if work.is_for(reading, limit_deg) => work,
+            work => work.insert(Work::new(reading, limit_deg, &self.state, &self.axes)),
+        };
+        let before = *budget;
+        let outcome = work.advance(&passes.ladder, budget);
+        self.worked_words += before - *budget;
+        outcome
     }
-
-    /// Ticks the drive stays off after the burst in hand, for the rotor to
-    /// come to rest: until the fastest motor's speed has decayed to the
-    /// holding speed.
-    fn rest_wait(&self, lag_ticks: f64) -> u32 {
-        let lag = lag_ticks.max(1.0) * LAG_MARGIN;
-        let burst = Burst {
-            sin: self.state.burst_sin,
-            ticks: self.state.burst_ticks,
-        };
-        let gained = 1.0 - (-f64::from(burst.ticks) / lag).exp();
-        let mut fastest: f64 = 0.0;
-        for_each_cell(&self.state.feasible, |cell| {
-            fastest = fastest.max(self.axes.speed(cell, burst.sin));
-        });
-        let fastest = fastest * (1.0 + self.axes.speed_tolerance) * gained;
-        if fastest <= HOLD_SPEED_COUNTS_PER_TICK {
-            return 2;
-        }
-        (lag * (fastest / HOLD_SPEED_COUNTS_PER_TICK).ln()).ceil() as u32 + 2
-    }
-
-    /// Strikes out the motors the burst's travel rules out and places the
-    /// rotor; false when none is left.
-    fn learn(&mut self, reading: f64) -> bool {
-        let state = self.state;
-        let burst = Burst {
-            sin: state.burst_sin,
-            ticks: state.burst_ticks,
-        };
-        let (low, high) = (state.position_low, state.position_high);
-        // From [low, high) into the count read, the burst's way.
-        let (least, most) = if state.direction > 0.0 {
-            (reading - high, reading + 1.0 - low)
-        } else {
-            (low - (reading + 1.0), high - reading)
-        };
-        let mut feasible = [0u64; GRID_WORDS];
-        let (mut shortest, mut longest) = (f64::INFINITY, f64::NEG_INFINITY);
-        for_each_cell(&self.state.feasible, |cell| {
-            let (rested, travel) = self.axes.travel(cell, burst);
-            if travel > least && rested < most {
-                feasible[cell / 64] |= 1 << (cell % 64);
-                shortest = shortest.min(rested);
-                longest = longest.max(travel);
-            }
-        });
-        if shortest > longest {
-            return false;
-        }
-        let (from, to) = if state.direction > 0.0 {
-            (low + shortest, high + longest)
-        } else {
-            (low - longest, high - shortest)
-        };
-        let (low, high) = (from.max(reading), to.min(reading + 1.0));
-        self.state.feasible = feasible;
-        (self.state.position_low, self.state.position_high) = if low < high {
-            (low, high)
-        } else {
-            (reading, reading + 1.0)
-        };
-        self.state.floor_sin = if reading == state.burst_start_counts && burst.ticks == 1 {
-            state.floor_sin.max(burst.sin)
-        } else {
-            0.0
-        };
-        // A burst at 90° measures the top speed whatever the dead-zone and
-        // load: the prior's coarse speeds give way to a fine grid over what
-        // it allows, every dead-zone and load again.
-        if state.measured_speed == 0.0 && burst.sin >= FULL_SIN {
-            let ticks = f64::from(burst.ticks);
-            let (slowest, fastest) = (least.max(0.0) / ticks, (most + HOLD_LOSS_COUNTS) / ticks);
-            if slowest > 0.0 && fastest > slowest {
-                self.state.measured_speed = (slowest + fastest) / 2.0;
-                self.state.speed_span = (fastest - slowest) / (fastest + slowest);
-                self.state.feasible = FULL_GRID;
-                self.axes = Axes::new(self.state.measured_speed, self.state.speed_span);
-            }
-        }
-        true
-    }
-}
-
-/// sin φ of the partial burst `index`: (index + 1)·[`PHASE_STEP_DEG`].
-fn partial_sin(index: usize) -> f64 {
-    ((index + 1) as f64 * PHASE_STEP_DEG).to_radians().sin()
 }
 
 /// The partial phases tried below a phase limit of `limit_deg`.
@@ -467,216 +399,4 @@ fn partial_bursts(limit_deg: f64) -> usize {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::drive::DriveCommand;
-    use crate::motor::{MotorParams, SimulatedMotor};
-
-    const PERIOD_S: f64 = 1.024e-3;
-
-    /// A planner that knows nothing of the motor yet, on a 90° limit.
-    fn facts(ticks_at_rest: u32) -> MotorFacts {
-        MotorFacts {
-            lag_ticks: 8.0,
-            full_speed: [0.0; 2],
-            phase_limit_deg: 90.0,
-            ticks_at_rest,
-        }
-    }
-
-    /// Drives `motor` from rest `travel_counts` away for a second with the
-    /// planner alone (the law's ticks counted, not driven): the readings,
-    /// and the ticks the law would have had off the target (on it, at
-    /// rest, holding is the law's).
-    fn short_move(params: MotorParams, travel_counts: f64) -> (Vec<f64>, usize) {
-        let mut motor = SimulatedMotor::new(params).unwrap();
-        let mut planner = ShortMove::default();
-        let start = motor.encoder_counts() as f64;
-        let (mut readings, mut law_ticks, mut ticks_at_rest) = (vec![start], 0, 1);
-        for _ in 0..1000 {
-            let reading = motor.encoder_counts() as f64;
-            if reading != *readings.last().unwrap() {
-                ticks_at_rest = 0;
-            } else {
-                ticks_at_rest += 1;
-            }
-            readings.push(reading);
-            let phase_deg = planner
-                .next_phase_deg(reading, start + travel_counts, true, &facts(ticks_at_rest))
-                .unwrap_or_else(|| {
-                    law_ticks += usize::from(reading != start + travel_counts);
-                    0.0
-                });
-            let drive = DriveCommand {
-                enabled: true,
-                phase_deg,
-            };
-            motor.advance(PERIOD_S, drive);
-        }
-        (readings, law_ticks)
-    }
-
-    #[test]
-    fn a_short_move_ends_in_the_target_count_without_passing_it() {
-        let nominal = MotorParams::default();
-        let motors = [
-            nominal,
-            MotorParams {
-                max_speed_deg_per_s: 300.0,
-                dead_zone_deg: 1.0,
-                lag_ms: 1.0,
-                ..nominal
-            },
-            MotorParams {
-                max_speed_deg_per_s: 100.0,
-                dead_zone_deg: 10.0,
-                ..nominal
-            },
-            MotorParams {
-                lag_ms: 8.0,
-                ..nominal
-            },
-            MotorParams {
-                load_fraction: 0.3,
-                ..nominal
-            },
-            MotorParams {
-                load_fraction: -0.3,
-                ..nominal
-            },
-        ];
-        for params in motors {
-            // Where a load helps by 30 %, the speed jumps at the dead-zone
-            // to 1.4 counts a tick: the last count cannot be planned.
-            let travels: &[f64] = if params.load_fraction == 0.0 {
-                &[20.0, -20.0, 3.0, -1.0, 40.0]
-            } else {
-                &[20.0, -20.0, 40.0, -40.0]
-            };
-            for &travel in travels {
-                let (readings, law_ticks) = short_move(params, travel);
-                let target = readings[0] + travel;
-                let passed = readings
-                    .iter()
-                    .any(|&reading| (reading - target) * travel.signum() > 0.0);
-                assert_eq!(law_ticks, 0, "{params:?} {travel}");
-                assert!(!passed, "{params:?} {travel}: {readings:?}");
-                assert_eq!(readings.last(), Some(&target), "{params:?} {travel}");
-            }
-        }
-    }
-
-    #[test]
-    fn a_reading_that_goes_back_a_long_move_or_the_drive_off_is_the_laws() {
-        let mut planner = ShortMove::default();
-        // At rest long enough, 20 counts to go: the first burst.
-        assert_eq!(
-            planner.next_phase_deg(0.0, 20.0, true, &facts(50)),
-            Some(90.0)
-        );
-        // Off for the rest after it; a reading back behind the start is noise.
-        assert_eq!(
-            planner.next_phase_deg(3.0, 20.0, true, &facts(0)),
-            Some(0.0)
-        );
-        assert_eq!(planner.next_phase_deg(-1.0, 20.0, true, &facts(0)), None);
-        assert_eq!(planner.next_phase_deg(-1.0, 20.0, true, &facts(1)), None);
-        // A new target further than the reach, or a moving reference.
-        assert_eq!(planner.next_phase_deg(0.0, 41.0, true, &facts(50)), None);
-        assert_eq!(planner.next_phase_deg(0.0, 20.0, false, &facts(50)), None);
-        // The drive off in the middle: the target is judged afresh, a
-        // rotor still moving then is the law's, one at rest planned anew.
-        let mut planner = ShortMove::default();
-        assert_eq!(
-            planner.next_phase_deg(0.0, 20.0, true, &facts(50)),
-            Some(90.0)
-        );
-        planner.interrupt();
-        assert_eq!(planner.next_phase_deg(2.0, 20.0, true, &facts(0)), None);
-        planner.interrupt();
-        assert_eq!(
-            planner.next_phase_deg(3.0, 20.0, true, &facts(50)),
-            Some(90.0)
-        );
-        // A reading that changes before the first burst.
-        let mut planner = ShortMove::default();
-        assert_eq!(
-            planner.next_phase_deg(0.0, 20.0, true, &facts(1)),
-            Some(0.0)
-        );
-        assert_eq!(planner.next_phase_deg(1.0, 20.0, true, &facts(0)), None);
-    }
-
-    #[test]
-    fn a_state_from_a_file_that_cannot_be_is_dropped() {
-        let mut planner = ShortMove::default();
-        planner.next_phase_deg(0.0, 20.0, true, &facts(50));
-        let planned = planner.save();
-        for bad in [
-            ShortMoveState {
-                burst_sin: 2.0,
-                ..planned
-            },
-            ShortMoveState {
-                position_high: f64::NAN,
-                ..planned
-            },
-            ShortMoveState {
-                direction: 0.5,
-                ..planned
-            },
-            ShortMoveState {
-                measured_speed: 4.0,
-                speed_span: 1.5,
-                ..planned
-            },
-        ] {
-            let mut loaded = ShortMove::default();
-            loaded.load(&bad);
-            assert_eq!(loaded.save(), ShortMoveState::default(), "{bad:?}");
-        }
-        let mut loaded = ShortMove::default();
-        loaded.load(&planned);
-        assert_eq!(loaded.save(), planned);
-    }
-
-    #[test]
-    fn a_loaded_planner_continues_exactly() {
-        let params = MotorParams {
-            load_fraction: -0.2,
-            ..MotorParams::default()
-        };
-        let mut motor = SimulatedMotor::new(params).unwrap();
-        let mut planner = ShortMove::default();
-        let mut copy = None::<ShortMove>;
-        let mut ticks_at_rest = 1;
-        let mut last = motor.encoder_counts() as f64;
-        for tick in 0..400 {
-            let reading = motor.encoder_counts() as f64;
-            ticks_at_rest = if reading == last {
-                ticks_at_rest + 1
-            } else {
-                0
-            };
-            last = reading;
-            let phase = planner.next_phase_deg(reading, 25.0, true, &facts(ticks_at_rest));
-            if let Some(copied) = &mut copy {
-                let again = copied.next_phase_deg(reading, 25.0, true, &facts(ticks_at_rest));
-                assert_eq!(again, phase, "tick {tick}");
-            }
-            if tick == 120 {
-                // Mid-move, with motors struck out.
-                assert!(planner.save().feasible != FULL_GRID);
-                let mut loaded = ShortMove::default();
-                loaded.load(&planner.save());
-                copy = Some(loaded);
-            }
-            let drive = DriveCommand {
-                enabled: true,
-                phase_deg: phase.unwrap_or(0.0),
-            };
-            motor.advance(PERIOD_S, drive);
-        }
-        assert_eq!(copy.map(|copied| copied.save()), Some(planner.save()));
-    }
-}
+mod tests;
