@@ -8,7 +8,7 @@ use usm_shm_schema::{FaultCode, HomingFailure, HomingMethod, Mode, StateSample};
 use usm_control::motion::{Motion, MotionLimits, OnTarget, Reference, StreamPoint, Waveform};
 
 use usm_control::{
-    ControllerConfigError, FixedGainLaw, Health, LiveSettings, PositionController,
+    Along, ControllerConfigError, FixedGainLaw, Health, LiveSettings, PositionController,
     SelfTuningController,
 };
 
@@ -594,9 +594,16 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
                 self.advance_reference();
                 let ahead = self.refresh_ahead();
                 // A reference that moves (a profile, a wave) is fed forward
-                // along its course; a held one is the paper's setpoint.
-                let moving = self.reference.motion() != Motion::Idle;
-                let output = self.controller.step_along(position, ahead, moving);
+                // along its course; a held one is the paper's setpoint. A
+                // recording says which (`verify` tells the controller alike).
+                let along = match self.reference.motion() {
+                    Motion::Idle => Along::Held,
+                    Motion::Moving => Along::Move {
+                        end_counts: self.setpoint_counts as f64,
+                    },
+                    Motion::Tracking | Motion::Stopping => Along::Course,
+                };
+                let output = self.controller.step_along(position, ahead, along);
                 if self.controller.health() != Health::Healthy {
                     return match self.supervisor.config().estimator_fault {
                         EstimatorFault::Trip => self.trip(FaultCode::Estimator),

@@ -9,7 +9,9 @@ use usm_recording::{
     Recording, RecordingSink, RecordingStart, RecordingWriter, recover, verify, what_if,
 };
 use usmd::config::Config;
-use usmd::offline::run_step_into;
+use usmd::motion_config::MotionConfig;
+use usmd::offline::{run_move_into, run_step_into};
+use usmd::reproduce::family::{FAMILY_SEED, members};
 
 const PERIOD_NS: u32 = 1_024_000;
 
@@ -76,6 +78,47 @@ fn a_recorded_run_is_re_executed_bit_for_bit() {
         .unwrap_err()
         .to_string();
     assert!(error.contains("kp = -1 is not accepted"), "{error}");
+    std::fs::remove_file(&path).unwrap();
+}
+
+/// A profiled move whose end the controller holds re-executes bit for bit:
+/// the recording says where the move ends, and `verify` tells the
+/// controller as the loop did. Motor 15 of the family stalls behind the
+/// reference as it creeps into the target; held, it ends on it (the law
+/// alone ran it a count past).
+#[test]
+fn a_move_whose_end_is_held_is_re_executed_bit_for_bit() {
+    let path = temp("held-end.mcap");
+    let motor = usm_control::motor::MotorParams {
+        initial_position_counts: 0,
+        ..members(FAMILY_SEED)[15].motor
+    };
+    let config = ControllerConfig::default();
+    let start = RecordingStart::simulation(
+        Config {
+            motor,
+            controller: config,
+            ..Config::default()
+        }
+        .to_json(),
+    );
+    let sink = RecordingSink::new(RecordingWriter::create(&path, &start).unwrap());
+    let limits = MotionConfig::default().rules(motor.counts_per_rev).default;
+    let (run, sink) = run_move_into(
+        motor,
+        SelfTuningController::new(config).unwrap(),
+        PERIOD_NS,
+        (0, 1000, limits),
+        (1500, false),
+        sink,
+    )
+    .unwrap();
+    sink.finish().unwrap();
+    let m = run.metrics;
+    assert_eq!((m.overshoot_counts, m.final_error_counts), (0, 0), "{m:?}");
+    let report = verify(&Recording::open(&path).unwrap()).unwrap();
+    assert!(report.reproduced(), "{:?}", report.first_difference);
+    assert_eq!(report.ticks_checked, 1499);
     std::fs::remove_file(&path).unwrap();
 }
 

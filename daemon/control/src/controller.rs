@@ -14,7 +14,9 @@ use crate::dead_zone::DeadZoneLearner;
 use crate::lag::LagEstimator;
 use crate::law::{LawInputs, control_input};
 use crate::orders::{MAX_N, ModelOrders};
-use crate::position_controller::{ActiveLaw, ControlOutput, Health, PositionController, Telemetry};
+use crate::position_controller::{
+    ActiveLaw, Along, ControlOutput, Health, PositionController, Telemetry,
+};
 use crate::rls::{Rls, RlsConfig, THETA_CAPACITY, Vector};
 use crate::short_move::{MotorFacts, ShortMove};
 use crate::state::{ControllerState, HISTORY_LEN as HISTORY};
@@ -34,6 +36,17 @@ const PRIOR_DEAD_ZONE_DEG: f64 = 2.2;
 /// one reading two off moved the mean out, and the drive it then gave
 /// threw the rotor two counts past.
 const NOISY_ON_TARGET_COUNTS: f64 = 0.5;
+
+/// The end of a profiled move is the held target's, as a step's is, once
+/// w(k+d) is within this of it, counts, and the dead-zone learner finds
+/// the rotor stalled off the reference. A move creeps into its target,
+/// and a rotor with a wide dead-zone stalls behind it; the learner's ramp
+/// then ran it past where a load helped that way (motor 15 of the family:
+/// a count; 20: 3 counts). Held, the brake and the short-move planner
+/// finish it. A rotor that keeps up (the calibrated motor's, creeping
+/// through the count before the target) is left to the law, which
+/// arrives as the profile ends.
+const MOVE_END_COUNTS: f64 = 0.5;
 
 /// The motor counts as resting after this many ticks without an encoder
 /// count (about 50 ms); only then may the estimator's covariance be reset.
@@ -101,19 +114,20 @@ impl SelfTuningController {
         position_counts: f64,
         setpoint_counts: f64,
     ) -> ControlOutput {
-        self.next_control_output_along(position_counts, setpoint_counts, false)
+        self.next_control_output_along(position_counts, setpoint_counts, Along::Held)
     }
 
     /// [`Self::next_control_output`] with w(k+d) = `setpoint_counts` on a
-    /// reference that is `moving` or held: the law feeds a moving
-    /// reference's course forward; a held one (the paper's step) gets no
-    /// feed-forward at all.
+    /// reference that moves `along` a course or is held: the law feeds a
+    /// moving reference's course forward; a held one (the paper's step)
+    /// gets no feed-forward at all.
     pub fn next_control_output_along(
         &mut self,
         position_counts: f64,
         setpoint_counts: f64,
-        moving: bool,
+        along: Along,
     ) -> ControlOutput {
+        let (setpoint_counts, moving) = self.steer(position_counts, setpoint_counts, along);
         // The reference fed last tick (a held one, the target then).
         let reference_before = self.trend.ahead_counts()[0];
         if moving {
@@ -381,6 +395,24 @@ impl SelfTuningController {
         self.retune(&state.live);
     }
 
+    /// What the law steers to, and whether it moves: w(k+d) as given, or
+    /// at the end of a profiled move the move's target, held (see
+    /// [`MOVE_END_COUNTS`]) from then on: the short-move planner's bursts
+    /// set the rotor moving, which is no reason to let go.
+    fn steer(&self, position_counts: f64, ahead_counts: f64, along: Along) -> (f64, bool) {
+        match along {
+            Along::Move { end_counts }
+                if (end_counts - ahead_counts).abs() <= MOVE_END_COUNTS
+                    && position_counts != end_counts
+                    && (self.dead_zone.stalled()
+                        || self.trend.ahead_counts().iter().all(|&w| w == end_counts)) =>
+            {
+                (end_counts, false)
+            }
+            _ => (ahead_counts, along.moving()),
+        }
+    }
+
     /// Whether the drive is off this tick for a coast, on a held reference
     /// at `setpoint_counts` (`reference_before` the one fed last tick):
     /// the brake's, with this tick's drive at the speed the law's phase
@@ -476,9 +508,9 @@ impl PositionController for SelfTuningController {
         &mut self,
         position_counts: f64,
         setpoint_counts: f64,
-        moving: bool,
+        along: Along,
     ) -> ControlOutput {
-        self.next_control_output_along(position_counts, setpoint_counts, moving)
+        self.next_control_output_along(position_counts, setpoint_counts, along)
     }
 
     fn retune(&mut self, live: &LiveSettings) {
@@ -564,13 +596,13 @@ mod tests {
     /// The ticks of 40 on which a rotor held still at `position` is driven,
     /// after a first tick on the target: the target is then the law's, as
     /// at the end of a long move, not a short move's.
-    fn driven_ticks(config: ControllerConfig, position: f64, moving: bool) -> Vec<usize> {
+    fn driven_ticks(config: ControllerConfig, position: f64, along: Along) -> Vec<usize> {
         let mut controller = SelfTuningController::new(config).unwrap();
-        controller.next_control_output_along(1000.0, 1000.0, moving);
+        controller.next_control_output_along(1000.0, 1000.0, along);
         (0..40)
             .filter(|_| {
                 controller
-                    .next_control_output_along(position, 1000.0, moving)
+                    .next_control_output_along(position, 1000.0, along)
                     .phase_deg
                     != 0.0
             })
@@ -584,14 +616,14 @@ mod tests {
         // then the short-move planner's: one-tick bursts, the first once
         // the reading has stood 10 ticks, the next once the 8-tick prior
         // lag has been waited out.
-        assert_eq!(driven_ticks(default, 999.0, false), [9, 30]);
-        assert_eq!(driven_ticks(default, 1001.0, false), [9, 30]);
-        assert!(driven_ticks(default, 1000.0, false).is_empty());
+        assert_eq!(driven_ticks(default, 999.0, Along::Held), [9, 30]);
+        assert_eq!(driven_ticks(default, 1001.0, Along::Held), [9, 30]);
+        assert!(driven_ticks(default, 1000.0, Along::Held).is_empty());
         // Two counts out, on a moving reference, without braking or
         // without the learner: driven every tick, as the law alone.
         let every_tick: Vec<usize> = (0..40).collect();
-        assert_eq!(driven_ticks(default, 998.0, false), every_tick);
-        assert_eq!(driven_ticks(default, 999.0, true), every_tick);
+        assert_eq!(driven_ticks(default, 998.0, Along::Held), every_tick);
+        assert_eq!(driven_ticks(default, 999.0, Along::Course), every_tick);
         for config in [
             ControllerConfig {
                 braking: false,
@@ -602,8 +634,37 @@ mod tests {
                 ..default
             },
         ] {
-            assert_eq!(driven_ticks(config, 999.0, false), every_tick);
+            assert_eq!(driven_ticks(config, 999.0, Along::Held), every_tick);
         }
+    }
+
+    #[test]
+    fn a_move_whose_rotor_stalls_behind_its_end_is_finished_as_a_held_target() {
+        // The rotor stands still on 999; the reference creeps into 1000.
+        let driven = |ahead: f64, along: Along| -> Vec<usize> {
+            let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
+            controller.next_control_output_along(999.0, 999.0, Along::Held);
+            (0..40)
+                .filter(|_| {
+                    controller
+                        .next_control_output_along(999.0, ahead, along)
+                        .phase_deg
+                        != 0.0
+                })
+                .collect()
+        };
+        let end = Along::Move { end_counts: 1000.0 };
+        let every_tick: Vec<usize> = (0..40).collect();
+        // Within half a count of its end: the law's until the learner has
+        // found the rotor stalled (10 ticks still, by the tick before),
+        // then the last count of a held target: the drive off, and 20
+        // ticks on the short-move planner's first burst.
+        let held = driven(999.6, end);
+        let law: Vec<usize> = (0..=10).collect();
+        assert_eq!(held, [law, vec![31]].concat());
+        // Farther from its end, or on a wave: the law's, every tick.
+        assert_eq!(driven(999.4, end), every_tick);
+        assert_eq!(driven(999.6, Along::Course), every_tick);
     }
 
     #[test]
@@ -617,12 +678,12 @@ mod tests {
         let phases_along = |centre: f64, offsets: &[f64]| {
             let mut controller = SelfTuningController::new(ControllerConfig::default()).unwrap();
             // A first tick on the target makes it the law's, not a short move's.
-            controller.next_control_output_along(1000.0, 1000.0, false);
+            controller.next_control_output_along(1000.0, 1000.0, Along::Held);
             let phases: Vec<f64> = offsets
                 .iter()
                 .map(|offset| {
                     controller
-                        .next_control_output_along(centre + offset, 1000.0, false)
+                        .next_control_output_along(centre + offset, 1000.0, Along::Held)
                         .phase_deg
                 })
                 .collect();
@@ -678,7 +739,8 @@ mod tests {
                     } else {
                         1000.0
                     };
-                    let output = controller.next_control_output_along(position, target, false);
+                    let output =
+                        controller.next_control_output_along(position, target, Along::Held);
                     (position, output.phase_deg)
                 })
                 .collect::<Vec<_>>()
@@ -714,8 +776,11 @@ mod tests {
             // From 41 counts out: the law's target, not a short move's.
             (959..=990)
                 .map(|position| {
-                    let output =
-                        controller.next_control_output_along(f64::from(position), 1000.0, false);
+                    let output = controller.next_control_output_along(
+                        f64::from(position),
+                        1000.0,
+                        Along::Held,
+                    );
                     (position, output.phase_deg)
                 })
                 .collect::<Vec<_>>()

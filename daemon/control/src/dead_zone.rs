@@ -70,6 +70,13 @@ impl DeadZoneLearner {
         self.estimate_towards_deg(self.last_error_sign)
     }
 
+    /// Whether the rotor had stood still off its reference (the course's
+    /// mean, on a flickering reading) for `STALL_TICKS` by last tick: from
+    /// then on φ̂ ramps.
+    pub fn stalled(&self) -> bool {
+        self.ticks_without_motion >= STALL_TICKS
+    }
+
     /// φ̂ towards `direction` (positive for 0).
     pub fn estimate_towards_deg(&self, direction: f64) -> f64 {
         if direction < 0.0 {

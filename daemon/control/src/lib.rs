@@ -36,7 +36,9 @@ pub use fallback::FixedGainLaw;
 pub use law::{Law, LawInputs, control_input};
 pub use orders::{MAX_D, MAX_M, MAX_N, ModelOrders, ModelOrdersError};
 pub use pid::{PidConfig, PidConfigError, PidController};
-pub use position_controller::{ActiveLaw, ControlOutput, Health, PositionController, Telemetry};
+pub use position_controller::{
+    ActiveLaw, Along, ControlOutput, Health, PositionController, Telemetry,
+};
 pub use rls::{Rls, RlsConfig, RlsUpdate, THETA_CAPACITY, Vector};
 pub use short_move::GRID_WORDS;
 pub use state::{

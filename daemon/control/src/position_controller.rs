@@ -76,18 +76,35 @@ impl Telemetry {
     }
 }
 
+/// How the reference a tick steers to moves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Along {
+    /// Held still: the paper's setpoint.
+    Held,
+    /// A profiled move, which ends at `end_counts`.
+    Move { end_counts: f64 },
+    /// A wave, a stream or a stop: moving, with no target of its own.
+    Course,
+}
+
+impl Along {
+    pub fn moving(self) -> bool {
+        self != Along::Held
+    }
+}
+
 pub trait PositionController {
     /// One closed-loop tick: the phase command for this measurement.
     fn step(&mut self, position_counts: f64, setpoint_counts: f64) -> ControlOutput;
 
-    /// A tick on a reference that is `moving` (a profile or a wave): the
+    /// A tick on a reference that moves `along` a profile or a wave: the
     /// controller may feed its course forward. One without a model of the
     /// motor has no use for it.
     fn step_along(
         &mut self,
         position_counts: f64,
         setpoint_counts: f64,
-        _moving: bool,
+        _along: Along,
     ) -> ControlOutput {
         self.step(position_counts, setpoint_counts)
     }

@@ -5,7 +5,7 @@
 
 use usm_control::motor::{MotorParams, SimulatedMotor};
 use usm_control::{
-    ControlOutput, ControllerConfig, ControllerConfigError, DriveCommand, Health,
+    Along, ControlOutput, ControllerConfig, ControllerConfigError, DriveCommand, Health,
     PositionController, SelfTuningController, Telemetry,
 };
 
@@ -140,14 +140,14 @@ fn rest_after(motor: &SimulatedMotor, phase_deg: f64) -> f64 {
 
 impl PositionController for Planner {
     fn step(&mut self, position_counts: f64, setpoint_counts: f64) -> ControlOutput {
-        self.step_along(position_counts, setpoint_counts, false)
+        self.step_along(position_counts, setpoint_counts, Along::Held)
     }
 
     fn step_along(
         &mut self,
         position_counts: f64,
         setpoint_counts: f64,
-        moving: bool,
+        along: Along,
     ) -> ControlOutput {
         self.follow(position_counts);
         // Not signum: that of 0 is 1.
@@ -168,9 +168,9 @@ impl PositionController for Planner {
                 })
                 .collect();
         }
-        let output = if moving {
+        let output = if along.moving() {
             self.fallback
-                .step_along(position_counts, setpoint_counts, true)
+                .step_along(position_counts, setpoint_counts, along)
         } else {
             let phase_deg = if self.copies.is_empty() {
                 0.0

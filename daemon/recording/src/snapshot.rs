@@ -176,7 +176,7 @@ pub fn live_settings(snapshot: &ControllerSnapshot) -> LiveSettings {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use usm_control::{ControllerConfig, SelfTuningController};
+    use usm_control::{Along, ControllerConfig, SelfTuningController};
 
     #[test]
     fn a_state_survives_the_round_trip_through_a_snapshot() {
@@ -186,7 +186,11 @@ mod tests {
         };
         let mut controller = SelfTuningController::new(config).unwrap();
         for tick in 0..200 {
-            controller.next_control_output_along(f64::from(tick % 37), f64::from(tick), true);
+            controller.next_control_output_along(
+                f64::from(tick % 37),
+                f64::from(tick),
+                Along::Course,
+            );
         }
         let mut state = controller.state();
         // Measured only on a run at the phase limit, which this is not.

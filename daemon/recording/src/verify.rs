@@ -14,7 +14,9 @@ use thiserror::Error;
 use usm_shm_schema::assign::{assign, split_assignment};
 use usm_shm_schema::{ControllerSnapshot, Mode, MotionCode, StateSample};
 
-use usm_control::{ControlOutput, ControllerConfig, ControllerConfigError, SelfTuningController};
+use usm_control::{
+    Along, ControlOutput, ControllerConfig, ControllerConfigError, SelfTuningController,
+};
 
 use crate::reader::Recording;
 use crate::snapshot::{live_settings, to_snapshot, to_state};
@@ -130,8 +132,18 @@ fn drive(controller: &mut SelfTuningController, sample: &StateSample) -> Option<
         .position_counts
         .saturating_sub(sample.position_offset_counts) as f64;
     if sample.mode() == Some(Mode::Enabled) {
-        let moving = !matches!(sample.motion(), None | Some(MotionCode::Idle));
-        Some(controller.next_control_output_along(position, law_target_counts(sample), moving))
+        // As the loop told it: a move's end is its target (the setpoint).
+        let along = match sample.motion() {
+            None | Some(MotionCode::Idle) => Along::Held,
+            Some(MotionCode::Moving) => Along::Move {
+                end_counts: sample
+                    .setpoint_counts
+                    .saturating_sub(sample.position_offset_counts)
+                    as f64,
+            },
+            Some(MotionCode::Tracking | MotionCode::Stopping) => Along::Course,
+        };
+        Some(controller.next_control_output_along(position, law_target_counts(sample), along))
     } else {
         controller.observe_without_drive(position);
         None
