@@ -19,9 +19,8 @@ fn temp(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("usm-recording-{}-{name}", std::process::id()))
 }
 
-/// A simulated 20 → 1000 step of `ticks` ticks, recorded to `path`.
-fn record(path: &Path, config: ControllerConfig, ticks: u64) {
-    let motor = MotorParams::default();
+/// A sink recording a simulation of `motor` under `config` to `path`.
+fn sink(path: &Path, motor: MotorParams, config: ControllerConfig) -> RecordingSink {
     let start = RecordingStart::simulation(
         Config {
             motor,
@@ -30,7 +29,13 @@ fn record(path: &Path, config: ControllerConfig, ticks: u64) {
         }
         .to_json(),
     );
-    let sink = RecordingSink::new(RecordingWriter::create(path, &start).unwrap());
+    RecordingSink::new(RecordingWriter::create(path, &start).unwrap())
+}
+
+/// A simulated 20 → 1000 step of `ticks` ticks, recorded to `path`.
+fn record(path: &Path, config: ControllerConfig, ticks: u64) {
+    let motor = MotorParams::default();
+    let sink = sink(path, motor, config);
     let controller = SelfTuningController::new(config).unwrap();
     let (_, sink) =
         run_step_into(motor, controller, PERIOD_NS, (20, 1000), ticks, false, sink).unwrap();
@@ -89,20 +94,12 @@ fn a_recorded_run_is_re_executed_bit_for_bit() {
 #[test]
 fn a_move_whose_end_is_held_is_re_executed_bit_for_bit() {
     let path = temp("held-end.mcap");
-    let motor = usm_control::motor::MotorParams {
+    let motor = MotorParams {
         initial_position_counts: 0,
         ..members(FAMILY_SEED)[15].motor
     };
     let config = ControllerConfig::default();
-    let start = RecordingStart::simulation(
-        Config {
-            motor,
-            controller: config,
-            ..Config::default()
-        }
-        .to_json(),
-    );
-    let sink = RecordingSink::new(RecordingWriter::create(&path, &start).unwrap());
+    let sink = sink(&path, motor, config);
     let limits = MotionConfig::default().rules(motor.counts_per_rev).default;
     let (run, sink) = run_move_into(
         motor,
