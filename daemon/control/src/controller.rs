@@ -323,12 +323,6 @@ impl SelfTuningController {
         self.lag.interrupt();
     }
 
-    /// Grid words (64 candidate motors each) the short-move planner went
-    /// through on the last tick: what its tick cost, for benches.
-    pub fn short_move_worked_words(&self) -> usize {
-        self.short_move.worked_words()
-    }
-
     /// Learned dead-zone compensation, degrees.
     pub fn dead_zone_estimate_deg(&self) -> f64 {
         self.dead_zone.estimate_deg()
@@ -398,7 +392,10 @@ impl SelfTuningController {
     /// What the law steers to, and whether it moves: w(k+d) as given, or
     /// at the end of a profiled move the move's target, held (see
     /// [`MOVE_END_COUNTS`]) from then on: the short-move planner's bursts
-    /// set the rotor moving, which is no reason to let go.
+    /// set the rotor moving, which is no reason to let go. Held last tick
+    /// is read off the reference's course (a held one is the target all
+    /// along), not kept. A rotor on the end is the law's (a wave's
+    /// approach from its centre is such a move).
     fn steer(&self, position_counts: f64, ahead_counts: f64, along: Along) -> (f64, bool) {
         match along {
             Along::Move { end_counts }

@@ -176,7 +176,9 @@ impl ShortMove {
         }
     }
 
-    /// Grid words (64 motors each) the last tick went through.
+    /// Grid words (64 motors each) the last tick went through: the
+    /// tests' bound on a tick's work.
+    #[cfg_attr(not(test), expect(dead_code))]
     pub fn worked_words(&self) -> usize {
         self.worked_words
     }

@@ -29,20 +29,11 @@ fn slice(next: usize, budget: &mut usize) -> std::ops::Range<usize> {
 }
 
 /// The wait for rest after the burst in hand, worked out over the grid.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RestPass {
     next_word: usize,
     /// The fastest steady speed of the motors so far at the burst's sin φ.
     fastest: f64,
-}
-
-impl Default for RestPass {
-    fn default() -> Self {
-        RestPass {
-            next_word: 0,
-            fastest: 0.0,
-        }
-    }
 }
 
 impl RestPass {
