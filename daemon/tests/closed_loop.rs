@@ -81,10 +81,10 @@ fn kp_2_stalls_short_of_the_target() {
 /// the target by one count (0.036°) before settling on it: they brake on a
 /// model identified mostly while the phase sat at its ±90° limit. Moves up
 /// to the paper's length never pass it.
-#[test]
-fn every_move_of_a_sequence_ends_exactly_on_target() {
-    let targets = [1000, 750, -1750, 0, 500, 501, 499, 489, 10_000, 9_990, 20];
-    let ticks_per_move: u64 = 3000;
+/// Every sample of a run on the simulated `motor` under the default
+/// configuration, moving to each of `targets` in turn, `ticks_per_move`
+/// apart.
+fn run_sequence(motor: MotorParams, targets: &[i64], ticks_per_move: u64) -> Vec<StateSample> {
     let script = targets
         .iter()
         .enumerate()
@@ -99,13 +99,7 @@ fn every_move_of_a_sequence_ends_exactly_on_target() {
             )
         })
         .collect();
-    let body = simulated_loop(
-        MotorParams::default(),
-        ControllerConfig::default(),
-        PERIOD_NS,
-        true,
-    )
-    .unwrap();
+    let body = simulated_loop(motor, ControllerConfig::default(), PERIOD_NS, true).unwrap();
     let mut runner = Runner::new(
         body,
         VirtualClock::new(PERIOD_NS.into()),
@@ -116,29 +110,82 @@ fn every_move_of_a_sequence_ends_exactly_on_target() {
     for _ in 0..ticks_per_move * targets.len() as u64 {
         runner.step(&status);
     }
-    let samples = &runner.sink.samples;
+    runner.sink.samples
+}
+
+/// The samples of move `i` of a [`run_sequence`].
+fn move_window(samples: &[StateSample], i: usize, ticks_per_move: u64) -> &[StateSample] {
+    let ticks = ticks_per_move as usize;
+    &samples[1 + i * ticks..1 + (i + 1) * ticks - 1]
+}
+
+/// How far the rotor went past `target` coming from `start`, counts.
+fn beyond(window: &[StateSample], start: i64, target: i64) -> i64 {
+    let way = if target >= start { 1 } else { -1 };
+    window
+        .iter()
+        .map(|s| (s.position_counts - target) * way)
+        .max()
+        .unwrap()
+}
+
+#[test]
+fn every_move_of_a_sequence_ends_exactly_on_target() {
+    let targets = [1000, 750, -1750, 0, 500, 501, 499, 489, 10_000, 9_990, 20];
+    let ticks_per_move: u64 = 3000;
+    let samples = run_sequence(MotorParams::default(), &targets, ticks_per_move);
     let mut start = 0i64;
     for (i, &target) in targets.iter().enumerate() {
-        let window =
-            &samples[1 + i * ticks_per_move as usize..1 + (i + 1) * ticks_per_move as usize - 1];
+        let window = move_window(&samples, i, ticks_per_move);
         let last = window.last().unwrap();
-        let beyond = window
-            .iter()
-            .map(|s| {
-                if target >= start {
-                    s.position_counts - target
-                } else {
-                    target - s.position_counts
-                }
-            })
-            .max()
-            .unwrap();
+        let beyond = beyond(window, start, target);
         assert_eq!(last.position_counts, target, "move {start} → {target}");
         let allowed = if (target - start).abs() > 980 { 1 } else { 0 };
         assert!(
             beyond <= allowed,
             "move {start} → {target} overshot by {beyond}"
         );
+        start = target;
+    }
+}
+
+/// The family's moves one after another on one controller, as a user
+/// makes them, on its 8 ms motor. A cruise at the phase limit teaches the
+/// estimator nothing in two of its directions, and over three long moves
+/// θ drifted along them until the law drove the move back the way it came
+/// (at 5989 counts of 10 000 to go) and past its target by 14 counts.
+#[test]
+fn a_long_lag_motor_keeps_to_its_course_over_a_sequence_of_long_moves() {
+    let motor = MotorParams {
+        lag_ms: 8.0,
+        ..MotorParams::default()
+    };
+    let targets = [20, 0, -20, 0, 980, 0, -980, 0, 10_000, 0, -10_000, 0];
+    let ticks_per_move: u64 = 3000;
+    let samples = run_sequence(motor, &targets, ticks_per_move);
+    let mut start = 0i64;
+    for (i, &target) in targets.iter().enumerate() {
+        let window = move_window(&samples, i, ticks_per_move);
+        let way = if target >= start { 1 } else { -1 };
+        // Never back the way it came by more than a count before it
+        // reaches the target's count.
+        let mut furthest = start * way;
+        for sample in window {
+            let along = sample.position_counts * way;
+            if along >= target * way {
+                break;
+            }
+            furthest = furthest.max(along);
+            assert!(
+                furthest - along <= 1,
+                "move {start} → {target} turned back at {} (tick {})",
+                sample.position_counts,
+                sample.tick
+            );
+        }
+        let beyond = beyond(window, start, target);
+        assert!(beyond <= 1, "move {start} → {target} overshot by {beyond}");
+        assert_eq!(window.last().unwrap().position_counts, target);
         start = target;
     }
 }

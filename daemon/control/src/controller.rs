@@ -48,6 +48,13 @@ const NOISY_ON_TARGET_COUNTS: f64 = 0.5;
 /// arrives as the profile ends.
 const MOVE_END_COUNTS: f64 = 0.5;
 
+/// An estimated aᵢ past this has drifted off any motor's model (see
+/// `restart_if_drifted`): 50 is eight times the most a model of order 4
+/// with its poles in the unit disc has. The default's results on the
+/// family do not change with it; a bound of 10 changed them (some moves'
+/// estimates pass 10, and the law copes).
+const A_BOUND: f64 = 50.0;
+
 /// The motor counts as resting after this many ticks without an encoder
 /// count (about 50 ms); only then may the estimator's covariance be reset.
 const REST_TICKS: u32 = 50;
@@ -170,7 +177,7 @@ impl SelfTuningController {
         let at_rest = self.ticks_at_rest >= REST_TICKS;
         let update = self.rls.update(&phi, position_counts, at_rest);
         self.reinitialised = update.reset;
-        if update.reset {
+        if update.reset || self.restart_if_drifted() {
             self.resets += 1;
         }
         let innovation = update.innovation;
@@ -471,6 +478,25 @@ impl SelfTuningController {
         };
         let phase_deg = self.lag.phase_for_speed_deg(direction, speed) + direction * dead_zone_deg;
         phase_deg.clamp(-limit, limit)
+    }
+
+    /// Restarts the estimate from θ0 and P0 once an aᵢ has left the
+    /// region any motor's model lies in, and says so. A model whose poles
+    /// lie in the unit disc has |aᵢ| ≤ C(n, i) ≤ 6; past [`A_BOUND`] the
+    /// estimate has drifted. A cruise at the phase limit does that: there
+    /// y(k) = 2y(k−1) − y(k−2) holds whatever θ's other entries, so θ
+    /// wanders along them (the encoder's rounding steers it) while P
+    /// winds up in them. Over a sequence of long moves on the 8 ms motor
+    /// a1 reached −2100, and the law drove the third one back the way it
+    /// came. Not a fault: the estimate starts again as a cold move's does,
+    /// and the restart is counted with the re-initialisations.
+    fn restart_if_drifted(&mut self) -> bool {
+        let n = self.orders.n();
+        let drifted = self.rls.theta().iter().take(n).any(|a| a.abs() > A_BOUND);
+        if drifted {
+            self.rls.reset();
+        }
+        drifted
     }
 
     /// The first measurement fills the past as if the motor had been at rest.
@@ -904,5 +930,33 @@ mod tests {
         assert_eq!(controller.health(), Health::Reinitialised);
         controller.next_control_output(0.0, 100.0);
         assert_eq!(controller.health(), Health::Healthy);
+    }
+
+    /// An estimate drifted off any motor's model (as a long cruise at the
+    /// phase limit leaves it) starts again from θ0, counted, and is no
+    /// fault; one inside the bound is left alone.
+    #[test]
+    fn a_drifted_estimate_starts_again_from_theta0() {
+        let config = ControllerConfig::default();
+        let drifted_by = |a1: f64| {
+            let mut controller = SelfTuningController::new(config).unwrap();
+            controller.next_control_output(0.0, 100.0);
+            let mut state = controller.state();
+            // θ = [-a1, -a2, b0, b1]: a pair that keeps a1 + a2 = -1, as
+            // the drift did (a1 ≈ -2100, a2 ≈ 2100).
+            state.theta[0] = -a1;
+            state.theta[1] = a1 + 1.0;
+            controller.restore(&state);
+            controller.next_control_output(0.0, 100.0);
+            controller
+        };
+        let restarted = drifted_by(-2100.0);
+        assert_eq!(restarted.estimator_resets(), 1);
+        assert_eq!(restarted.health(), Health::Healthy);
+        let theta0 = SelfTuningController::new(config).unwrap();
+        assert_eq!(restarted.theta(), theta0.theta());
+        let kept = drifted_by(-A_BOUND * 0.9);
+        assert_eq!(kept.estimator_resets(), 0);
+        assert!(kept.theta()[0] > 40.0, "{:?}", kept.theta());
     }
 }
