@@ -20,9 +20,17 @@ use usmd::reproduce::family::{FAMILY_SEED, HOLD_AFTER_S, Member, SETTLE_RATIO_TA
 const PERIOD_NS: u32 = 1_024_000;
 const TARGETS: [i64; 12] = [20, 0, -20, 0, 980, 0, -980, 0, 10_000, 0, -10_000, 0];
 
-/// The misses of `member`'s moves in sequence, in words (none: it met
-/// every target on every move).
-fn misses(member: &Member) -> Result<Vec<String>> {
+/// What `member`'s moves in sequence missed.
+#[derive(Default)]
+struct Misses {
+    /// Each miss in words (none: every target met on every move).
+    words: Vec<String>,
+    /// Moves that passed their target, and the furthest, counts.
+    overshoots: usize,
+    worst_overshoot_counts: i64,
+}
+
+fn misses(member: &Member) -> Result<Misses> {
     let period_s = f64::from(PERIOD_NS) * 1e-9;
     let mut script = Vec::new();
     let mut steps = Vec::new();
@@ -48,21 +56,27 @@ fn misses(member: &Member) -> Result<Vec<String>> {
         StepSeries::new(0, &steps, period_s),
     )
     .context("the simulated loop")?;
-    let mut missed = Vec::new();
+    let mut missed = Misses::default();
     for step in &series.steps {
         let travel = step.to_counts - step.from_counts;
         let name = format!("{} → {}", step.from_counts, step.to_counts);
         if step.final_error_counts != 0 {
-            missed.push(format!("{name}: error {}", step.final_error_counts));
+            let words = format!("{name}: error {}", step.final_error_counts);
+            missed.words.push(words);
         }
         if step.overshoot_counts > 0 {
-            missed.push(format!("{name}: overshoot {}", step.overshoot_counts));
+            let words = format!("{name}: overshoot {}", step.overshoot_counts);
+            missed.words.push(words);
+            missed.overshoots += 1;
+            missed.worst_overshoot_counts =
+                missed.worst_overshoot_counts.max(step.overshoot_counts);
         }
         let ratio = step
             .response_time_s
             .map_or(f64::INFINITY, |s| s / member.bound_s(travel));
         if travel.abs() == 980 && ratio > SETTLE_RATIO_TARGET {
-            missed.push(format!("{name}: settle {ratio:.2}× the bound"));
+            let words = format!("{name}: settle {ratio:.2}× the bound");
+            missed.words.push(words);
         }
     }
     Ok(missed)
@@ -87,20 +101,13 @@ fn main() -> Result<()> {
             }
             motors += 1;
             let missed = misses(&member)?;
-            overshoots += missed.iter().filter(|m| m.contains("overshoot")).count();
-            for miss in &missed {
-                if let Some(counts) = miss.split("overshoot ").nth(1) {
-                    worst = worst.max(counts.parse::<i64>().unwrap_or(0));
-                }
-            }
-            if missed.is_empty() {
+            overshoots += missed.overshoots;
+            worst = worst.max(missed.worst_overshoot_counts);
+            if missed.words.is_empty() {
                 met += 1;
             } else {
-                println!(
-                    "seed {seed} motor {:2}: {}",
-                    member.index,
-                    missed.join(", ")
-                );
+                let words = missed.words.join(", ");
+                println!("seed {seed} motor {:2}: {words}", member.index);
             }
         }
     }
