@@ -6,8 +6,10 @@
 
 use std::hint::black_box;
 
+#[path = "../tests/common/state_reader.rs"]
+mod state_reader;
+
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
-use iceoryx2::prelude::{NodeBuilder, ServiceName, ipc};
 use usm_control::motor::MotorParams;
 use usm_control::{ControllerConfig, SelfTuningController};
 use usm_shm_schema::{InstanceName, StateSample};
@@ -16,6 +18,8 @@ use usmd::loop_body::LoopCommand;
 use usmd::motion_config::MotionConfig;
 use usmd::offline::simulated_loop;
 use usmd::runner::{LoopStatus, Runner, StateQueue, VirtualClock};
+
+use state_reader::StateReader;
 
 const PERIOD_NS: u32 = 1_024_000;
 
@@ -210,20 +214,7 @@ fn iceoryx2_publish(c: &mut Criterion) {
     let instance = InstanceName::new(&format!("bench-{}", std::process::id())).unwrap();
     let _instance_dir = usm_shm_schema::instance_dir::InstanceDir::open(&instance).unwrap();
     let mut publisher = TelemetryPublisher::create(&instance).unwrap();
-    let node = NodeBuilder::new()
-        .config(&instance.iceoryx2_config())
-        .create::<ipc::Service>()
-        .unwrap();
-    let service = node
-        .service_builder(&ServiceName::new(&instance.services().state).unwrap())
-        .publish_subscribe::<StateSample>()
-        .open()
-        .unwrap();
-    let subscriber = service
-        .subscriber_builder()
-        .buffer_size(1024)
-        .create()
-        .unwrap();
+    let reader = StateReader::open(&instance);
     let sample = StateSample::default();
     let mut sent = 0u64;
     c.bench_function(
@@ -233,14 +224,12 @@ fn iceoryx2_publish(c: &mut Criterion) {
                 publisher.publish(black_box(&sample));
                 sent += 1;
                 if sent.is_multiple_of(512) {
-                    while let Ok(Some(_)) = subscriber.receive() {}
+                    while let Ok(Some(_)) = reader.subscriber.receive() {}
                 }
             })
         },
     );
-    drop(subscriber);
-    drop(service);
-    drop(node);
+    drop(reader);
     drop(publisher);
 }
 

@@ -1,36 +1,42 @@
 //! The controller closing the loop on the simulated motor, on the virtual
 //! clock: the paper's step must end exactly on target without overshoot.
 
-use usm_control::ControllerConfig;
 use usm_control::motor::MotorParams;
+use usm_control::{ControllerConfig, SelfTuningController};
 use usm_shm_schema::StateSample;
 use usmd::loop_body::LoopCommand;
-use usmd::offline::simulated_loop;
-use usmd::runner::{LoopStatus, RecordingSink, Runner, ScriptedCommands, VirtualClock};
+use usmd::offline::run_script;
+use usmd::runner::RecordingSink;
 
 const PERIOD_NS: u32 = 1_024_000;
+
+/// Every sample of `ticks` ticks of the loop on the simulated `motor`
+/// under `config`, with `script`'s commands released at their ticks.
+fn run(
+    motor: MotorParams,
+    config: ControllerConfig,
+    script: Vec<(u64, LoopCommand)>,
+    ticks: u64,
+) -> Vec<StateSample> {
+    let controller = SelfTuningController::new(config).unwrap();
+    let sink = run_script(
+        motor,
+        controller,
+        PERIOD_NS,
+        script,
+        ticks,
+        RecordingSink::default(),
+    );
+    sink.unwrap().samples
+}
 
 fn run_step(config: ControllerConfig, from: i64, to: i64, ticks: usize) -> Vec<StateSample> {
     let motor = MotorParams {
         initial_position_counts: from,
         ..MotorParams::default()
     };
-    let body = simulated_loop(motor, config, PERIOD_NS, true).unwrap();
-    let script = ScriptedCommands::new(vec![(
-        1,
-        LoopCommand::SetpointAbsolute { id: 1, counts: to },
-    )]);
-    let mut runner = Runner::new(
-        body,
-        VirtualClock::new(PERIOD_NS.into()),
-        script,
-        RecordingSink::default(),
-    );
-    let status = LoopStatus::default();
-    for _ in 0..ticks {
-        runner.step(&status);
-    }
-    runner.sink.samples
+    let script = vec![(1, LoopCommand::SetpointAbsolute { id: 1, counts: to })];
+    run(motor, config, script, ticks as u64)
 }
 
 /// First tick from which the position stays within ±1 count of the target.
@@ -99,18 +105,8 @@ fn run_sequence(motor: MotorParams, targets: &[i64], ticks_per_move: u64) -> Vec
             )
         })
         .collect();
-    let body = simulated_loop(motor, ControllerConfig::default(), PERIOD_NS, true).unwrap();
-    let mut runner = Runner::new(
-        body,
-        VirtualClock::new(PERIOD_NS.into()),
-        ScriptedCommands::new(script),
-        RecordingSink::default(),
-    );
-    let status = LoopStatus::default();
-    for _ in 0..ticks_per_move * targets.len() as u64 {
-        runner.step(&status);
-    }
-    runner.sink.samples
+    let ticks = ticks_per_move * targets.len() as u64;
+    run(motor, ControllerConfig::default(), script, ticks)
 }
 
 /// The samples of move `i` of a [`run_sequence`].
@@ -200,18 +196,8 @@ fn commands_taken_before_the_first_tick_are_carried_out() {
             initial_position_counts: 1000,
             ..MotorParams::default()
         };
-        let body = simulated_loop(motor, ControllerConfig::default(), PERIOD_NS, true).unwrap();
-        let mut runner = Runner::new(
-            body,
-            VirtualClock::new(PERIOD_NS.into()),
-            ScriptedCommands::new(vec![(0, command)]),
-            RecordingSink::default(),
-        );
-        let status = LoopStatus::default();
-        for _ in 0..1500 {
-            runner.step(&status);
-        }
-        let last = *runner.sink.samples.last().unwrap();
+        let samples = run(motor, ControllerConfig::default(), vec![(0, command)], 1500);
+        let last = *samples.last().unwrap();
         (
             last.setpoint_counts,
             last.position_counts,

@@ -8,7 +8,9 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use iceoryx2::prelude::{NodeBuilder, ServiceName, ipc};
+mod common;
+
+use common::state_reader::StateReader;
 use usm_control::ControllerConfig;
 use usm_control::motion::MotionLimits;
 use usm_control::motion::{StreamPoint, WaveShape, Waveform};
@@ -98,20 +100,8 @@ fn a_steady_state_tick_allocates_nothing() {
         usm_shm_schema::instance_dir::InstanceDir::open(&instance).expect("instance directory");
     {
         let mut publisher = TelemetryPublisher::create(&instance).expect("state publisher");
-        let node = NodeBuilder::new()
-            .config(&instance.iceoryx2_config())
-            .create::<ipc::Service>()
-            .unwrap();
-        let service = node
-            .service_builder(&ServiceName::new(&instance.services().state).unwrap())
-            .publish_subscribe::<StateSample>()
-            .open()
-            .unwrap();
-        let subscriber = service
-            .subscriber_builder()
-            .buffer_size(1024)
-            .create()
-            .unwrap();
+        let reader = StateReader::open(&instance);
+        let subscriber = &reader.subscriber;
 
         let mut body = simulated_loop(
             MotorParams {

@@ -1,0 +1,3 @@
+//! Pieces the daemon's tests share (and its bench, by path).
+
+pub mod state_reader;
