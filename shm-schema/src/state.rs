@@ -197,7 +197,8 @@ pub struct StateSample {
     pub overruns: u64,
     /// Id of the newest command the loop has applied (0 before any).
     pub last_command_id: u64,
-    /// Times the estimator was re-initialised because it went non-finite.
+    /// Times the estimator started again from θ0: it went non-finite, or
+    /// its estimate drifted off any motor's model (not a fault).
     pub estimator_resets: u64,
     /// Samples the loop could not hand to the publisher (its queue was full);
     /// they also show as gaps in `seq`.

@@ -344,7 +344,9 @@ impl SelfTuningController {
         self.rls.p_trace()
     }
 
-    /// Times the estimator went non-finite and was re-initialised.
+    /// Times the estimator started again from θ0: it went non-finite (a
+    /// fault the loop acts on), or its estimate drifted off any motor's
+    /// model (`restart_if_drifted`, none).
     pub fn estimator_resets(&self) -> u64 {
         self.resets
     }
