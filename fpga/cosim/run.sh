@@ -6,8 +6,8 @@
 #   1. starts usm-fpga-cosim on /dev/shm/<instance>.regs and a real
 #      `usmd --backend mmap` on it, on an instance of its own (cosim-<pid>);
 #   2. `usmctl enable`, `home --method here`, `move 36deg --wait`: checks
-#      "final error 0 counts", usmd's position and the RTL's ENCODER_COUNT
-#      at exactly 1000;
+#      it on target within the 1-count window, then usmd's position and the
+#      RTL's ENCODER_COUNT at exactly 1000;
 #   3. `kill -STOP`s usmd: checks that the RTL's watchdog trips (STATUS
 #      bit, from the RTL over AXI), exactly timeout + 4 clocks after the last
 #      kick write, and that the four drive outputs and drive_active are low
@@ -142,11 +142,22 @@ usmctl home --method here --wait >>"$log" 2>&1 || fail "usmctl home --method her
 step "homed"
 moved=$(usmctl move 36deg --wait --timeout 10s 2>&1) || { note "$moved"; fail "usmctl move 36deg --wait"; }
 note "$moved"
-case $moved in
-    *"on target at 1000 counts"*"final error 0 counts"*) ;;
-    *) fail "move: $moved" ;;
-esac
+# On target means within [motion] on_target_window_counts (1 count) for
+# the settle time. At this core clock a chunk's mean phase is up to 2.35°
+# off the command (docs/fpga-core.md), about the dead-zone: the rotor can
+# stall a count short as the profile ends, and the controller then finishes
+# the end as a held target, so --wait may report 999 and 1000 follows.
+[[ $moved =~ on\ target\ at\ (-?[0-9]+)\ counts.*final\ error\ (-?[0-9]+)\ counts ]] \
+    || fail "move: $moved"
+[ "${BASH_REMATCH[2]#-}" -le 1 ] || fail "move: on target outside the 1-count window: $moved"
 step "moved"
+# Then exactly on 1000, within 2 s, and still there 0.3 s later.
+for _ in $(seq 20); do
+    position=$(usmctl status --json 2>/dev/null | fields position_counts 2>/dev/null) || true
+    [ "$position" = 1000 ] && break
+    sleep 0.1
+done
+[ "$position" = 1000 ] || fail "usmd's position is $position 2 s after the move, not 1000"
 sleep 0.3  # still there after a while
 read -r position overruns_move < <(usmctl status --json | fields position_counts overruns)
 [ "$position" = 1000 ] || fail "usmd's position is $position after the move, not 1000"
