@@ -158,6 +158,44 @@ fn remove_files_in(dir: &Path, wanted: impl Fn(&OsStr) -> bool) -> bool {
     removed
 }
 
+/// Removes the instance's connection segments from `dir` (/dev/shm): for
+/// the last process of the instance, once no node of it is left, when
+/// every connection is an orphan. iceoryx2 0.10 removes a connection when
+/// both its ports let go of it; a client killed while another process was
+/// cleaning its node never lets go, and the segment outlived the daemon
+/// (1 in 40 runs of the killed-client test under load). Matched exactly:
+/// the prefix, a 40-digit service hash and `_` (an instance `a` does not
+/// take instance `a_b`'s). Returns how many were removed.
+pub(crate) fn remove_orphan_connections(dir: &Path, instance: &InstanceName) -> usize {
+    let prefix = instance.file_prefix();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(rest) = name.to_str().and_then(|name| name.strip_prefix(&prefix)) else {
+            continue;
+        };
+        let hashed = rest.len() > SERVICE_HASH_LEN
+            && rest.as_bytes()[..SERVICE_HASH_LEN]
+                .iter()
+                .all(u8::is_ascii_hexdigit)
+            && rest.as_bytes()[SERVICE_HASH_LEN] == b'_';
+        if hashed
+            && rest.ends_with(".connection")
+            && entry.path().is_file()
+            && std::fs::remove_file(entry.path()).is_ok()
+        {
+            removed += 1;
+        }
+    }
+    removed
+}
+
+/// Hex digits of the service hash in iceoryx2's segment names.
+const SERVICE_HASH_LEN: usize = 40;
+
 /// Removes the files of one dead node of the instance by hand: its
 /// directory (the instance's alone) and its monitor. For a node that
 /// iceoryx2 lists as dead but cannot clean (one killed while it was being
@@ -195,6 +233,30 @@ mod tests {
         assert_eq!(removed, 1);
         assert!(!empty.exists());
         assert!(sized.exists() && foreign.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn only_the_instances_connections_are_removed_once_it_is_left() {
+        let instance = InstanceName::new(&format!("orphans-{}", std::process::id())).unwrap();
+        let dir = std::env::temp_dir().join(format!("usm-orphans-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let hash = "b9fc73e5c1f646968758453273c6c65cb372831b";
+        let prefix = instance.file_prefix();
+        let own = dir.join(format!("{prefix}{hash}_1584_7922.connection"));
+        let kept = [
+            // Another instance whose name begins with this one's and `_`.
+            format!("{prefix}x_{hash}_1_2.connection"),
+            format!("{prefix}{hash}_1584.data"),
+            format!("usm_another_{hash}_1_2.connection"),
+        ]
+        .map(|name| dir.join(name));
+        for path in kept.iter().chain([&own]) {
+            std::fs::write(path, b"segment").unwrap();
+        }
+        assert_eq!(remove_orphan_connections(&dir, &instance), 1);
+        assert!(!own.exists());
+        assert!(kept.iter().all(|path| path.exists()), "{kept:?}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -243,6 +243,7 @@ impl Drop for InstanceDir {
         // the lock; its node re-creates the segment, which only seeds node
         // ids, and those stay unique because they also hold pid and time.
         unsafe { crate::iceoryx2_hidden::remove_node_counter_segment(&config) };
+        crate::domain::remove_orphan_connections(Path::new(crate::owner::SHM_DIR), &self.instance);
         let _ = std::fs::remove_dir_all(&self.path);
         if self.base.private {
             // Only once empty: other instances of this user may be in it.

@@ -129,3 +129,19 @@ fn a_subscriber_that_never_reads_does_not_block_the_publisher() {
     let _ = std::fs::remove_file(record_path);
     still_serving(&instance, tick_before, 0);
 }
+
+/// A connection whose client died while another process was cleaning its
+/// node is never let go of by iceoryx2, and outlived the daemon (1 run in
+/// 40 of the test above under load). One planted as such a segment goes
+/// with the instance's last process; the drop checks that nothing is left.
+#[test]
+fn a_connection_a_dead_client_never_let_go_of_goes_with_the_instance() {
+    let daemon = Daemon::start("orphan-connection", &[]);
+    let orphan = std::path::Path::new("/dev/shm").join(format!(
+        "usm_{}_b9fc73e5c1f646968758453273c6c65cb372831b_1584_7922.connection",
+        daemon.instance
+    ));
+    std::fs::write(&orphan, [0u8; 358]).unwrap();
+    still_serving(&daemon.instance, 0, 5);
+    assert!(orphan.exists(), "removed while the daemon serves");
+}
