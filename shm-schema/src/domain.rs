@@ -161,9 +161,10 @@ fn remove_files_in(dir: &Path, wanted: impl Fn(&OsStr) -> bool) -> bool {
 /// Removes the instance's connection segments from `dir` (/dev/shm): for
 /// the last process of the instance, once no node of it is left, when
 /// every connection is an orphan. iceoryx2 0.10 removes a connection when
-/// both its ports let go of it; a client killed while another process was
-/// cleaning its node never lets go, and the segment outlived the daemon
-/// (1 in 40 runs of the killed-client test under load). Matched exactly:
+/// both its ports let go of it; after clients were killed mid-exchange
+/// (the sweeps found nodes without details: killed while being created or
+/// cleaned) one outlived the daemon, in 1 of 40 runs of the killed-client
+/// test under load. Matched exactly:
 /// the prefix, a 40-digit service hash and `_` (an instance `a` does not
 /// take instance `a_b`'s). Returns how many were removed.
 pub(crate) fn remove_orphan_connections(dir: &Path, instance: &InstanceName) -> usize {
