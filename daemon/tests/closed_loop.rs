@@ -82,11 +82,6 @@ fn kp_2_stalls_short_of_the_target() {
     assert!(last.phase_deg.abs() < MotorParams::default().dead_zone_deg);
 }
 
-/// A day's work of an axis: large and small moves both ways, each must end
-/// exactly on its target. Moves longer than the paper's 980 counts may pass
-/// the target by one count (0.036°) before settling on it: they brake on a
-/// model identified mostly while the phase sat at its ±90° limit. Moves up
-/// to the paper's length never pass it.
 /// Every sample of a run on the simulated `motor` under the default
 /// configuration, moving to each of `targets` in turn, `ticks_per_move`
 /// apart.
@@ -125,6 +120,11 @@ fn beyond(window: &[StateSample], start: i64, target: i64) -> i64 {
         .unwrap()
 }
 
+/// A day's work of an axis: large and small moves both ways, each must end
+/// exactly on its target. Moves longer than the paper's 980 counts may pass
+/// the target by one count (0.036°) before settling on it: they brake on a
+/// model identified mostly while the phase sat at its ±90° limit. Moves up
+/// to the paper's length never pass it.
 #[test]
 fn every_move_of_a_sequence_ends_exactly_on_target() {
     let targets = [1000, 750, -1750, 0, 500, 501, 499, 489, 10_000, 9_990, 20];
@@ -146,10 +146,11 @@ fn every_move_of_a_sequence_ends_exactly_on_target() {
 }
 
 /// The family's moves one after another on one controller, as a user
-/// makes them, on its 8 ms motor. A cruise at the phase limit teaches the
-/// estimator nothing in two of its directions, and over three long moves
-/// θ drifted along them until the law drove the move back the way it came
-/// (at 5989 counts of 10 000 to go) and past its target by 14 counts.
+/// makes them, on the calibrated motor with an 8 ms lag. A cruise at the
+/// phase limit teaches the estimator nothing in two of its directions:
+/// without the restart, θ had drifted along them to [−1812, 1811, 195, 58]
+/// by the move 10 000 → 0, and the law drove it back the way it came at
+/// 4262 counts.
 #[test]
 fn a_long_lag_motor_keeps_to_its_course_over_a_sequence_of_long_moves() {
     let motor = MotorParams {

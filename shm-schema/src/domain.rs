@@ -164,34 +164,21 @@ fn remove_files_in(dir: &Path, wanted: impl Fn(&OsStr) -> bool) -> bool {
 /// both its ports let go of it; after clients were killed mid-exchange
 /// (the sweeps found nodes without details: killed while being created or
 /// cleaned) one outlived the daemon, in 1 of 40 runs of the killed-client
-/// test under load. Matched exactly:
-/// the prefix, a 40-digit service hash and `_` (an instance `a` does not
-/// take instance `a_b`'s). Returns how many were removed.
-pub(crate) fn remove_orphan_connections(dir: &Path, instance: &InstanceName) -> usize {
+/// test under load. Matched exactly: the prefix, a 40-digit service hash
+/// and `_` (an instance `a` does not take instance `a_b`'s). True if any
+/// was removed.
+pub(crate) fn remove_orphan_connections(dir: &Path, instance: &InstanceName) -> bool {
     let prefix = instance.file_prefix();
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return 0;
-    };
-    let mut removed = 0;
-    for entry in entries.flatten() {
-        let name = entry.file_name();
+    remove_files_in(dir, |name| {
         let Some(rest) = name.to_str().and_then(|name| name.strip_prefix(&prefix)) else {
-            continue;
+            return false;
         };
-        let hashed = rest.len() > SERVICE_HASH_LEN
-            && rest.as_bytes()[..SERVICE_HASH_LEN]
-                .iter()
-                .all(u8::is_ascii_hexdigit)
-            && rest.as_bytes()[SERVICE_HASH_LEN] == b'_';
-        if hashed
+        let bytes = rest.as_bytes();
+        bytes.len() > SERVICE_HASH_LEN
+            && bytes[..SERVICE_HASH_LEN].iter().all(u8::is_ascii_hexdigit)
+            && bytes[SERVICE_HASH_LEN] == b'_'
             && rest.ends_with(".connection")
-            && entry.path().is_file()
-            && std::fs::remove_file(entry.path()).is_ok()
-        {
-            removed += 1;
-        }
-    }
-    removed
+    })
 }
 
 /// Hex digits of the service hash in iceoryx2's segment names.
@@ -255,7 +242,7 @@ mod tests {
         for path in kept.iter().chain([&own]) {
             std::fs::write(path, b"segment").unwrap();
         }
-        assert_eq!(remove_orphan_connections(&dir, &instance), 1);
+        assert!(remove_orphan_connections(&dir, &instance));
         assert!(!own.exists());
         assert!(kept.iter().all(|path| path.exists()), "{kept:?}");
         std::fs::remove_dir_all(&dir).unwrap();

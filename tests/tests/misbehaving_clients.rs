@@ -130,10 +130,10 @@ fn a_subscriber_that_never_reads_does_not_block_the_publisher() {
     still_serving(&instance, tick_before, 0);
 }
 
-/// A connection whose client died while another process was cleaning its
-/// node is never let go of by iceoryx2, and outlived the daemon (1 run in
-/// 40 of the test above under load). One planted as such a segment goes
-/// with the instance's last process; the drop checks that nothing is left.
+/// A connection segment of a killed client outlived the daemon in 1 run
+/// in 40 of the test above under load (iceoryx2 let go of it on neither
+/// side). One planted as such a segment goes with the instance's last
+/// process; the drop checks that nothing is left.
 #[test]
 fn a_connection_a_dead_client_never_let_go_of_goes_with_the_instance() {
     let daemon = Daemon::start("orphan-connection", &[]);

@@ -488,9 +488,9 @@ impl SelfTuningController {
     /// estimate has drifted. A cruise at the phase limit does that: there
     /// y(k) = 2y(k−1) − y(k−2) holds whatever θ's other entries, so θ
     /// wanders along them (the encoder's rounding steers it) while P
-    /// winds up in them. Over a sequence of long moves on the 8 ms motor
-    /// a1 reached −2100, and the law drove the third one back the way it
-    /// came. Not a fault: the estimate starts again as a cold move's does,
+    /// winds up in them. On the calibrated motor with an 8 ms lag, after
+    /// 0 → 10 000, θ stood at [−1812, 1811, 195, 58] and the law drove the
+    /// move 10 000 → 0 back the way it came. Not a fault: the estimate starts again as a cold move's does,
     /// and the restart is counted with the re-initialisations.
     fn restart_if_drifted(&mut self) -> bool {
         let n = self.orders.n();
@@ -944,8 +944,9 @@ mod tests {
             let mut controller = SelfTuningController::new(config).unwrap();
             controller.next_control_output(0.0, 100.0);
             let mut state = controller.state();
-            // θ = [-a1, -a2, b0, b1]: a pair that keeps a1 + a2 = -1, as
-            // the drift did (a1 ≈ -2100, a2 ≈ 2100).
+            // θ = [-a1, -a2, b0, b1]: a pair far along the direction the
+            // drift takes (θ0 + θ1 kept), as closed_loop.rs's 8 ms motor
+            // drifted to θ ≈ [−1812, 1811, …].
             state.theta[0] = -a1;
             state.theta[1] = a1 + 1.0;
             controller.restore(&state);
