@@ -8,14 +8,14 @@
 //! (default: the family's seed and seeds 1–4, about 2 s). Each motor goes
 //! 0 → 20 → 0 → −20 → 0 → 980 → 0 → −980 → 0 → 10 000 → 0 → −10 000 → 0,
 //! each move given its bound plus 1.5 s, and is judged as the family
-//! judges a step: no final error, no overshoot, 980-count moves settled
-//! within 1.3× the bound.
+//! judges a step (`Member::judge_step`): no final error, no overshoot,
+//! 980-count moves settled within 1.3× the bound.
 
 use anyhow::{Context, Result};
 use usm_control::{ControllerConfig, SelfTuningController};
 use usmd::loop_body::LoopCommand;
 use usmd::offline::{StepSeries, run_script};
-use usmd::reproduce::family::{FAMILY_SEED, HOLD_AFTER_S, Member, SETTLE_RATIO_TARGET, members};
+use usmd::reproduce::family::{FAMILY_SEED, HOLD_AFTER_S, Member, members};
 
 const PERIOD_NS: u32 = 1_024_000;
 const TARGETS: [i64; 12] = [20, 0, -20, 0, 980, 0, -980, 0, 10_000, 0, -10_000, 0];
@@ -60,21 +60,27 @@ fn misses(member: &Member) -> Result<Misses> {
     for step in &series.steps {
         let travel = step.to_counts - step.from_counts;
         let name = format!("{} → {}", step.from_counts, step.to_counts);
-        if step.final_error_counts != 0 {
+        let judged = member.judge_step(
+            travel,
+            step.final_error_counts,
+            step.overshoot_counts,
+            step.response_time_s,
+        );
+        if judged.final_error {
             let words = format!("{name}: error {}", step.final_error_counts);
             missed.words.push(words);
         }
-        if step.overshoot_counts > 0 {
+        if judged.overshoot {
             let words = format!("{name}: overshoot {}", step.overshoot_counts);
             missed.words.push(words);
             missed.overshoots += 1;
             missed.worst_overshoot_counts =
                 missed.worst_overshoot_counts.max(step.overshoot_counts);
         }
-        let ratio = step
-            .response_time_s
-            .map_or(f64::INFINITY, |s| s / member.bound_s(travel));
-        if travel.abs() == 980 && ratio > SETTLE_RATIO_TARGET {
+        if judged.settle {
+            let ratio = step
+                .response_time_s
+                .map_or(f64::INFINITY, |s| s / member.bound_s(travel));
             let words = format!("{name}: settle {ratio:.2}× the bound");
             missed.words.push(words);
         }

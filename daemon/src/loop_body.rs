@@ -16,8 +16,9 @@ use crate::backend::{Backend, DriveCommand};
 use crate::config::Config;
 use crate::homing::{HomingPlan, Order, Referencing};
 use crate::points::PointQueue;
-use crate::published::{law_code, motion_code};
+use crate::published::law_code;
 use crate::supervisor::{EstimatorFault, Supervisor, SupervisorConfig, TickFacts};
+use usm_recording::snapshot::motion_code;
 
 /// A validated command on its way to the loop. Plain `Copy` data, so it
 /// crosses the lock-free hand-off without allocating.
@@ -596,13 +597,7 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
                 // A reference that moves (a profile, a wave) is fed forward
                 // along its course; a held one is the paper's setpoint. A
                 // recording says which (`verify` tells the controller alike).
-                let along = match self.reference.motion() {
-                    Motion::Idle => Along::Held,
-                    Motion::Moving => Along::Move {
-                        end_counts: self.setpoint_counts as f64,
-                    },
-                    Motion::Tracking | Motion::Stopping => Along::Course,
-                };
+                let along = Along::of(self.reference.motion(), self.setpoint_counts as f64);
                 let output = self.controller.step_along(position, ahead, along);
                 if self.controller.health() != Health::Healthy {
                     return match self.supervisor.config().estimator_fault {

@@ -3,9 +3,8 @@
 //! shm-schema; the snapshot conversions live in `usm_recording::snapshot`,
 //! which re-execution shares).
 
-use usm_control::motion::Motion;
 use usm_control::{ActiveLaw, Law};
-use usm_shm_schema::{LawCode, MotionCode};
+use usm_shm_schema::LawCode;
 
 /// The published law of a tick: the controller's own, or the fallback.
 pub fn law_code(law: ActiveLaw, in_fallback: bool) -> LawCode {
@@ -14,15 +13,6 @@ pub fn law_code(law: ActiveLaw, in_fallback: bool) -> LawCode {
         ActiveLaw::SelfTuning(Law::Eq3) => LawCode::Eq3,
         ActiveLaw::SelfTuning(Law::Strict) => LawCode::Strict,
         ActiveLaw::Pid => LawCode::Pid,
-    }
-}
-
-pub fn motion_code(motion: Motion) -> MotionCode {
-    match motion {
-        Motion::Idle => MotionCode::Idle,
-        Motion::Moving => MotionCode::Moving,
-        Motion::Tracking => MotionCode::Tracking,
-        Motion::Stopping => MotionCode::Stopping,
     }
 }
 

@@ -5,6 +5,7 @@
 
 use crate::config::LiveSettings;
 use crate::law::Law;
+use crate::motion::Motion;
 use crate::orders::ModelOrders;
 use crate::rls::THETA_CAPACITY;
 use crate::state::ControllerState;
@@ -88,6 +89,18 @@ pub enum Along {
 }
 
 impl Along {
+    /// How a reference doing `motion` is steered along: held at rest (a
+    /// step's setpoint takes at once), a profiled move that ends at
+    /// `end_counts`, or a course. The loop and a recording's re-execution
+    /// both map through this, so that a recording replays bit for bit.
+    pub fn of(motion: Motion, end_counts: f64) -> Along {
+        match motion {
+            Motion::Idle => Along::Held,
+            Motion::Moving => Along::Move { end_counts },
+            Motion::Tracking | Motion::Stopping => Along::Course,
+        }
+    }
+
     pub fn moving(self) -> bool {
         self != Along::Held
     }

@@ -24,23 +24,28 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use usm_control::{ControllerConfig, SelfTuningController};
-use usmd::reproduce::family::{FAMILY_SEED, Member, Outcome, members, outcome};
+use usmd::reproduce::family::{FAMILY_SEED, MOVE_TO_COUNTS, Member, Outcome, members, outcome};
 
 use models::Knowledge;
 use planner::Planner;
 
 /// What `outcome` missed on one motor, in the report's words.
 fn misses(member: &Member, outcome: &Outcome) -> Vec<String> {
-    let (error_allowed, overshoot_allowed) = member.allowed_counts();
     let mut missed = Vec::new();
     for step in &outcome.steps {
-        if step.final_error_counts.abs() > error_allowed {
+        let judged = member.judge_step(
+            step.to_counts,
+            step.final_error_counts,
+            step.overshoot_counts,
+            step.settle_s,
+        );
+        if judged.final_error {
             missed.push(format!(
                 "{}: error {}",
                 step.to_counts, step.final_error_counts
             ));
         }
-        if step.overshoot_counts > overshoot_allowed {
+        if judged.overshoot {
             missed.push(format!(
                 "{}: overshoot {}",
                 step.to_counts, step.overshoot_counts
@@ -54,9 +59,13 @@ fn misses(member: &Member, outcome: &Outcome) -> Vec<String> {
         missed.push("sine".into());
     }
     let profiled = &outcome.profiled;
-    if profiled.final_error_counts.abs() > error_allowed
-        || profiled.overshoot_counts > overshoot_allowed
-    {
+    let judged = member.judge_step(
+        MOVE_TO_COUNTS,
+        profiled.final_error_counts,
+        profiled.overshoot_counts,
+        None,
+    );
+    if judged.final_error || judged.overshoot {
         missed.push(format!(
             "profiled move: error {}, overshoot {}",
             profiled.final_error_counts, profiled.overshoot_counts

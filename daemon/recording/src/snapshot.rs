@@ -3,16 +3,37 @@
 //! `ControllerSnapshot`, used where the daemon emits a snapshot and where a
 //! recording is re-executed from one.
 
+use usm_control::motion::Motion;
 use usm_control::{
     ControllerState, DeadZoneState, GRID_WORDS, HISTORY_LEN, LagState, Law, LiveSettings,
     REFERENCE_PAST_LEN, ShortMoveState,
 };
-use usm_shm_schema::ControllerSnapshot;
 use usm_shm_schema::snapshot::HISTORY_CAPACITY;
+use usm_shm_schema::{ControllerSnapshot, MotionCode};
 
 // The wire's histories hold the controller's, and its grid the planner's.
 const _: () = assert!(HISTORY_LEN <= HISTORY_CAPACITY && REFERENCE_PAST_LEN <= HISTORY_CAPACITY);
 const _: () = assert!(GRID_WORDS == 64);
+
+/// What the reference is doing, as a state sample publishes it.
+pub fn motion_code(motion: Motion) -> MotionCode {
+    match motion {
+        Motion::Idle => MotionCode::Idle,
+        Motion::Moving => MotionCode::Moving,
+        Motion::Tracking => MotionCode::Tracking,
+        Motion::Stopping => MotionCode::Stopping,
+    }
+}
+
+/// The reference's doing a recorded sample says: [`motion_code`] undone.
+pub fn motion_of(code: MotionCode) -> Motion {
+    match code {
+        MotionCode::Idle => Motion::Idle,
+        MotionCode::Moving => Motion::Moving,
+        MotionCode::Tracking => Motion::Tracking,
+        MotionCode::Stopping => Motion::Stopping,
+    }
+}
 
 /// The snapshot of `state` taken after tick `tick` (state sample `seq`).
 pub fn to_snapshot(state: &ControllerState, tick: u64, seq: u64) -> ControllerSnapshot {
@@ -177,6 +198,23 @@ pub fn live_settings(snapshot: &ControllerSnapshot) -> LiveSettings {
 mod tests {
     use super::*;
     use usm_control::{Along, ControllerConfig, SelfTuningController};
+
+    #[test]
+    fn a_motion_and_its_published_code_map_both_ways() {
+        for motion in [
+            Motion::Idle,
+            Motion::Moving,
+            Motion::Tracking,
+            Motion::Stopping,
+        ] {
+            assert_eq!(motion_of(motion_code(motion)), motion);
+        }
+        let codes: Vec<MotionCode> = (0..=255).filter_map(MotionCode::from_code).collect();
+        assert_eq!(codes.len(), 4, "{codes:?}");
+        for code in codes {
+            assert_eq!(motion_code(motion_of(code)), code);
+        }
+    }
 
     #[test]
     fn a_state_survives_the_round_trip_through_a_snapshot() {

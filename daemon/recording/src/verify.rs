@@ -12,14 +12,14 @@
 use serde::Serialize;
 use thiserror::Error;
 use usm_shm_schema::assign::{assign, split_assignment};
-use usm_shm_schema::{ControllerSnapshot, Mode, MotionCode, StateSample};
+use usm_shm_schema::{ControllerSnapshot, Mode, StateSample};
 
 use usm_control::{
     Along, ControlOutput, ControllerConfig, ControllerConfigError, SelfTuningController,
 };
 
 use crate::reader::Recording;
-use crate::snapshot::{live_settings, to_snapshot, to_state};
+use crate::snapshot::{live_settings, motion_of, to_snapshot, to_state};
 
 #[derive(Debug, Error)]
 pub enum VerifyError {
@@ -133,16 +133,12 @@ fn drive(controller: &mut SelfTuningController, sample: &StateSample) -> Option<
         .saturating_sub(sample.position_offset_counts) as f64;
     if sample.mode() == Some(Mode::Enabled) {
         // As the loop told it: a move's end is its target (the setpoint).
-        let along = match sample.motion() {
-            None | Some(MotionCode::Idle) => Along::Held,
-            Some(MotionCode::Moving) => Along::Move {
-                end_counts: sample
-                    .setpoint_counts
-                    .saturating_sub(sample.position_offset_counts)
-                    as f64,
-            },
-            Some(MotionCode::Tracking | MotionCode::Stopping) => Along::Course,
-        };
+        let end_counts = sample
+            .setpoint_counts
+            .saturating_sub(sample.position_offset_counts) as f64;
+        let along = sample
+            .motion()
+            .map_or(Along::Held, |code| Along::of(motion_of(code), end_counts));
         Some(controller.next_control_output_along(position, law_target_counts(sample), along))
     } else {
         controller.observe_without_drive(position);

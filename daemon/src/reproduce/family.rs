@@ -80,6 +80,50 @@ impl Member {
     pub fn noisy(&self) -> bool {
         self.motor.encoder_noise_counts > 0.0
     }
+
+    /// Which targets a step of `travel_counts` on this motor missed, as
+    /// the family judges every step (and the profiled move, which has no
+    /// settle target): the final error and the overshoot within what the
+    /// motor allows, and a 980-count step settled within
+    /// [`SETTLE_RATIO_TARGET`] of its bound (one that never settled
+    /// misses).
+    pub fn judge_step(
+        &self,
+        travel_counts: i64,
+        final_error_counts: i64,
+        overshoot_counts: i64,
+        settle_s: Option<f64>,
+    ) -> StepMisses {
+        let (error_bound, overshoot_bound) = self.allowed_counts();
+        let settled_in_time =
+            settle_s.is_some_and(|s| s / self.bound_s(travel_counts) <= SETTLE_RATIO_TARGET);
+        StepMisses {
+            final_error: final_error_counts.abs() > error_bound,
+            overshoot: overshoot_counts > overshoot_bound,
+            settle: travel_counts.abs() == SETTLE_JUDGED_COUNTS && !settled_in_time,
+        }
+    }
+}
+
+/// The steps whose settle time is judged, counts either way.
+pub const SETTLE_JUDGED_COUNTS: i64 = 980;
+
+/// The targets one step missed ([`Member::judge_step`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct StepMisses {
+    pub final_error: bool,
+    pub overshoot: bool,
+    pub settle: bool,
+}
+
+impl StepMisses {
+    fn or(self, other: StepMisses) -> StepMisses {
+        StepMisses {
+            final_error: self.final_error || other.final_error,
+            overshoot: self.overshoot || other.overshoot,
+            settle: self.settle || other.settle,
+        }
+    }
 }
 
 /// Uniform in [low, high).
@@ -259,18 +303,34 @@ impl Outcome {
     }
 
     fn judge(&mut self, member: &Member) {
-        let (error_bound, overshoot_bound) = member.allowed_counts();
         self.settle_ratio_980 = self
             .steps
             .iter()
-            .filter(|s| s.to_counts.abs() == 980)
+            .filter(|s| s.to_counts.abs() == SETTLE_JUDGED_COUNTS)
             .try_fold(0.0_f64, |worst, s| s.settle_ratio.map(|r| worst.max(r)));
+        let profiled = &self.profiled;
+        let missed = self
+            .steps
+            .iter()
+            .map(|s| {
+                member.judge_step(
+                    s.to_counts,
+                    s.final_error_counts,
+                    s.overshoot_counts,
+                    s.settle_s,
+                )
+            })
+            .chain([member.judge_step(
+                MOVE_TO_COUNTS,
+                profiled.final_error_counts,
+                profiled.overshoot_counts,
+                None,
+            )])
+            .fold(StepMisses::default(), StepMisses::or);
         self.met = Met {
-            final_error: self.worst_error_counts() <= error_bound,
-            overshoot: self.worst_overshoot_counts() <= overshoot_bound,
-            settle: self
-                .settle_ratio_980
-                .is_some_and(|r| r <= SETTLE_RATIO_TARGET),
+            final_error: !missed.final_error,
+            overshoot: !missed.overshoot,
+            settle: !missed.settle,
             sine: self
                 .sine
                 .rms_counts
