@@ -6,7 +6,7 @@
 #   1. starts usm-fpga-cosim on /dev/shm/<instance>.regs and a real
 #      `usmd --backend mmap` on it, on an instance of its own (cosim-<pid>);
 #   2. `usmctl enable`, `home --method here`, `move 36deg --wait`: checks
-#      it on target within the 1-count window, then usmd's position and the
+#      it on target within usmd's on-target window, then usmd's position and the
 #      RTL's ENCODER_COUNT at exactly 1000;
 #   3. `kill -STOP`s usmd: checks that the RTL's watchdog trips (STATUS
 #      bit, from the RTL over AXI), exactly timeout + 4 clocks after the last
@@ -142,14 +142,18 @@ usmctl home --method here --wait >>"$log" 2>&1 || fail "usmctl home --method her
 step "homed"
 moved=$(usmctl move 36deg --wait --timeout 10s 2>&1) || { note "$moved"; fail "usmctl move 36deg --wait"; }
 note "$moved"
-# On target means within [motion] on_target_window_counts (1 count) for
-# the settle time. At this core clock a chunk's mean phase is up to 2.35°
-# off the command (docs/fpga-core.md), about the dead-zone: the rotor can
-# stall a count short as the profile ends, and the controller then finishes
-# the end as a held target, so --wait may report 999 and 1000 follows.
+# On target means within [motion] on_target_window_counts (as usmd holds
+# it) for the settle time. At this core clock a chunk's mean phase is up to
+# 2.35° off the command (docs/fpga-core.md), about the dead-zone: the rotor
+# can stall a count short as the profile ends, and the controller then
+# finishes the end as a held target, so --wait may report 999 and 1000
+# follows.
 [[ $moved =~ on\ target\ at\ (-?[0-9]+)\ counts.*final\ error\ (-?[0-9]+)\ counts ]] \
     || fail "move: $moved"
-[ "${BASH_REMATCH[2]#-}" -le 1 ] || fail "move: on target outside the 1-count window: $moved"
+final_error=${BASH_REMATCH[2]#-}
+window=$(usmctl get --json | fields motion.on_target_window_counts) || fail "usmctl get --json"
+python3 -c 'import sys; sys.exit(0 if float(sys.argv[1]) <= float(sys.argv[2]) else 1)' \
+    "$final_error" "$window" || fail "move: on target outside the $window-count window: $moved"
 step "moved"
 # Then exactly on 1000, within 2 s, and still there 0.3 s later.
 for _ in $(seq 20); do
