@@ -40,9 +40,11 @@ fn the_family_spans_its_ranges_and_is_drawn_the_same_every_time() {
 #[test]
 fn the_family_runs_deterministically() {
     let base = ControllerConfig::default();
-    let first = family::reproduce(&base, FAMILY_SEED).unwrap();
+    let first = family::reproduce(&base, FAMILY_SEED, family::MID_COUNT).unwrap();
     let one = serde_json::to_string(&first).unwrap();
-    let two = serde_json::to_string(&family::reproduce(&base, FAMILY_SEED).unwrap()).unwrap();
+    let two =
+        serde_json::to_string(&family::reproduce(&base, FAMILY_SEED, family::MID_COUNT).unwrap())
+            .unwrap();
     assert_eq!(one, two);
     let report: serde_json::Value = serde_json::from_str(&one).unwrap();
     let members = report["members"].as_array().unwrap();
@@ -126,11 +128,14 @@ fn the_default_brakes_ahead_of_the_longest_lag_and_ends_loaded_steps_on_target()
 }
 
 /// The extremes on which the default configuration meets every target of
-/// issue 15: the nominal motor, the fastest, the slowest with the widest
-/// dead-zone, the longest lag, the ±30 % loads, 0.5 counts of encoder
-/// noise, thermal drift and the USR60-class motor. The longest lag does
-/// only since the brake takes a rotor's speed from the counts moved since
-/// rest (it overshot ±20-count steps by a count).
+/// issue 15 from a mid-count start: the nominal motor, the fastest, the
+/// slowest with the widest dead-zone, the longest lag, the ±30 % loads,
+/// 0.5 counts of encoder noise, thermal drift and the USR60-class motor.
+/// The longest lag does only since the brake takes a rotor's speed from
+/// the counts moved since rest (it overshot ±20-count steps by a count).
+/// From other places inside the count it does not hold: from 0.1 of a
+/// count the longest lag and both loads pass a step by a count (`usmd
+/// reproduce family --every-start`, docs/reproduction.md §5).
 #[test]
 fn the_default_meets_every_target_on_nine_extremes() {
     let family = members(FAMILY_SEED);

@@ -239,6 +239,85 @@ fn reproduce_family_lists_every_motor_and_a_summary() {
     assert!(stderr(&bad).contains("--seed"), "{}", stderr(&bad));
 }
 
+#[test]
+fn reproduce_family_runs_from_where_inside_the_count_it_is_told_and_from_every_start() {
+    let json = |args: &[&str]| -> serde_json::Value {
+        let output = usmd(args);
+        assert!(output.status.success(), "{args:?}: {}", stderr(&output));
+        serde_json::from_str(&stdout(&output)).expect("one JSON line")
+    };
+    let starts = json(&["reproduce", "family", "--every-start", "--json"]);
+    let fractions: Vec<f64> = starts["start_fractions_of_count"]
+        .as_array()
+        .expect("the starts")
+        .iter()
+        .map(|f| f.as_f64().unwrap())
+        .collect();
+    assert_eq!(fractions, [0.1, 0.3, 0.5, 0.7, 0.9]);
+    let motors = starts["motors"].as_u64().unwrap();
+    let mid = json(&["reproduce", "family", "--json"]);
+    let low = json(&["reproduce", "family", "--start-fraction", "0.1", "--json"]);
+    assert_eq!(mid["start_fraction_of_count"], 0.5);
+    assert_eq!(low["start_fraction_of_count"], 0.1);
+    for member in low["members"].as_array().unwrap() {
+        assert_eq!(member["member"]["motor"]["initial_fraction_of_count"], 0.1);
+    }
+    for controller in ["default", "pid", "paper"] {
+        let tally = &starts[controller];
+        let by_start: Vec<u64> = tally["all_by_start"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|n| n.as_u64().unwrap())
+            .collect();
+        assert_eq!(by_start.len(), 5, "{tally}");
+        // The mid-count start and the one from 0.1 are the single runs'.
+        assert_eq!(
+            by_start[2], mid["summary"][controller]["all"],
+            "{controller}"
+        );
+        assert_eq!(
+            by_start[0], low["summary"][controller]["all"],
+            "{controller}"
+        );
+        let every = tally["all_from_every_start"].as_u64().unwrap();
+        let missing = tally["missing"].as_array().unwrap().len() as u64;
+        assert_eq!(every + missing, motors, "{tally}");
+        assert!(by_start.iter().all(|&n| every <= n), "{tally}");
+    }
+    let text = stdout(&usmd(&["reproduce", "family", "--every-start"]));
+    assert!(
+        text.lines()
+            .any(|l| l.starts_with("default") && l.contains("from every start")),
+        "{text}"
+    );
+    for (bad, words) in [
+        (
+            &["--start-fraction", "1"][..],
+            "'1' is not a fraction of a count in [0, 1)",
+        ),
+        (&["--start-fraction", "-0.2"][..], "in [0, 1)"),
+        (
+            &["--every-start", "--start-fraction", "0.3"][..],
+            "cannot be used with",
+        ),
+    ] {
+        let output = usmd(&[&["reproduce", "family"][..], bad].concat());
+        assert!(!output.status.success(), "{bad:?}");
+        assert!(
+            stderr(&output).contains(words),
+            "{bad:?}: {}",
+            stderr(&output)
+        );
+        assert_eq!(
+            stderr(&output).trim().lines().count(),
+            1,
+            "{}",
+            stderr(&output)
+        );
+    }
+}
+
 /// The text of every `<text>` element of an SVG, in order.
 fn svg_texts(svg: &str) -> Vec<String> {
     svg.split("<text")

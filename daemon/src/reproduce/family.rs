@@ -35,6 +35,10 @@ pub const HOLD_AFTER_S: f64 = 1.5;
 /// leaves the ±1-count band long after the rotor has stopped.
 pub const NOISY_AVERAGED_READINGS: usize = 16;
 
+/// Where a family's rotors start inside their first count unless a run
+/// asks otherwise: mid-count, the simulated motor's default.
+pub const MID_COUNT: f64 = 0.5;
+
 /// The targets of the default configuration on every member.
 pub const SETTLE_RATIO_TARGET: f64 = 1.3;
 pub const SINE_RMS_TARGET_COUNTS: f64 = 3.0;
@@ -387,6 +391,8 @@ pub struct Summary {
 #[derive(Debug, Clone, Serialize)]
 pub struct FamilyReport {
     pub seed: u64,
+    /// Where inside its first count every rotor started.
+    pub start_fraction_of_count: f64,
     pub pid: TunedPid,
     pub members: Vec<MemberResult>,
     pub summary: Summary,
@@ -460,13 +466,20 @@ pub fn outcome<C: PositionController>(
     Ok(outcome)
 }
 
-/// The family drawn with `seed`, under `base` (the default configuration,
-/// one for all), the PID tuned on the nominal motor, and the paper.
-pub fn reproduce(base: &ControllerConfig, seed: u64) -> Result<FamilyReport, ReproduceError> {
+/// The family drawn with `seed`, each rotor starting
+/// `start_fraction_of_count` into its first count ([`MID_COUNT`] unless a
+/// run asks otherwise), under `base` (the default configuration, one for
+/// all), the PID tuned on the nominal motor, and the paper.
+pub fn reproduce(
+    base: &ControllerConfig,
+    seed: u64,
+    start_fraction_of_count: f64,
+) -> Result<FamilyReport, ReproduceError> {
     let pid = tune_on_cold_motor(MotorParams::default())?;
     let paper = super::paper_controller(base, 2, 1, 1, super::PAPER_KP)?;
     let mut results = Vec::new();
-    for member in members(seed) {
+    for mut member in members(seed) {
+        member.motor.initial_fraction_of_count = start_fraction_of_count;
         results.push(MemberResult {
             member,
             default: outcome(&member, || Ok(SelfTuningController::new(*base)?))?,
@@ -482,6 +495,7 @@ pub fn reproduce(base: &ControllerConfig, seed: u64) -> Result<FamilyReport, Rep
     };
     Ok(FamilyReport {
         seed,
+        start_fraction_of_count,
         pid,
         members: results,
         summary,

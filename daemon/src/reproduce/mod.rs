@@ -10,6 +10,7 @@
 pub mod dead_zone;
 pub mod family;
 pub mod family_figures;
+pub mod family_starts;
 pub mod figures;
 pub mod kp;
 pub mod pid_tuning;

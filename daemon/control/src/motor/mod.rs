@@ -54,8 +54,7 @@ impl SimulatedMotor {
         params.validate()?;
         Ok(SimulatedMotor {
             params,
-            // Mid-count, so a rotor at rest never flickers between two counts.
-            angle_counts: params.initial_position_counts as f64 + 0.5,
+            angle_counts: params.initial_position_counts as f64 + params.initial_fraction_of_count,
             speed_counts_per_s: 0.0,
             thermal: ThermalState::default(),
             noise: NormalNoise::new(params.seed),
@@ -342,6 +341,54 @@ mod tests {
         };
         let error = SimulatedMotor::new(bad).unwrap_err().to_string();
         assert!(error.contains("dead_zone_deg = 95") && error.contains("[0, 90)"));
+    }
+
+    #[test]
+    fn a_rotor_starts_where_inside_its_count_it_is_told_and_the_reading_does_not_show_it() {
+        for fraction in [0.1, 0.9] {
+            let m = SimulatedMotor::new(MotorParams {
+                initial_position_counts: 7,
+                initial_fraction_of_count: fraction,
+                ..MotorParams::default()
+            })
+            .unwrap();
+            assert_eq!(m.rotor_counts(), 7);
+            assert!((m.angle_counts() - (7.0 + fraction)).abs() < 1e-12);
+        }
+        // The same short drive moves a rotor near the top of its count
+        // into the next count, and one near the bottom not.
+        let nudged = |fraction: f64| {
+            let mut m = SimulatedMotor::new(MotorParams {
+                initial_fraction_of_count: fraction,
+                ..MotorParams::default()
+            })
+            .unwrap();
+            m.advance(1.024e-3, drive(10.0));
+            m.advance(0.1, DriveCommand::OFF);
+            (m.angle_counts(), m.encoder_counts())
+        };
+        let (low_angle, low_reading) = nudged(0.1);
+        let (high_angle, high_reading) = nudged(0.9);
+        assert!((high_angle - low_angle - 0.8).abs() < 1e-9);
+        assert_eq!(
+            (low_reading, high_reading),
+            (0, 1),
+            "{low_angle} {high_angle}"
+        );
+        for bad in [1.0, -0.1, f64::NAN] {
+            let error = SimulatedMotor::new(MotorParams {
+                initial_fraction_of_count: bad,
+                ..MotorParams::default()
+            })
+            .unwrap_err()
+            .to_string();
+            assert_eq!(
+                error,
+                format!(
+                    "motor.initial_fraction_of_count = {bad} is not accepted: use a value in [0, 1)"
+                )
+            );
+        }
     }
 
     #[test]

@@ -31,6 +31,11 @@ pub struct MotorParams {
     pub encoder_noise_counts: f64,
     /// Encoder count at start. Default 0.
     pub initial_position_counts: i64,
+    /// Where inside that count the rotor starts, a fraction of a count in
+    /// [0, 1). Default 0.5, mid-count, so that a resting rotor never
+    /// flickers between two counts. The encoder does not show it, and a
+    /// move's end depends on it (docs/reproduction.md §5).
+    pub initial_fraction_of_count: f64,
     /// Seed of the noise generator. Default 1.
     pub seed: u64,
     /// Constant load as a fraction of the speed at 90° it takes away while
@@ -78,6 +83,7 @@ impl Default for MotorParams {
             counts_per_rev: USR30_COUNTS_PER_REV,
             encoder_noise_counts: 0.0,
             initial_position_counts: 0,
+            initial_fraction_of_count: 0.5,
             seed: 1,
             load_fraction: 0.0,
             thermal_drift: false,
@@ -109,6 +115,8 @@ pub enum MotorParamsError {
     Noise(f64),
     #[error("motor.initial_position_counts = {0} is not accepted: use a value within ±1e9")]
     InitialPosition(i64),
+    #[error("motor.initial_fraction_of_count = {0} is not accepted: use a value in [0, 1)")]
+    InitialFraction(f64),
     #[error("motor.load_fraction = {0} is not accepted: use a value in [-1, 1]")]
     Load(f64),
     #[error(
@@ -151,6 +159,9 @@ impl MotorParams {
         }
         if self.initial_position_counts.abs() > POSITION_LIMIT_COUNTS {
             return Err(E::InitialPosition(self.initial_position_counts));
+        }
+        if !(0.0..1.0).contains(&self.initial_fraction_of_count) {
+            return Err(E::InitialFraction(self.initial_fraction_of_count));
         }
         if !(self.load_fraction.is_finite() && self.load_fraction.abs() <= 1.0) {
             return Err(E::Load(self.load_fraction));

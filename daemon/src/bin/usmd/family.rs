@@ -1,9 +1,98 @@
-//! `usmd reproduce family` as text: one row per motor, the worst of its
-//! moves under each controller, then how many motors met each target.
+//! `usmd reproduce family`: the run the flags ask for, and the report as
+//! text: one row per motor, the worst of its moves under each controller,
+//! then how many motors met each target.
 
+use std::path::PathBuf;
+
+use anyhow::Result;
+use usm_control::ControllerConfig;
 use usmd::reproduce::family::{
-    FamilyReport, Outcome, SETTLE_RATIO_TARGET, SINE_RMS_TARGET_COUNTS, Tally,
+    self, FamilyReport, Outcome, SETTLE_RATIO_TARGET, SINE_RMS_TARGET_COUNTS, Tally,
 };
+use usmd::reproduce::family_starts::{self, StartsReport, StartsTally};
+
+/// `--start-fraction`: a fraction of a count in [0, 1).
+pub fn parse_start_fraction(text: &str) -> Result<f64, String> {
+    text.parse::<f64>()
+        .ok()
+        .filter(|fraction| (0.0..1.0).contains(fraction))
+        .ok_or_else(|| format!("'{text}' is not a fraction of a count in [0, 1), e.g. 0.1"))
+}
+
+/// Runs the family from `start_fraction` (or, `every_start`, from each of
+/// the starts, summary only), printing it as JSON or text and writing it
+/// into `out` if given.
+pub fn run(
+    base: &ControllerConfig,
+    seed: u64,
+    (start_fraction, every_start): (f64, bool),
+    out: Option<PathBuf>,
+    json: bool,
+) -> Result<()> {
+    if every_start {
+        let report = family_starts::reproduce(base, seed)?;
+        if json {
+            println!("{}", serde_json::to_string(&report)?);
+        } else {
+            print_starts(&report);
+        }
+        return Ok(());
+    }
+    if let Some(dir) = &out {
+        crate::family_out::prepare(dir)?;
+    }
+    let report = family::reproduce(base, seed, start_fraction)?;
+    let line = serde_json::to_string(&report)?;
+    let written = match &out {
+        Some(dir) => crate::family_out::write(&report, &line, dir)?,
+        None => Vec::new(),
+    };
+    if json {
+        println!("{line}");
+    } else {
+        print(&report);
+        for path in written {
+            println!("wrote {}", path.display());
+        }
+    }
+    Ok(())
+}
+
+fn print_starts(report: &StartsReport) {
+    let starts: Vec<String> = report
+        .start_fractions_of_count
+        .iter()
+        .map(|fraction| fraction.to_string())
+        .collect();
+    println!(
+        "{} motors drawn with seed {}, each rotor starting {} of a count into its first count",
+        report.motors,
+        report.seed,
+        starts.join(", ")
+    );
+    for (name, tally) in [
+        ("default", &report.default),
+        ("PID", &report.pid),
+        ("paper", &report.paper),
+    ] {
+        print_starts_tally(name, tally, report.motors);
+    }
+}
+
+fn print_starts_tally(name: &str, tally: &StartsTally, motors: usize) {
+    let by_start: Vec<String> = tally.all_by_start.iter().map(usize::to_string).collect();
+    let missing: Vec<String> = tally.missing.iter().map(usize::to_string).collect();
+    println!(
+        "{name:<12} all targets from each start {}; from every start {}/{motors} (missing: {})",
+        by_start.join(" "),
+        tally.all_from_every_start,
+        if missing.is_empty() {
+            "none".to_string()
+        } else {
+            missing.join(" ")
+        }
+    );
+}
 
 /// Worst |final error|, worst overshoot, worst 980-count settle ratio, sine
 /// RMS; a `*` after the cell when a target was missed.
@@ -28,11 +117,11 @@ fn tally(name: &str, tally: &Tally, motors: usize) {
     );
 }
 
-pub fn print(report: &FamilyReport) {
+fn print(report: &FamilyReport) {
     let pid = &report.pid;
     println!(
-        "{} motors drawn with seed {}; steps of ±20, ±980, ±10000 counts from 0, a profiled move to 36°, a 10° 1 Hz sine",
-        report.summary.motors, report.seed
+        "{} motors drawn with seed {}, each rotor starting {} of a count into its first count; steps of ±20, ±980, ±10000 counts from 0, a profiled move to 36°, a 10° 1 Hz sine",
+        report.summary.motors, report.seed, report.start_fraction_of_count
     );
     println!(
         "PID tuned on the nominal motor: kp={} ki={} kd={}",

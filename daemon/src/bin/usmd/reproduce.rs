@@ -58,6 +58,16 @@ pub enum What {
         /// family-settle.svg/.png and family-overshoot.svg/.png.
         #[arg(long, value_name = "DIR")]
         out: Option<std::path::PathBuf>,
+        /// Where inside its first count every rotor starts, a fraction of
+        /// a count in [0, 1) (the encoder does not show it).
+        #[arg(long, value_name = "FRACTION", default_value_t = family::MID_COUNT,
+              allow_negative_numbers = true, value_parser = crate::family::parse_start_fraction)]
+        start_fraction: f64,
+        /// Run the family from 0.1, 0.3, 0.5, 0.7 and 0.9 of a count and
+        /// say how many motors meet every target from each start and from
+        /// every start (summary only).
+        #[arg(long, conflicts_with_all = ["out", "start_fraction"])]
+        every_start: bool,
     },
     /// Every figure of docs/reproduction.md but the family's heat maps
     /// (which family --out DIR draws), as PNG files in DIR.
@@ -108,26 +118,13 @@ pub fn run(args: Args) -> Result<()> {
             let report = tracking::reproduce(motor, &base)?;
             print_report(&report, json, print_tracking)
         }
-        What::Family { json, seed, out } => {
-            if let Some(dir) = &out {
-                crate::family_out::prepare(dir)?;
-            }
-            let report = family::reproduce(&base, seed)?;
-            let line = serde_json::to_string(&report)?;
-            let written = match &out {
-                Some(dir) => crate::family_out::write(&report, &line, dir)?,
-                None => Vec::new(),
-            };
-            if json {
-                println!("{line}");
-            } else {
-                crate::family::print(&report);
-                for path in written {
-                    println!("wrote {}", path.display());
-                }
-            }
-            Ok(())
-        }
+        What::Family {
+            json,
+            seed,
+            out,
+            start_fraction,
+            every_start,
+        } => crate::family::run(&base, seed, (start_fraction, every_start), out, json),
         What::Figures { out } => crate::figures::write_all(motor, &base, &out),
         What::Standstill { json, rest } => {
             let report = standstill::reproduce(motor, base, ticks_in(rest))?;
