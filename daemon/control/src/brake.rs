@@ -55,9 +55,14 @@ pub fn should_coast(
     speed * lag_ticks + next_tick + 1.0 >= remaining.abs()
 }
 
-/// A coast aims this far short of the target's count, counts: the rotor
-/// lies anywhere in the count it reads, so it comes to rest within half a
-/// count of the target's middle, never past it.
+/// A coast aims this far short of the target's count, counts, from the
+/// reading: the rotor lies anywhere in the count it reads, so an exact
+/// coast comes to rest within half a count of the target count's lower
+/// edge, never past the count; in the count below it where the rotor lay
+/// in the lower half of its count at the brake (docs/reproduction.md §5,
+/// "From where inside the count"). Aimed 0.25, 0 or 0.75 short instead:
+/// 139, 132 and 157 motors of 330 meet every target from every start,
+/// against 154.
 const AIM_SHORT_COUNTS: f64 = 0.5;
 /// The course's average speed is at least this share of the top speed: a
 /// cruise.

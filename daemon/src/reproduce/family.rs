@@ -6,6 +6,7 @@
 
 use serde::Serialize;
 use usm_control::motion::{Kinematic, MotionLimits, Profile};
+pub use usm_control::motor::MID_COUNT;
 use usm_control::motor::{MotorParams, XorShift64};
 use usm_control::{ControllerConfig, PidController, PositionController, SelfTuningController};
 
@@ -34,10 +35,6 @@ pub const HOLD_AFTER_S: f64 = 1.5;
 /// the mean of this many readings (16 ms), not on one: the noise alone
 /// leaves the ±1-count band long after the rotor has stopped.
 pub const NOISY_AVERAGED_READINGS: usize = 16;
-
-/// Where a family's rotors start inside their first count unless a run
-/// asks otherwise: mid-count, the simulated motor's default.
-pub const MID_COUNT: f64 = 0.5;
 
 /// The targets of the default configuration on every member.
 pub const SETTLE_RATIO_TARGET: f64 = 1.3;
@@ -476,6 +473,16 @@ pub fn reproduce(
     start_fraction_of_count: f64,
 ) -> Result<FamilyReport, ReproduceError> {
     let pid = tune_on_cold_motor(MotorParams::default())?;
+    reproduce_with(base, seed, start_fraction_of_count, pid)
+}
+
+/// [`reproduce`] with the PID already tuned on the nominal motor.
+pub fn reproduce_with(
+    base: &ControllerConfig,
+    seed: u64,
+    start_fraction_of_count: f64,
+    pid: TunedPid,
+) -> Result<FamilyReport, ReproduceError> {
     let paper = super::paper_controller(base, 2, 1, 1, super::PAPER_KP)?;
     let mut results = Vec::new();
     for mut member in members(seed) {

@@ -5,8 +5,10 @@
 
 use serde::Serialize;
 use usm_control::ControllerConfig;
+use usm_control::motor::MotorParams;
 
 use super::family::{self, FamilyReport, MemberResult, Outcome};
+use super::pid_tuning::tune_on_cold_motor;
 use super::table2::ReproduceError;
 
 /// Where the rotors start inside their first count, fractions of a count.
@@ -35,9 +37,12 @@ pub struct StartsTally {
 }
 
 impl StartsTally {
-    fn of(reports: &[FamilyReport], outcome: fn(&MemberResult) -> &Outcome) -> StartsTally {
+    fn of(
+        reports: &[FamilyReport],
+        motors: usize,
+        outcome: fn(&MemberResult) -> &Outcome,
+    ) -> StartsTally {
         let met = |report: &FamilyReport, index: usize| outcome(&report.members[index]).met.all();
-        let motors = reports.first().map_or(0, |report| report.members.len());
         let missing: Vec<usize> = (0..motors)
             .filter(|&index| !reports.iter().all(|report| met(report, index)))
             .collect();
@@ -52,19 +57,21 @@ impl StartsTally {
     }
 }
 
-/// The family drawn with `seed` (as [`family::reproduce`] runs it), once
-/// from each of [`START_FRACTIONS`].
+/// The family drawn with `seed` (as [`family::reproduce`] runs it, the
+/// PID tuned once), once from each of [`START_FRACTIONS`].
 pub fn reproduce(base: &ControllerConfig, seed: u64) -> Result<StartsReport, ReproduceError> {
+    let pid = tune_on_cold_motor(MotorParams::default())?;
     let reports = START_FRACTIONS
         .iter()
-        .map(|&start| family::reproduce(base, seed, start))
+        .map(|&start| family::reproduce_with(base, seed, start, pid))
         .collect::<Result<Vec<_>, _>>()?;
+    let motors = reports.first().map_or(0, |report| report.members.len());
     Ok(StartsReport {
         seed,
         start_fractions_of_count: START_FRACTIONS.to_vec(),
-        motors: reports.first().map_or(0, |report| report.members.len()),
-        default: StartsTally::of(&reports, |result| &result.default),
-        pid: StartsTally::of(&reports, |result| &result.pid),
-        paper: StartsTally::of(&reports, |result| &result.paper),
+        motors,
+        default: StartsTally::of(&reports, motors, |result| &result.default),
+        pid: StartsTally::of(&reports, motors, |result| &result.pid),
+        paper: StartsTally::of(&reports, motors, |result| &result.paper),
     })
 }

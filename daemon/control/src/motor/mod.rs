@@ -26,7 +26,8 @@ mod thermal;
 pub use marks::{MarkSensor, index_crossings};
 pub use noise::XorShift64;
 pub use params::{
-    MotorParams, MotorParamsError, POSITION_LIMIT_COUNTS, USR30_COUNTS_PER_REV, steady_speed,
+    MID_COUNT, MotorParams, MotorParamsError, POSITION_LIMIT_COUNTS, USR30_COUNTS_PER_REV,
+    steady_speed,
 };
 use params::{dead_zone_sin, steady_speed_with_sin};
 pub use thermal::ThermalState;

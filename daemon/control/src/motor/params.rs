@@ -32,8 +32,7 @@ pub struct MotorParams {
     /// Encoder count at start. Default 0.
     pub initial_position_counts: i64,
     /// Where inside that count the rotor starts, a fraction of a count in
-    /// [0, 1). Default 0.5, mid-count, so that a resting rotor never
-    /// flickers between two counts. The encoder does not show it, and a
+    /// [0, 1). Default [`MID_COUNT`]. The encoder does not show it, and a
     /// move's end depends on it (docs/reproduction.md §5).
     pub initial_fraction_of_count: f64,
     /// Seed of the noise generator. Default 1.
@@ -66,6 +65,10 @@ pub struct MotorParams {
     pub bounce_ms: f64,
 }
 
+/// Where a simulated rotor starts inside its first count unless told:
+/// mid-count, so that a resting rotor never flickers between two counts.
+pub const MID_COUNT: f64 = 0.5;
+
 /// The USR30's encoder: 2500 lines × 4 (the daemon publishes the same
 /// default; a test of the daemon keeps the two equal).
 pub const USR30_COUNTS_PER_REV: u32 = 10_000;
@@ -83,7 +86,7 @@ impl Default for MotorParams {
             counts_per_rev: USR30_COUNTS_PER_REV,
             encoder_noise_counts: 0.0,
             initial_position_counts: 0,
-            initial_fraction_of_count: 0.5,
+            initial_fraction_of_count: MID_COUNT,
             seed: 1,
             load_fraction: 0.0,
             thermal_drift: false,

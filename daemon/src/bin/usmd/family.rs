@@ -25,7 +25,8 @@ pub fn parse_start_fraction(text: &str) -> Result<f64, String> {
 pub fn run(
     base: &ControllerConfig,
     seed: u64,
-    (start_fraction, every_start): (f64, bool),
+    start_fraction: f64,
+    every_start: bool,
     out: Option<PathBuf>,
     json: bool,
 ) -> Result<()> {

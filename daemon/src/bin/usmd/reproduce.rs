@@ -124,7 +124,7 @@ pub fn run(args: Args) -> Result<()> {
             out,
             start_fraction,
             every_start,
-        } => crate::family::run(&base, seed, (start_fraction, every_start), out, json),
+        } => crate::family::run(&base, seed, start_fraction, every_start, out, json),
         What::Figures { out } => crate::figures::write_all(motor, &base, &out),
         What::Standstill { json, rest } => {
             let report = standstill::reproduce(motor, base, ticks_in(rest))?;
