@@ -134,8 +134,8 @@ fn the_default_brakes_ahead_of_the_longest_lag_and_ends_loaded_steps_on_target()
 /// The longest lag does only since the brake takes a rotor's speed from
 /// the counts moved since rest (it overshot ±20-count steps by a count).
 /// From other places inside the count it does not hold: from 0.1 of a
-/// count the longest lag and both loads pass a step by a count (`usmd
-/// reproduce family --every-start`, docs/reproduction.md §5).
+/// count both loads pass a step by a count (`usmd reproduce family
+/// --every-start`, docs/reproduction.md §5).
 #[test]
 fn the_default_meets_every_target_on_nine_extremes() {
     let family = members(FAMILY_SEED);

@@ -60,9 +60,9 @@ pub fn should_coast(
 /// coast comes to rest within half a count of the target count's lower
 /// edge, never past the count; in the count below it where the rotor lay
 /// in the lower half of its count at the brake (docs/reproduction.md §5,
-/// "From where inside the count"). Aimed 0.25, 0 or 0.75 short instead:
-/// 139, 132 and 157 motors of 330 meet every target from every start,
-/// against 154.
+/// "From where inside the count"). Aimed 0.25, 0 or 0.75 short instead
+/// (with the learner's breakaway margin at 2°): 139, 132 and 157 motors
+/// of 330 meet every target from every start, against 154.
 const AIM_SHORT_COUNTS: f64 = 0.5;
 /// The course's average speed is at least this share of the top speed: a
 /// cruise.

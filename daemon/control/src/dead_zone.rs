@@ -7,7 +7,7 @@
 //! * stalled (no encoder count for `STALL_TICKS` while off target): φ̂
 //!   ramps up until the rotor breaks away;
 //! * breaking away after a stall: φ̂ becomes the whole phase that moved it,
-//!   less two degrees, so that the law's own part starts the next count at
+//!   less six degrees ([`BREAKAWAY_MARGIN_DEG`]), so that the law's own part starts the next count at
 //!   once instead of ramping again (against a load the phase that moves the
 //!   rotor is three or four times the dead-zone, and a φ̂ that ramped to
 //!   just under it less the law's part stalled again at every count);
@@ -48,9 +48,13 @@ const MAX_ESTIMATE_DEG: f64 = 45.0;
 /// On breaking away φ̂ is set this far below the phase that moved the
 /// rotor, degrees: the ramp went on through the lag before the motion
 /// showed, and the law's part must start the last count slowly (1° ran the
-/// first step on a 8.8° dead-zone a count past; 2° to 6° do equally well
-/// on the family).
-const BREAKAWAY_MARGIN_DEG: f64 = 2.0;
+/// first step on a 8.8° dead-zone a count past). 2° to 6° do equally well
+/// on the family from a mid-count start (27 of 33); from every one of
+/// five starts inside the count 6° does best: 154, 158, 162, 162, 170
+/// motors of 330 for 2°–6° (the family's seed and seeds 1–9), 152, 165,
+/// 179 for 2°, 4°, 6° on seeds 10–19; 8° and 10° no better (173, 172;
+/// 179, 177), and 8° leaves a step a count short mid-count.
+const BREAKAWAY_MARGIN_DEG: f64 = 6.0;
 /// On a flickering encoder, the rotor moves when the mean of the newer half
 /// of the course differs from the older half's by this many counts.
 const NOISY_MOTION_COUNTS: f64 = 1.0;
@@ -314,8 +318,9 @@ mod tests {
         let ramped = learner.estimate_deg();
         assert!(ramped > 0.0);
         // It moved on 10° + φ̂; now one count from the target the law asks
-        // only 4°, and that with the new φ̂ is more than moved it.
-        let phase = learner.compensate(&[101.0], 2.0, 4.0, 10.0);
+        // only 2° more than the margin, and that with the new φ̂ is more
+        // than moved it.
+        let phase = learner.compensate(&[101.0], 2.0, BREAKAWAY_MARGIN_DEG + 2.0, 10.0);
         assert_eq!(learner.estimate_deg(), 10.0 + ramped - BREAKAWAY_MARGIN_DEG);
         assert!(phase > 10.0 + ramped, "{phase}");
         // A count that came while the drive was the other way learns nothing.
