@@ -490,8 +490,9 @@ impl SelfTuningController {
     /// wanders along them (the encoder's rounding steers it) while P
     /// winds up in them. On the calibrated motor with an 8 ms lag, after
     /// 0 → 10 000, θ stood at [−1812, 1811, 195, 58] and the law drove the
-    /// move 10 000 → 0 back the way it came. Not a fault: the estimate starts again as a cold move's does,
-    /// and the restart is counted with the re-initialisations.
+    /// move 10 000 → 0 back the way it came. Not a fault: the estimate
+    /// starts again as a cold move's does, and the restart is counted with
+    /// the re-initialisations.
     fn restart_if_drifted(&mut self) -> bool {
         let n = self.orders.n();
         let drifted = self.rls.theta().iter().take(n).any(|a| a.abs() > A_BOUND);
