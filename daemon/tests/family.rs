@@ -87,6 +87,66 @@ fn the_family_runs_deterministically() {
         let marked = map.rows.iter().filter(|r| r.cells[column].marked).count();
         assert_eq!(marked, summary.motors - tally.all, "column {column}");
     }
+    // The overshoots apart by load: every step and move counted once, on
+    // the side its motor's load sign and direction give, and no more
+    // missed than the motors missing the overshoot target could have.
+    let aided_moves: usize = first
+        .members
+        .iter()
+        .map(|result| {
+            let load = result.member.motor.load_fraction;
+            let travels = family::STEPS_COUNTS
+                .iter()
+                .flat_map(|&size| [size, -size])
+                .chain([family::MOVE_TO_COUNTS]);
+            travels
+                .filter(|&travel| load * (travel as f64) < 0.0)
+                .count()
+        })
+        .sum();
+    assert!(aided_moves > 0);
+    for (tally, outcomes) in [
+        (
+            &summary.default,
+            first.members.iter().map(|r| &r.default).collect::<Vec<_>>(),
+        ),
+        (&summary.pid, first.members.iter().map(|r| &r.pid).collect()),
+        (
+            &summary.paper,
+            first.members.iter().map(|r| &r.paper).collect(),
+        ),
+    ] {
+        let by_load = tally.overshoot_by_load;
+        assert_eq!(by_load.aided.moves, aided_moves, "{by_load:?}");
+        assert_eq!(
+            by_load.aided.moves + by_load.others.moves,
+            summary.motors * 7
+        );
+        let missed = by_load.aided.missed + by_load.others.missed;
+        let missing_motors = summary.motors - tally.overshoot;
+        assert!(
+            missed >= missing_motors && missed <= 7 * missing_motors,
+            "{by_load:?}"
+        );
+        let moves_over: usize = outcomes
+            .iter()
+            .zip(&first.members)
+            .map(|(outcome, result)| {
+                let (_, allowed) = result.member.allowed_counts();
+                let steps = outcome.steps.iter().map(|s| s.overshoot_counts);
+                steps
+                    .chain([outcome.profiled.overshoot_counts])
+                    .filter(|&counts| counts > allowed)
+                    .count()
+            })
+            .sum();
+        assert_eq!(missed, moves_over, "{by_load:?}");
+    }
+    // A load helps the moves against its sign only.
+    let (opposing, none) = (&first.members[4].member, &first.members[0].member);
+    assert!(opposing.motor.load_fraction > 0.0);
+    assert!(opposing.load_aids(-980) && !opposing.load_aids(980));
+    assert!(!none.load_aids(980) && !none.load_aids(-980));
 }
 
 /// Where the default configuration stands on the extremes it now holds:

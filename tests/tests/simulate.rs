@@ -225,6 +225,10 @@ fn reproduce_family_lists_every_motor_and_a_summary() {
     for controller in ["default", "pid", "paper"] {
         let tally = &report["summary"][controller];
         assert!(tally["all"].as_u64().is_some(), "{report}");
+        let by_load = &tally["overshoot_by_load"];
+        let moves = by_load["aided"]["moves"].as_u64().unwrap()
+            + by_load["others"]["moves"].as_u64().unwrap();
+        assert_eq!(moves, 7 * members.len() as u64, "{by_load}");
     }
     let text = usmd(&["reproduce", "family"]);
     let lines = stdout(&text);
@@ -232,6 +236,12 @@ fn reproduce_family_lists_every_motor_and_a_summary() {
         lines
             .lines()
             .any(|l| l.starts_with("default") && l.contains("all targets")),
+        "{lines}"
+    );
+    assert!(
+        lines
+            .lines()
+            .any(|l| l.starts_with("default") && l.contains("a load helps")),
         "{lines}"
     );
     let bad = usmd(&["reproduce", "family", "--seed", "many"]);

@@ -57,9 +57,21 @@ impl Member {
     pub fn bound_s(&self, travel_counts: i64) -> f64 {
         let travel_deg =
             travel_counts.unsigned_abs() as f64 * 360.0 / f64::from(self.motor.counts_per_rev);
-        let against = self.motor.load_fraction * travel_counts.signum() as f64;
-        let top_speed = self.motor.max_speed_deg_per_s * (1.0 - against);
+        let top_speed = self.motor.max_speed_deg_per_s * (1.0 - self.load_against(travel_counts));
         travel_deg / top_speed + self.motor.lag_ms * 1e-3
+    }
+
+    /// The load's share of the top speed against a move of
+    /// `travel_counts` (below 0 where it helps the move).
+    fn load_against(&self, travel_counts: i64) -> f64 {
+        self.motor.load_fraction * travel_counts.signum() as f64
+    }
+
+    /// Whether this motor's load helps a move of `travel_counts`: there a
+    /// tick of drive just past the dead-zone already takes the rotor to
+    /// the load's share of the top speed.
+    pub fn load_aids(&self, travel_counts: i64) -> bool {
+        self.load_against(travel_counts) < 0.0
     }
 
     /// Readings a step is judged on the mean of: 1, or on a noisy encoder
@@ -303,30 +315,44 @@ impl Outcome {
             .unwrap_or(0)
     }
 
+    /// Every step and the profiled move, each with its travel, counts,
+    /// and the targets it missed on `member`.
+    fn judged_moves<'a>(
+        &'a self,
+        member: &'a Member,
+    ) -> impl Iterator<Item = (i64, StepMisses)> + 'a {
+        let profiled = &self.profiled;
+        self.steps
+            .iter()
+            .map(|s| {
+                let missed = member.judge_step(
+                    s.to_counts,
+                    s.final_error_counts,
+                    s.overshoot_counts,
+                    s.settle_s,
+                );
+                (s.to_counts, missed)
+            })
+            .chain([(
+                MOVE_TO_COUNTS,
+                member.judge_step(
+                    MOVE_TO_COUNTS,
+                    profiled.final_error_counts,
+                    profiled.overshoot_counts,
+                    None,
+                ),
+            )])
+    }
+
     fn judge(&mut self, member: &Member) {
         self.settle_ratio_980 = self
             .steps
             .iter()
             .filter(|s| s.to_counts.abs() == SETTLE_JUDGED_COUNTS)
             .try_fold(0.0_f64, |worst, s| s.settle_ratio.map(|r| worst.max(r)));
-        let profiled = &self.profiled;
         let missed = self
-            .steps
-            .iter()
-            .map(|s| {
-                member.judge_step(
-                    s.to_counts,
-                    s.final_error_counts,
-                    s.overshoot_counts,
-                    s.settle_s,
-                )
-            })
-            .chain([member.judge_step(
-                MOVE_TO_COUNTS,
-                profiled.final_error_counts,
-                profiled.overshoot_counts,
-                None,
-            )])
+            .judged_moves(member)
+            .map(|(_, missed)| missed)
             .fold(StepMisses::default(), StepMisses::or);
         self.met = Met {
             final_error: !missed.final_error,
@@ -352,7 +378,8 @@ pub struct MemberResult {
     pub paper: Outcome,
 }
 
-/// How many motors met each target, for one controller.
+/// How many motors met each target, for one controller, and where its
+/// moves passed their target.
 #[derive(Debug, Clone, Copy, Default, Serialize)]
 pub struct Tally {
     pub final_error: usize,
@@ -360,18 +387,50 @@ pub struct Tally {
     pub settle: usize,
     pub sine: usize,
     pub all: usize,
+    pub overshoot_by_load: OvershootByLoad,
+}
+
+/// The moves (steps and profiled moves) that missed the overshoot target,
+/// apart by whether the motor's load helps the move ([`Member::load_aids`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct OvershootByLoad {
+    pub aided: MovesMissed,
+    pub others: MovesMissed,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct MovesMissed {
+    pub missed: usize,
+    pub moves: usize,
+}
+
+impl OvershootByLoad {
+    fn count(&mut self, aided: bool, missed: bool) {
+        let moves = if aided {
+            &mut self.aided
+        } else {
+            &mut self.others
+        };
+        moves.moves += 1;
+        moves.missed += usize::from(missed);
+    }
 }
 
 impl Tally {
-    fn of<'a>(outcomes: impl Iterator<Item = &'a Outcome>) -> Tally {
-        outcomes.fold(Tally::default(), |tally, outcome| {
+    fn of<'a>(outcomes: impl Iterator<Item = (&'a Member, &'a Outcome)>) -> Tally {
+        outcomes.fold(Tally::default(), |tally, (member, outcome)| {
             let met = outcome.met;
+            let mut overshoot_by_load = tally.overshoot_by_load;
+            for (travel_counts, missed) in outcome.judged_moves(member) {
+                overshoot_by_load.count(member.load_aids(travel_counts), missed.overshoot);
+            }
             Tally {
                 final_error: tally.final_error + usize::from(met.final_error),
                 overshoot: tally.overshoot + usize::from(met.overshoot),
                 settle: tally.settle + usize::from(met.settle),
                 sine: tally.sine + usize::from(met.sine),
                 all: tally.all + usize::from(met.all()),
+                overshoot_by_load,
             }
         })
     }
@@ -496,9 +555,9 @@ pub fn reproduce_with(
     }
     let summary = Summary {
         motors: results.len(),
-        default: Tally::of(results.iter().map(|r| &r.default)),
-        pid: Tally::of(results.iter().map(|r| &r.pid)),
-        paper: Tally::of(results.iter().map(|r| &r.paper)),
+        default: Tally::of(results.iter().map(|r| (&r.member, &r.default))),
+        pid: Tally::of(results.iter().map(|r| (&r.member, &r.pid))),
+        paper: Tally::of(results.iter().map(|r| (&r.member, &r.paper))),
     };
     Ok(FamilyReport {
         seed,

@@ -166,4 +166,15 @@ fn print(report: &FamilyReport) {
     tally("default", &summary.default, summary.motors);
     tally("PID", &summary.pid, summary.motors);
     tally("paper", &summary.paper, summary.motors);
+    for (name, tally) in [
+        ("default", &summary.default),
+        ("PID", &summary.pid),
+        ("paper", &summary.paper),
+    ] {
+        let by_load = &tally.overshoot_by_load;
+        println!(
+            "{name:<12} moves passing the overshoot target: {} of {} a load helps, {} of {} others",
+            by_load.aided.missed, by_load.aided.moves, by_load.others.missed, by_load.others.moves
+        );
+    }
 }
