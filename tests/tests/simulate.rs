@@ -290,6 +290,21 @@ fn reproduce_family_runs_from_where_inside_the_count_it_is_told_and_from_every_s
             by_start[0], low["summary"][controller]["all"],
             "{controller}"
         );
+        // The overshoots apart by load, summed over the five starts: every
+        // move of every start counted once, the single runs' among them.
+        let summed = &tally["overshoot_by_load"];
+        let side = |report: &serde_json::Value, side: &str, what: &str| {
+            report[side][what].as_u64().unwrap()
+        };
+        let moves = side(summed, "aided", "moves") + side(summed, "others", "moves");
+        assert_eq!(moves, 5 * 7 * motors, "{summed}");
+        for single in [&mid, &low] {
+            let by_load = &single["summary"][controller]["overshoot_by_load"];
+            for way in ["aided", "others"] {
+                assert_eq!(5 * side(by_load, way, "moves"), side(summed, way, "moves"));
+                assert!(side(by_load, way, "missed") <= side(summed, way, "missed"));
+            }
+        }
         let every = tally["all_from_every_start"].as_u64().unwrap();
         let missing = tally["missing"].as_array().unwrap().len() as u64;
         assert_eq!(every + missing, motors, "{tally}");

@@ -404,7 +404,24 @@ pub struct MovesMissed {
     pub moves: usize,
 }
 
+impl MovesMissed {
+    fn plus(self, other: MovesMissed) -> MovesMissed {
+        MovesMissed {
+            missed: self.missed + other.missed,
+            moves: self.moves + other.moves,
+        }
+    }
+}
+
 impl OvershootByLoad {
+    /// Both counts together (of runs from several starts).
+    pub fn plus(self, other: OvershootByLoad) -> OvershootByLoad {
+        OvershootByLoad {
+            aided: self.aided.plus(other.aided),
+            others: self.others.plus(other.others),
+        }
+    }
+
     fn count(&mut self, aided: bool, missed: bool) {
         let moves = if aided {
             &mut self.aided

@@ -7,7 +7,7 @@ use serde::Serialize;
 use usm_control::ControllerConfig;
 use usm_control::motor::MotorParams;
 
-use super::family::{self, FamilyReport, MemberResult, Outcome};
+use super::family::{self, FamilyReport, MemberResult, Outcome, OvershootByLoad, Summary, Tally};
 use super::pid_tuning::tune_on_cold_motor;
 use super::table2::ReproduceError;
 
@@ -34,6 +34,8 @@ pub struct StartsTally {
     pub all_from_every_start: usize,
     /// The motors (their indices) that miss a target from some start.
     pub missing: Vec<usize>,
+    /// The moves passing the overshoot target, summed over the starts.
+    pub overshoot_by_load: OvershootByLoad,
 }
 
 impl StartsTally {
@@ -41,6 +43,7 @@ impl StartsTally {
         reports: &[FamilyReport],
         motors: usize,
         outcome: fn(&MemberResult) -> &Outcome,
+        tally: fn(&Summary) -> &Tally,
     ) -> StartsTally {
         let met = |report: &FamilyReport, index: usize| outcome(&report.members[index]).met.all();
         let missing: Vec<usize> = (0..motors)
@@ -53,6 +56,10 @@ impl StartsTally {
                 .collect(),
             all_from_every_start: motors - missing.len(),
             missing,
+            overshoot_by_load: reports
+                .iter()
+                .map(|report| tally(&report.summary).overshoot_by_load)
+                .fold(OvershootByLoad::default(), OvershootByLoad::plus),
         }
     }
 }
@@ -70,8 +77,8 @@ pub fn reproduce(base: &ControllerConfig, seed: u64) -> Result<StartsReport, Rep
         seed,
         start_fractions_of_count: START_FRACTIONS.to_vec(),
         motors,
-        default: StartsTally::of(&reports, motors, |result| &result.default),
-        pid: StartsTally::of(&reports, motors, |result| &result.pid),
-        paper: StartsTally::of(&reports, motors, |result| &result.paper),
+        default: StartsTally::of(&reports, motors, |r| &r.default, |s| &s.default),
+        pid: StartsTally::of(&reports, motors, |r| &r.pid, |s| &s.pid),
+        paper: StartsTally::of(&reports, motors, |r| &r.paper, |s| &s.paper),
     })
 }

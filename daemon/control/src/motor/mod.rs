@@ -27,7 +27,7 @@ pub use marks::{MarkSensor, index_crossings};
 pub use noise::XorShift64;
 pub use params::{
     MID_COUNT, MotorParams, MotorParamsError, POSITION_LIMIT_COUNTS, USR30_COUNTS_PER_REV,
-    steady_speed,
+    is_fraction_of_count, steady_speed,
 };
 use params::{dead_zone_sin, steady_speed_with_sin};
 pub use thermal::ThermalState;

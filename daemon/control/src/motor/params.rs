@@ -69,6 +69,11 @@ pub struct MotorParams {
 /// mid-count, so that a resting rotor never flickers between two counts.
 pub const MID_COUNT: f64 = 0.5;
 
+/// Whether `fraction` places a rotor inside its count: in [0, 1).
+pub fn is_fraction_of_count(fraction: f64) -> bool {
+    (0.0..1.0).contains(&fraction)
+}
+
 /// The USR30's encoder: 2500 lines × 4 (the daemon publishes the same
 /// default; a test of the daemon keeps the two equal).
 pub const USR30_COUNTS_PER_REV: u32 = 10_000;
@@ -163,7 +168,7 @@ impl MotorParams {
         if self.initial_position_counts.abs() > POSITION_LIMIT_COUNTS {
             return Err(E::InitialPosition(self.initial_position_counts));
         }
-        if !(0.0..1.0).contains(&self.initial_fraction_of_count) {
+        if !is_fraction_of_count(self.initial_fraction_of_count) {
             return Err(E::InitialFraction(self.initial_fraction_of_count));
         }
         if !(self.load_fraction.is_finite() && self.load_fraction.abs() <= 1.0) {

@@ -6,8 +6,10 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use usm_control::ControllerConfig;
+use usm_control::motor::is_fraction_of_count;
 use usmd::reproduce::family::{
-    self, FamilyReport, Outcome, SETTLE_RATIO_TARGET, SINE_RMS_TARGET_COUNTS, Tally,
+    self, FamilyReport, Outcome, OvershootByLoad, SETTLE_RATIO_TARGET, SINE_RMS_TARGET_COUNTS,
+    Tally,
 };
 use usmd::reproduce::family_starts::{self, StartsReport, StartsTally};
 
@@ -15,7 +17,7 @@ use usmd::reproduce::family_starts::{self, StartsReport, StartsTally};
 pub fn parse_start_fraction(text: &str) -> Result<f64, String> {
     text.parse::<f64>()
         .ok()
-        .filter(|fraction| (0.0..1.0).contains(fraction))
+        .filter(|&fraction| is_fraction_of_count(fraction))
         .ok_or_else(|| format!("'{text}' is not a fraction of a count in [0, 1), e.g. 0.1"))
 }
 
@@ -78,6 +80,10 @@ fn print_starts(report: &StartsReport) {
     ] {
         print_starts_tally(name, tally, report.motors);
     }
+    print_overshoot_by_load(
+        [&report.default, &report.pid, &report.paper].map(|tally| tally.overshoot_by_load),
+        " from all starts",
+    );
 }
 
 fn print_starts_tally(name: &str, tally: &StartsTally, motors: usize) {
@@ -166,14 +172,18 @@ fn print(report: &FamilyReport) {
     tally("default", &summary.default, summary.motors);
     tally("PID", &summary.pid, summary.motors);
     tally("paper", &summary.paper, summary.motors);
-    for (name, tally) in [
-        ("default", &summary.default),
-        ("PID", &summary.pid),
-        ("paper", &summary.paper),
-    ] {
-        let by_load = &tally.overshoot_by_load;
+    print_overshoot_by_load(
+        [&summary.default, &summary.pid, &summary.paper].map(|tally| tally.overshoot_by_load),
+        "",
+    );
+}
+
+/// The moves of each controller (default, PID, paper) passing the
+/// overshoot target, apart by whether a load helps them.
+fn print_overshoot_by_load(by_controller: [OvershootByLoad; 3], over: &str) {
+    for (name, by_load) in ["default", "PID", "paper"].into_iter().zip(by_controller) {
         println!(
-            "{name:<12} moves passing the overshoot target: {} of {} a load helps, {} of {} others",
+            "{name:<12} moves passing the overshoot target{over}: {} of {} a load helps, {} of {} others",
             by_load.aided.missed, by_load.aided.moves, by_load.others.missed, by_load.others.moves
         );
     }
