@@ -11,6 +11,7 @@ use usm_control::motor::{MotorParams, XorShift64};
 use usm_control::{ControllerConfig, PidController, PositionController, SelfTuningController};
 
 use super::PERIOD_NS;
+pub use super::family_by_load::{MovesMissed, OvershootByLoad};
 use super::pid_tuning::{TunedPid, tune_on_cold_motor};
 use super::table2::ReproduceError;
 use super::tracking::{self, Tracked, tracked, wave};
@@ -388,49 +389,6 @@ pub struct Tally {
     pub sine: usize,
     pub all: usize,
     pub overshoot_by_load: OvershootByLoad,
-}
-
-/// The moves (steps and profiled moves) that missed the overshoot target,
-/// apart by whether the motor's load helps the move ([`Member::load_aids`]).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
-pub struct OvershootByLoad {
-    pub aided: MovesMissed,
-    pub others: MovesMissed,
-}
-
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
-pub struct MovesMissed {
-    pub missed: usize,
-    pub moves: usize,
-}
-
-impl MovesMissed {
-    fn plus(self, other: MovesMissed) -> MovesMissed {
-        MovesMissed {
-            missed: self.missed + other.missed,
-            moves: self.moves + other.moves,
-        }
-    }
-}
-
-impl OvershootByLoad {
-    /// Both counts together (of runs from several starts).
-    pub fn plus(self, other: OvershootByLoad) -> OvershootByLoad {
-        OvershootByLoad {
-            aided: self.aided.plus(other.aided),
-            others: self.others.plus(other.others),
-        }
-    }
-
-    fn count(&mut self, aided: bool, missed: bool) {
-        let moves = if aided {
-            &mut self.aided
-        } else {
-            &mut self.others
-        };
-        moves.moves += 1;
-        moves.missed += usize::from(missed);
-    }
 }
 
 impl Tally {

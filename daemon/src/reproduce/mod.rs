@@ -9,6 +9,7 @@
 
 pub mod dead_zone;
 pub mod family;
+mod family_by_load;
 pub mod family_figures;
 pub mod family_starts;
 pub mod figures;
