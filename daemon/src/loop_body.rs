@@ -5,7 +5,9 @@
 
 use usm_shm_schema::{FaultCode, HomingFailure, HomingMethod, Mode, StateSample};
 
-use usm_control::motion::{Motion, MotionLimits, OnTarget, Reference, StreamPoint, Waveform};
+use usm_control::motion::{
+    MeasuredMotion, Motion, MotionLimits, OnTarget, Reference, StreamPoint, Waveform,
+};
 
 use usm_control::{
     Along, ControllerConfigError, FixedGainLaw, Health, LiveSettings, PositionController,
@@ -152,7 +154,15 @@ pub struct LoopBody<B: Backend, C: PositionController = SelfTuningController> {
     /// is in the encoder's counts; the offset applies where positions come
     /// in (commands) and go out (the state sample).
     referencing: Referencing,
+    /// The rotor's last readings: its speed, for a move that starts while
+    /// a step is under way.
+    measured: MeasuredMotion,
 }
+
+/// A held reference this far from the rotor, counts, is a step still
+/// under way: a move, a stop or a wave starts from the rotor instead
+/// (a rotor at rest on its target lies within a count or two of it).
+const STEP_UNDER_WAY_COUNTS: f64 = 2.0;
 
 /// How a loop body runs, besides its backend and controller.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -254,6 +264,7 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             on_target_now: false,
             points: PointQueue::default(),
             referencing: Referencing::new(settings.debounce_periods),
+            measured: MeasuredMotion::default(),
         }
     }
 
@@ -333,12 +344,14 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             } if free => {
                 if let Some(target) = self.allowed_target(target_counts) {
                     self.setpoint_counts = target;
+                    self.start_from_rotor();
                     self.reference.move_to(target as f64, &limits);
                     self.on_target.clear();
                 }
             }
             LoopCommand::Stop { limits, .. } if enabled => {
                 self.referencing.abort(HomingFailure::Stopped);
+                self.start_from_rotor();
                 self.reference.stop(&limits);
                 self.take_rest_as_setpoint();
             }
@@ -351,6 +364,7 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
                     center_counts: wave.center_counts - offset,
                     ..wave
                 };
+                self.start_from_rotor();
                 self.reference.track(wave, &limits);
                 self.on_target.clear();
             }
@@ -367,6 +381,7 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
                     position_counts: first.position_counts - offset as f64,
                     ..first
                 };
+                self.start_from_rotor();
                 self.reference.track_stream(first, &limits);
                 self.on_target.clear();
             }
@@ -476,6 +491,20 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
         self.ahead_counts
     }
 
+    /// A held reference the rotor has not reached (a step under way, or
+    /// one it stalled behind) is not where a move, a stop or a wave should
+    /// start from: the reference takes the rotor's position and speed.
+    /// Only right before one of those plans from it (a held reference
+    /// with a speed is no state to stay in).
+    fn start_from_rotor(&mut self) {
+        let held = self.reference.now().position_counts;
+        let rotor = self.position_counts as f64;
+        if self.reference.motion() == Motion::Idle && (held - rotor).abs() > STEP_UNDER_WAY_COUNTS {
+            let period_s = f64::from(self.period_ns) * 1e-9;
+            self.reference.start_from(self.measured.kinematic(period_s));
+        }
+    }
+
     /// The paper's step: the reference takes the target at once.
     fn step_to(&mut self, counts: i64) {
         self.setpoint_counts = counts;
@@ -491,6 +520,8 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             Ok(reading) => {
                 let moved = reading.position_counts != self.position_counts;
                 self.position_counts = reading.position_counts;
+                self.measured
+                    .push(reading.position_counts, timing.elapsed_periods);
                 self.referencing.sense(
                     &reading.inputs,
                     reading.position_counts,

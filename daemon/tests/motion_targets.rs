@@ -228,3 +228,122 @@ fn a_stop_slows_a_wave_to_rest_without_a_jump() {
         "{last:?}"
     );
 }
+
+/// How far a stop within `limits` from `speed` counts/s goes: the ramp
+/// down at the acceleration limit, and what the jerk limit adds to it.
+fn braking_counts(speed: f64, limits: &MotionLimits) -> f64 {
+    let acceleration = limits.acceleration_counts_per_s2;
+    let jerk_part = limits
+        .jerk_counts_per_s3
+        .map_or(0.0, |jerk| speed.abs() * acceleration / (2.0 * jerk));
+    speed * speed / (2.0 * acceleration) + jerk_part
+}
+
+/// A step's run cut short: `command` at `at_tick` while the rotor is on
+/// its way from 0 to `step_counts`, on the calibrated motor.
+fn cut_short(step_counts: i64, at_tick: u64, command: LoopCommand, ticks: u64) -> Vec<StateSample> {
+    let script = vec![
+        (
+            1,
+            LoopCommand::SetpointAbsolute {
+                id: 1,
+                counts: step_counts,
+            },
+        ),
+        (at_tick, command),
+    ];
+    run_script(
+        MotorParams::default(),
+        self_tuning(),
+        PERIOD_NS,
+        script,
+        ticks,
+        RecordingSink::default(),
+    )
+    .expect("the calibrated motor is valid")
+    .samples
+}
+
+/// `usmctl stop` during a long step slows the rotor from where it is and
+/// how fast it goes: before, the reference of a step was at rest on its
+/// target, so the stop planned nothing and the rotor went on 15 000 counts
+/// to the step's end.
+#[test]
+fn a_stop_during_a_step_slows_the_rotor_from_where_it_is() {
+    let motor = MotorParams::default();
+    let limits = limits(&motor);
+    let samples = cut_short(20_000, 500, LoopCommand::Stop { id: 2, limits }, 2500);
+    let stop = samples
+        .iter()
+        .position(|s| s.last_command_id == 2)
+        .expect("the stop was applied");
+    let at_stop = &samples[stop];
+    let rotor = at_stop.position_counts as f64;
+    assert!(rotor > 1000.0 && rotor < 19_000.0, "{at_stop:?}");
+    // The reference starts on the rotor at its speed (about 4700 counts/s
+    // at the calibrated top speed), and slows it within the limits.
+    assert!(
+        (at_stop.reference_counts - rotor).abs() <= 10.0,
+        "{at_stop:?}"
+    );
+    assert!(
+        at_stop.reference_velocity_counts_per_s > 3000.0,
+        "{at_stop:?}"
+    );
+    assert_eq!(at_stop.motion(), Some(MotionCode::Stopping));
+    assert_velocity_continuous(&samples[stop..], limits.acceleration_counts_per_s2);
+    // It rests where the stop ends, short of the step's target by far.
+    let speed = at_stop.reference_velocity_counts_per_s;
+    let braking = braking_counts(speed, &limits);
+    let last = samples.last().expect("the run has samples");
+    assert_eq!(last.motion(), Some(MotionCode::Idle));
+    assert!(
+        (last.setpoint_counts as f64 - (rotor + braking)).abs() <= 20.0,
+        "rest {} from {rotor} at {speed} counts/s",
+        last.setpoint_counts
+    );
+    assert!(
+        (last.position_counts - last.setpoint_counts).abs() <= 1,
+        "{last:?}"
+    );
+}
+
+/// A profiled move commanded while a step runs the other way starts from
+/// the rotor: before, it started from the step's target, 20 000 counts
+/// away, the rotor ran on towards it and the following-error check
+/// tripped.
+#[test]
+fn a_move_during_a_step_starts_from_the_rotor() {
+    let motor = MotorParams::default();
+    let limits = limits(&motor);
+    let target = 278;
+    let command = LoopCommand::Move {
+        id: 2,
+        target_counts: target,
+        limits,
+    };
+    let samples = cut_short(-20_000, 1000, command, 8000);
+    let applied = samples
+        .iter()
+        .position(|s| s.last_command_id == 2)
+        .expect("the move was applied");
+    let rotor = samples[applied].position_counts;
+    assert!(rotor < -2000, "{:?}", samples[applied]);
+    // It turns back within what its speed and the limits need.
+    let speed = samples[applied].reference_velocity_counts_per_s;
+    assert!(speed < -3000.0, "{:?}", samples[applied]);
+    let braking = braking_counts(speed, &limits);
+    let furthest = samples[applied..]
+        .iter()
+        .map(|s| s.position_counts)
+        .min()
+        .expect("samples after the move");
+    assert!(
+        (furthest as f64) >= rotor as f64 - braking - 20.0,
+        "ran on to {furthest} from {rotor} at {speed} counts/s, braking {braking}"
+    );
+    assert_velocity_continuous(&samples[applied..], limits.acceleration_counts_per_s2);
+    let last = samples.last().expect("the run has samples");
+    assert_eq!(last.mode(), Some(usm_shm_schema::Mode::Enabled), "{last:?}");
+    assert_eq!(last.position_counts, target, "{last:?}");
+}

@@ -1,7 +1,7 @@
 //! Profiled moves through the real binaries: `usmctl move --wait` ends on
 //! target, a recording of it shows the speed limit held and no overshoot,
-//! `stop` brings a move to rest short of its target, and bad limits are
-//! refused in words.
+//! `stop` brings a move, or a step under way, to rest short of its target,
+//! and bad limits are refused in words.
 
 use std::path::PathBuf;
 
@@ -139,6 +139,40 @@ fn stop_ends_a_move_at_rest_short_of_its_target_and_holds() {
     assert_eq!(status["mode"], "enabled", "{status}");
     let rest = status["setpoint_counts"].as_i64().unwrap();
     assert!(rest > 0 && rest < 10_000, "rested at {rest}: {status}");
+    assert!(
+        (status["position_counts"].as_i64().unwrap() - rest).abs() <= 1,
+        "{status}"
+    );
+}
+
+/// `stop` during a long step slows the rotor from where it is: it rests
+/// a stop's length on (about 30° from the top speed within the default
+/// limits), not on the step's target 2 turns away.
+#[test]
+fn stop_during_a_step_rests_the_rotor_short_of_the_steps_target() {
+    let daemon = Daemon::start("sstop", &[]);
+    let stepped = usmctl(&daemon.instance, &["setpoint", "2rev"]);
+    assert!(stepped.status.success(), "{}", stderr(&stepped));
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let stopped = usmctl(&daemon.instance, &["stop"]);
+    assert!(stopped.status.success(), "{}", stderr(&stopped));
+    let mut status = status_json(&daemon.instance);
+    let stopped_at = status["position_counts"].as_i64().unwrap();
+    // Bounded: the stop from the top speed takes about 0.4 s of profile.
+    for _ in 0..150 {
+        if status["on_target"] == true {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        status = status_json(&daemon.instance);
+    }
+    assert_eq!(status["on_target"], true, "{status}");
+    assert_eq!(status["mode"], "enabled", "{status}");
+    let rest = status["setpoint_counts"].as_i64().unwrap();
+    assert!(
+        rest >= stopped_at && rest < stopped_at + 2000 && rest < 20_000,
+        "stopped at {stopped_at}, rested at {rest}: {status}"
+    );
     assert!(
         (status["position_counts"].as_i64().unwrap() - rest).abs() <= 1,
         "{status}"

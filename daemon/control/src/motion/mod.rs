@@ -4,6 +4,7 @@
 //! of this crate: the loop advances it a tick at a time, so does a test.
 
 mod limits;
+mod measured;
 mod on_target;
 mod profile;
 mod ramp;
@@ -12,6 +13,7 @@ mod stream;
 mod waveform;
 
 pub use limits::{MotionLimits, MotionLimitsError};
+pub use measured::MeasuredMotion;
 pub use on_target::OnTarget;
 pub use profile::{Kinematic, MAX_SEGMENTS, Profile};
 pub use reference::{Motion, Reference};

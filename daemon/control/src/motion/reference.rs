@@ -3,6 +3,9 @@
 //! wave, or from a streamed trajectory. A new move, a wave, a stream or a
 //! stop starts from the reference as it is, so its position never jumps
 //! (nor its velocity, but for a triangle's turns and a stream's points).
+//! During a step, whose held target is not where the rotor is, the loop
+//! first gives the reference the rotor's measured state
+//! ([`Reference::start_from`]).
 
 use super::limits::MotionLimits;
 use super::profile::{Kinematic, Profile};
@@ -68,6 +71,17 @@ impl Reference {
         self.now = Kinematic::at_rest(position_counts);
     }
 
+    /// A held reference becomes the rotor as `measured` (where it is and
+    /// how fast it goes): for a move, a stop or a wave that starts while
+    /// the rotor is still on its way to a step's target, which is not
+    /// where the rotor is. A reference that moves is left as it is.
+    pub fn start_from(&mut self, measured: Kinematic) {
+        if self.motion == Motion::Idle {
+            self.start(Profile::at_rest(measured.position_counts), Motion::Idle);
+            self.now = measured;
+        }
+    }
+
     pub fn move_to(&mut self, target_counts: f64, limits: &MotionLimits) {
         self.start(
             Profile::to_target(self.now, target_counts, limits),
@@ -96,8 +110,10 @@ impl Reference {
     }
 
     /// Slow to rest within `limits`; where it will rest is [`Reference::target_counts`].
+    /// A held reference is at rest already, unless it was started from a
+    /// moving rotor ([`Reference::start_from`]).
     pub fn stop(&mut self, limits: &MotionLimits) {
-        if self.motion != Motion::Idle {
+        if self.motion != Motion::Idle || self.now.velocity_counts_per_s != 0.0 {
             self.start(Profile::stop(self.now, limits), Motion::Stopping);
         }
     }
