@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use usm_recording::Recording;
 use usm_tests::{
     Background, Daemon, assert_on_target, final_error_counts, on_target_counts, status_json,
-    stderr, stdout, usmctl,
+    stderr, stdout, usmctl, wait_for_status,
 };
 
 fn temp(name: &str) -> PathBuf {
@@ -126,21 +126,23 @@ fn stop_ends_a_move_at_rest_short_of_its_target_and_holds() {
     std::thread::sleep(std::time::Duration::from_millis(300));
     let stopped = usmctl(&daemon.instance, &["stop"]);
     assert!(stopped.status.success(), "{}", stderr(&stopped));
-    // Bounded: the stop from 20°/s takes under 0.1 s of profile.
-    let mut status = status_json(&daemon.instance);
-    for _ in 0..100 {
-        if status["on_target"] == true {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
-        status = status_json(&daemon.instance);
-    }
+    // The stop from 20°/s takes under 0.1 s of profile.
+    assert_rests_and_holds_within(&daemon.instance, 1..10_000);
+}
+
+/// Waits (5 s at most) for the axis to rest on target after a stop, and
+/// asserts it is still enabled and holds a setpoint in `rest`.
+fn assert_rests_and_holds_within(instance: &str, rest: std::ops::Range<i64>) {
+    let status = wait_for_status(instance, |status| status["on_target"] == true);
     assert_eq!(status["on_target"], true, "{status}");
     assert_eq!(status["mode"], "enabled", "{status}");
-    let rest = status["setpoint_counts"].as_i64().unwrap();
-    assert!(rest > 0 && rest < 10_000, "rested at {rest}: {status}");
+    let setpoint = status["setpoint_counts"].as_i64().unwrap();
     assert!(
-        (status["position_counts"].as_i64().unwrap() - rest).abs() <= 1,
+        rest.contains(&setpoint),
+        "rested at {setpoint}, not in {rest:?}: {status}"
+    );
+    assert!(
+        (status["position_counts"].as_i64().unwrap() - setpoint).abs() <= 1,
         "{status}"
     );
 }
@@ -156,27 +158,13 @@ fn stop_during_a_step_rests_the_rotor_short_of_the_steps_target() {
     std::thread::sleep(std::time::Duration::from_millis(500));
     let stopped = usmctl(&daemon.instance, &["stop"]);
     assert!(stopped.status.success(), "{}", stderr(&stopped));
-    let mut status = status_json(&daemon.instance);
-    let stopped_at = status["position_counts"].as_i64().unwrap();
-    // Bounded: the stop from the top speed takes about 0.4 s of profile.
-    for _ in 0..150 {
-        if status["on_target"] == true {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
-        status = status_json(&daemon.instance);
-    }
-    assert_eq!(status["on_target"], true, "{status}");
-    assert_eq!(status["mode"], "enabled", "{status}");
-    let rest = status["setpoint_counts"].as_i64().unwrap();
-    assert!(
-        rest >= stopped_at && rest < stopped_at + 2000 && rest < 20_000,
-        "stopped at {stopped_at}, rested at {rest}: {status}"
-    );
-    assert!(
-        (status["position_counts"].as_i64().unwrap() - rest).abs() <= 1,
-        "{status}"
-    );
+    let stopped_at = status_json(&daemon.instance)["position_counts"]
+        .as_i64()
+        .unwrap();
+    // The stop from the top speed takes about 0.4 s of profile and goes
+    // about 850 counts on.
+    assert!(stopped_at < 18_000, "stopped at {stopped_at}");
+    assert_rests_and_holds_within(&daemon.instance, stopped_at..stopped_at + 2000);
 }
 
 #[test]
