@@ -1,7 +1,8 @@
 //! Profiled moves through the real binaries: `usmctl move --wait` ends on
 //! target, a recording of it shows the speed limit held and no overshoot,
-//! `stop` brings a move, or a step under way, to rest short of its target,
-//! and bad limits are refused in words.
+//! `stop` brings a move, or a step under way, to rest short of its target
+//! (and a wait for either fails, in words), and bad limits are refused in
+//! words.
 
 use std::path::PathBuf;
 
@@ -128,6 +129,20 @@ fn stop_ends_a_move_at_rest_short_of_its_target_and_holds() {
     assert!(stopped.status.success(), "{}", stderr(&stopped));
     // The stop from 20°/s takes under 0.1 s of profile.
     assert_rests_and_holds_within(&daemon.instance, 1..10_000);
+    // A move's wait ends the same way when another command replaces it.
+    let mut waiting = Background::start(&daemon.instance, &["move", "-1rev", "--wait"]);
+    let moving = wait_for_status(&daemon.instance, |status| status["motion"] == "moving");
+    assert_eq!(moving["motion"], "moving", "{moving}");
+    let replaced = usmctl(&daemon.instance, &["setpoint", "10counts"]);
+    assert!(replaced.status.success(), "{}", stderr(&replaced));
+    assert!(!waiting.finish(None).success(), "{}", waiting.stderr());
+    assert!(
+        waiting.stderr().contains(
+            "the move to -10000 counts was stopped or superseded: the setpoint is now 10 counts"
+        ),
+        "{}",
+        waiting.stderr()
+    );
 }
 
 /// Waits (5 s at most) for the axis to rest on target after a stop, and
@@ -153,11 +168,25 @@ fn assert_rests_and_holds_within(instance: &str, rest: std::ops::Range<i64>) {
 #[test]
 fn stop_during_a_step_rests_the_rotor_short_of_the_steps_target() {
     let daemon = Daemon::start("sstop", &[]);
-    let stepped = usmctl(&daemon.instance, &["setpoint", "2rev"]);
-    assert!(stepped.status.success(), "{}", stderr(&stepped));
-    std::thread::sleep(std::time::Duration::from_millis(500));
+    // The step's own wait fails, in words, rather than report the stop's
+    // rest as the step reached.
+    let mut waiting = Background::start(&daemon.instance, &["setpoint", "2rev", "--wait"]);
+    let moving = wait_for_status(&daemon.instance, |status| {
+        status["position_counts"].as_i64().unwrap_or(0) > 1000
+    });
+    assert!(
+        moving["position_counts"].as_i64().unwrap() > 1000,
+        "{moving}"
+    );
     let stopped = usmctl(&daemon.instance, &["stop"]);
     assert!(stopped.status.success(), "{}", stderr(&stopped));
+    assert!(!waiting.finish(None).success(), "{}", waiting.stderr());
+    let words = waiting.stderr();
+    assert!(
+        words.contains("the move to 20000 counts was stopped or superseded"),
+        "{words}"
+    );
+    assert_eq!(words.trim().lines().count(), 1, "{words}");
     let stopped_at = status_json(&daemon.instance)["position_counts"]
         .as_i64()
         .unwrap();

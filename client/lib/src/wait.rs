@@ -53,6 +53,14 @@ pub enum WaitError {
     LeftClosedLoop { mode: String, fault: String },
     #[error("homing failed, the axis is unreferenced: {words}")]
     HomingFailed { words: String },
+    #[error(
+        "the move to {target_counts} counts was stopped or superseded: the setpoint is now {setpoint_counts} counts, the position {position_counts} counts"
+    )]
+    StoppedShort {
+        target_counts: i64,
+        setpoint_counts: i64,
+        position_counts: i64,
+    },
     #[error("did not {criterion} in {seconds:.1} s: {detail}")]
     NotSettled {
         /// What was waited for, in words.
@@ -85,7 +93,7 @@ impl Axis {
         let hold_ns = options.hold.as_nanos() as u64;
         let mut hold_start_ns: Option<u64> = None;
         let criterion = format!("settle within ±{} count", options.tolerance_counts);
-        self.follow_until(ticket, options.timeout, &criterion, |sample| {
+        self.follow_until(ticket, options.timeout, &criterion, true, |sample| {
             if sample.error_counts.abs() > options.tolerance_counts {
                 hold_start_ns = None;
                 return None;
@@ -104,7 +112,7 @@ impl Axis {
         ticket: MoveTicket,
         timeout: Duration,
     ) -> Result<Settled, WaitError> {
-        self.follow_until(ticket, timeout, "come on target", |sample| {
+        self.follow_until(ticket, timeout, "come on target", true, |sample| {
             sample.is_on_target().then_some(sample.timestamp_ns)
         })
     }
@@ -119,7 +127,7 @@ impl Axis {
         timeout: Duration,
     ) -> Result<(Settled, TrackingError), WaitError> {
         let mut tracking: Option<TrackingError> = None;
-        let settled = self.follow_until(ticket, timeout, "finish the wave", |sample| {
+        let settled = self.follow_until(ticket, timeout, "finish the wave", false, |sample| {
             let error = tracking.get_or_insert_with(|| {
                 TrackingError::new(frequency_hz, f64::from(sample.period_ns) * 1e-9)
             });
@@ -133,12 +141,15 @@ impl Axis {
 
     /// Reads every state sample from the one that applied `ticket` on until
     /// `arrived` gives the time the arrival counts from; the axis leaving
-    /// closed loop ends the wait.
+    /// closed loop ends the wait, and so, where `to_target` (a step or a
+    /// move, not a wave), does a setpoint that is no longer the ticket's
+    /// target (a stop, or a later command).
     fn follow_until(
         &mut self,
         ticket: MoveTicket,
         timeout: Duration,
         criterion: &str,
+        to_target: bool,
         mut arrived: impl FnMut(&StateSample) -> Option<u64>,
     ) -> Result<Settled, WaitError> {
         self.follow_from(ticket.command_id, timeout, criterion, |sample| {
@@ -146,6 +157,13 @@ impl Axis {
                 return Verdict::Fail(WaitError::LeftClosedLoop {
                     mode: format::mode_name(sample),
                     fault: format::fault_words(sample),
+                });
+            }
+            if to_target && sample.setpoint_counts != ticket.target_counts {
+                return Verdict::Fail(WaitError::StoppedShort {
+                    target_counts: ticket.target_counts,
+                    setpoint_counts: sample.setpoint_counts,
+                    position_counts: sample.position_counts,
                 });
             }
             match arrived(sample) {

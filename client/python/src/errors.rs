@@ -174,9 +174,9 @@ pub fn wait(error: WaitError, interrupted: &Interrupted) -> PyErr {
     match error {
         WaitError::Connect(e) => connect(e),
         WaitError::Exchange(e) => exchange(e),
-        WaitError::LeftClosedLoop { .. } | WaitError::HomingFailed { .. } => {
-            Kind::MotionFailed.new_err(message)
-        }
+        WaitError::LeftClosedLoop { .. }
+        | WaitError::HomingFailed { .. }
+        | WaitError::StoppedShort { .. } => Kind::MotionFailed.new_err(message),
         WaitError::NotSettled { .. } => Kind::Timeout.new_err(message),
         WaitError::Interrupted => interrupted
             .take()
