@@ -399,6 +399,10 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             LoopCommand::Home { plan, .. }
                 if free || (self.mode == Mode::Disabled && plan.method == HomingMethod::Here) =>
             {
+                // Every method but `here` starts with a search move, at once.
+                if free && plan.method != HomingMethod::Here {
+                    self.start_from_rotor();
+                }
                 let idle = self.reference.motion() == Motion::Idle;
                 let order = self.referencing.begin(plan, self.position_counts, idle);
                 self.follow(order);

@@ -191,6 +191,26 @@ fn a_limit_hit_at_speed_trips_names_it_and_only_moves_away_are_taken() {
     assert_eq!(again.fault(), Some(FaultCode::LimitPositive));
 }
 
+/// Homing commanded while a step runs the other way searches from the
+/// rotor: before, its search started from the step's target, two turns
+/// away, and the rotor ran on towards it past the marks below.
+#[test]
+fn homing_during_a_step_searches_from_the_rotor() {
+    let config = quick_homing();
+    let mut axis = Axis::new(sim(motor_with_index(12_345, 0)), config, false);
+    let step = CommandRequest::new(
+        usm_shm_schema::CommandKind::SetpointAbsolute,
+        -20_000.0,
+        usm_shm_schema::PositionUnit::Counts,
+    );
+    axis.send(step).expect("the step is taken");
+    assert!(axis.run_until(5_000, |s| s.position_counts < -2000));
+    let homed = axis.home(HomingMethod::Index);
+    assert!(homed.is_referenced(), "{homed:?}");
+    // The first mark above the rotor, searching up from it.
+    assert_eq!(mark_counts(&homed, &config), 2345, "{homed:?}");
+}
+
 #[test]
 fn absolute_targets_wait_for_homing_where_it_is_required() {
     let mut axis = Axis::new(sim(motor_with_index(2345, 0)), quick_homing(), true);
