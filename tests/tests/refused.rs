@@ -59,6 +59,27 @@ fn bad_flags_and_instance_names_are_one_line_errors() {
         let error = stderr(&output);
         assert_eq!(error.lines().count(), 1, "{args:?}: {error}");
     }
+    // A negative duration is a bad duration, in the duration's words (it
+    // was taken for a flag: "unexpected argument '-1' found").
+    for args in [
+        vec!["setpoint", "1deg", "--wait", "--timeout", "-1s"],
+        vec!["move", "1deg", "--wait", "--timeout", "-1s"],
+        vec!["record", "out.mcap", "--duration", "-3s"],
+        vec!["stats", "--window", "-2s"],
+        vec!["watch", "--interval", "-200ms"],
+    ] {
+        let output = usmctl("refused-negative", &args);
+        assert_eq!(output.status.code(), Some(2), "{args:?}");
+        let error = stderr(&output);
+        assert_eq!(error.lines().count(), 1, "{args:?}: {error}");
+        assert!(
+            error.contains("is not a duration: use seconds or milliseconds"),
+            "{args:?}: {error}"
+        );
+    }
+    let simulated = usm_tests::usmd(&["simulate", "--duration", "-1s"]);
+    assert_eq!(simulated.status.code(), Some(2));
+    assert!(stderr(&simulated).contains("'-1s' is not a duration"));
 }
 
 #[test]

@@ -25,7 +25,7 @@ pub struct Args {
     wait: bool,
 
     /// Give up waiting after this long (e.g. 60s).
-    #[arg(long, default_value = "60s", value_parser = parse_duration, value_name = "TIME")]
+    #[arg(long, default_value = "60s", value_parser = parse_duration, allow_hyphen_values = true, value_name = "TIME")]
     timeout: Duration,
 }
 

@@ -21,7 +21,7 @@ pub struct Args {
     assignments: Vec<String>,
 
     /// Give up waiting for the loop to apply the change after this long.
-    #[arg(long, default_value = "2s", value_parser = parse_duration, value_name = "TIME")]
+    #[arg(long, default_value = "2s", value_parser = parse_duration, allow_hyphen_values = true, value_name = "TIME")]
     timeout: Duration,
 }
 

@@ -29,11 +29,11 @@ pub struct Args {
     wait: bool,
 
     /// Give up waiting after this long (e.g. 10s, 500ms).
-    #[arg(long, default_value = "10s", value_parser = parse_duration, value_name = "TIME")]
+    #[arg(long, default_value = "10s", value_parser = parse_duration, allow_hyphen_values = true, value_name = "TIME")]
     timeout: Duration,
 
     /// How long the position must stay within ±1 count (e.g. 100ms).
-    #[arg(long, default_value = "100ms", value_parser = parse_duration, value_name = "TIME")]
+    #[arg(long, default_value = "100ms", value_parser = parse_duration, allow_hyphen_values = true, value_name = "TIME")]
     hold: Duration,
 }
 

@@ -23,7 +23,7 @@ pub struct Args {
     json: bool,
 
     /// Statistics over the next DURATION (e.g. 10s, 1min) instead of since start.
-    #[arg(long, value_name = "DURATION", value_parser = usm_shm_schema::cli::parse_duration)]
+    #[arg(long, value_name = "DURATION", value_parser = usm_shm_schema::cli::parse_duration, allow_hyphen_values = true)]
     window: Option<Duration>,
 }
 

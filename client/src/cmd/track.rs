@@ -53,7 +53,7 @@ pub struct Args {
     cycles: Option<u32>,
 
     /// Run this long (default: until `usmctl stop`).
-    #[arg(long, value_parser = parse_duration, value_name = "TIME")]
+    #[arg(long, value_parser = parse_duration, allow_hyphen_values = true, value_name = "TIME")]
     duration: Option<Duration>,
 
     /// Block until the wave is over and print the tracking error (needs
@@ -62,7 +62,7 @@ pub struct Args {
     wait: bool,
 
     /// Give up waiting this long after the wave should have ended.
-    #[arg(long, default_value = "10s", value_parser = parse_duration, value_name = "TIME")]
+    #[arg(long, default_value = "10s", value_parser = parse_duration, allow_hyphen_values = true, value_name = "TIME")]
     timeout: Duration,
 }
 

@@ -18,7 +18,7 @@ use super::Target;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Time between refreshes (e.g. 100ms, 1s).
-    #[arg(long, default_value = "200ms", value_parser = parse_duration, value_name = "TIME")]
+    #[arg(long, default_value = "200ms", value_parser = parse_duration, allow_hyphen_values = true, value_name = "TIME")]
     interval: Duration,
 
     /// Stop after this many refreshes (default: until Ctrl-C).

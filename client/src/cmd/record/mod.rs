@@ -33,7 +33,7 @@ pub struct Args {
     #[arg(value_name = "FILE.mcap")]
     file: PathBuf,
     /// Stop after this long (e.g. 3s, 10min is 600s); until Ctrl-C without it.
-    #[arg(long, value_parser = parse_duration, value_name = "TIME")]
+    #[arg(long, value_parser = parse_duration, allow_hyphen_values = true, value_name = "TIME")]
     duration: Option<Duration>,
 }
 

@@ -34,7 +34,7 @@ pub enum What {
         #[arg(long)]
         json: bool,
         /// Length of the run.
-        #[arg(long, default_value = "600s", value_parser = usm_shm_schema::cli::parse_duration)]
+        #[arg(long, default_value = "600s", value_parser = usm_shm_schema::cli::parse_duration, allow_hyphen_values = true)]
         duration: std::time::Duration,
     },
     /// Following a sine, 1–30° at 0.2–5 Hz: self-tuning with feed-forward
@@ -80,7 +80,7 @@ pub enum What {
         #[arg(long)]
         json: bool,
         /// Length of the rest.
-        #[arg(long, default_value = "600s", value_parser = usm_shm_schema::cli::parse_duration)]
+        #[arg(long, default_value = "600s", value_parser = usm_shm_schema::cli::parse_duration, allow_hyphen_values = true)]
         rest: std::time::Duration,
     },
     /// A motor with four times the dead-zone: fixed Kp against dead-zone learning.
@@ -88,7 +88,7 @@ pub enum What {
         #[arg(long)]
         json: bool,
         /// Length of the run.
-        #[arg(long, default_value = "60s", value_parser = usm_shm_schema::cli::parse_duration)]
+        #[arg(long, default_value = "60s", value_parser = usm_shm_schema::cli::parse_duration, allow_hyphen_values = true)]
         duration: std::time::Duration,
     },
 }

@@ -29,7 +29,7 @@ pub struct Args {
     /// Length of the run (the command is applied at the second tick)
     /// [default: 1.5 s; a move: its profile and 0.5 s]; with --track, how
     /// long the wave runs [default: 5 s].
-    #[arg(long, value_parser = usm_shm_schema::cli::parse_duration, value_name = "TIME")]
+    #[arg(long, value_parser = usm_shm_schema::cli::parse_duration, allow_hyphen_values = true, value_name = "TIME")]
     pub duration: Option<Duration>,
     /// A profiled move from --from to --to within the [motion] limits or
     /// the ones given, instead of the paper's step.
