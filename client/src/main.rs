@@ -3,6 +3,8 @@
 mod cmd;
 #[cfg(test)]
 mod generated;
+#[cfg(test)]
+mod hyphen_values;
 
 use std::process::ExitCode;
 

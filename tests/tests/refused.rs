@@ -80,6 +80,42 @@ fn bad_flags_and_instance_names_are_one_line_errors() {
     let simulated = usm_tests::usmd(&["simulate", "--duration", "-1s"]);
     assert_eq!(simulated.status.code(), Some(2));
     assert!(stderr(&simulated).contains("'-1s' is not a duration"));
+    // Negative numbers elsewhere: the value is judged, in one line.
+    for (args, words) in [
+        (vec!["home", "--velocity", "-5deg/s"], "is not positive"),
+        (
+            vec![
+                "track",
+                "sine",
+                "--amplitude",
+                "1deg",
+                "--frequency",
+                "-1hz",
+            ],
+            "is not a wave frequency",
+        ),
+        (vec!["watch", "--count", "-3"], "invalid value '-3'"),
+        (
+            vec!["replay", "f.mcap", "--rate", "-2"],
+            "use a speed factor from 0.001 to 1000",
+        ),
+    ] {
+        let output = usmctl("refused-negative", &args);
+        assert!(!output.status.success(), "{args:?}");
+        let error = stderr(&output);
+        assert_eq!(error.lines().count(), 1, "{args:?}: {error}");
+        assert!(error.contains(words), "{args:?}: {error}");
+    }
+    for args in [
+        vec!["reproduce", "family", "--seed", "-1"],
+        vec!["--priority", "-5"],
+        vec!["--cpu", "-1"],
+    ] {
+        let output = usm_tests::usmd(&args);
+        assert_eq!(output.status.code(), Some(2), "{args:?}");
+        let error = stderr(&output);
+        assert!(error.contains("invalid value '-"), "{args:?}: {error}");
+    }
 }
 
 #[test]

@@ -17,7 +17,7 @@ pub struct Args {
     method: Option<HomingMethod>,
 
     /// Search speed, e.g. 20deg/s (default: [homing] search_velocity_deg_per_s).
-    #[arg(long, value_parser = usm_shm_schema::cli::parse_velocity, value_name = "RATE")]
+    #[arg(long, value_parser = usm_shm_schema::cli::parse_velocity, allow_hyphen_values = true, value_name = "RATE")]
     velocity: Option<Rate>,
 
     /// Block until homing has ended; fail with its reason if it did not reference the axis.

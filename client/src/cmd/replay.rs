@@ -20,7 +20,12 @@ pub struct Args {
     #[arg(value_name = "FILE.mcap")]
     file: PathBuf,
     /// Playback speed: 2 plays twice as fast.
-    #[arg(long, default_value_t = 1.0, value_name = "R")]
+    #[arg(
+        long,
+        default_value_t = 1.0,
+        allow_negative_numbers = true,
+        value_name = "R"
+    )]
     rate: f64,
     /// Start over at the end (sequence numbers keep counting up).
     #[arg(long = "loop")]

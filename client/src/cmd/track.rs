@@ -40,7 +40,7 @@ pub struct Args {
     amplitude: Option<Position>,
 
     /// Frequency, e.g. 1Hz or 0.5hz (0.01 to 50 Hz).
-    #[arg(long, value_parser = parse_frequency, value_name = "FREQ",
+    #[arg(long, value_parser = parse_frequency, allow_hyphen_values = true, value_name = "FREQ",
           required_if_eq_any([("shape", "sine"), ("shape", "triangle")]))]
     frequency: Option<f64>,
 
@@ -49,7 +49,12 @@ pub struct Args {
     offset: Option<Position>,
 
     /// Run this many whole cycles, ending at the wave's lowest point.
-    #[arg(long, conflicts_with = "duration", value_name = "N")]
+    #[arg(
+        long,
+        conflicts_with = "duration",
+        allow_negative_numbers = true,
+        value_name = "N"
+    )]
     cycles: Option<u32>,
 
     /// Run this long (default: until `usmctl stop`).

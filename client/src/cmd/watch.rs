@@ -22,7 +22,7 @@ pub struct Args {
     interval: Duration,
 
     /// Stop after this many refreshes (default: until Ctrl-C).
-    #[arg(long, value_name = "N")]
+    #[arg(long, allow_negative_numbers = true, value_name = "N")]
     count: Option<u64>,
 }
 

@@ -41,7 +41,7 @@ pub struct Args {
     bind: SocketAddr,
 
     /// States per second to send (default: every tick, 976.6 per second).
-    #[arg(long = "rate", value_parser = decimate::parse_rate_hz, value_name = "HZ")]
+    #[arg(long = "rate", value_parser = decimate::parse_rate_hz, allow_hyphen_values = true, value_name = "HZ")]
     rate_hz: Option<f64>,
 
     /// Accept setpoint, move, stop, enable, disable, reset and snapshot from

@@ -46,11 +46,11 @@ pub struct RunArgs {
     pub backend: Option<BackendArg>,
 
     /// SCHED_FIFO priority of the loop thread, 1–99 [default: 80].
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=99))]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=99), allow_negative_numbers = true)]
     pub priority: Option<u8>,
 
     /// Pin the loop thread to this CPU.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub cpu: Option<usize>,
 
     /// Refuse to run without SCHED_FIFO and locked memory.

@@ -51,7 +51,7 @@ pub enum What {
         #[arg(long)]
         json: bool,
         /// Seed the family is drawn with.
-        #[arg(long, default_value_t = family::FAMILY_SEED)]
+        #[arg(long, default_value_t = family::FAMILY_SEED, allow_negative_numbers = true)]
         seed: u64,
         /// Also write into DIR (made if missing) family.json, the JSON of
         /// --json, and heat maps of the settle ratio and the overshoot,
