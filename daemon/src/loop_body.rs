@@ -48,13 +48,14 @@ pub enum LoopCommand {
     Reset {
         id: u64,
     },
-    /// A profiled move from the reference as it is to `target_counts`.
+    /// A profiled move from the reference as it is (during a step, from
+    /// the rotor) to `target_counts`.
     Move {
         id: u64,
         target_counts: i64,
         limits: MotionLimits,
     },
-    /// Slow the reference to rest within `limits`.
+    /// Slow the reference (during a step, the rotor) to rest within `limits`.
     Stop {
         id: u64,
         limits: MotionLimits,
