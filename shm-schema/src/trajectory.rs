@@ -9,7 +9,9 @@ use iceoryx2::prelude::ZeroCopySend;
 /// them: two seconds at one point a millisecond.
 pub const TRAJECTORY_BUFFER: usize = 2048;
 
-/// How far ahead of the stream's clock a client sends its points, seconds.
+/// How far ahead of the stream's clock a client sends its points, seconds:
+/// each once the point before it (from whose time on the loop needs it) is
+/// within this of the clock.
 pub const TRAJECTORY_LOOKAHEAD_S: f64 = 0.5;
 
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]

@@ -1,7 +1,8 @@
 //! Streamed trajectories through the real binaries: `usmctl track file
-//! --wait` follows a file's points to the end, a stream whose client dies
-//! runs dry, holds its last point and says so in an event, and bad files
-//! are refused in one line of words.
+//! --wait` follows a file's points to the end (waypoints a second apart
+//! too), a stop fails the wait in words, a stream whose client dies runs
+//! dry, holds its last point and says so in an event, and bad files are
+//! refused in one line of words.
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -43,6 +44,54 @@ fn a_file_is_followed_to_its_last_point() {
     assert_eq!(status["motion"], "idle", "{status}");
     assert_eq!(status["setpoint_counts"], 139, "{status}");
     assert_eq!(status["stream_dry_count"], 0, "{status}");
+}
+
+/// Waypoints a second apart, from away from the first (an approach move
+/// first): each point went 0.5 s before its own time, after the loop
+/// needed it, and the stream ran dry at its second point.
+#[test]
+fn sparse_waypoints_are_followed_to_the_last_one() {
+    let daemon = Daemon::start("ssparse", &[]);
+    let moved = usmctl(&daemon.instance, &["setpoint", "-20deg", "--wait"]);
+    assert!(moved.status.success(), "{}", stderr(&moved));
+    let file = temp("ssparse.csv");
+    std::fs::write(&file, "0,0deg\n1,5deg\n2,0deg\n3,5deg\n").expect("write the points");
+    let path = file.to_str().expect("temp paths are UTF-8");
+    let output = usmctl(&daemon.instance, &["track", "file", path, "--wait"]);
+    std::fs::remove_file(&file).ok();
+    assert!(output.status.success(), "{}", stderr(&output));
+    let text = stdout(&output);
+    assert!(
+        text.starts_with("stream over: 4 points (3.000 s)"),
+        "{text}"
+    );
+    let status = wait_for_status(&daemon.instance, |s| s["on_target"] == true);
+    assert_eq!(status["setpoint_counts"], 139, "{status}");
+    assert_eq!(status["stream_dry_count"], 0, "{status}");
+}
+
+/// `usmctl stop` ends a stream being waited for: the wait says where on
+/// the stream it ended, and fails (it printed "stream over" and exited 0).
+#[test]
+fn a_stopped_stream_fails_its_wait_and_says_where_it_ended() {
+    let daemon = Daemon::start("sstopped", &[]);
+    let file = sine_file("sstopped.csv", 5.0, 10.0);
+    let path = file.to_str().expect("temp paths are UTF-8");
+    let mut streaming = Background::start(&daemon.instance, &["track", "file", path, "--wait"]);
+    let tracking = wait_for_status(&daemon.instance, |s| s["motion"] == "tracking");
+    assert_eq!(tracking["motion"], "tracking", "{tracking}");
+    let stopped = usmctl(&daemon.instance, &["stop"]);
+    assert!(stopped.status.success(), "{}", stderr(&stopped));
+    let exit = streaming.finish(None);
+    std::fs::remove_file(&file).ok();
+    assert!(!exit.success(), "{}", streaming.stderr());
+    let words = streaming.stderr();
+    assert!(words.contains("the stream was ended at "), "{words}");
+    assert!(
+        words.contains("of its 10.000 s (a stop, or another command)"),
+        "{words}"
+    );
+    assert_eq!(words.trim().lines().count(), 1, "{words}");
 }
 
 #[test]

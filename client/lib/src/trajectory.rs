@@ -119,10 +119,31 @@ pub struct StreamReport {
     pub points_sent: usize,
     /// The stream ran dry (the loop holds the last point it had).
     pub ran_dry: bool,
+    /// Where on the stream's clock it ended, seconds, when waited for: at
+    /// its last point's time, or earlier where a stop or another command
+    /// ended it ([`StreamReport::cut_short`]).
+    pub ended_at_s: Option<f64>,
+    /// The last point's time, seconds.
+    pub length_s: f64,
     /// reference − position over the ticks on the stream (waited for only).
     pub rms_counts: Option<f64>,
     pub max_counts: f64,
     pub final_position_counts: i64,
+}
+
+/// A stream that ends this much before its last point's time was ended by
+/// something else, seconds (it ends on the tick past that time).
+const CUT_SHORT_S: f64 = 0.01;
+
+impl StreamReport {
+    /// Whether a stop or another command ended the stream before its last
+    /// point, or before all its points were sent.
+    pub fn cut_short(&self, points: usize) -> bool {
+        self.points_sent < points
+            || self
+                .ended_at_s
+                .is_some_and(|ended| ended + CUT_SHORT_S < self.length_s)
+    }
 }
 
 impl Axis {
@@ -155,6 +176,7 @@ impl Axis {
         let mut newest_ns = first_sample.timestamp_ns;
         let mut next = 1;
         let (mut ran_dry, mut done) = (false, false);
+        let mut ended_at_s = None;
         let dry_before = first_sample.stream_dry_count;
         let (mut sum_squares, mut max_abs, mut counted) = (0.0, 0.0f64, 0u64);
         let mut last_position = first_sample.position_counts;
@@ -185,13 +207,21 @@ impl Axis {
                     counted += 1;
                 }
                 ran_dry |= sample.stream_dry_count > dry_before;
-                if clock_start_ns.is_some() && !tracking {
+                if let Some(start_ns) = clock_start_ns.filter(|_| !tracking) {
                     done = true;
+                    ended_at_s
+                        .get_or_insert(sample.timestamp_ns.saturating_sub(start_ns) as f64 * 1e-9);
                 }
             }
             let clock_s =
                 clock_start_ns.map_or(0.0, |start| newest_ns.saturating_sub(start) as f64 * 1e-9);
-            while next < points.len() && points[next].time_s <= clock_s + TRAJECTORY_LOOKAHEAD_S {
+            // The loop interpolates towards a point from the one before it,
+            // so it needs point k + 1 when its clock reaches point k: a
+            // point goes once the one before it is within the lookahead
+            // (judged on its own time, points a lookahead or more apart
+            // came as the clock needed them, and the stream ran dry).
+            while next < points.len() && points[next - 1].time_s <= clock_s + TRAJECTORY_LOOKAHEAD_S
+            {
                 let point = TrajectoryPoint {
                     time_s: points[next].time_s,
                     position_counts: counts[next],
@@ -220,6 +250,8 @@ impl Axis {
         Ok(StreamReport {
             points_sent: next,
             ran_dry,
+            ended_at_s,
+            length_s: end_s,
             rms_counts: (counted > 0).then(|| (sum_squares / counted as f64).sqrt()),
             max_counts: max_abs,
             final_position_counts: last_position,

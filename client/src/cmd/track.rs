@@ -197,6 +197,15 @@ fn stream(instance: &InstanceName, args: &Args) -> Result<ExitCode> {
         );
         return Ok(ExitCode::FAILURE);
     }
+    if report.cut_short(points.len()) {
+        anyhow::bail!(
+            "the stream was ended at {:.3} s of its {length_s:.3} s (a stop, or another command), after {} of {} points; at rest at {} counts; {error}",
+            report.ended_at_s.unwrap_or(0.0),
+            report.points_sent,
+            points.len(),
+            report.final_position_counts
+        );
+    }
     println!(
         "stream over: {} points ({length_s:.3} s), at rest at {} counts; {error}",
         report.points_sent, report.final_position_counts
