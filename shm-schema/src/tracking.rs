@@ -14,6 +14,9 @@ pub struct TrackingError {
     sum_squares: f64,
     max_abs_counts: f64,
     counted_ticks: u64,
+    period_s: f64,
+    /// The first and the last sample on the wave, ns.
+    on_wave_ns: Option<(u64, u64)>,
 }
 
 impl TrackingError {
@@ -24,6 +27,8 @@ impl TrackingError {
             sum_squares: 0.0,
             max_abs_counts: 0.0,
             counted_ticks: 0,
+            period_s,
+            on_wave_ns: None,
         }
     }
 
@@ -32,6 +37,10 @@ impl TrackingError {
             return;
         }
         self.wave_ticks += 1;
+        let (first_ns, _) = *self
+            .on_wave_ns
+            .get_or_insert((sample.timestamp_ns, sample.timestamp_ns));
+        self.on_wave_ns = Some((first_ns, sample.timestamp_ns));
         if self.wave_ticks <= self.skip_ticks {
             return;
         }
@@ -58,6 +67,15 @@ impl TrackingError {
     /// Ticks seen on the wave, counted or not.
     pub fn wave_ticks(&self) -> u64 {
         self.wave_ticks
+    }
+
+    /// How long the reference was on the wave, seconds, from the samples'
+    /// timestamps (a sample the client missed does not shorten it): the
+    /// wave's own length, or less where a stop or another command ended it.
+    pub fn seconds_on_wave(&self) -> f64 {
+        self.on_wave_ns.map_or(0.0, |(first_ns, last_ns)| {
+            last_ns.saturating_sub(first_ns) as f64 * 1e-9 + self.period_s
+        })
     }
 }
 
@@ -88,5 +106,26 @@ mod tests {
         assert_eq!(tracking.counted_ticks(), 2);
         assert_eq!(tracking.max_counts(), 2.0);
         assert_eq!(tracking.rms_counts(), Some(2.0));
+    }
+
+    #[test]
+    fn the_time_on_the_wave_runs_from_its_first_sample_to_its_last() {
+        let mut tracking = TrackingError::new(1.0, 0.001);
+        assert_eq!(tracking.seconds_on_wave(), 0.0);
+        let at = |timestamp_ns: u64, motion: MotionCode| StateSample {
+            timestamp_ns,
+            motion: motion.code(),
+            ..StateSample::default()
+        };
+        tracking.observe(&at(1_000_000, MotionCode::Moving));
+        // 0.5 s on the wave, a sample missed in the middle.
+        tracking.observe(&at(2_000_000, MotionCode::Tracking));
+        tracking.observe(&at(3_000_000, MotionCode::Tracking));
+        tracking.observe(&at(501_000_000, MotionCode::Tracking));
+        tracking.observe(&at(502_000_000, MotionCode::Stopping));
+        assert!(
+            (tracking.seconds_on_wave() - 0.5).abs() < 1e-9,
+            "{tracking:?}"
+        );
     }
 }

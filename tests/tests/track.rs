@@ -1,8 +1,11 @@
 //! The wave generator through the real binaries: `usmctl track --wait`
-//! runs its cycles and reports the tracking error, `stop` ends a wave that
-//! runs until stopped, and bad waves are refused in one line of words.
+//! runs its cycles and reports the tracking error (and fails, in words,
+//! when a stop ends them early), `stop` ends a wave that runs until
+//! stopped, and bad waves are refused in one line of words.
 
-use usm_tests::{Daemon, assert_refused, status_json, stderr, stdout, usmctl, wait_for_status};
+use usm_tests::{
+    Background, Daemon, assert_refused, status_json, stderr, stdout, usmctl, wait_for_status,
+};
 
 #[test]
 fn a_sine_runs_its_cycles_reports_its_error_and_comes_to_rest() {
@@ -61,6 +64,39 @@ fn stop_ends_a_wave_that_runs_until_stopped() {
     assert_eq!(status["reference_velocity_counts_per_s"], 0.0, "{status}");
     let rest = status["setpoint_counts"].as_i64().unwrap();
     assert!(rest.abs() <= 140, "rests within the wave: {status}");
+}
+
+/// A wave of five cycles waited for and stopped after about one fails its
+/// wait, in words (it printed "wave over" and exited 0).
+#[test]
+fn a_stopped_wave_fails_its_wait_and_says_where_it_ended() {
+    let daemon = Daemon::start("tcut", &[]);
+    let mut waiting = Background::start(
+        &daemon.instance,
+        &[
+            "track",
+            "sine",
+            "--amplitude",
+            "5deg",
+            "--frequency",
+            "1hz",
+            "--cycles",
+            "5",
+            "--wait",
+        ],
+    );
+    let tracking = wait_for_status(&daemon.instance, |s| s["motion"] == "tracking");
+    assert_eq!(tracking["motion"], "tracking", "{tracking}");
+    let stopped = usmctl(&daemon.instance, &["stop"]);
+    assert!(stopped.status.success(), "{}", stderr(&stopped));
+    assert!(!waiting.finish(None).success(), "{}", waiting.stderr());
+    let words = waiting.stderr();
+    assert!(words.contains("the wave was ended at "), "{words}");
+    assert!(
+        words.contains("of its 5.000 s (a stop, or another command)"),
+        "{words}"
+    );
+    assert_eq!(words.trim().lines().count(), 1, "{words}");
 }
 
 #[test]

@@ -71,6 +71,10 @@ pub struct Args {
     timeout: Duration,
 }
 
+/// A wave on the reference this much less than its length was ended by
+/// something else, seconds.
+const CUT_SHORT_S: f64 = 0.02;
+
 pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
     let (Some(amplitude), Some(frequency)) = (args.amplitude, args.frequency) else {
         return stream(instance, &args);
@@ -100,6 +104,13 @@ pub fn run(instance: &InstanceName, args: Args) -> Result<ExitCode> {
     let timeout = args.timeout + Duration::from_secs_f64(wave_s);
     let (done, tracking) = axis.wait_wave_done(ticket, frequency, timeout)?;
     let sample = done.sample;
+    let on_wave_s = tracking.seconds_on_wave();
+    if on_wave_s + CUT_SHORT_S < wave_s {
+        bail!(
+            "the wave was ended at {on_wave_s:.3} s of its {wave_s:.3} s (a stop, or another command); at rest at {} counts",
+            sample.position_counts
+        );
+    }
     match tracking.rms_counts() {
         Some(rms) => println!(
             "wave over in {:.3} s, at rest at {} counts; tracking error rms {rms:.2} counts, max {:.2} counts over {} ticks (from the second period on)",
