@@ -86,3 +86,25 @@ fn a_killed_recorder_is_cleaned_up_by_the_next_daemon() {
     assert_eq!(leftover_files(&instance), Vec::<String>::new());
     let _ = std::fs::remove_file(path);
 }
+
+/// `usmctl events --follow` ends, in one line, once its daemon is gone: it
+/// waited on, as events are rare, until Ctrl-C (a daemon killed with -9 or
+/// stopped alike); the state it now also follows stops coming.
+#[test]
+fn an_events_follower_ends_when_its_daemon_stops() {
+    let mut daemon = Daemon::start("evgone", &[]);
+    let mut following = Background::start(&daemon.instance, &["events", "--follow"]);
+    // It follows: the history (none) and then new events.
+    std::thread::sleep(Duration::from_millis(500));
+    let disabled = usmctl(&daemon.instance, &["disable"]);
+    assert!(disabled.status.success(), "{}", stderr(&disabled));
+    assert!(daemon.stop_with(Signal::SIGTERM).success());
+    let exit = following.finish(None);
+    assert!(!exit.success(), "{}", following.stderr());
+    let words = following.stderr();
+    assert!(
+        words.contains("is not responding (nothing received for 2 s)"),
+        "{words}"
+    );
+    assert_eq!(words.trim().lines().count(), 1, "{words}");
+}

@@ -16,6 +16,9 @@ use super::Target;
 
 /// How long to wait for the kept events to arrive.
 const HISTORY_WAIT: Duration = Duration::from_millis(200);
+/// State samples kept between polls while following: only whether they
+/// still come matters.
+const STATE_BUFFER: usize = 64;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -41,9 +44,16 @@ pub fn run(target: &Target, args: Args) -> Result<ExitCode> {
             })?;
         }
         None => {
-            let connection = Connection::open(instance)?;
+            let mut connection = Connection::open(instance)?;
             let subscriber =
                 connection.subscriber::<ModeEvent>(&instance.services().events, EVENT_HISTORY)?;
+            // Events are rare: the state, every tick, says the daemon is
+            // still there (a follower of a daemon that died waited on).
+            if args.follow {
+                connection.subscribe_state_buffered(STATE_BUFFER)?;
+            }
+            let mut states = Vec::with_capacity(STATE_BUFFER);
+            let mut last_state = std::time::Instant::now();
             let started = std::time::Instant::now();
             while !stop.load(Ordering::Relaxed) {
                 while let Ok(Some(event)) = subscriber.receive() {
@@ -52,6 +62,10 @@ pub fn run(target: &Target, args: Args) -> Result<ExitCode> {
                 }
                 if !args.follow && started.elapsed() >= HISTORY_WAIT {
                     break;
+                }
+                if args.follow {
+                    states.clear();
+                    connection.drain_state_or_silence(&mut states, &mut last_state)?;
                 }
                 std::thread::sleep(POLL_INTERVAL);
             }
