@@ -525,8 +525,7 @@ impl<B: Backend, C: PositionController> LoopBody<B, C> {
             Ok(reading) => {
                 let moved = reading.position_counts != self.position_counts;
                 self.position_counts = reading.position_counts;
-                self.measured
-                    .push(reading.position_counts, timing.elapsed_periods);
+                self.measured.push(reading.position_counts, timing.tick);
                 self.referencing.sense(
                     &reading.inputs,
                     reading.position_counts,

@@ -266,8 +266,8 @@ fn cut_short(step_counts: i64, at_tick: u64, command: LoopCommand, ticks: u64) -
 
 /// `usmctl stop` during a long step slows the rotor from where it is and
 /// how fast it goes: before, the reference of a step was at rest on its
-/// target, so the stop planned nothing and the rotor went on 15 000 counts
-/// to the step's end.
+/// target, so the stop planned nothing: here the reference stayed on
+/// 20 000 counts, idle, with the rotor at 2403 on its way there.
 #[test]
 fn a_stop_during_a_step_slows_the_rotor_from_where_it_is() {
     let motor = MotorParams::default();

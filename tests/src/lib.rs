@@ -320,6 +320,31 @@ pub fn wait_for_status(
     status
 }
 
+/// Starts `usmctl args` (a command that waits), waits (5 s at most) until
+/// the state shows `under_way`, runs `usmctl interrupt` (a stop, or
+/// another command), and returns the waiting command's error once it has
+/// failed; asserted to be one line.
+pub fn interrupted_wait(
+    instance: &str,
+    args: &[&str],
+    under_way: impl Fn(&serde_json::Value) -> bool,
+    interrupt: &[&str],
+) -> String {
+    let mut waiting = Background::start(instance, args);
+    let status = wait_for_status(instance, &under_way);
+    assert!(under_way(&status), "{args:?} never under way: {status}");
+    let interrupted = usmctl(instance, interrupt);
+    assert!(interrupted.status.success(), "{}", stderr(&interrupted));
+    assert!(
+        !waiting.finish(None).success(),
+        "{args:?}: {}",
+        waiting.stderr()
+    );
+    let words = waiting.stderr();
+    assert_eq!(words.trim().lines().count(), 1, "{words}");
+    words
+}
+
 /// Runs `usmctl args` and asserts it is refused in one line that contains
 /// `words`, without a panic.
 pub fn assert_refused(instance: &str, args: &[&str], words: &str) {

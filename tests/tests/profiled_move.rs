@@ -8,8 +8,8 @@ use std::path::PathBuf;
 
 use usm_recording::Recording;
 use usm_tests::{
-    Background, Daemon, assert_on_target, final_error_counts, on_target_counts, status_json,
-    stderr, stdout, usmctl, wait_for_status,
+    Background, Daemon, assert_on_target, final_error_counts, interrupted_wait, on_target_counts,
+    status_json, stderr, stdout, usmctl, wait_for_status,
 };
 
 fn temp(name: &str) -> PathBuf {
@@ -130,18 +130,17 @@ fn stop_ends_a_move_at_rest_short_of_its_target_and_holds() {
     // The stop from 20°/s takes under 0.1 s of profile.
     assert_rests_and_holds_within(&daemon.instance, 1..10_000);
     // A move's wait ends the same way when another command replaces it.
-    let mut waiting = Background::start(&daemon.instance, &["move", "-1rev", "--wait"]);
-    let moving = wait_for_status(&daemon.instance, |status| status["motion"] == "moving");
-    assert_eq!(moving["motion"], "moving", "{moving}");
-    let replaced = usmctl(&daemon.instance, &["setpoint", "10counts"]);
-    assert!(replaced.status.success(), "{}", stderr(&replaced));
-    assert!(!waiting.finish(None).success(), "{}", waiting.stderr());
+    let words = interrupted_wait(
+        &daemon.instance,
+        &["move", "-1rev", "--wait"],
+        |status| status["motion"] == "moving",
+        &["setpoint", "10counts"],
+    );
     assert!(
-        waiting.stderr().contains(
+        words.contains(
             "the move to -10000 counts was stopped or superseded: the setpoint is now 10 counts"
         ),
-        "{}",
-        waiting.stderr()
+        "{words}"
     );
 }
 
@@ -170,23 +169,16 @@ fn stop_during_a_step_rests_the_rotor_short_of_the_steps_target() {
     let daemon = Daemon::start("sstop", &[]);
     // The step's own wait fails, in words, rather than report the stop's
     // rest as the step reached.
-    let mut waiting = Background::start(&daemon.instance, &["setpoint", "2rev", "--wait"]);
-    let moving = wait_for_status(&daemon.instance, |status| {
-        status["position_counts"].as_i64().unwrap_or(0) > 1000
-    });
-    assert!(
-        moving["position_counts"].as_i64().unwrap() > 1000,
-        "{moving}"
+    let words = interrupted_wait(
+        &daemon.instance,
+        &["setpoint", "2rev", "--wait"],
+        |status| status["position_counts"].as_i64().unwrap_or(0) > 1000,
+        &["stop"],
     );
-    let stopped = usmctl(&daemon.instance, &["stop"]);
-    assert!(stopped.status.success(), "{}", stderr(&stopped));
-    assert!(!waiting.finish(None).success(), "{}", waiting.stderr());
-    let words = waiting.stderr();
     assert!(
         words.contains("the move to 20000 counts was stopped or superseded"),
         "{words}"
     );
-    assert_eq!(words.trim().lines().count(), 1, "{words}");
     let stopped_at = status_json(&daemon.instance)["position_counts"]
         .as_i64()
         .unwrap();

@@ -8,7 +8,9 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use nix::sys::signal::Signal;
-use usm_tests::{Background, Daemon, status_json, stderr, stdout, usmctl, wait_for_status};
+use usm_tests::{
+    Background, Daemon, interrupted_wait, status_json, stderr, stdout, usmctl, wait_for_status,
+};
 
 fn temp(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("usm-e2e-{}-{name}", std::process::id()))
@@ -77,21 +79,18 @@ fn a_stopped_stream_fails_its_wait_and_says_where_it_ended() {
     let daemon = Daemon::start("sstopped", &[]);
     let file = sine_file("sstopped.csv", 5.0, 10.0);
     let path = file.to_str().expect("temp paths are UTF-8");
-    let mut streaming = Background::start(&daemon.instance, &["track", "file", path, "--wait"]);
-    let tracking = wait_for_status(&daemon.instance, |s| s["motion"] == "tracking");
-    assert_eq!(tracking["motion"], "tracking", "{tracking}");
-    let stopped = usmctl(&daemon.instance, &["stop"]);
-    assert!(stopped.status.success(), "{}", stderr(&stopped));
-    let exit = streaming.finish(None);
+    let words = interrupted_wait(
+        &daemon.instance,
+        &["track", "file", path, "--wait"],
+        |s| s["motion"] == "tracking",
+        &["stop"],
+    );
     std::fs::remove_file(&file).ok();
-    assert!(!exit.success(), "{}", streaming.stderr());
-    let words = streaming.stderr();
     assert!(words.contains("the stream was ended at "), "{words}");
     assert!(
         words.contains("of its 10.000 s (a stop, or another command)"),
         "{words}"
     );
-    assert_eq!(words.trim().lines().count(), 1, "{words}");
 }
 
 #[test]

@@ -4,7 +4,7 @@
 //! stopped, and bad waves are refused in one line of words.
 
 use usm_tests::{
-    Background, Daemon, assert_refused, status_json, stderr, stdout, usmctl, wait_for_status,
+    Daemon, assert_refused, interrupted_wait, status_json, stderr, stdout, usmctl, wait_for_status,
 };
 
 #[test]
@@ -71,7 +71,7 @@ fn stop_ends_a_wave_that_runs_until_stopped() {
 #[test]
 fn a_stopped_wave_fails_its_wait_and_says_where_it_ended() {
     let daemon = Daemon::start("tcut", &[]);
-    let mut waiting = Background::start(
+    let words = interrupted_wait(
         &daemon.instance,
         &[
             "track",
@@ -84,19 +84,14 @@ fn a_stopped_wave_fails_its_wait_and_says_where_it_ended() {
             "5",
             "--wait",
         ],
+        |s| s["motion"] == "tracking",
+        &["stop"],
     );
-    let tracking = wait_for_status(&daemon.instance, |s| s["motion"] == "tracking");
-    assert_eq!(tracking["motion"], "tracking", "{tracking}");
-    let stopped = usmctl(&daemon.instance, &["stop"]);
-    assert!(stopped.status.success(), "{}", stderr(&stopped));
-    assert!(!waiting.finish(None).success(), "{}", waiting.stderr());
-    let words = waiting.stderr();
     assert!(words.contains("the wave was ended at "), "{words}");
     assert!(
         words.contains("of its 5.000 s (a stop, or another command)"),
         "{words}"
     );
-    assert_eq!(words.trim().lines().count(), 1, "{words}");
 }
 
 #[test]

@@ -121,10 +121,11 @@ pub struct StreamReport {
     pub ran_dry: bool,
     /// Where on the stream's clock it ended, seconds, when waited for: at
     /// its last point's time, or earlier where a stop or another command
-    /// ended it ([`StreamReport::cut_short`]).
+    /// ended it.
     pub ended_at_s: Option<f64>,
-    /// The last point's time, seconds.
-    pub length_s: f64,
+    /// A stop or another command ended it before its last point, or before
+    /// all its points were sent.
+    pub cut_short: bool,
     /// reference − position over the ticks on the stream (waited for only).
     pub rms_counts: Option<f64>,
     pub max_counts: f64,
@@ -134,17 +135,6 @@ pub struct StreamReport {
 /// A stream that ends this much before its last point's time was ended by
 /// something else, seconds (it ends on the tick past that time).
 const CUT_SHORT_S: f64 = 0.01;
-
-impl StreamReport {
-    /// Whether a stop or another command ended the stream before its last
-    /// point, or before all its points were sent.
-    pub fn cut_short(&self, points: usize) -> bool {
-        self.points_sent < points
-            || self
-                .ended_at_s
-                .is_some_and(|ended| ended + CUT_SHORT_S < self.length_s)
-    }
-}
 
 impl Axis {
     /// Streams `points` to the loop; with `wait`, follows the state until
@@ -251,7 +241,8 @@ impl Axis {
             points_sent: next,
             ran_dry,
             ended_at_s,
-            length_s: end_s,
+            cut_short: next < points.len()
+                || ended_at_s.is_some_and(|ended| ended + CUT_SHORT_S < end_s),
             rms_counts: (counted > 0).then(|| (sum_squares / counted as f64).sqrt()),
             max_counts: max_abs,
             final_position_counts: last_position,

@@ -93,14 +93,20 @@ impl Axis {
         let hold_ns = options.hold.as_nanos() as u64;
         let mut hold_start_ns: Option<u64> = None;
         let criterion = format!("settle within ±{} count", options.tolerance_counts);
-        self.follow_until(ticket, options.timeout, &criterion, true, |sample| {
-            if sample.error_counts.abs() > options.tolerance_counts {
-                hold_start_ns = None;
-                return None;
-            }
-            let start = *hold_start_ns.get_or_insert(sample.timestamp_ns);
-            (sample.timestamp_ns.saturating_sub(start) >= hold_ns).then_some(start)
-        })
+        self.follow_until(
+            ticket,
+            options.timeout,
+            &criterion,
+            Some(ticket.target_counts),
+            |sample| {
+                if sample.error_counts.abs() > options.tolerance_counts {
+                    hold_start_ns = None;
+                    return None;
+                }
+                let start = *hold_start_ns.get_or_insert(sample.timestamp_ns);
+                (sample.timestamp_ns.saturating_sub(start) >= hold_ns).then_some(start)
+            },
+        )
     }
 
     /// Follows the state until the daemon reports the axis on target after
@@ -112,9 +118,13 @@ impl Axis {
         ticket: MoveTicket,
         timeout: Duration,
     ) -> Result<Settled, WaitError> {
-        self.follow_until(ticket, timeout, "come on target", true, |sample| {
-            sample.is_on_target().then_some(sample.timestamp_ns)
-        })
+        self.follow_until(
+            ticket,
+            timeout,
+            "come on target",
+            Some(ticket.target_counts),
+            |sample| sample.is_on_target().then_some(sample.timestamp_ns),
+        )
     }
 
     /// Follows the state until the wave of `ticket` is over and the
@@ -127,7 +137,7 @@ impl Axis {
         timeout: Duration,
     ) -> Result<(Settled, TrackingError), WaitError> {
         let mut tracking: Option<TrackingError> = None;
-        let settled = self.follow_until(ticket, timeout, "finish the wave", false, |sample| {
+        let settled = self.follow_until(ticket, timeout, "finish the wave", None, |sample| {
             let error = tracking.get_or_insert_with(|| {
                 TrackingError::new(frequency_hz, f64::from(sample.period_ns) * 1e-9)
             });
@@ -141,15 +151,15 @@ impl Axis {
 
     /// Reads every state sample from the one that applied `ticket` on until
     /// `arrived` gives the time the arrival counts from; the axis leaving
-    /// closed loop ends the wait, and so, where `to_target` (a step or a
-    /// move, not a wave), does a setpoint that is no longer the ticket's
-    /// target (a stop, or a later command).
+    /// closed loop ends the wait, and so, given the `target` (a step's or
+    /// a move's; a wave's setpoint is its own), does a setpoint that is no
+    /// longer it (a stop, or a later command).
     fn follow_until(
         &mut self,
         ticket: MoveTicket,
         timeout: Duration,
         criterion: &str,
-        to_target: bool,
+        target: Option<i64>,
         mut arrived: impl FnMut(&StateSample) -> Option<u64>,
     ) -> Result<Settled, WaitError> {
         self.follow_from(ticket.command_id, timeout, criterion, |sample| {
@@ -159,9 +169,9 @@ impl Axis {
                     fault: format::fault_words(sample),
                 });
             }
-            if to_target && sample.setpoint_counts != ticket.target_counts {
+            if let Some(target_counts) = target.filter(|&t| t != sample.setpoint_counts) {
                 return Verdict::Fail(WaitError::StoppedShort {
-                    target_counts: ticket.target_counts,
+                    target_counts,
                     setpoint_counts: sample.setpoint_counts,
                     position_counts: sample.position_counts,
                 });

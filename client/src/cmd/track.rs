@@ -208,8 +208,8 @@ fn stream(instance: &InstanceName, args: &Args) -> Result<ExitCode> {
         );
         return Ok(ExitCode::FAILURE);
     }
-    if report.cut_short(points.len()) {
-        anyhow::bail!(
+    if report.cut_short {
+        bail!(
             "the stream was ended at {:.3} s of its {length_s:.3} s (a stop, or another command), after {} of {} points; at rest at {} counts; {error}",
             report.ended_at_s.unwrap_or(0.0),
             report.points_sent,

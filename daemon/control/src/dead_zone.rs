@@ -8,9 +8,10 @@
 //!   ramps up until the rotor breaks away;
 //! * breaking away after a stall: φ̂ becomes the whole phase that moved it,
 //!   less [`BREAKAWAY_MARGIN_DEG`] (6°), so that the law's own part starts
-//!   the next count at once instead of ramping again (against a load the phase that moves the
-//!   rotor is three or four times the dead-zone, and a φ̂ that ramped to
-//!   just under it less the law's part stalled again at every count);
+//!   the next count at once instead of ramping again (against a load the
+//!   phase that moves the rotor is three or four times the dead-zone, and
+//!   a φ̂ that ramped to just under it less the law's part stalled again
+//!   at every count);
 //! * passing the target while compensating means φ̂ is too large (the
 //!   dead-zone shrank, e.g. as the stator cooled): φ̂ backs off.
 //!

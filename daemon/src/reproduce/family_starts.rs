@@ -52,7 +52,7 @@ impl StartsTally {
         StartsTally {
             all_by_start: reports
                 .iter()
-                .map(|report| (0..motors).filter(|&index| met(report, index)).count())
+                .map(|report| tally(&report.summary).all)
                 .collect(),
             all_from_every_start: motors - missing.len(),
             missing,

@@ -193,7 +193,8 @@ fn a_limit_hit_at_speed_trips_names_it_and_only_moves_away_are_taken() {
 
 /// Homing commanded while a step runs the other way searches from the
 /// rotor: before, its search started from the step's target, two turns
-/// away, and the rotor ran on towards it past the marks below.
+/// away, the rotor ran on towards it and the following-error check
+/// tripped (fault code 7, homing failed).
 #[test]
 fn homing_during_a_step_searches_from_the_rotor() {
     let config = quick_homing();

@@ -11,38 +11,29 @@ const SLOTS: usize = WINDOW_TICKS + 1;
 
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct MeasuredMotion {
-    /// The readings, the newest at `newest`, and the periods that elapsed
-    /// up to each.
-    positions_counts: [i64; SLOTS],
-    periods: [u32; SLOTS],
+    /// The readings and the period each was taken in, the newest at
+    /// `newest`.
+    readings: [(i64, u64); SLOTS],
     newest: usize,
-    readings: usize,
+    count: usize,
 }
 
 impl MeasuredMotion {
-    /// This tick's reading, `elapsed_periods` after the last one.
-    pub fn push(&mut self, position_counts: i64, elapsed_periods: u32) {
+    /// This tick's reading, taken in period `tick` (skipped periods count).
+    pub fn push(&mut self, position_counts: i64, tick: u64) {
         self.newest = (self.newest + 1) % SLOTS;
-        self.positions_counts[self.newest] = position_counts;
-        self.periods[self.newest] = elapsed_periods;
-        self.readings = (self.readings + 1).min(SLOTS);
+        self.readings[self.newest] = (position_counts, tick);
+        self.count = (self.count + 1).min(SLOTS);
     }
 
     /// The rotor at its last reading, with its mean speed over the window
-    /// (ticks `period_s` apart); at rest before two readings.
+    /// (periods `period_s` apart); at rest before two readings.
     pub fn kinematic(&self, period_s: f64) -> Kinematic {
-        let newest = self.positions_counts[self.newest];
-        if self.readings < 2 {
-            return Kinematic::at_rest(newest as f64);
-        }
-        let oldest = (self.newest + SLOTS + 1 - self.readings) % SLOTS;
-        // The periods up to each reading after the oldest.
-        let periods: u32 = (1..self.readings)
-            .map(|back| self.periods[(self.newest + SLOTS - back + 1) % SLOTS])
-            .sum();
-        let seconds = f64::from(periods) * period_s;
-        let velocity_counts_per_s = if seconds > 0.0 {
-            (newest - self.positions_counts[oldest]) as f64 / seconds
+        let (newest, newest_tick) = self.readings[self.newest];
+        let (oldest, oldest_tick) = self.readings[(self.newest + SLOTS + 1 - self.count) % SLOTS];
+        let seconds = newest_tick.saturating_sub(oldest_tick) as f64 * period_s;
+        let velocity_counts_per_s = if self.count >= 2 && seconds > 0.0 {
+            (newest - oldest) as f64 / seconds
         } else {
             0.0
         };
@@ -68,20 +59,21 @@ mod tests {
         assert_eq!(measured.kinematic(PERIOD_S), Kinematic::at_rest(100.0));
         // 5 counts a tick: 5000 counts/s, at the newest reading.
         for tick in 1..=20 {
-            measured.push(100 + 5 * tick, 1);
+            measured.push(100 + 5 * tick, tick as u64);
         }
         let now = measured.kinematic(PERIOD_S);
         assert_eq!(now.position_counts, 200.0);
         assert!((now.velocity_counts_per_s - 5000.0).abs() < 1e-6, "{now:?}");
         // Only the last 8 ticks count: stopped for 8, at rest.
-        for _ in 0..WINDOW_TICKS {
-            measured.push(200, 1);
+        for tick in 21..21 + WINDOW_TICKS as u64 {
+            measured.push(200, tick);
         }
         assert_eq!(measured.kinematic(PERIOD_S).velocity_counts_per_s, 0.0);
         // Going down two periods a reading (a period skipped each time):
         // 3 counts a period.
-        for tick in 1..=WINDOW_TICKS as i64 {
-            measured.push(200 - 6 * tick, 2);
+        let last = 20 + WINDOW_TICKS as u64;
+        for step in 1..=WINDOW_TICKS as i64 {
+            measured.push(200 - 6 * step, last + 2 * step as u64);
         }
         let down = measured.kinematic(PERIOD_S).velocity_counts_per_s;
         assert!((down + 3000.0).abs() < 1e-6, "{down}");
@@ -92,7 +84,7 @@ mod tests {
         let mut measured = MeasuredMotion::default();
         measured.push(0, 0);
         measured.push(-2, 1);
-        measured.push(-4, 1);
+        measured.push(-4, 2);
         let now = measured.kinematic(PERIOD_S);
         assert_eq!(now.position_counts, -4.0);
         assert!((now.velocity_counts_per_s + 2000.0).abs() < 1e-6, "{now:?}");
